@@ -1,0 +1,38 @@
+cmake_minimum_required(VERSION 3.25)
+project(pivot VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+option(PIVOT_BUILD_TESTS "Build the test suite" ON)
+option(PIVOT_BUILD_BENCH "Build the Google Benchmark targets" ON)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(yaml-cpp REQUIRED)
+find_package(fmt REQUIRED)
+find_package(CLI11 REQUIRED)
+
+add_compile_options(-Wall -Wextra -Wpedantic)
+
+# Where `pivot run` looks for machines named in a program's (MACHINE name) comment.
+set(PIVOT_SOURCE_DIR "${CMAKE_CURRENT_SOURCE_DIR}")
+
+# Dependency direction (see README, Architecture):
+#   diag <- kinematics <- offsets <- machines <- interpreter <- tools
+add_subdirectory(diag)
+add_subdirectory(kinematics)
+add_subdirectory(offsets)
+add_subdirectory(machines)
+add_subdirectory(interpreter)
+add_subdirectory(tools)
+
+if(PIVOT_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()

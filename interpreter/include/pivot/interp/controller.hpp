@@ -1,0 +1,130 @@
+#pragma once
+// The controller: modal state machine plus program flow (GOTO, WHILE,
+// M98/M99, G65) over a streamed NC file. Executes block by block; each block
+// is a transaction (checked whole, then state changes and motion goes out).
+
+#include <array>
+#include <deque>
+#include <functional>
+#include <memory>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include "pivot/diag/diagnostic.hpp"
+#include "pivot/interp/block.hpp"
+#include "pivot/interp/motion.hpp"
+#include "pivot/interp/source.hpp"
+#include "pivot/kinematics/model.hpp"
+#include "pivot/offsets/store.hpp"
+
+namespace pivot::interp {
+
+/// Controller parameters. Where FANUC.md marks a behaviour uncertain it is a
+/// documented option here rather than a constant in the code.
+struct Options {
+  /// No. 3401#0 DPI ("pocket calculator"): a value without a decimal point
+  /// means mm / inch / deg / s instead of least input increments.
+  bool pocket_calculator = false;
+  double increment_mm = 0.001;     // IS-B least input increment, metric
+  double increment_inch = 0.0001;  // IS-B, inch
+  double increment_deg = 0.001;    // IS-B, rotary axes
+  /// Block skip switches /1 .. /9 (index 1..9; "/" alone is /1).
+  std::array<bool, 10> block_skip{};
+  bool optional_stop = false;      // M01 (no effect on the motion; reported)
+  /// Allowed difference of start and end radius of an arc (No. 3410), mm.
+  double arc_tolerance_mm = 0.02;
+  /// Hang guard: backward jumps (WHILE repeats, backward GOTO, M99 in the
+  /// main program) allowed per run before alarm PV0002.
+  long max_loop_iterations = 10'000'000;
+  int max_call_depth = 10;         // M98 + G65 nesting (Fanuc 0i/16i: 10)
+  int max_macro_levels = 4;        // G65 local-variable levels below main
+  /// No. 6004#0 NAT: 0 -> ATAN in 0..360 and ASIN in 270..90 (Fanuc
+  /// default), 1 -> ATAN in -180..180 and ASIN in -90..90.
+  bool nat = false;
+  /// Directories searched for M98/G65 programs not found in the same file:
+  /// files O<n>.nc, O<n>.NC, O<n>, <n>.nc (after the program's own folder).
+  std::vector<std::string> program_path;
+  /// Called about every 65536 blocks with (bytes read, file size) of the
+  /// main program. Must not throw.
+  std::function<void(int64_t, int64_t)> progress;
+};
+
+/// Modal state with Fanuc G codes stored as code*10 (G54.1 -> 541).
+struct ModalState {
+  int motion = 0;       // 01: 0 10 20 30
+  int plane = 170;      // 02
+  int distance = 900;   // 03
+  int feed_mode = 940;  // 05
+  int units = 210;      // 06
+  int cutter = 400;     // 07
+  int length = 490;     // 08
+  int canned = 800;     // 09
+  int retract = 980;    // 10
+  int work = 540;       // 14
+  int path_mode = 640;  // 15
+  int rotation = 690;   // 16
+  int work_index = offsets::kG54;
+  int h = 0, d = 0;
+  double feed = 0.0;    // as programmed, mm/min (G94), mm/rev (G95) or 1/min (G93)
+  double spindle_rpm = 0.0;
+  int spindle = 5;      // 3, 4, 5
+  int tool_selected = 0, tool_active = 0;
+  int last_m = -1;
+  // G68 in-plane rotation
+  int rot_a = -1, rot_b = -1;  // plane axis indices
+  double rot_ca = 0, rot_cb = 0, rot_angle = 0;
+};
+
+/// "G01" style name of a code*10 value ("G54.1").
+std::string gcode_name(int code10);
+
+struct RunSummary {
+  long blocks = 0;          // blocks executed (incl. macro statements)
+  long motions = 0;
+  double time_s = 0.0;      // at programmed feed / rapid rates
+  bool ended_by_m30 = false;
+};
+
+class Controller {
+ public:
+  /// `machine` is the controller's (nominal) model; `store` the offsets it
+  /// reads and writes. Both must outlive the controller.
+  Controller(const kin::MachineModel& machine, offsets::Store& store, Options options = {});
+  ~Controller();
+
+  /// Execute the program in `path` from its start to M02/M30 (or the end of
+  /// the file). Stops at the first alarm: returns false with diagnostics;
+  /// state changes of blocks executed before the alarm stay (like a real
+  /// control), the failing block changes nothing.
+  bool run_file(const std::string& path, MotionSink& sink, std::vector<Diagnostic>& diagnostics);
+
+  /// Execute one already parsed NC block that contains no program-flow
+  /// statement (GOTO, WHILE, M98/M99, G65): all or nothing.
+  [[nodiscard]] bool execute(const Block& b, const std::string& file, MotionSink& sink,
+                             std::vector<Diagnostic>& diagnostics);
+
+  const ModalState& modal() const { return modal_; }
+  const kin::Joints& machine_position() const { return q_; }
+  /// Absolute position per axis in the workpiece coordinate system (mm, rad).
+  kin::Joints work_position() const;
+  /// Tool length currently applied (mm).
+  double tool_length_mm() const;
+  const RunSummary& summary() const { return summary_; }
+  const kin::MachineModel& machine() const { return machine_; }
+  /// Machine header comment of the last program, e.g. "(MACHINE bc-trunnion)".
+  static std::string machine_hint(const std::string& program_path);
+
+ private:
+  struct Impl;
+  const kin::MachineModel& machine_;
+  offsets::Store& store_;
+  Options options_;
+  ModalState modal_;
+  kin::Joints q_;
+  RunSummary summary_;
+  std::unique_ptr<Impl> impl_;
+  friend struct Impl;
+};
+
+}  // namespace pivot::interp

@@ -1,0 +1,599 @@
+// Lexer and parser for one Fanuc block. Hand-written: the streaming hot path
+// parses plain words without touching the expression arena, and nothing here
+// allocates once the Block's buffers have grown.
+
+#include <cctype>
+#include <charconv>
+#include <cstring>
+
+#include "pivot/interp/alarms.hpp"
+#include "pivot/interp/block.hpp"
+
+namespace pivot::interp {
+namespace {
+
+constexpr int kMaxBracketDepth = 5;  // Fanuc: 5 levels incl. function brackets
+constexpr int kMaxDigits = 15;       // significant digits in one literal
+
+inline char up(char c) { return (c >= 'a' && c <= 'z') ? static_cast<char>(c - 32) : c; }
+inline bool is_digit(char c) { return c >= '0' && c <= '9'; }
+inline bool is_alpha(char c) { return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z'); }
+
+class Lexer {
+ public:
+  Lexer(std::string_view text, int line, const std::string& file, Block& out,
+        std::vector<Diagnostic>& diags)
+      : s_(text), line_(line), file_(file), b_(out), diags_(diags) {}
+
+  bool run();
+
+ private:
+  // --- low-level scanning -------------------------------------------------
+  bool at_end() const { return i_ >= s_.size(); }
+  char peek(size_t k = 0) const { return i_ + k < s_.size() ? s_[i_ + k] : '\0'; }
+  int col() const { return static_cast<int>(i_) + 1; }
+  void skip_blanks() {
+    while (i_ < s_.size()) {
+      char c = s_[i_];
+      if (c == ' ' || c == '\t') {
+        ++i_;
+      } else if (c == '(') {
+        if (!comment()) return;
+      } else {
+        break;
+      }
+    }
+  }
+  // Does the text at the cursor start with keyword `kw` (case-insensitive)?
+  bool keyword(const char* kw) const {
+    size_t n = std::strlen(kw);
+    if (i_ + n > s_.size()) return false;
+    for (size_t k = 0; k < n; ++k)
+      if (up(s_[i_ + k]) != kw[k]) return false;
+    return true;
+  }
+  bool error(int column, const char* code, std::string msg) {
+    if (!failed_)
+      diags_.push_back(Diagnostic{SourceLocation{file_, line_, column}, std::move(msg), code,
+                                  Severity::Error});
+    failed_ = true;
+    return false;
+  }
+  bool comment();
+
+  // --- pieces --------------------------------------------------------------
+  bool number(double& value, bool& has_decimal, bool allow_sign);
+  bool integer(long& value, int max_digits);
+  bool word(char letter, int column);
+  bool statement();
+  bool assignment(int32_t& lhs, int32_t& rhs);
+  bool bracket_condition(int32_t& out);
+
+  // --- expressions (Macro B) ----------------------------------------------
+  int32_t node(Op op, int column, int32_t a = -1, int32_t b = -1, double number = 0.0) {
+    b_.nodes.push_back(ExprNode{op, number, a, b, static_cast<uint16_t>(column)});
+    return static_cast<int32_t>(b_.nodes.size() - 1);
+  }
+  bool expr(int32_t& out);        // comparison level
+  bool sum(int32_t& out);         // + - OR XOR
+  bool term(int32_t& out);        // * / AND MOD
+  bool unary(int32_t& out);
+  bool primary(int32_t& out);
+  bool variable(int32_t& out);    // at '#'
+  bool bracket(int32_t& out);     // at '['
+  bool function(Op op, size_t name_len, int32_t& out);
+
+  std::string_view s_;
+  size_t i_ = 0;
+  int line_;
+  const std::string& file_;
+  Block& b_;
+  std::vector<Diagnostic>& diags_;
+  int depth_ = 0;
+  bool failed_ = false;
+};
+
+bool Lexer::comment() {
+  // at '('
+  int start = col();
+  size_t close = s_.find(')', i_ + 1);
+  if (close == std::string_view::npos)
+    return error(start, alarm::kUnclosedComment, "comment '(' is not closed by ')' on this line");
+  if (b_.first_comment.empty() && close > i_ + 1)
+    b_.first_comment.assign(s_.data() + i_ + 1, close - i_ - 1);
+  i_ = close + 1;
+  return true;
+}
+
+bool Lexer::integer(long& value, int max_digits) {
+  int start = col();
+  long v = 0;
+  int digits = 0;
+  while (!at_end() && is_digit(peek())) {
+    v = v * 10 + (peek() - '0');
+    ++digits;
+    ++i_;
+    if (digits > max_digits)
+      return error(start, alarm::kTooManyDigits, "too many digits (at most " +
+                                                     std::to_string(max_digits) + ")");
+  }
+  if (digits == 0) return error(start, alarm::kNoDataAfterAddress, "expected a number");
+  value = v;
+  return true;
+}
+
+bool Lexer::number(double& value, bool& has_decimal, bool allow_sign) {
+  skip_blanks();
+  size_t start = i_;
+  int start_col = col();
+  if (allow_sign && (peek() == '+' || peek() == '-')) ++i_;
+  size_t digits_start = i_;
+  int digits = 0;
+  has_decimal = false;
+  while (!at_end()) {
+    char c = peek();
+    if (is_digit(c)) {
+      ++digits;
+      ++i_;
+    } else if (c == '.' && !has_decimal) {
+      has_decimal = true;
+      ++i_;
+    } else {
+      break;
+    }
+  }
+  if (digits == 0) {
+    i_ = start;
+    return error(start_col, alarm::kNoDataAfterAddress, "expected a number");
+  }
+  if (digits > kMaxDigits)
+    return error(start_col, alarm::kTooManyDigits,
+                 "too many digits (at most " + std::to_string(kMaxDigits) + ")");
+  // from_chars rejects a leading '+' and a trailing '.'; parse the digits only.
+  const char* first = s_.data() + digits_start;
+  const char* last = s_.data() + i_;
+  double v = 0.0;
+  if (*first == '.' || last[-1] == '.') {
+    // ".5" and "5." are legal Fanuc literals; give from_chars a clean copy.
+    char buf[40];
+    size_t n = 0;
+    if (*first == '.') buf[n++] = '0';
+    for (const char* p = first; p < last && n < sizeof buf - 2; ++p) buf[n++] = *p;
+    if (buf[n - 1] == '.') buf[n++] = '0';
+    std::from_chars(buf, buf + n, v);
+  } else {
+    std::from_chars(first, last, v);
+  }
+  value = (s_[start] == '-') ? -v : v;
+  return true;
+}
+
+bool Lexer::variable(int32_t& out) {
+  int c = col();
+  ++i_;  // '#'
+  skip_blanks();
+  int32_t index = -1;
+  if (peek() == '[') {
+    if (!bracket(index)) return false;
+  } else if (is_digit(peek())) {
+    long n = 0;
+    int nc = col();
+    if (!integer(n, 6)) return false;
+    index = node(Op::Number, nc, -1, -1, static_cast<double>(n));
+  } else if (peek() == '#') {
+    if (!variable(index)) return false;  // ##1 indirect (accepted as #[#1])
+  } else {
+    return error(c, alarm::kIllegalExpression, "'#' must be followed by a number or [expression]");
+  }
+  out = node(Op::Var, c, index);
+  return true;
+}
+
+bool Lexer::bracket(int32_t& out) {
+  int c = col();
+  if (++depth_ > kMaxBracketDepth)
+    return error(c, alarm::kTooManyBrackets, "brackets nested deeper than 5 levels");
+  ++i_;  // '['
+  if (!expr(out)) return false;
+  skip_blanks();
+  if (peek() != ']') return error(col(), alarm::kIllegalExpression, "expected ']'");
+  ++i_;
+  --depth_;
+  return true;
+}
+
+bool Lexer::function(Op op, size_t name_len, int32_t& out) {
+  int c = col();
+  i_ += name_len;
+  skip_blanks();
+  if (peek() != '[')
+    return error(col(), alarm::kIllegalExpression, "function needs its argument in [ ]");
+  if (op == Op::Pow || op == Op::Atan) {
+    // POW[a,b]; ATAN[a,b] (30i) or ATAN[a]/[b] (classic).
+    if (++depth_ > kMaxBracketDepth)
+      return error(col(), alarm::kTooManyBrackets, "brackets nested deeper than 5 levels");
+    ++i_;
+    int32_t a = -1;
+    if (!expr(a)) return false;
+    skip_blanks();
+    if (peek() == ',') {
+      ++i_;
+      int32_t bb = -1;
+      if (!expr(bb)) return false;
+      skip_blanks();
+      if (peek() != ']') return error(col(), alarm::kIllegalExpression, "expected ']'");
+      ++i_;
+      --depth_;
+      out = node(op == Op::Pow ? Op::Pow : Op::Atan2, c, a, bb);
+      return true;
+    }
+    if (peek() != ']') return error(col(), alarm::kIllegalExpression, "expected ']'");
+    ++i_;
+    --depth_;
+    if (op == Op::Pow) return error(c, alarm::kIllegalExpression, "POW needs two arguments: POW[a,b]");
+    size_t save = i_;
+    skip_blanks();
+    if (peek() == '/') {
+      size_t slash = i_;
+      ++i_;
+      skip_blanks();
+      if (peek() == '[') {
+        int32_t bb = -1;
+        if (!bracket(bb)) return false;
+        out = node(Op::Atan2, c, a, bb);
+        return true;
+      }
+      i_ = slash;  // an ordinary division follows
+    } else {
+      i_ = save;
+    }
+    out = node(Op::Atan, c, a);
+    return true;
+  }
+  int32_t a = -1;
+  if (!bracket(a)) return false;
+  out = node(op, c, a);
+  return true;
+}
+
+bool Lexer::primary(int32_t& out) {
+  skip_blanks();
+  if (failed_) return false;
+  char ch = peek();
+  if (ch == '#') return variable(out);
+  if (ch == '[') return bracket(out);
+  if (is_digit(ch) || ch == '.') {
+    int c = col();
+    double v = 0;
+    bool dec = false;
+    if (!number(v, dec, false)) return false;
+    out = node(Op::Number, c, -1, -1, v);
+    return true;
+  }
+  struct Fn { const char* name; Op op; };
+  static constexpr Fn kFns[] = {
+      {"ASIN", Op::Asin}, {"ACOS", Op::Acos}, {"ATAN", Op::Atan}, {"SIN", Op::Sin},
+      {"COS", Op::Cos},   {"TAN", Op::Tan},   {"SQRT", Op::Sqrt}, {"SQR", Op::Sqrt},
+      {"ABS", Op::Abs},   {"ROUND", Op::Round}, {"RND", Op::Round}, {"FIX", Op::Fix},
+      {"FUP", Op::Fup},   {"LN", Op::Ln},     {"EXP", Op::Exp},   {"POW", Op::Pow},
+      {"BIN", Op::Bin},   {"BCD", Op::Bcd}};
+  for (const Fn& f : kFns)
+    if (keyword(f.name)) return function(f.op, std::strlen(f.name), out);
+  if (at_end()) return error(col(), alarm::kIllegalExpression, "expression ends too early");
+  return error(col(), alarm::kIllegalExpression,
+               std::string("unexpected '") + ch + "' in expression");
+}
+
+bool Lexer::unary(int32_t& out) {
+  skip_blanks();
+  if (peek() == '-' || peek() == '+') {
+    bool neg = peek() == '-';
+    int c = col();
+    ++i_;
+    int32_t a = -1;
+    if (!unary(a)) return false;
+    out = neg ? node(Op::Neg, c, a) : a;
+    return true;
+  }
+  return primary(out);
+}
+
+bool Lexer::term(int32_t& out) {
+  if (!unary(out)) return false;
+  for (;;) {
+    skip_blanks();
+    Op op;
+    size_t len = 1;
+    if (peek() == '*') op = Op::Mul;
+    else if (peek() == '/') op = Op::Div;
+    else if (keyword("AND")) { op = Op::And; len = 3; }
+    else if (keyword("MOD")) { op = Op::Mod; len = 3; }
+    else return true;
+    int c = col();
+    i_ += len;
+    int32_t rhs = -1;
+    if (!unary(rhs)) return false;
+    out = node(op, c, out, rhs);
+  }
+}
+
+bool Lexer::sum(int32_t& out) {
+  if (!term(out)) return false;
+  for (;;) {
+    skip_blanks();
+    Op op;
+    size_t len = 1;
+    if (peek() == '+') op = Op::Add;
+    else if (peek() == '-') op = Op::Sub;
+    else if (keyword("OR")) { op = Op::Or; len = 2; }
+    else if (keyword("XOR")) { op = Op::Xor; len = 3; }
+    else return true;
+    int c = col();
+    i_ += len;
+    int32_t rhs = -1;
+    if (!term(rhs)) return false;
+    out = node(op, c, out, rhs);
+  }
+}
+
+bool Lexer::expr(int32_t& out) {
+  if (!sum(out)) return false;
+  skip_blanks();
+  struct Cmp { const char* name; Op op; };
+  static constexpr Cmp kCmps[] = {{"EQ", Op::Eq}, {"NE", Op::Ne}, {"GT", Op::Gt},
+                                  {"GE", Op::Ge}, {"LT", Op::Lt}, {"LE", Op::Le}};
+  for (const Cmp& k : kCmps) {
+    if (keyword(k.name)) {
+      int c = col();
+      i_ += 2;
+      int32_t rhs = -1;
+      if (!sum(rhs)) return false;
+      out = node(k.op, c, out, rhs);
+      return true;
+    }
+  }
+  return true;
+}
+
+bool Lexer::bracket_condition(int32_t& out) {
+  skip_blanks();
+  if (peek() != '[')
+    return error(col(), alarm::kMacroFormat, "condition must be in [ ], e.g. IF [#1 GT 0]");
+  return bracket(out);
+}
+
+bool Lexer::assignment(int32_t& lhs, int32_t& rhs) {
+  skip_blanks();
+  int c = col();
+  if (peek() != '#') return error(c, alarm::kMacroFormat, "expected '#' variable");
+  int32_t var = -1;
+  if (!variable(var)) return false;
+  lhs = b_.nodes[static_cast<size_t>(var)].a;  // the variable-number expression
+  skip_blanks();
+  if (peek() != '=')
+    return error(col(), alarm::kMacroFormat, "expected '=' after the variable");
+  ++i_;
+  skip_blanks();
+  if (at_end()) return error(col(), alarm::kIllegalExpression, "nothing after '='");
+  return expr(rhs);
+}
+
+bool Lexer::statement() {
+  int c = col();
+  b_.statement_column = c;
+  if (keyword("IF")) {
+    i_ += 2;
+    if (!bracket_condition(b_.cond)) return false;
+    skip_blanks();
+    if (keyword("GOTO")) {
+      i_ += 4;
+      b_.kind = StatementKind::IfGoto;
+      skip_blanks();
+      if (at_end()) return error(col(), alarm::kMacroFormat, "GOTO needs a sequence number");
+      return expr(b_.target);
+    }
+    if (keyword("THEN")) {
+      i_ += 4;
+      b_.kind = StatementKind::IfThen;
+      return assignment(b_.lhs, b_.rhs);
+    }
+    return error(col(), alarm::kMacroFormat, "IF [..] must be followed by GOTO or THEN");
+  }
+  if (keyword("WHILE")) {
+    i_ += 5;
+    if (!bracket_condition(b_.cond)) return false;
+    skip_blanks();
+    if (!keyword("DO")) return error(col(), alarm::kMacroFormat, "WHILE [..] must be followed by DOm");
+    i_ += 2;
+    b_.kind = StatementKind::While;
+  } else if (keyword("GOTO")) {
+    i_ += 4;
+    b_.kind = StatementKind::Goto;
+    skip_blanks();
+    if (at_end()) return error(col(), alarm::kMacroFormat, "GOTO needs a sequence number");
+    return expr(b_.target);
+  } else if (keyword("END")) {
+    i_ += 3;
+    b_.kind = StatementKind::End;
+  } else if (keyword("DO")) {
+    i_ += 2;
+    b_.kind = StatementKind::While;  // bare DOm: endless loop
+  } else {
+    return error(c, alarm::kImproperAddress,
+                 std::string("unknown word '") + up(peek()) + up(peek(1)) + "...'");
+  }
+  skip_blanks();
+  int mc = col();
+  long m = 0;
+  if (!is_digit(peek())) return error(mc, alarm::kIllegalLoopNumber, "loop number m (1-3) missing");
+  if (!integer(m, 3)) return false;
+  if (m < 1 || m > 3)
+    return error(mc, alarm::kIllegalLoopNumber, "loop number " + std::to_string(m) + " is not 1, 2 or 3");
+  b_.loop_id = static_cast<int>(m);
+  return true;
+}
+
+bool Lexer::word(char letter, int column) {
+  Word w;
+  w.letter = letter;
+  w.column = static_cast<uint16_t>(column);
+  ++i_;  // the letter
+  skip_blanks();
+  if (failed_) return false;
+  char ch = peek();
+  bool neg = false;
+  size_t sign_pos = i_;
+  if (ch == '+' || ch == '-') {
+    neg = ch == '-';
+    ++i_;
+    skip_blanks();
+    ch = peek();
+  }
+  if (ch == '#' || ch == '[') {
+    int32_t e = -1;
+    if (ch == '#' ? !variable(e) : !bracket(e)) return false;
+    w.expr = neg ? node(Op::Neg, column, e) : e;
+  } else if (is_digit(ch) || ch == '.') {
+    i_ = sign_pos;
+    if (!number(w.literal, w.has_decimal, true)) return false;
+  } else {
+    if (at_end() || ch == ';' || ch == ' ')
+      return error(column, alarm::kNoDataAfterAddress,
+                   std::string("address ") + letter + " has no value");
+    return error(column, alarm::kNoDataAfterAddress,
+                 std::string("address ") + letter + " must be followed by a number, # or [");
+  }
+  w.end_column = static_cast<uint16_t>(col());
+  b_.words.push_back(w);
+  return true;
+}
+
+bool Lexer::run() {
+  b_.line = line_;
+  skip_blanks();
+  if (failed_) return false;
+  if (peek() == '%') {
+    b_.tape_mark = true;
+    return true;
+  }
+  if (peek() == '/') {
+    b_.skip_column = col();
+    ++i_;
+    b_.skip_level = 1;
+    if (is_digit(peek()) && peek() != '0') {
+      b_.skip_level = peek() - '0';
+      ++i_;
+    }
+  }
+  bool statement_done = false;
+  for (;;) {
+    skip_blanks();
+    if (failed_) return false;
+    if (at_end()) break;
+    char ch = peek();
+    int c = col();
+    if (ch == ';') break;  // end of block; the rest of the line is ignored
+    if (statement_done)
+      return error(c, alarm::kMacroFormat, "unexpected text after the macro statement");
+    char u = up(ch);
+    if (ch == '#') {
+      if (!b_.words.empty())
+        return error(c, "PS0127", "a macro statement and NC words cannot share a block");
+      b_.kind = StatementKind::Assign;
+      b_.statement_column = c;
+      if (!assignment(b_.lhs, b_.rhs)) return false;
+      statement_done = true;
+      continue;
+    }
+    if (is_alpha(ch)) {
+      char next = up(peek(1));
+      if (is_alpha(next)) {
+        if (!b_.words.empty())
+          return error(c, "PS0127", "a macro statement and NC words cannot share a block");
+        if (!statement()) return false;
+        statement_done = true;
+        continue;
+      }
+      if (u == 'O' && b_.words.empty() && b_.n_number < 0 && b_.program_number < 0) {
+        ++i_;
+        skip_blanks();
+        long o = 0;
+        if (!integer(o, 8)) return false;
+        b_.program_number = o;
+        continue;
+      }
+      if (u == 'N' && b_.words.empty() && b_.n_number < 0) {
+        b_.n_column = c;
+        ++i_;
+        skip_blanks();
+        long n = 0;
+        if (!integer(n, 8)) return false;
+        b_.n_number = n;
+        continue;
+      }
+      if (!word(u, c)) return false;
+      continue;
+    }
+    if (is_digit(ch) || ch == '-' || ch == '+' || ch == '.')
+      return error(c, alarm::kAddressNotFound, "number without an address letter");
+    return error(c, alarm::kImproperAddress, std::string("character '") + ch + "' is not allowed here");
+  }
+  b_.empty = b_.words.empty() && b_.kind == StatementKind::Nc && b_.program_number < 0;
+  return true;
+}
+
+}  // namespace
+
+bool parse_block(std::string_view text, int line, const std::string& file, Block& out,
+                 std::vector<Diagnostic>& diagnostics) {
+  out.clear();
+  if (!text.empty() && text.back() == '\r') text.remove_suffix(1);
+  Lexer lx(text, line, file, out, diagnostics);
+  return lx.run();
+}
+
+ParseResult parse(std::string_view text, const std::string& file) {
+  ParseResult r;
+  int line = 0;
+  size_t pos = 0;
+  while (pos <= text.size()) {
+    size_t nl = text.find('\n', pos);
+    std::string_view l = text.substr(pos, nl == std::string_view::npos ? text.size() - pos : nl - pos);
+    ++line;
+    Block b;
+    if (parse_block(l, line, file, b, r.diagnostics)) r.blocks.push_back(std::move(b));
+    if (nl == std::string_view::npos) break;
+    pos = nl + 1;
+  }
+  return r;
+}
+
+LineLabel scan_label(std::string_view text) {
+  LineLabel lab;
+  size_t i = 0;
+  auto blanks = [&] { while (i < text.size() && (text[i] == ' ' || text[i] == '\t')) ++i; };
+  blanks();
+  if (i < text.size() && text[i] == '%') {
+    lab.tape_mark = true;
+    return lab;
+  }
+  if (i < text.size() && text[i] == '/') {
+    ++i;
+    if (i < text.size() && is_digit(text[i])) ++i;
+    blanks();
+  }
+  if (i >= text.size()) return lab;
+  char u = up(text[i]);
+  if ((u == 'N' || u == 'O') && i + 1 < text.size()) {
+    size_t j = i + 1;
+    while (j < text.size() && (text[j] == ' ' || text[j] == '\t')) ++j;
+    if (j < text.size() && is_digit(text[j])) {
+      long v = 0;
+      while (j < text.size() && is_digit(text[j]) && v < 100000000) v = v * 10 + (text[j++] - '0');
+      (u == 'N' ? lab.n : lab.o) = v;
+    }
+  }
+  return lab;
+}
+
+}  // namespace pivot::interp

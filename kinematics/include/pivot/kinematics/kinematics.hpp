@@ -1,0 +1,77 @@
+#pragma once
+// Forward and inverse kinematics of a MachineModel. Pure functions, no I/O,
+// no allocation on the forward path.
+
+#include <array>
+
+#include "pivot/kinematics/model.hpp"
+
+namespace pivot::kin {
+
+/// Transform of one link for joint value q (mm or rad) as a 4x4 matrix in
+/// scalar S (double, or an autodiff type later):
+///   linear : Trans(R_err * direction * sense * q)
+///   rotary : Trans(point) * E(errors) * Rot(direction, sense * q) * Trans(-point)
+template <typename S>
+Eigen::Transform<S, 3, Eigen::Isometry> link_transform(const Axis& a, const S& q);
+
+/// T_machine_spindle: machine base -> spindle frame for joints q.
+template <typename S>
+Eigen::Transform<S, 3, Eigen::Isometry> machine_spindle(
+    const MachineModel& m, const Eigen::Matrix<S, Eigen::Dynamic, 1, 0, kMaxAxes, 1>& q);
+
+/// T_machine_table: machine base -> table frame for joints q.
+template <typename S>
+Eigen::Transform<S, 3, Eigen::Isometry> machine_table(
+    const MachineModel& m, const Eigen::Matrix<S, Eigen::Dynamic, 1, 0, kMaxAxes, 1>& q);
+
+/// T_table_tool: tool-tip frame (origin at the tip, z = tool axis from tip
+/// towards spindle) in the table frame, for joints q and tool length
+/// `tool_length_mm` (gauge point to tip along the tool axis).
+Eigen::Isometry3d forward(const MachineModel& m, const Joints& q, double tool_length_mm);
+
+/// Tool tip (mm) and tool axis (unit) in the table frame.
+struct ToolPose {
+  Eigen::Vector3d tip;
+  Eigen::Vector3d axis;
+};
+ToolPose tool_pose(const MachineModel& m, const Joints& q, double tool_length_mm);
+
+enum class IkStatus { Ok, NearSingular, OutOfLimits, Unreachable };
+
+struct IkResult {
+  IkStatus status = IkStatus::Unreachable;
+  Joints q;
+};
+
+/// Every closed-form solution (at most two) for a table-table machine (two
+/// rotary axes on the table chain, only linear axes on the tool chain):
+/// joints that put the tool tip at `tip_table` with the tool axis along
+/// `axis_table` (both in the table frame). Rotary angles are reduced to the
+/// equivalent nearest `seed` for continuous axes. When the tool axis lies on
+/// the second rotary's line (e.g. B=0 on a BC table) the second angle is
+/// free and is taken from `seed`; status is then NearSingular.
+/// Returns the number of solutions written to `out`.
+int inverse_table_table(const MachineModel& m, const Eigen::Vector3d& tip_table,
+                        const Eigen::Vector3d& axis_table, double tool_length_mm,
+                        const Joints& seed, std::array<IkResult, 2>& out);
+
+/// Inverse kinematics for any machine. Table-table machines use the closed
+/// form and pick one solution by the selection rule of FANUC.md §3 (G53.1):
+/// (1) smallest move of the first rotary from `seed`, (2) smallest move of
+/// the second, (3) first rotary nearest 0, (4) second nearest 0; solutions
+/// outside the soft limits are dropped first (OutOfLimits if none is left).
+/// Other chains use a damped Gauss-Newton iteration from `seed`.
+IkResult inverse(const MachineModel& m, const Eigen::Vector3d& tip_table,
+                 const Eigen::Vector3d& axis_table, double tool_length_mm, const Joints& seed);
+
+/// Numerical inverse for any chain (damped least squares on tip and axis),
+/// exposed for testing the closed form against it.
+IkResult inverse_numeric(const MachineModel& m, const Eigen::Vector3d& tip_table,
+                         const Eigen::Vector3d& axis_table, double tool_length_mm,
+                         const Joints& seed);
+
+/// Angle equivalent to `angle` (mod 2π) nearest to `reference` (rad).
+double nearest_equivalent(double angle, double reference);
+
+}  // namespace pivot::kin

@@ -1,0 +1,413 @@
+// Forward and inverse kinematics of a MachineModel (see kinematics.hpp).
+
+#include "pivot/kinematics/kinematics.hpp"
+
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+
+#include "chain_impl.hpp"
+
+namespace pivot::kin {
+
+// The chain templates live in chain_impl.hpp; these are the double versions
+// every other module links against.
+template Eigen::Isometry3d link_transform<double>(const Axis& a, const double& q);
+template Eigen::Isometry3d machine_spindle<double>(const MachineModel& m, const Joints& q);
+template Eigen::Isometry3d machine_table<double>(const MachineModel& m, const Joints& q);
+
+namespace {
+
+constexpr double kTwoPi = 2.0 * std::numbers::pi;
+/// |u x v| (unit vectors) below which two directions count as parallel.
+constexpr double kParallelTol = 1e-9;
+/// Slack of gamma^2 (unit vectors) in Paden-Kahan subproblem 2 before the
+/// tool axis counts as unreachable by the two rotaries.
+constexpr double kReachTol = 1e-12;
+/// Tie tolerance of the G53.1 selection rule (rad).
+constexpr double kAngleTieTol = 1e-9;
+/// Slack on soft limits (mm or rad), so a solution exactly on a limit passes.
+constexpr double kLimitTol = 1e-9;
+/// A closed-form candidate whose tip misses by more than this (mm) is not a
+/// solution (too few linear axes to reach the point).
+constexpr double kTipAcceptMm = 1e-6;
+/// Same for the tool axis (unit vector difference).
+constexpr double kAxisAccept = 1e-9;
+/// Weight of the tool-axis residual of the numeric inverse (mm per unit of
+/// axis difference), so that both parts have comparable size.
+constexpr double kAxisWeightMm = 100.0;
+/// Convergence of the numeric inverse on the weighted residual norm (mm).
+constexpr double kNumericTolMm = 1e-10;
+constexpr int kMaxIterations = 100;
+/// Central-difference step of the numeric Jacobian (mm or rad).
+constexpr double kJacobianStep = 1e-6;
+/// Relative singular value below which the numeric Jacobian is rank
+/// deficient (NearSingular).
+constexpr double kSingularRatio = 1e-9;
+
+using Vector6d = Eigen::Matrix<double, 6, 1>;
+using Jacobian = Eigen::Matrix<double, 6, Eigen::Dynamic, 0, 6, kMaxAxes>;
+using Square = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxAxes, kMaxAxes>;
+using Vector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxAxes, 1>;
+
+void check_joint_count(const MachineModel& m, const Joints& q, const char* what) {
+  if (q.size() != m.axis_count())
+    throw std::invalid_argument(std::string(what) + ": expected " +
+                                std::to_string(m.axis_count()) + " joints, got " +
+                                std::to_string(q.size()));
+}
+
+/// R_spindle_tool: z = tool direction; x is the spindle x axis made
+/// orthogonal to it (spindle y if the tool lies along spindle x).
+Eigen::Matrix3d spindle_tool_rotation(const Eigen::Vector3d& tool_direction) {
+  const Eigen::Vector3d z = tool_direction.normalized();
+  Eigen::Vector3d x = Eigen::Vector3d::UnitX() - z * z.x();
+  if (x.norm() < 1e-6) x = Eigen::Vector3d::UnitY() - z * z.y();
+  x.normalize();
+  Eigen::Matrix3d R;
+  R.col(0) = x;
+  R.col(1) = z.cross(x);
+  R.col(2) = z;
+  return R;
+}
+
+/// Tip of the tool in the spindle frame (mm).
+Eigen::Vector3d spindle_tip(const MachineModel& m, double tool_length_mm) {
+  return -tool_length_mm * m.tool_direction.normalized();
+}
+
+bool in_limits(const Axis& a, double q) {
+  if (a.type == AxisType::Rotary && a.continuous) return true;
+  return q >= a.min - kLimitTol && q <= a.max + kLimitTol;
+}
+
+bool within_limits(const MachineModel& m, const Joints& q) {
+  for (int i = 0; i < m.axis_count(); ++i)
+    if (!in_limits(m.axes[static_cast<size_t>(i)], q(i))) return false;
+  return true;
+}
+
+/// Equivalent of `theta` (mod 2π) for axis `a`: the one nearest
+/// `reference`; for a limited axis, the one inside the soft limits nearest
+/// to that if the nearest one is outside.
+double reduce_rotary(const Axis& a, double theta, double reference) {
+  const double near = nearest_equivalent(theta, reference);
+  if (in_limits(a, near)) return near;
+  const double k_lo = std::ceil((a.min - kLimitTol - theta) / kTwoPi);
+  const double k_hi = std::floor((a.max + kLimitTol - theta) / kTwoPi);
+  if (k_lo > k_hi) return near;
+  const double k_near = std::round((near - theta) / kTwoPi);
+  return theta + std::clamp(k_near, k_lo, k_hi) * kTwoPi;
+}
+
+/// Indices (in chain order) of the two rotaries of a table-table machine:
+/// exactly two rotary axes in the model, both on the table chain, none on
+/// the tool chain. False for any other layout.
+bool table_table_rotaries(const MachineModel& m, int& first, int& second) {
+  int rotaries = 0;
+  for (const Axis& a : m.axes)
+    if (a.type == AxisType::Rotary) ++rotaries;
+  if (rotaries != 2) return false;
+  for (const int i : m.tool_chain)
+    if (m.axes[static_cast<size_t>(i)].type == AxisType::Rotary) return false;
+  int found = 0;
+  for (const int i : m.table_chain) {
+    if (m.axes[static_cast<size_t>(i)].type != AxisType::Rotary) continue;
+    (found == 0 ? first : second) = i;
+    ++found;
+  }
+  return found == 2;
+}
+
+/// Paden-Kahan subproblem 1: the angle θ with Rot(w, θ) u = v, for unit w.
+/// False when u or v lies on the line of w (θ is then free).
+bool rotation_angle(const Eigen::Vector3d& w, const Eigen::Vector3d& u, const Eigen::Vector3d& v,
+                    double& theta) {
+  const Eigen::Vector3d u_perp = u - w * w.dot(u);
+  const Eigen::Vector3d v_perp = v - w * w.dot(v);
+  if (u_perp.norm() < kParallelTol || v_perp.norm() < kParallelTol) return false;
+  theta = std::atan2(w.dot(u_perp.cross(v_perp)), u_perp.dot(v_perp));
+  return true;
+}
+
+/// Gap (mm, machine frame) between the tool tip and the table point
+/// `tip_table` for joints q: zero when q puts the tip there.
+Eigen::Vector3d tip_gap(const MachineModel& m, const Joints& q, const Eigen::Vector3d& tip_spindle,
+                        const Eigen::Vector3d& tip_table) {
+  return machine_spindle<double>(m, q) * tip_spindle - machine_table<double>(m, q) * tip_table;
+}
+
+/// With the rotaries of q fixed, sets the linear joints of both chains so
+/// the tip lands on `tip_table` (least squares, smallest change from q).
+/// Returns the remaining gap (mm).
+double solve_linear_joints(const MachineModel& m, Joints& q, const Eigen::Vector3d& tip_spindle,
+                           const Eigen::Vector3d& tip_table) {
+  std::array<int, kMaxAxes> linear{};
+  int count = 0;
+  for (const std::vector<int>* chain : {&m.tool_chain, &m.table_chain})
+    for (const int i : *chain)
+      if (m.axes[static_cast<size_t>(i)].type == AxisType::Linear && count < kMaxAxes)
+        linear[static_cast<size_t>(count++)] = i;
+  Eigen::Vector3d gap = tip_gap(m, q, tip_spindle, tip_table);
+  if (count == 0) return gap.norm();
+  // With the rotaries fixed the gap is affine in the linear joints, so unit
+  // differences give its matrix exactly; a second pass removes rounding.
+  for (int pass = 0; pass < 2; ++pass) {
+    Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, kMaxAxes> A(3, count);
+    for (int j = 0; j < count; ++j) {
+      Joints q_step = q;
+      q_step(linear[static_cast<size_t>(j)]) += 1.0;
+      A.col(j) = tip_gap(m, q_step, tip_spindle, tip_table) - gap;
+    }
+    const Vector step = A.completeOrthogonalDecomposition().solve(-gap);
+    for (int j = 0; j < count; ++j) q(linear[static_cast<size_t>(j)]) += step(j);
+    gap = tip_gap(m, q, tip_spindle, tip_table);
+  }
+  return gap.norm();
+}
+
+/// G53.1 order (FANUC.md §3): true if `a` is preferred over `b`.
+bool preferred(const Joints& a, const Joints& b, const Joints& seed, int first, int second) {
+  const double move_a1 = std::abs(a(first) - seed(first));
+  const double move_b1 = std::abs(b(first) - seed(first));
+  if (std::abs(move_a1 - move_b1) > kAngleTieTol) return move_a1 < move_b1;
+  const double move_a2 = std::abs(a(second) - seed(second));
+  const double move_b2 = std::abs(b(second) - seed(second));
+  if (std::abs(move_a2 - move_b2) > kAngleTieTol) return move_a2 < move_b2;
+  const double zero_a1 = std::abs(nearest_equivalent(a(first), 0.0));
+  const double zero_b1 = std::abs(nearest_equivalent(b(first), 0.0));
+  if (std::abs(zero_a1 - zero_b1) > kAngleTieTol) return zero_a1 < zero_b1;
+  const double zero_a2 = std::abs(nearest_equivalent(a(second), 0.0));
+  const double zero_b2 = std::abs(nearest_equivalent(b(second), 0.0));
+  if (std::abs(zero_a2 - zero_b2) > kAngleTieTol) return zero_a2 < zero_b2;
+  return false;
+}
+
+}  // namespace
+
+Eigen::Isometry3d forward(const MachineModel& m, const Joints& q, double tool_length_mm) {
+  assert(q.size() == m.axis_count());
+  const Eigen::Isometry3d T_machine_spindle = machine_spindle<double>(m, q);
+  const Eigen::Isometry3d T_machine_table = machine_table<double>(m, q);
+  Eigen::Isometry3d T_spindle_tool = Eigen::Isometry3d::Identity();
+  T_spindle_tool.linear() = spindle_tool_rotation(m.tool_direction);
+  T_spindle_tool.translation() = spindle_tip(m, tool_length_mm);
+  return T_machine_table.inverse() * T_machine_spindle * T_spindle_tool;
+}
+
+ToolPose tool_pose(const MachineModel& m, const Joints& q, double tool_length_mm) {
+  const Eigen::Isometry3d T_table_tool = forward(m, q, tool_length_mm);
+  return ToolPose{T_table_tool.translation(), T_table_tool.linear().col(2)};
+}
+
+double nearest_equivalent(double angle, double reference) {
+  return angle + kTwoPi * std::round((reference - angle) / kTwoPi);
+}
+
+int inverse_table_table(const MachineModel& m, const Eigen::Vector3d& tip_table,
+                        const Eigen::Vector3d& axis_table, double tool_length_mm,
+                        const Joints& seed, std::array<IkResult, 2>& out) {
+  check_joint_count(m, seed, "inverse_table_table");
+  int first = -1, second = -1;
+  if (!table_table_rotaries(m, first, second)) return 0;
+  if (!(axis_table.norm() > 1e-12)) return 0;
+  const Axis& a1 = m.axes[static_cast<size_t>(first)];
+  const Axis& a2 = m.axes[static_cast<size_t>(second)];
+
+  // R_machine_table = RE1 Rot(d1, s1 θ1) RE2 Rot(d2, s2 θ2) (linear links
+  // do not rotate) must map the table-frame tool axis v onto the machine
+  // tool axis t. RE2 Rot(d2, φ) = Rot(RE2 d2, φ) RE2 turns this into the
+  // standard subproblem 2: Rot(w1, φ1) Rot(w2, φ2) p = r.
+  const Eigen::Vector3d t =
+      machine_spindle<double>(m, seed).linear() * m.tool_direction.normalized();
+  const Eigen::Matrix3d RE1 = detail::error_rotation(a1.errors.epsilon_rad);
+  const Eigen::Matrix3d RE2 = detail::error_rotation(a2.errors.epsilon_rad);
+  const Eigen::Vector3d w1 = a1.direction.normalized();
+  const Eigen::Vector3d w2 = RE2 * a2.direction.normalized();
+  const Eigen::Vector3d p = RE2 * axis_table.normalized();
+  const Eigen::Vector3d r = RE1.transpose() * t;
+  const Eigen::Vector3d w12 = w1.cross(w2);
+  if (w12.norm() < kParallelTol) return 0;
+
+  struct Candidate {
+    double phi1 = 0.0, phi2 = 0.0;
+    bool free1 = false, free2 = false;
+  };
+  std::array<Candidate, 2> candidates{};
+  int candidate_count = 0;
+  if (p.cross(w2).norm() < kParallelTol) {
+    // The tool axis lies on the second rotary's line: that angle does not
+    // change the axis, so keep the seed's.
+    Candidate c;
+    c.free2 = true;
+    c.phi2 = a2.sense * seed(second);
+    const Eigen::Vector3d rotated = Eigen::AngleAxisd(c.phi2, w2) * p;
+    if (std::abs(w1.dot(rotated) - w1.dot(r)) > kAxisAccept) return 0;
+    c.free1 = !rotation_angle(w1, rotated, r, c.phi1);
+    if (c.free1) c.phi1 = a1.sense * seed(first);
+    candidates[static_cast<size_t>(candidate_count++)] = c;
+  } else {
+    const double d = w1.dot(w2);
+    const double den = d * d - 1.0;
+    const double alpha = (d * w2.dot(p) - w1.dot(r)) / den;
+    const double beta = (d * w1.dot(r) - w2.dot(p)) / den;
+    const double gamma2 =
+        (p.squaredNorm() - alpha * alpha - beta * beta - 2.0 * alpha * beta * d) /
+        w12.squaredNorm();
+    if (gamma2 < -kReachTol) return 0;
+    const double gamma = std::sqrt(std::max(gamma2, 0.0));
+    const int branches = gamma > 0.0 ? 2 : 1;
+    for (int k = 0; k < branches; ++k) {
+      const Eigen::Vector3d mid = alpha * w1 + beta * w2 + (k == 0 ? gamma : -gamma) * w12;
+      Candidate c;
+      c.free2 = !rotation_angle(w2, p, mid, c.phi2);
+      if (c.free2) c.phi2 = a2.sense * seed(second);
+      c.free1 = !rotation_angle(w1, mid, r, c.phi1);
+      if (c.free1) c.phi1 = a1.sense * seed(first);
+      candidates[static_cast<size_t>(candidate_count++)] = c;
+    }
+  }
+
+  const Eigen::Vector3d tip_spindle = spindle_tip(m, tool_length_mm);
+  const Eigen::Vector3d axis_unit = axis_table.normalized();
+  int count = 0;
+  for (int k = 0; k < candidate_count; ++k) {
+    const Candidate& c = candidates[static_cast<size_t>(k)];
+    Joints q = seed;
+    q(first) = c.free1 ? seed(first) : reduce_rotary(a1, c.phi1 / a1.sense, seed(first));
+    q(second) = c.free2 ? seed(second) : reduce_rotary(a2, c.phi2 / a2.sense, seed(second));
+    if (solve_linear_joints(m, q, tip_spindle, tip_table) > kTipAcceptMm) continue;
+    const ToolPose pose = tool_pose(m, q, tool_length_mm);
+    if ((pose.tip - tip_table).norm() > kTipAcceptMm ||
+        (pose.axis - axis_unit).norm() > kAxisAccept)
+      continue;
+    IkResult& result = out[static_cast<size_t>(count++)];
+    result.q = q;
+    result.status = !within_limits(m, q)        ? IkStatus::OutOfLimits
+                    : (c.free1 || c.free2) ? IkStatus::NearSingular
+                                            : IkStatus::Ok;
+  }
+  return count;
+}
+
+IkResult inverse(const MachineModel& m, const Eigen::Vector3d& tip_table,
+                 const Eigen::Vector3d& axis_table, double tool_length_mm, const Joints& seed) {
+  check_joint_count(m, seed, "inverse");
+  int first = -1, second = -1;
+  if (!table_table_rotaries(m, first, second))
+    return inverse_numeric(m, tip_table, axis_table, tool_length_mm, seed);
+  std::array<IkResult, 2> solutions;
+  const int count = inverse_table_table(m, tip_table, axis_table, tool_length_mm, seed, solutions);
+  if (count == 0) return IkResult{IkStatus::Unreachable, seed};
+  // Solutions outside the limits only compete when nothing else is left.
+  const bool any_in_limits = std::any_of(solutions.begin(), solutions.begin() + count,
+                                         [](const IkResult& s) {
+                                           return s.status != IkStatus::OutOfLimits;
+                                         });
+  int best = -1;
+  for (int k = 0; k < count; ++k) {
+    const IkResult& s = solutions[static_cast<size_t>(k)];
+    if (any_in_limits && s.status == IkStatus::OutOfLimits) continue;
+    if (best < 0 || preferred(s.q, solutions[static_cast<size_t>(best)].q, seed, first, second))
+      best = k;
+  }
+  return solutions[static_cast<size_t>(best)];
+}
+
+IkResult inverse_numeric(const MachineModel& m, const Eigen::Vector3d& tip_table,
+                         const Eigen::Vector3d& axis_table, double tool_length_mm,
+                         const Joints& seed) {
+  check_joint_count(m, seed, "inverse_numeric");
+  const int n = m.axis_count();
+  if (!(axis_table.norm() > 1e-12) || n == 0) return IkResult{IkStatus::Unreachable, seed};
+  const Eigen::Vector3d axis_unit = axis_table.normalized();
+
+  const auto residual = [&](const Joints& q) {
+    const ToolPose pose = tool_pose(m, q, tool_length_mm);
+    Vector6d r;
+    r.head<3>() = pose.tip - tip_table;
+    r.tail<3>() = kAxisWeightMm * (pose.axis - axis_unit);
+    return r;
+  };
+  const auto jacobian = [&](const Joints& q) {
+    Jacobian J(6, n);
+    for (int j = 0; j < n; ++j) {
+      Joints plus = q, minus = q;
+      plus(j) += kJacobianStep;
+      minus(j) -= kJacobianStep;
+      J.col(j) = (residual(plus) - residual(minus)) / (2.0 * kJacobianStep);
+    }
+    return J;
+  };
+
+  Joints q = seed;
+  Vector6d r = residual(q);
+  double cost = r.squaredNorm();
+  double lambda = 1e-3;
+  // Reaching the tolerance is not the end: a residual of 1e-10 mm can still
+  // hide joint errors of ~1e-9 (a tiny axis error times a long lever), so a
+  // few more steps polish the solution down to rounding.
+  constexpr int kPolishSteps = 3;
+  int polish = 0;
+  for (int iteration = 0; iteration < kMaxIterations && polish < kPolishSteps; ++iteration) {
+    const Jacobian J = jacobian(q);
+    const Square JtJ = J.transpose() * J;
+    const Vector g = J.transpose() * r;
+    const Vector column_norms2 = J.colwise().squaredNorm().transpose();
+    double scale = 1e-12;
+    for (int j = 0; j < n; ++j) scale = std::max(scale, column_norms2(j));
+    bool accepted = false;
+    // Levenberg-Marquardt: raise the damping until the step lowers the cost.
+    while (!accepted && lambda < 1e12) {
+      Square A = JtJ;
+      A.diagonal().array() += lambda * (column_norms2.array() + 1e-9 * scale);
+      const Vector step = A.ldlt().solve(-g);
+      Joints q_new = q + step;
+      const Vector6d r_new = residual(q_new);
+      const double cost_new = r_new.squaredNorm();
+      if (std::isfinite(cost_new) && cost_new < cost) {
+        q = q_new;
+        r = r_new;
+        cost = cost_new;
+        lambda = std::max(lambda / 3.0, 1e-12);
+        accepted = true;
+      } else {
+        lambda *= 8.0;
+      }
+    }
+    if (!accepted) break;  // no step lowers the cost: converged or stuck
+    if (r.norm() <= kNumericTolMm) ++polish;
+  }
+  const bool converged = r.norm() <= kNumericTolMm;
+  if (!converged) return IkResult{IkStatus::Unreachable, q};
+
+  for (int i = 0; i < n; ++i) {
+    const Axis& a = m.axes[static_cast<size_t>(i)];
+    if (a.type == AxisType::Rotary && a.continuous) q(i) = nearest_equivalent(q(i), seed(i));
+  }
+  if (!within_limits(m, q)) return IkResult{IkStatus::OutOfLimits, q};
+
+  // A pose fixes 5 coordinates (tip, axis direction); joints on neither
+  // chain do nothing and are not counted.
+  int driven = 0;
+  for (int i = 0; i < n; ++i) {
+    const bool on_chain =
+        std::find(m.tool_chain.begin(), m.tool_chain.end(), i) != m.tool_chain.end() ||
+        std::find(m.table_chain.begin(), m.table_chain.end(), i) != m.table_chain.end();
+    if (on_chain) ++driven;
+  }
+  const int expected_rank = std::min(driven, 5);
+  if (expected_rank > 0) {
+    const Jacobian J = jacobian(q);
+    const Eigen::JacobiSVD<Jacobian> svd(J);
+    const Eigen::JacobiSVD<Jacobian>::SingularValuesType& sigma = svd.singularValues();
+    if (sigma(expected_rank - 1) < kSingularRatio * sigma(0))
+      return IkResult{IkStatus::NearSingular, q};
+  }
+  return IkResult{IkStatus::Ok, q};
+}
+
+}  // namespace pivot::kin

@@ -1,0 +1,36 @@
+#pragma once
+// machines/*.yaml -> validated MachineConfig. The YAML describes the axes,
+// the kinematic chains with their nominal geometry (what the controller
+// stores) and the machine's true geometry errors (ISO 230-7 location errors
+// per axis), which only the virtual machine knows.
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "pivot/diag/diagnostic.hpp"
+#include "pivot/kinematics/model.hpp"
+
+namespace pivot::machines {
+
+struct MachineConfig {
+  std::string name;
+  std::filesystem::path source;   // the YAML file it was loaded from
+  /// What the controller believes: nominal geometry, no errors.
+  kin::MachineModel nominal;
+  /// What the virtual machine is: nominal geometry plus location errors.
+  kin::MachineModel actual;
+};
+
+struct LoadResult {
+  std::optional<MachineConfig> config;
+  std::vector<Diagnostic> diagnostics;  // file:line:column, 1-based
+};
+
+/// Parse and validate a machine file. Never throws on bad input.
+LoadResult load(const std::filesystem::path& yaml);
+/// Same, from text (`file` is used in diagnostics).
+LoadResult load_text(const std::string& text, const std::string& file);
+
+}  // namespace pivot::machines

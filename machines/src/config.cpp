@@ -1,0 +1,948 @@
+// machines/*.yaml -> validated MachineConfig.
+//
+// Schema (units are in the key names; everything is converted once, here, to
+// the internal mm / rad / s):
+//
+//   name: bc-trunnion            # required, [a-z0-9-]+
+//   kind: table-table            # required: three-axis | table-table | head-head
+//                                #           | head-table | other
+//   tool_direction: [0, 0, 1]    # optional: tool axis in the spindle frame,
+//                                # tip -> spindle; normalised, non-zero
+//   axes:                        # required, 1..8 axes; order = joint order =
+//                                # Fanuc controlled-axis order
+//     - name: X                  # required, one of X Y Z U V W A B C, unique
+//       type: linear             # required: linear | rotary
+//       direction: [1, 0, 0]     # required, non-zero; normalised on load
+//       limits_mm: [-800, 800]   # optional (default unlimited, +-1e9); min < max
+//       rapid_mm_per_min: 36000  # optional, > 0, default 30000
+//       home_mm: 0               # optional, default 0 (G28 reference position);
+//                                # must lie within the limits
+//       sense: 1                 # optional +1 | -1, default +1
+//     - name: B
+//       type: rotary
+//       direction: [0, 1, 0]     # required, non-zero; normalised on load
+//       point_mm: [-300, -200, -450]  # required: a point on the axis line,
+//                                # machine frame, all axes at 0
+//       sense: 1                 # optional +1 | -1 (right-hand rule about
+//                                # direction for +1), default +1
+//       limits_deg: [-120, 120]  # optional; not together with continuous: true
+//       continuous: false        # optional true | false; wraps, no limits
+//       rapid_deg_per_min: 9000  # optional, > 0, default 7200
+//       home_deg: 0              # optional, default 0; within the limits
+//   chains:                      # required
+//     tool: [X, Y, Z]            # optional (default []): machine base -> spindle
+//     table: [B, C]              # optional (default []): machine base -> table
+//                                # (stacking order: later rides on earlier);
+//                                # every axis in exactly one chain, once
+//   true_geometry:               # optional: the virtual machine's ISO 230-7
+//                                # location errors (the controller does not know)
+//     C:                         # an axis name
+//       delta_um: [4, -6, 0]     # optional: dx0, dy0, dz0 of the axis average line
+//       epsilon_urad: [0, 0, 0]  # optional: ex0, ey0, ez0
+//
+// For a linear axis only epsilon_urad (squareness / parallelism) is modelled;
+// a delta_um given for a linear axis is ignored with a warning.
+//
+// Kind consistency: three-axis: no rotary axes; table-table: exactly two
+// rotary axes, both in chains.table; head-head: exactly two rotary axes, both
+// in chains.tool; head-table: exactly two rotary axes, one in each chain;
+// other: anything.
+//
+// Numbers must be plain (unquoted) finite YAML numbers; booleans are
+// true / false. Unknown and duplicate keys are errors everywhere.
+//
+// Errors: every problem is a Diagnostic at the offending YAML node
+// (file:line:column, 1-based); all problems found are reported, sorted by
+// position. `config` is set only when there is no error (warnings allowed).
+
+#include "pivot/machines/config.hpp"
+
+#include <fmt/format.h>
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <array>
+#include <cctype>
+#include <charconv>
+#include <cmath>
+#include <exception>
+#include <fstream>
+#include <numbers>
+#include <string_view>
+#include <system_error>
+#include <utility>
+
+namespace pivot::machines {
+namespace {
+
+using kin::Axis;
+using kin::AxisType;
+using kin::MachineKind;
+using kin::MachineModel;
+
+constexpr double kUnlimited = 1e9;
+constexpr double kDefaultRapidMmPerMin = 30000.0;
+constexpr double kDefaultRapidDegPerMin = 7200.0;
+constexpr double kRadPerDeg = std::numbers::pi / 180.0;
+constexpr double kMmPerUm = 1e-3;
+constexpr double kRadPerUrad = 1e-6;
+constexpr double kMinDirectionNorm = 1e-12;
+constexpr std::size_t kMaxFileBytes = 16u << 20;  // machine files are a few kB
+constexpr std::size_t kMaxEchoChars = 40;
+
+constexpr std::array<std::string_view, 6> kTopKeys = {"name",           "kind",  "axes",
+                                                      "tool_direction", "chains", "true_geometry"};
+constexpr std::array<std::string_view, 7> kLinearKeys = {
+    "name", "type", "direction", "limits_mm", "rapid_mm_per_min", "home_mm", "sense"};
+constexpr std::array<std::string_view, 9> kRotaryKeys = {
+    "name",       "type",       "direction",         "point_mm", "sense",
+    "limits_deg", "continuous", "rapid_deg_per_min", "home_deg"};
+constexpr std::array<std::string_view, 12> kAnyAxisKeys = {
+    "name",     "type",       "direction",  "limits_mm",         "rapid_mm_per_min", "home_mm",
+    "sense",    "point_mm",   "limits_deg", "continuous",        "rapid_deg_per_min", "home_deg"};
+constexpr std::array<std::string_view, 2> kChainKeys = {"tool", "table"};
+constexpr std::array<std::string_view, 2> kErrorKeys = {"delta_um", "epsilon_urad"};
+constexpr std::array<std::string_view, 9> kAxisLetters = {"X", "Y", "Z", "U", "V",
+                                                          "W", "A", "B", "C"};
+
+struct KindName {
+  std::string_view name;
+  MachineKind kind;
+};
+constexpr std::array<KindName, 5> kKinds = {{{"three-axis", MachineKind::ThreeAxis},
+                                             {"table-table", MachineKind::TableTable},
+                                             {"head-head", MachineKind::HeadHead},
+                                             {"head-table", MachineKind::HeadTable},
+                                             {"other", MachineKind::Other}}};
+
+template <std::size_t N>
+std::string join(const std::array<std::string_view, N>& items, std::string_view sep) {
+  std::string out;
+  for (std::size_t i = 0; i < N; ++i) {
+    if (i) out += sep;
+    out += items[i];
+  }
+  return out;
+}
+
+std::string join(const std::vector<std::string>& items, std::string_view sep) {
+  std::string out;
+  for (std::size_t i = 0; i < items.size(); ++i) {
+    if (i) out += sep;
+    out += items[i];
+  }
+  return out;
+}
+
+bool is_null_mark(const YAML::Mark& m) { return m.line < 0 || m.column < 0; }
+
+/// Printable, bounded echo of user text for messages.
+std::string echo(std::string_view s) {
+  std::string out;
+  for (char ch : s) {
+    if (out.size() >= kMaxEchoChars) {
+      out += "...";
+      break;
+    }
+    const auto u = static_cast<unsigned char>(ch);
+    out += (u >= 0x20 && u < 0x7f) ? ch : '?';
+  }
+  return out;
+}
+
+bool is_string_tag(const YAML::Node& n) {
+  const std::string& tag = n.Tag();
+  return tag == "!" || tag == "tag:yaml.org,2002:str";
+}
+
+/// What the user wrote, for "got ..." in messages.
+std::string describe(const YAML::Node& n) {
+  switch (n.Type()) {
+    case YAML::NodeType::Scalar:
+      return is_string_tag(n) ? fmt::format("the string '{}'", echo(n.Scalar()))
+                              : fmt::format("'{}'", echo(n.Scalar()));
+    case YAML::NodeType::Sequence:
+      return fmt::format("a list of {} item{}", n.size(), n.size() == 1 ? "" : "s");
+    case YAML::NodeType::Map:
+      return "a map";
+    case YAML::NodeType::Null:
+    case YAML::NodeType::Undefined:
+      break;
+  }
+  return "nothing";
+}
+
+/// Collects diagnostics for one file.
+class Reporter {
+ public:
+  explicit Reporter(std::string file) : file_(std::move(file)) {}
+
+  void error(const YAML::Mark& m, std::string message) {
+    add(m, std::move(message), Severity::Error);
+  }
+  void warning(const YAML::Mark& m, std::string message) {
+    add(m, std::move(message), Severity::Warning);
+  }
+  int error_count() const { return errors_; }
+  const std::string& file() const { return file_; }
+
+  std::vector<Diagnostic> take() {
+    std::stable_sort(diagnostics_.begin(), diagnostics_.end(),
+                     [](const Diagnostic& a, const Diagnostic& b) {
+                       return std::pair(a.where.line, a.where.column) <
+                              std::pair(b.where.line, b.where.column);
+                     });
+    return std::move(diagnostics_);
+  }
+
+ private:
+  void add(const YAML::Mark& m, std::string message, Severity severity) {
+    Diagnostic d;
+    d.where.file = file_;
+    if (!is_null_mark(m)) {
+      d.where.line = m.line + 1;
+      d.where.column = m.column + 1;
+    }
+    d.message = std::move(message);
+    d.severity = severity;
+    if (severity == Severity::Error) ++errors_;
+    diagnostics_.push_back(std::move(d));
+  }
+
+  std::string file_;
+  std::vector<Diagnostic> diagnostics_;
+  int errors_ = 0;
+};
+
+YAML::Mark mark_or(const YAML::Node& n, const YAML::Mark& fallback) {
+  const YAML::Mark m = n.Mark();
+  return is_null_mark(m) ? fallback : m;
+}
+
+/// One `key: value` pair of a YAML map.
+struct Entry {
+  std::string key;
+  YAML::Node key_node;
+  YAML::Node value;
+
+  /// Where to point at the value; an empty value points at its key.
+  YAML::Mark value_mark() const {
+    return value.IsNull() ? key_node.Mark() : mark_or(value, key_node.Mark());
+  }
+};
+
+/// The entries of a YAML map, with checks for duplicate and unknown keys.
+class Fields {
+ public:
+  Fields(const YAML::Node& map, Reporter& reporter) : reporter_(reporter), mark_(map.Mark()) {
+    for (auto it = map.begin(); it != map.end(); ++it) {
+      const YAML::Node key = it->first;
+      if (!key.IsScalar()) {
+        reporter_.error(mark_or(key, mark_),
+                        fmt::format("expected a plain key name, got {}", describe(key)));
+        continue;
+      }
+      entries_.push_back(Entry{key.Scalar(), key, it->second});
+    }
+  }
+
+  /// Report keys given twice, then keys not in `allowed`; `where` names the
+  /// map ("axis B"); `why` qualifies the allowed set ("for a rotary axis").
+  template <std::size_t N>
+  void check_keys(const std::array<std::string_view, N>& allowed, std::string_view where,
+                  std::string_view why = "") {
+    check_duplicates(where);
+    for (const Entry& e : entries_) {
+      if (std::find(allowed.begin(), allowed.end(), e.key) != allowed.end()) continue;
+      reporter_.error(e.key_node.Mark(),
+                      fmt::format("unknown key '{}' in {}{} (expected one of {})", echo(e.key),
+                                  where, why, join(allowed, ", ")));
+    }
+  }
+
+  void check_duplicates(std::string_view where) {
+    for (std::size_t i = 0; i < entries_.size(); ++i) {
+      for (std::size_t j = 0; j < i; ++j) {
+        if (entries_[i].key != entries_[j].key) continue;
+        reporter_.error(entries_[i].key_node.Mark(),
+                        fmt::format("duplicate key '{}' in {} (first given on line {})",
+                                    echo(entries_[i].key), where,
+                                    entries_[j].key_node.Mark().line + 1));
+        break;
+      }
+    }
+  }
+
+  /// First entry called `key`, or nullptr.
+  const Entry* find(std::string_view key) const {
+    for (const Entry& e : entries_)
+      if (e.key == key) return &e;
+    return nullptr;
+  }
+
+  /// Like find(), but reports a missing key at the map.
+  const Entry* require(std::string_view key, std::string_view where,
+                       std::string_view hint = "") {
+    const Entry* e = find(key);
+    if (!e)
+      reporter_.error(mark_, fmt::format("missing required key '{}' in {}{}", key, where, hint));
+    return e;
+  }
+
+  const std::vector<Entry>& entries() const { return entries_; }
+  const YAML::Mark& mark() const { return mark_; }
+
+ private:
+  Reporter& reporter_;
+  YAML::Mark mark_;
+  std::vector<Entry> entries_;
+};
+
+/// Parse a plain YAML scalar as a double. Sets `non_finite` for inf / nan /
+/// out-of-range spellings, which are numbers but unusable.
+std::optional<double> parse_number(std::string_view s, bool& non_finite) {
+  non_finite = false;
+  std::string lower;
+  for (char ch : s) lower += static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  for (std::string_view special : {".inf", "+.inf", "-.inf", ".nan", "inf", "+inf", "-inf",
+                                   "nan", "infinity", "+infinity", "-infinity"}) {
+    if (lower == special) {
+      non_finite = true;
+      return std::nullopt;
+    }
+  }
+  if (!s.empty() && s.front() == '+') s.remove_prefix(1);
+  if (s.empty() || s.front() == '+') return std::nullopt;
+  double v = 0.0;
+  const char* end = s.data() + s.size();
+  const auto [ptr, ec] = std::from_chars(s.data(), end, v, std::chars_format::general);
+  if (ec == std::errc::result_out_of_range && ptr == end) {
+    non_finite = true;
+    return std::nullopt;
+  }
+  if (ec != std::errc{} || ptr != end) return std::nullopt;
+  if (!std::isfinite(v)) {
+    non_finite = true;
+    return std::nullopt;
+  }
+  return v;
+}
+
+/// Reads typed values, reporting "key 'k' in <where>: expected ..., got ...".
+class Reader {
+ public:
+  explicit Reader(Reporter& reporter) : reporter_(reporter) {}
+
+  std::optional<double> number(const YAML::Node& n, const YAML::Mark& at, std::string_view what) {
+    if (!n.IsScalar() || is_string_tag(n)) {
+      reporter_.error(at, fmt::format("{}: expected a number, got {}", what, describe(n)));
+      return std::nullopt;
+    }
+    bool non_finite = false;
+    const std::optional<double> v = parse_number(n.Scalar(), non_finite);
+    if (!v) {
+      reporter_.error(at, fmt::format("{}: expected a {}number, got {}", what,
+                                      non_finite ? "finite " : "", describe(n)));
+    }
+    return v;
+  }
+
+  std::optional<double> number(const Entry& e, std::string_view where) {
+    return number(e.value, e.value_mark(), key_in(e, where));
+  }
+
+  std::optional<double> positive(const Entry& e, std::string_view where) {
+    const std::optional<double> v = number(e, where);
+    if (v && !(*v > 0.0)) {
+      reporter_.error(e.value_mark(), fmt::format("{}: expected a number > 0, got {}",
+                                                  key_in(e, where), describe(e.value)));
+      return std::nullopt;
+    }
+    return v;
+  }
+
+  /// A flow or block list of exactly N numbers.
+  template <std::size_t N>
+  std::optional<std::array<double, N>> numbers(const Entry& e, std::string_view where) {
+    const std::string what = key_in(e, where);
+    if (!e.value.IsSequence() || e.value.size() != N) {
+      reporter_.error(e.value_mark(), fmt::format("{}: expected a list of {} numbers, got {}",
+                                                  what, N, describe(e.value)));
+      return std::nullopt;
+    }
+    std::array<double, N> out{};
+    bool ok = true;
+    for (std::size_t i = 0; i < N; ++i) {
+      const YAML::Node item = e.value[i];
+      const std::optional<double> v =
+          number(item, mark_or(item, e.value_mark()), fmt::format("{}, element {}", what, i + 1));
+      if (v)
+        out[i] = *v;
+      else
+        ok = false;
+    }
+    if (!ok) return std::nullopt;
+    return out;
+  }
+
+  std::optional<Eigen::Vector3d> vector3(const Entry& e, std::string_view where) {
+    const std::optional<std::array<double, 3>> v = numbers<3>(e, where);
+    if (!v) return std::nullopt;
+    return Eigen::Vector3d((*v)[0], (*v)[1], (*v)[2]);
+  }
+
+  /// A non-zero 3-vector, normalised.
+  std::optional<Eigen::Vector3d> direction(const Entry& e, std::string_view where) {
+    const std::optional<Eigen::Vector3d> v = vector3(e, where);
+    if (!v) return std::nullopt;
+    if (!(v->norm() > kMinDirectionNorm)) {
+      reporter_.error(e.value_mark(),
+                      fmt::format("{}: expected a non-zero direction vector, got [{}, {}, {}]",
+                                  key_in(e, where), v->x(), v->y(), v->z()));
+      return std::nullopt;
+    }
+    return v->normalized();
+  }
+
+  /// [min, max] with min < max.
+  std::optional<std::array<double, 2>> limits(const Entry& e, std::string_view where) {
+    const std::optional<std::array<double, 2>> v = numbers<2>(e, where);
+    if (!v) return std::nullopt;
+    if (!((*v)[0] < (*v)[1])) {
+      reporter_.error(e.value_mark(),
+                      fmt::format("{}: expected [min, max] with min < max, got [{}, {}]",
+                                  key_in(e, where), (*v)[0], (*v)[1]));
+      return std::nullopt;
+    }
+    return v;
+  }
+
+  std::optional<bool> boolean(const Entry& e, std::string_view where) {
+    if (e.value.IsScalar() && !is_string_tag(e.value)) {
+      const std::string& s = e.value.Scalar();
+      if (s == "true" || s == "True" || s == "TRUE") return true;
+      if (s == "false" || s == "False" || s == "FALSE") return false;
+    }
+    reporter_.error(e.value_mark(), fmt::format("{}: expected true or false, got {}",
+                                                key_in(e, where), describe(e.value)));
+    return std::nullopt;
+  }
+
+  /// A scalar as text (plain or quoted).
+  std::optional<std::string> text(const Entry& e, std::string_view where) {
+    if (e.value.IsScalar()) return e.value.Scalar();
+    reporter_.error(e.value_mark(), fmt::format("{}: expected a name, got {}", key_in(e, where),
+                                                describe(e.value)));
+    return std::nullopt;
+  }
+
+  static std::string key_in(const Entry& e, std::string_view where) {
+    return fmt::format("key '{}' in {}", e.key, where);
+  }
+
+ private:
+  Reporter& reporter_;
+};
+
+bool is_machine_name(std::string_view s) {
+  if (s.empty()) return false;
+  return std::all_of(s.begin(), s.end(), [](char ch) {
+    return (ch >= 'a' && ch <= 'z') || (ch >= '0' && ch <= '9') || ch == '-';
+  });
+}
+
+/// One axis as read, with the marks later checks point at.
+struct ParsedAxis {
+  Axis axis;
+  bool name_ok = false;
+  bool ok = false;         // every key of this axis was valid
+  YAML::Mark name_mark;    // the name's value (or the axis map when absent)
+};
+
+class Loader {
+ public:
+  explicit Loader(std::string file) : reporter_(std::move(file)), read_(reporter_) {}
+
+  LoadResult run(const std::string& text) {
+    LoadResult result;
+    std::vector<YAML::Node> docs;
+    try {
+      docs = YAML::LoadAll(text);
+    } catch (const YAML::ParserException& e) {
+      reporter_.error(e.mark, fmt::format("YAML syntax error: {}", e.msg));
+    } catch (const YAML::Exception& e) {
+      reporter_.error(e.mark, fmt::format("YAML error: {}", e.msg));
+    }
+    if (reporter_.error_count() == 0) {
+      if (docs.empty()) {
+        reporter_.error(YAML::Mark(),
+                        fmt::format("empty machine file: expected a map with keys {}",
+                                    join(kTopKeys, ", ")));
+      } else if (docs.size() > 1) {
+        reporter_.error(mark_or(docs[1], YAML::Mark()),
+                        fmt::format("expected a single YAML document, got {}", docs.size()));
+      } else {
+        machine(docs.front(), result);
+      }
+    }
+    result.diagnostics = reporter_.take();
+    if (has_error(result.diagnostics)) result.config.reset();
+    return result;
+  }
+
+ private:
+  void machine(const YAML::Node& root, LoadResult& result) {
+    const YAML::Mark origin;
+    if (!root.IsMap()) {
+      reporter_.error(mark_or(root, origin),
+                      fmt::format("expected a map with keys {} at the top level, got {}",
+                                  join(kTopKeys, ", "), describe(root)));
+      return;
+    }
+    Fields top(root, reporter_);
+    top.check_keys(kTopKeys, "the machine file");
+    MachineModel model;
+    const YAML::Mark kind_mark = mark_or(root, origin);
+
+    std::string name;
+    if (const Entry* e = top.require("name", "the machine file")) {
+      if (std::optional<std::string> s = read_.text(*e, "the machine file")) {
+        if (is_machine_name(*s))
+          name = *s;
+        else
+          reporter_.error(e->value_mark(),
+                          fmt::format("key 'name' in the machine file: expected lower-case "
+                                      "letters, digits and '-' ([a-z0-9-]+), got '{}'",
+                                      echo(*s)));
+      }
+    }
+    model.name = name;
+
+    const Entry* kind_entry = top.require("kind", "the machine file");
+    bool kind_ok = false;
+    if (kind_entry) {
+      if (std::optional<std::string> s = read_.text(*kind_entry, "the machine file")) {
+        for (const KindName& k : kKinds) {
+          if (k.name == *s) {
+            model.kind = k.kind;
+            kind_ok = true;
+          }
+        }
+        if (!kind_ok) {
+          std::array<std::string_view, kKinds.size()> names{};
+          for (std::size_t i = 0; i < kKinds.size(); ++i) names[i] = kKinds[i].name;
+          reporter_.error(kind_entry->value_mark(),
+                          fmt::format("key 'kind' in the machine file: expected one of {}, "
+                                      "got '{}'",
+                                      join(names, ", "), echo(*s)));
+        }
+      }
+    }
+
+    if (const Entry* e = top.find("tool_direction")) {
+      if (std::optional<Eigen::Vector3d> d = read_.direction(*e, "the machine file"))
+        model.tool_direction = *d;
+    }
+
+    std::vector<ParsedAxis> axes;
+    bool axes_ok = false;
+    if (const Entry* e = top.require("axes", "the machine file")) axes_ok = read_axes(*e, axes);
+
+    bool chains_ok = false;
+    if (const Entry* e = top.require("chains", "the machine file"))
+      chains_ok = read_chains(*e, axes, model);
+    chains_ok = chains_ok && axes_ok;
+
+    if (const Entry* e = top.find("true_geometry")) read_true_geometry(*e, axes);
+
+    // Kind consistency only makes sense once axes and chains are known to be
+    // right; otherwise it would only echo the earlier errors.
+    if (kind_ok && chains_ok && reporter_.error_count() == 0)
+      check_kind(model.kind, kind_entry ? kind_entry->value_mark() : kind_mark, axes, model);
+
+    if (reporter_.error_count() != 0) return;
+    for (ParsedAxis& p : axes) model.axes.push_back(std::move(p.axis));
+    MachineConfig config;
+    config.name = name;
+    config.source = reporter_.file();
+    config.actual = model;
+    config.nominal = model.without_errors();
+    result.config = std::move(config);
+  }
+
+  /// False when the list itself is unusable or any axis has an error.
+  bool read_axes(const Entry& e, std::vector<ParsedAxis>& axes) {
+    if (!e.value.IsSequence()) {
+      reporter_.error(e.value_mark(),
+                      fmt::format("key 'axes' in the machine file: expected a list of axes, "
+                                  "got {}",
+                                  describe(e.value)));
+      return false;
+    }
+    const std::size_t n = e.value.size();
+    bool ok = true;
+    if (n < 1 || n > static_cast<std::size_t>(kin::kMaxAxes)) {
+      reporter_.error(e.value_mark(),
+                      fmt::format("key 'axes' in the machine file: expected 1 to {} axes, got {}",
+                                  kin::kMaxAxes, n));
+      ok = false;
+    }
+    for (std::size_t i = 0; i < n; ++i) {
+      const YAML::Node item = e.value[i];
+      ParsedAxis p = read_axis(item, mark_or(item, e.value_mark()), static_cast<int>(i) + 1);
+      ok = ok && p.ok;
+      if (p.name_ok) {
+        for (const ParsedAxis& q : axes) {
+          if (q.name_ok && q.axis.name == p.axis.name) {
+            reporter_.error(p.name_mark,
+                            fmt::format("duplicate axis name '{}' (first defined on line {})",
+                                        p.axis.name, q.name_mark.line + 1));
+            p.name_ok = false;
+            ok = false;
+            break;
+          }
+        }
+      }
+      axes.push_back(std::move(p));
+    }
+    return ok;
+  }
+
+  ParsedAxis read_axis(const YAML::Node& node, const YAML::Mark& at, int number) {
+    ParsedAxis p;
+    p.name_mark = at;
+    if (!node.IsMap()) {
+      reporter_.error(at, fmt::format("axis #{}: expected a map with keys {}, got {}", number,
+                                      join(kAnyAxisKeys, ", "), describe(node)));
+      return p;
+    }
+    const int errors_before = reporter_.error_count();
+    Fields f(node, reporter_);
+    std::string where = fmt::format("axis #{}", number);
+
+    if (const Entry* e = f.require("name", where)) {
+      p.name_mark = e->value_mark();
+      if (std::optional<std::string> s = read_.text(*e, where)) {
+        if (std::find(kAxisLetters.begin(), kAxisLetters.end(), *s) != kAxisLetters.end()) {
+          p.axis.name = *s;
+          p.name_ok = true;
+          where = fmt::format("axis {}", *s);
+        } else {
+          reporter_.error(e->value_mark(),
+                          fmt::format("key 'name' in {}: expected one of {}, got '{}'", where,
+                                      join(kAxisLetters, " "), echo(*s)));
+        }
+      }
+    }
+
+    std::optional<AxisType> type;
+    if (const Entry* e = f.require("type", where)) {
+      if (std::optional<std::string> s = read_.text(*e, where)) {
+        if (*s == "linear")
+          type = AxisType::Linear;
+        else if (*s == "rotary")
+          type = AxisType::Rotary;
+        else
+          reporter_.error(e->value_mark(),
+                          fmt::format("key 'type' in {}: expected linear or rotary, got '{}'",
+                                      where, echo(*s)));
+      }
+    }
+    if (!type)
+      f.check_keys(kAnyAxisKeys, where);
+    else if (*type == AxisType::Linear)
+      f.check_keys(kLinearKeys, where, " (a linear axis)");
+    else
+      f.check_keys(kRotaryKeys, where, " (a rotary axis)");
+
+    Axis& a = p.axis;
+    a.type = type.value_or(AxisType::Linear);
+    if (const Entry* e = f.require("direction", where))
+      if (std::optional<Eigen::Vector3d> d = read_.direction(*e, where)) a.direction = *d;
+    if (const Entry* e = f.find("sense")) {
+      if (std::optional<double> s = read_.number(*e, where)) {
+        if (*s == 1.0 || *s == -1.0)
+          a.sense = *s;
+        else
+          reporter_.error(e->value_mark(), fmt::format("key 'sense' in {}: expected 1 or -1, got {}",
+                                                       where, describe(e->value)));
+      }
+    }
+
+    const bool rotary = type == AxisType::Rotary;
+    const double scale = rotary ? kRadPerDeg : 1.0;
+    const char* limits_key = rotary ? "limits_deg" : "limits_mm";
+    const char* rapid_key = rotary ? "rapid_deg_per_min" : "rapid_mm_per_min";
+    const char* home_key = rotary ? "home_deg" : "home_mm";
+    a.min = -kUnlimited;
+    a.max = kUnlimited;
+    a.rapid_per_s = (rotary ? kDefaultRapidDegPerMin * kRadPerDeg : kDefaultRapidMmPerMin) / 60.0;
+    if (type) {
+      if (rotary) {
+        if (const Entry* e = f.require("point_mm", where,
+                                       " (a rotary axis needs a point on its axis line, mm)"))
+          if (std::optional<Eigen::Vector3d> v = read_.vector3(*e, where)) a.point = *v;
+        if (const Entry* e = f.find("continuous"))
+          if (std::optional<bool> c = read_.boolean(*e, where)) a.continuous = *c;
+      }
+      const Entry* limits = f.find(limits_key);
+      if (limits) {
+        if (a.continuous) {
+          reporter_.error(limits->key_node.Mark(),
+                          fmt::format("key '{}' in {}: a continuous axis has no limits; remove "
+                                      "'{}' or set continuous: false",
+                                      limits_key, where, limits_key));
+        } else if (std::optional<std::array<double, 2>> l = read_.limits(*limits, where)) {
+          a.min = (*l)[0] * scale;
+          a.max = (*l)[1] * scale;
+        }
+      }
+      if (const Entry* e = f.find(rapid_key))
+        if (std::optional<double> r = read_.positive(*e, where)) a.rapid_per_s = *r * scale / 60.0;
+      if (const Entry* e = f.find(home_key)) {
+        if (std::optional<double> h = read_.number(*e, where)) {
+          a.home = *h * scale;
+          if (a.home < a.min || a.home > a.max)
+            reporter_.error(e->value_mark(),
+                            fmt::format("key '{}' in {}: expected a value within {} [{}, {}], "
+                                        "got {}",
+                                        home_key, where, limits_key, a.min / scale,
+                                        a.max / scale, *h));
+        }
+      }
+    }
+    p.ok = reporter_.error_count() == errors_before && p.name_ok && type.has_value();
+    return p;
+  }
+
+  /// Resolves chains.tool / chains.table into axis indices.
+  bool read_chains(const Entry& e, const std::vector<ParsedAxis>& axes, MachineModel& model) {
+    if (!e.value.IsMap()) {
+      reporter_.error(e.value_mark(),
+                      fmt::format("key 'chains' in the machine file: expected a map with keys "
+                                  "tool and table, got {}",
+                                  describe(e.value)));
+      return false;
+    }
+    Fields f(e.value, reporter_);
+    f.check_keys(kChainKeys, "chains");
+    const int errors_before = reporter_.error_count();
+
+    std::vector<std::string> defined;
+    for (const ParsedAxis& p : axes)
+      if (p.name_ok) defined.push_back(p.axis.name);
+    // Which chain each axis landed in (first occurrence): "", "tool", "table".
+    std::vector<std::string> chain_of(axes.size());
+
+    for (std::string_view chain : kChainKeys) {
+      const Entry* c = f.find(chain);
+      if (!c) continue;
+      const std::string where = fmt::format("chains.{}", chain);
+      if (c->value.IsNull()) continue;  // `table:` with nothing: an empty chain
+      if (!c->value.IsSequence()) {
+        reporter_.error(c->value_mark(), fmt::format("key '{}' in chains: expected a list of axis "
+                                                     "names, got {}",
+                                                     chain, describe(c->value)));
+        continue;
+      }
+      std::vector<int>& indices = chain == "tool" ? model.tool_chain : model.table_chain;
+      for (std::size_t i = 0; i < c->value.size(); ++i) {
+        const YAML::Node item = c->value[i];
+        const YAML::Mark at = mark_or(item, c->value_mark());
+        if (!item.IsScalar()) {
+          reporter_.error(at, fmt::format("{}: expected an axis name, got {}", where,
+                                          describe(item)));
+          continue;
+        }
+        const std::string& name = item.Scalar();
+        int index = -1;
+        for (std::size_t k = 0; k < axes.size(); ++k)
+          if (axes[k].name_ok && axes[k].axis.name == name) index = static_cast<int>(k);
+        if (index < 0) {
+          reporter_.error(at, fmt::format("{}: unknown axis '{}' (defined axes: {})", where,
+                                          echo(name), join(defined, ", ")));
+          continue;
+        }
+        std::string& seen = chain_of[static_cast<std::size_t>(index)];
+        if (seen == chain) {
+          reporter_.error(at, fmt::format("{}: axis {} is listed twice", where, name));
+          continue;
+        }
+        if (!seen.empty()) {
+          reporter_.error(at, fmt::format("axis {} is in both chains.{} and chains.{}; an axis "
+                                          "belongs to exactly one chain",
+                                          name, seen, chain));
+          continue;
+        }
+        seen = chain;
+        indices.push_back(index);
+      }
+    }
+    for (std::size_t k = 0; k < axes.size(); ++k) {
+      if (axes[k].name_ok && chain_of[k].empty())
+        reporter_.error(axes[k].name_mark,
+                        fmt::format("axis {} is in neither chains.tool nor chains.table",
+                                    axes[k].axis.name));
+    }
+    return reporter_.error_count() == errors_before;
+  }
+
+  void read_true_geometry(const Entry& e, std::vector<ParsedAxis>& axes) {
+    if (e.value.IsNull()) return;  // `true_geometry:` with nothing: no errors
+    if (!e.value.IsMap()) {
+      reporter_.error(e.value_mark(),
+                      fmt::format("key 'true_geometry' in the machine file: expected a map from "
+                                  "axis name to delta_um / epsilon_urad, got {}",
+                                  describe(e.value)));
+      return;
+    }
+    Fields f(e.value, reporter_);
+    f.check_duplicates("true_geometry");
+    std::vector<std::string> defined;
+    for (const ParsedAxis& p : axes)
+      if (p.name_ok) defined.push_back(p.axis.name);
+    for (const Entry& entry : f.entries()) {
+      ParsedAxis* target = nullptr;
+      for (ParsedAxis& p : axes)
+        if (p.name_ok && p.axis.name == entry.key) target = &p;
+      if (!target) {
+        reporter_.error(entry.key_node.Mark(),
+                        fmt::format("true_geometry: unknown axis '{}' (defined axes: {})",
+                                    echo(entry.key), join(defined, ", ")));
+        continue;
+      }
+      const std::string where = fmt::format("true_geometry.{}", entry.key);
+      if (!entry.value.IsMap()) {
+        reporter_.error(entry.value_mark(),
+                        fmt::format("{}: expected a map with keys delta_um and/or epsilon_urad, "
+                                    "got {}",
+                                    where, describe(entry.value)));
+        continue;
+      }
+      Fields g(entry.value, reporter_);
+      g.check_keys(kErrorKeys, where);
+      kin::LocationErrors& errors = target->axis.errors;
+      if (const Entry* d = g.find("delta_um")) {
+        if (std::optional<Eigen::Vector3d> v = read_.vector3(*d, where)) {
+          if (target->axis.type == AxisType::Linear) {
+            if (!v->isZero(0.0))
+              reporter_.warning(d->key_node.Mark(),
+                                fmt::format("key 'delta_um' in {}: has no effect on linear axis "
+                                            "{} (only epsilon_urad, its squareness, is "
+                                            "modelled); ignored",
+                                            where, entry.key));
+          } else {
+            errors.delta_mm = *v * kMmPerUm;
+          }
+        }
+      }
+      if (const Entry* d = g.find("epsilon_urad"))
+        if (std::optional<Eigen::Vector3d> v = read_.vector3(*d, where))
+          errors.epsilon_rad = *v * kRadPerUrad;
+    }
+  }
+
+  void check_kind(MachineKind kind, const YAML::Mark& at, const std::vector<ParsedAxis>& axes,
+                  const MachineModel& model) {
+    auto rotaries_in = [&](const std::vector<int>& chain) {
+      std::vector<std::string> names;
+      for (int i : chain) {
+        const Axis& a = axes[static_cast<std::size_t>(i)].axis;
+        if (a.type == AxisType::Rotary) names.push_back(a.name);
+      }
+      return names;
+    };
+    const std::vector<std::string> tool = rotaries_in(model.tool_chain);
+    const std::vector<std::string> table = rotaries_in(model.table_chain);
+    const auto list = [](const std::vector<std::string>& v) {
+      return v.empty() ? std::string("none") : join(v, ", ");
+    };
+    const std::string got =
+        fmt::format("got rotary axes {} in chains.tool and {} in chains.table", list(tool),
+                    list(table));
+    switch (kind) {
+      case MachineKind::ThreeAxis:
+        if (!tool.empty() || !table.empty())
+          reporter_.error(at, fmt::format("kind 'three-axis' allows no rotary axes; {}", got));
+        break;
+      case MachineKind::TableTable:
+        if (!tool.empty() || table.size() != 2)
+          reporter_.error(at, fmt::format("kind 'table-table' needs exactly two rotary axes, "
+                                          "both in chains.table, and a linear-only tool chain; "
+                                          "{}",
+                                          got));
+        break;
+      case MachineKind::HeadHead:
+        if (tool.size() != 2 || !table.empty())
+          reporter_.error(at, fmt::format("kind 'head-head' needs exactly two rotary axes, "
+                                          "both in chains.tool; {}",
+                                          got));
+        break;
+      case MachineKind::HeadTable:
+        if (tool.size() != 1 || table.size() != 1)
+          reporter_.error(at, fmt::format("kind 'head-table' needs exactly two rotary axes, "
+                                          "one in chains.tool and one in chains.table; {}",
+                                          got));
+        break;
+      case MachineKind::Other:
+        break;
+    }
+  }
+
+  Reporter reporter_;
+  Reader read_;
+};
+
+LoadResult single_error(const std::string& file, std::string message) {
+  LoadResult r;
+  Diagnostic d;
+  d.where.file = file;
+  d.message = std::move(message);
+  r.diagnostics.push_back(std::move(d));
+  return r;
+}
+
+}  // namespace
+
+LoadResult load_text(const std::string& text, const std::string& file) {
+  try {
+    return Loader(file).run(text);
+  } catch (const std::exception& e) {
+    return single_error(file, fmt::format("internal error while reading the machine file: {}",
+                                          e.what()));
+  } catch (...) {
+    return single_error(file, "internal error while reading the machine file");
+  }
+}
+
+LoadResult load(const std::filesystem::path& yaml) {
+  std::string file;
+  try {
+    file = yaml.string();
+    std::error_code ec;
+    const std::filesystem::file_status st = std::filesystem::status(yaml, ec);
+    if (ec || !std::filesystem::exists(st))
+      return single_error(file, "cannot open machine file: no such file");
+    if (std::filesystem::is_directory(st))
+      return single_error(file, "cannot open machine file: it is a directory");
+    std::ifstream in(yaml, std::ios::binary);
+    if (!in) return single_error(file, "cannot open machine file");
+    std::string text;
+    std::array<char, 4096> buffer{};
+    while (in.read(buffer.data(), buffer.size()) || in.gcount() > 0) {
+      text.append(buffer.data(), static_cast<std::size_t>(in.gcount()));
+      if (text.size() > kMaxFileBytes)
+        return single_error(file, fmt::format("machine file is larger than {} bytes; not a "
+                                              "machine description",
+                                              kMaxFileBytes));
+    }
+    if (in.bad()) return single_error(file, "cannot read machine file");
+    return load_text(text, file);
+  } catch (const std::exception& e) {
+    return single_error(file, fmt::format("cannot read machine file: {}", e.what()));
+  } catch (...) {
+    return single_error(file, "cannot read machine file");
+  }
+}
+
+}  // namespace pivot::machines

@@ -1,0 +1,19 @@
+# expect 13:5: missing required key 'point_mm' in axis C
+name: bad
+kind: table-table
+axes:
+  - {name: X, type: linear, direction: [1, 0, 0]}
+  - {name: Y, type: linear, direction: [0, 1, 0]}
+  - {name: Z, type: linear, direction: [0, 0, 1]}
+  - name: B
+    type: rotary
+    direction: [0, 1, 0]
+    point_mm: [-300, -200, -450]
+    limits_deg: [-120, 120]
+  - name: C
+    type: rotary
+    direction: [0, 0, 1]
+    continuous: true
+chains:
+  tool: [X, Y, Z]
+  table: [B, C]

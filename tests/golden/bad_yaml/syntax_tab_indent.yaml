@@ -1,0 +1,4 @@
+# expect 4:1: YAML syntax error
+name: bad
+kind: three-axis
+	- x

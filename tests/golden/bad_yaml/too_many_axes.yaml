@@ -1,0 +1,24 @@
+# expect 5:3: key 'axes' in the machine file: expected 1 to 8 axes, got 9
+name: bad
+kind: table-table
+axes:
+  - {name: X, type: linear, direction: [1, 0, 0]}
+  - {name: Y, type: linear, direction: [0, 1, 0]}
+  - {name: Z, type: linear, direction: [0, 0, 1]}
+  - {name: U, type: linear, direction: [1, 0, 0]}
+  - {name: V, type: linear, direction: [1, 0, 0]}
+  - {name: W, type: linear, direction: [1, 0, 0]}
+  - {name: A, type: linear, direction: [1, 0, 0]}
+  - name: B
+    type: rotary
+    direction: [0, 1, 0]
+    point_mm: [-300, -200, -450]
+    limits_deg: [-120, 120]
+  - name: C
+    type: rotary
+    direction: [0, 0, 1]
+    point_mm: [-300, -200, 0]
+    continuous: true
+chains:
+  tool: [X, Y, Z, U, V, W, A]
+  table: [B, C]

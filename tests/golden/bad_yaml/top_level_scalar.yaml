@@ -1,0 +1,2 @@
+# expect 2:1: expected a map with keys name, kind, axes
+just a string

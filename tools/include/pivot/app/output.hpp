@@ -1,0 +1,35 @@
+#pragma once
+// Output files that appear whole or not at all: data is streamed into a
+// temporary file beside the target and renamed over it on commit(); a file
+// never committed is removed (so an alarm never leaves a partial trace).
+
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <string_view>
+
+namespace pivot::app {
+
+class AtomicOutput {
+ public:
+  AtomicOutput() = default;
+  ~AtomicOutput();
+  AtomicOutput(const AtomicOutput&) = delete;
+  AtomicOutput& operator=(const AtomicOutput&) = delete;
+
+  /// Open a temporary file next to `target`; false with `error` set on failure.
+  bool open(const std::filesystem::path& target, std::string& error);
+  bool is_open() const { return file_ != nullptr; }
+  void write(std::string_view s);
+  /// fsync and rename into place; false with `error` set on failure.
+  bool commit(std::string& error);
+  /// Remove the temporary file (also done by the destructor if not committed).
+  void abandon();
+
+ private:
+  std::FILE* file_ = nullptr;
+  std::filesystem::path target_, temp_;
+  bool failed_ = false;
+};
+
+}  // namespace pivot::app

@@ -1,0 +1,34 @@
+#pragma once
+// `pivot run` as a function, so that tests drive exactly what the CLI does.
+
+#include <filesystem>
+#include <iosfwd>
+#include <optional>
+#include <string>
+
+#include "pivot/app/trace.hpp"
+#include "pivot/interp/controller.hpp"
+
+namespace pivot::app {
+
+struct RunRequest {
+  std::filesystem::path program;
+  std::string machine;                    // path or name; empty: the program's (MACHINE ..) comment
+  std::optional<std::filesystem::path> offsets;  // offsets file (created if missing)
+  bool save_offsets = true;               // write the offsets back after the run
+  std::optional<std::filesystem::path> trace;
+  std::optional<std::filesystem::path> state_json;
+  TraceOptions trace_options;
+  interp::Options controller;
+  bool quiet = false;                     // no summary on `out`
+};
+
+/// Exit codes: 0 ok, 1 input diagnostics (NC, YAML, offsets), 2 usage.
+int run_program(const RunRequest& request, std::ostream& out, std::ostream& err);
+
+/// Resolve a machine argument: an existing path, else `<name>.yaml` in the
+/// program's folder, its ../machines, $PIVOT_MACHINES, and the shipped
+/// machines/ folder. Empty result if not found.
+std::filesystem::path resolve_machine(const std::string& name_or_path, const std::filesystem::path& program);
+
+}  // namespace pivot::app

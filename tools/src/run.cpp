@@ -1,0 +1,209 @@
+#include "pivot/app/run.hpp"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <numbers>
+#include <ostream>
+
+#include "pivot/app/output.hpp"
+#include "pivot/machines/config.hpp"
+#include "pivot/offsets/store.hpp"
+
+#ifndef PIVOT_SOURCE_DIR
+#define PIVOT_SOURCE_DIR "."
+#endif
+
+namespace pivot::app {
+namespace {
+
+constexpr double kRadToDeg = 180.0 / std::numbers::pi;
+
+void print(std::ostream& err, const std::vector<Diagnostic>& ds) {
+  for (const Diagnostic& d : ds) err << format(d) << '\n';
+}
+
+std::string json_number(double v) {
+  if (!std::isfinite(v)) return "null";
+  return fmt::format("{:.6f}", v + 0.0);
+}
+
+std::string json_string(const std::string& s) {
+  std::string o = "\"";
+  for (char ch : s) {
+    if (ch == '"' || ch == '\\') { o += '\\'; o += ch; }
+    else if (static_cast<unsigned char>(ch) < 0x20) o += fmt::format("\\u{:04x}", ch);
+    else o += ch;
+  }
+  return o + "\"";
+}
+
+std::string state_json(const interp::Controller& c, const machines::MachineConfig& mc,
+                       const std::string& program, const offsets::Store&) {
+  const kin::MachineModel& m = mc.nominal;
+  const interp::ModalState& s = c.modal();
+  kin::Joints work = c.work_position();
+  const kin::Joints& q = c.machine_position();
+  auto axes = [&](const kin::Joints& v) {
+    std::string o = "{";
+    for (int i = 0; i < m.axis_count(); ++i) {
+      double x = v(i);
+      if (m.axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary) x *= kRadToDeg;
+      o += fmt::format("{}{}: {}", i ? ", " : "", json_string(m.axes[static_cast<size_t>(i)].name), json_number(x));
+    }
+    return o + "}";
+  };
+  std::string o = "{\n";
+  o += fmt::format("  \"machine\": {},\n  \"program\": {},\n", json_string(mc.name), json_string(program));
+  o += "  \"units\": {\"length\": \"mm\", \"angle\": \"deg\"},\n";
+  o += fmt::format("  \"position\": {{\n    \"work\": {},\n    \"machine\": {}\n  }},\n", axes(work), axes(q));
+  struct G { const char* group; int code; };
+  const G groups[] = {{"01", s.motion}, {"02", s.plane}, {"03", s.distance}, {"05", s.feed_mode},
+                      {"06", s.units}, {"07", s.cutter}, {"08", s.length}, {"09", s.canned},
+                      {"10", s.retract}, {"14", s.work}, {"15", s.path_mode}, {"16", s.rotation}};
+  o += "  \"modal\": {";
+  bool first = true;
+  for (const G& g : groups) {
+    o += fmt::format("{}\"{}\": {}", first ? "" : ", ", g.group, json_string(interp::gcode_name(g.code)));
+    first = false;
+  }
+  o += "},\n";
+  o += fmt::format(
+      "  \"offsets\": {{\"work\": {}, \"h\": {}, \"tool_length_mm\": {}, \"d\": {}}},\n",
+      json_string(offsets::Store::work_name(s.work_index)), s.h, json_number(c.tool_length_mm()), s.d);
+  double feed = s.feed_mode == 930 ? s.feed : s.feed;
+  o += fmt::format("  \"feed\": {},\n  \"spindle_rpm\": {},\n  \"spindle\": \"M{:02d}\",\n", json_number(feed),
+                   json_number(s.spindle_rpm), s.spindle);
+  o += fmt::format("  \"tool\": {{\"selected\": {}, \"active\": {}}},\n", s.tool_selected, s.tool_active);
+  const interp::RunSummary& r = c.summary();
+  o += fmt::format("  \"summary\": {{\"blocks\": {}, \"motions\": {}, \"time_s\": {}, \"ended_by_m30\": {}}}\n",
+                   r.blocks, r.motions, json_number(r.time_s), r.ended_by_m30 ? "true" : "false");
+  o += "}\n";
+  return o;
+}
+
+}  // namespace
+
+std::filesystem::path resolve_machine(const std::string& arg, const std::filesystem::path& program) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (arg.empty()) return {};
+  if (fs::is_regular_file(arg, ec)) return arg;
+  std::string file = arg;
+  if (fs::path(file).extension() != ".yaml") file += ".yaml";
+  std::vector<fs::path> dirs;
+  fs::path pdir = program.has_parent_path() ? program.parent_path() : fs::path(".");
+  dirs.push_back(pdir);
+  dirs.push_back(pdir / ".." / "machines");
+  dirs.push_back(pdir / ".." / ".." / "machines");
+  if (const char* env = std::getenv("PIVOT_MACHINES")) dirs.emplace_back(env);
+  dirs.push_back(fs::path(PIVOT_SOURCE_DIR) / "machines");
+  for (const fs::path& d : dirs)
+    if (fs::is_regular_file(d / file, ec)) return (d / file).lexically_normal();
+  return {};
+}
+
+int run_program(const RunRequest& rq, std::ostream& out, std::ostream& err) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (!fs::is_regular_file(rq.program, ec)) {
+    err << rq.program.string() << ": error: cannot open program (no such file)\n";
+    return 1;
+  }
+  std::string machine_arg = rq.machine;
+  if (machine_arg.empty()) machine_arg = interp::Controller::machine_hint(rq.program.string());
+  if (machine_arg.empty()) {
+    err << "error: no machine: give --machine M.yaml or put a (MACHINE name) comment in the program header\n";
+    return 2;
+  }
+  fs::path machine_path = resolve_machine(machine_arg, rq.program);
+  if (machine_path.empty()) {
+    err << "error: machine '" << machine_arg << "' not found (a path, or a name in machines/)\n";
+    return rq.machine.empty() ? 1 : 2;
+  }
+  machines::LoadResult lr = machines::load(machine_path);
+  if (!lr.config) {
+    print(err, lr.diagnostics);
+    return 1;
+  }
+  const machines::MachineConfig& mc = *lr.config;
+  std::vector<std::string> names;
+  std::vector<bool> rotary;
+  for (const kin::Axis& a : mc.nominal.axes) {
+    names.push_back(a.name);
+    rotary.push_back(a.type == kin::AxisType::Rotary);
+  }
+  offsets::Store store(names, rotary);
+  std::vector<Diagnostic> diags;
+  if (rq.offsets && fs::exists(*rq.offsets, ec)) {
+    if (!store.load(*rq.offsets, diags)) {
+      print(err, diags);
+      return 1;
+    }
+  }
+
+  SummarySink summary(mc.nominal, mc.actual);
+  AtomicOutput trace_file;
+  std::unique_ptr<TraceWriter> writer;
+  std::string error;
+  if (rq.trace) {
+    if (!trace_file.open(*rq.trace, error)) {
+      err << "error: " << error << '\n';
+      return 1;
+    }
+    writer = std::make_unique<TraceWriter>(mc.nominal, mc.actual, rq.trace_options, trace_file, &summary);
+    writer->write_header(fmt::format(
+        "pivot trace v1; program {}; machine {}; samples {}; units mm deg s", rq.program.string(), mc.name,
+        rq.trace_options.endpoints_only
+            ? std::string("block end points")
+            : fmt::format("step {} mm / {} deg", rq.trace_options.step_mm, rq.trace_options.step_deg)));
+  }
+  interp::MotionSink& sink = writer ? static_cast<interp::MotionSink&>(*writer) : summary;
+  interp::Controller controller(mc.nominal, store, rq.controller);
+  bool ok = controller.run_file(rq.program.string(), sink, diags);
+  if (writer) writer->flush();
+  print(err, diags);
+  int code = ok ? 0 : 1;
+  if (rq.offsets && rq.save_offsets) {
+    std::vector<Diagnostic> save_diags;
+    if (!store.save(*rq.offsets, save_diags)) {
+      print(err, save_diags);
+      code = 1;
+    }
+  }
+  if (!ok) {
+    trace_file.abandon();
+    return code;
+  }
+  if (writer && !trace_file.commit(error)) {
+    err << "error: " << error << '\n';
+    return 1;
+  }
+  if (rq.state_json) {
+    std::vector<Diagnostic> wd;
+    if (!offsets::atomic_write(*rq.state_json, state_json(controller, mc, rq.program.string(), store), wd)) {
+      print(err, wd);
+      return 1;
+    }
+  }
+  if (!rq.quiet) {
+    const interp::RunSummary& r = controller.summary();
+    out << fmt::format("program  {}\nmachine  {} ({})\n", rq.program.string(), mc.name, machine_path.string());
+    out << fmt::format("blocks   {}   motions {}   time {:.3f} s at programmed feed{}\n", r.blocks, r.motions,
+                       r.time_s, r.ended_by_m30 ? "" : "   (no M02/M30)");
+    if (summary.motions > 0) {
+      out << fmt::format("tool tip (commanded, workpiece frame) x {:.4f}..{:.4f}  y {:.4f}..{:.4f}  z {:.4f}..{:.4f} mm\n",
+                         summary.min_tip.x(), summary.max_tip.x(), summary.min_tip.y(), summary.max_tip.y(),
+                         summary.min_tip.z(), summary.max_tip.z());
+      out << fmt::format("actual - commanded at block ends: max {:.4f} um, rms {:.4f} um, tool axis max {:.3f} urad\n",
+                         summary.max_tip_dev_mm * 1000.0,
+                         std::sqrt(summary.sum_tip_dev2 / static_cast<double>(summary.motions)) * 1000.0,
+                         summary.max_axis_dev_rad * 1e6);
+    }
+    if (writer) out << fmt::format("trace    {} ({} samples)\n", rq.trace->string(), writer->samples());
+  }
+  return code;
+}
+
+}  // namespace pivot::app

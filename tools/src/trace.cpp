@@ -1,0 +1,84 @@
+#include "pivot/app/trace.hpp"
+
+#include <cmath>
+#include <iterator>
+#include <numbers>
+
+namespace pivot::app {
+
+TipSample evaluate_tip(const kin::MachineModel& nominal, const kin::MachineModel& actual,
+                       const interp::Motion& m, const kin::Joints& q) {
+  kin::ToolPose c = kin::tool_pose(nominal, q, m.tool_length_mm);
+  kin::ToolPose a = kin::tool_pose(actual, q, m.tool_length_mm);
+  return TipSample{c.tip - m.work_origin_mm, c.axis, a.tip - m.work_origin_mm, a.axis};
+}
+
+void SummarySink::on_motion(const interp::Motion& m) {
+  ++motions;
+  last = evaluate_tip(nominal_, actual_, m, m.end);
+  double d = (last.act_tip - last.cmd_tip).norm();
+  double ang = std::atan2(last.act_axis.cross(last.cmd_axis).norm(), last.act_axis.dot(last.cmd_axis));
+  max_tip_dev_mm = std::max(max_tip_dev_mm, d);
+  max_axis_dev_rad = std::max(max_axis_dev_rad, ang);
+  sum_tip_dev2 += d * d;
+  min_tip = min_tip.cwiseMin(last.cmd_tip);
+  max_tip = max_tip.cwiseMax(last.cmd_tip);
+  end_time_s = m.start_time_s + m.duration_s;
+}
+
+TraceWriter::TraceWriter(const kin::MachineModel& nominal, const kin::MachineModel& actual,
+                         const TraceOptions& options, AtomicOutput& out, interp::MotionSink* next)
+    : nominal_(nominal), actual_(actual), options_(options), out_(out), next_(next) {
+  q_ = kin::Joints::Zero(nominal.axis_count());
+}
+
+void TraceWriter::write_header(const std::string& comment) {
+  auto it = std::back_inserter(buf_);
+  if (!comment.empty()) fmt::format_to(it, "# {}\n", comment);
+  fmt::format_to(it, "sample,source,n,kind,time_s");
+  for (const kin::Axis& a : nominal_.axes) fmt::format_to(it, ",{}", a.name);
+  fmt::format_to(it, ",cmd_x,cmd_y,cmd_z,cmd_i,cmd_j,cmd_k,act_x,act_y,act_z,act_i,act_j,act_k\n");
+}
+
+void TraceWriter::row(const interp::Motion& m, const kin::Joints& q, double t) {
+  TipSample s = evaluate_tip(nominal_, actual_, m, q);
+  auto it = std::back_inserter(buf_);
+  const int d = options_.decimals;
+  fmt::format_to(it, "{},{}:{},{},{},{:.{}f}", sample_++, m.file ? *m.file : std::string_view("?"),
+                 m.line, m.n_number, interp::motion_kind_name(m.kind), t, d);
+  for (int i = 0; i < q.size(); ++i) {
+    double v = q(i);
+    if (nominal_.axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary) v *= 180.0 / std::numbers::pi;
+    fmt::format_to(it, ",{:.{}f}", v + 0.0, d);
+  }
+  auto vec = [&](const Eigen::Vector3d& v, int dec) {
+    fmt::format_to(it, ",{:.{}f},{:.{}f},{:.{}f}", v.x() + 0.0, dec, v.y() + 0.0, dec, v.z() + 0.0, dec);
+  };
+  vec(s.cmd_tip, d);
+  vec(s.cmd_axis, d + 4);
+  vec(s.act_tip, d);
+  vec(s.act_axis, d + 4);
+  buf_.push_back('\n');
+  if (buf_.size() > (1u << 20)) flush();
+}
+
+void TraceWriter::on_motion(const interp::Motion& m) {
+  if (options_.endpoints_only || m.kind == interp::MotionKind::Dwell) {
+    row(m, m.end, m.start_time_s + m.duration_s);
+  } else {
+    int n = interp::subdivisions(m, nominal_, options_.step_mm, options_.step_deg * std::numbers::pi / 180.0);
+    for (int k = 1; k <= n; ++k) {
+      double u = static_cast<double>(k) / n;
+      interp::interpolate(m, u, q_);
+      row(m, q_, m.start_time_s + u * m.duration_s);
+    }
+  }
+  if (next_) next_->on_motion(m);
+}
+
+void TraceWriter::flush() {
+  out_.write(std::string_view(buf_.data(), buf_.size()));
+  buf_.clear();
+}
+
+}  // namespace pivot::app
