@@ -116,8 +116,9 @@ struct Controller::Impl {
   Controller& c;
   explicit Impl(Controller& owner) : c(owner) {}
 
-  // machine axis indices of X, Y, Z (-1 if absent)
+  // machine axis indices of X, Y, Z (-1 if absent) and of every letter
   int ax = -1, ay = -1, az = -1;
+  std::array<int8_t, 26> axis_of_letter{};
 
   std::array<double, offsets::kMaxAxes> g52{}, g92{};
   double time_s = 0.0;
@@ -176,11 +177,18 @@ struct Controller::Impl {
   }
 
   // ---- frames ----
-  double origin(int axis, const ModalState& m, const std::array<double, offsets::kMaxAxes>& s52,
-                const std::array<double, offsets::kMaxAxes>& s92) const {
-    return c.store_.work(m.work_index)[static_cast<size_t>(axis)] +
-           c.store_.work(offsets::kExternal)[static_cast<size_t>(axis)] +
-           s52[static_cast<size_t>(axis)] + s92[static_cast<size_t>(axis)];
+  // Work-frame origin per axis (work offset + external + G52 + G92), cached
+  // for the frame being planned: load_origins() whenever one of them changes.
+  std::array<double, offsets::kMaxAxes> org{};
+  void load_origins(const ModalState& m, const std::array<double, offsets::kMaxAxes>& s52,
+                    const std::array<double, offsets::kMaxAxes>& s92) {
+    const offsets::AxisValues& w = c.store_.work(m.work_index);
+    const offsets::AxisValues& e = c.store_.work(offsets::kExternal);
+    for (size_t i = 0; i < offsets::kMaxAxes; ++i) org[i] = w[i] + e[i] + s52[i] + s92[i];
+  }
+  double origin(int axis, const ModalState&, const std::array<double, offsets::kMaxAxes>&,
+                const std::array<double, offsets::kMaxAxes>&) const {
+    return org[static_cast<size_t>(axis)];
   }
   double tool_offset(int axis, const ModalState& m) const {
     if (axis != az || m.length == 490 || m.h == 0) return 0.0;
@@ -374,6 +382,7 @@ Value Controller::Impl::read_var(int n, int column, bool& ok) {
       return Value{m.work == 541 ? static_cast<double>(m.work_index - offsets::kG541First + 1) : 0.0, false};
     default: break;
   }
+  load_origins(m, g52, g92);
   kin::Joints wp = program_position(m, c.q_, g52, g92);
   if (auto v = axis_var(5000, [&](int a) { return in_units(a, wp(a)); })) return *v;
   if (auto v = axis_var(5020, [&](int a) { return in_units(a, c.q_(a)); })) return *v;
@@ -713,6 +722,7 @@ bool Controller::Impl::prepare(const Block& b, BlockPlan& p) {
   p.has_tool_write = false;
   p.end_program = p.m30 = false;
   if (!resolve_words(b)) return false;
+  load_origins(c.modal_, g52, g92);
 
   const ResolvedWord* by_letter[26] = {};
   const ResolvedWord* axis_word[kin::kMaxAxes] = {};
@@ -762,7 +772,7 @@ bool Controller::Impl::prepare(const Block& b, BlockPlan& p) {
     if (!is_known_letter(w.letter))
       return alarm(w.column, alarm::kImproperAddress, std::string("address ") + w.letter + " is not allowed");
     if (is_axis_letter(w.letter)) {
-      int axis = c.machine_.find_axis(std::string_view(&w.letter, 1));
+      int axis = axis_of_letter[static_cast<size_t>(w.letter - 'A')];
       if (axis >= 0) {
         if (axis_word[axis] && !is_g65)
           return alarm(w.column, alarm::kDuplicateAddress,
@@ -783,7 +793,7 @@ bool Controller::Impl::prepare(const Block& b, BlockPlan& p) {
   // A B C on a machine without that rotary: improper address (G65 args excepted).
   if (!is_g65)
     for (char l : {'A', 'B', 'C'})
-      if (word(l) && c.machine_.find_axis(std::string_view(&l, 1)) < 0)
+      if (word(l) && axis_of_letter[static_cast<size_t>(l - 'A')] < 0)
         return alarm(word(l)->column, alarm::kImproperAddress,
                      std::string("axis ") + l + " is not on machine " + c.machine_.name);
   if (is_g65) return true;  // arguments only; the flow layer performs the call
@@ -828,6 +838,7 @@ bool Controller::Impl::prepare(const Block& b, BlockPlan& p) {
       m.work_index = offsets::kG54 + (code - 540) / 10;
     }
     m.work = code;
+    load_origins(m, p.g52, p.g92);
   }
   if (const ResolvedWord* hw = word('H')) {
     long h = 0;
@@ -960,6 +971,7 @@ bool Controller::Impl::prepare(const Block& b, BlockPlan& p) {
     case 520: {  // local coordinate system: always absolute values
       for (int i = 0; i < c.machine_.axis_count(); ++i)
         if (axis_word[i]) p.g52[static_cast<size_t>(i)] = axis_value(i, *axis_word[i], m);
+      load_origins(m, p.g52, p.g92);
       return true;
     }
     case 920: {
@@ -968,6 +980,7 @@ bool Controller::Impl::prepare(const Block& b, BlockPlan& p) {
         double w = to_work(i, p.q(i), m, p.g52, p.g92);
         p.g92[static_cast<size_t>(i)] += w - axis_value(i, *axis_word[i], m);
       }
+      load_origins(m, p.g52, p.g92);
       return true;
     }
     case 530: {  // one-shot machine coordinates, rapid, absolute
@@ -1288,6 +1301,10 @@ Controller::Controller(const kin::MachineModel& machine, offsets::Store& store, 
   impl_->ax = machine.find_axis("X");
   impl_->ay = machine.find_axis("Y");
   impl_->az = machine.find_axis("Z");
+  for (int k = 0; k < 26; ++k) {
+    char l = static_cast<char>('A' + k);
+    impl_->axis_of_letter[static_cast<size_t>(k)] = static_cast<int8_t>(machine.find_axis(std::string_view(&l, 1)));
+  }
   impl_->locals.assign(static_cast<size_t>(options_.max_macro_levels) + 1, {});
   for (auto& lv : impl_->locals)
     for (Value& v : lv) v = Value{0, true};
@@ -1296,10 +1313,13 @@ Controller::Controller(const kin::MachineModel& machine, offsets::Store& store, 
 Controller::~Controller() = default;
 
 kin::Joints Controller::work_position() const {
+  impl_->load_origins(modal_, impl_->g52, impl_->g92);
   return impl_->program_position(modal_, q_, impl_->g52, impl_->g92);
 }
 
-double Controller::tool_length_mm() const { return std::abs(impl_->tool_offset(impl_->az, modal_)); }
+double Controller::tool_length_mm() const {
+  return impl_->az < 0 ? 0.0 : std::abs(impl_->tool_offset(impl_->az, modal_));
+}
 
 bool Controller::execute(const Block& b, const std::string& file, MotionSink& sink,
                          std::vector<Diagnostic>& diagnostics) {

@@ -3,7 +3,6 @@
 // allocates once the Block's buffers have grown.
 
 #include <cctype>
-#include <charconv>
 #include <cstring>
 
 #include "pivot/interp/alarms.hpp"
@@ -149,21 +148,23 @@ bool Lexer::number(double& value, bool& has_decimal, bool allow_sign) {
   if (digits > kMaxDigits)
     return error(start_col, alarm::kTooManyDigits,
                  "too many digits (at most " + std::to_string(kMaxDigits) + ")");
-  // from_chars rejects a leading '+' and a trailing '.'; parse the digits only.
-  const char* first = s_.data() + digits_start;
-  const char* last = s_.data() + i_;
-  double v = 0.0;
-  if (*first == '.' || last[-1] == '.') {
-    // ".5" and "5." are legal Fanuc literals; give from_chars a clean copy.
-    char buf[40];
-    size_t n = 0;
-    if (*first == '.') buf[n++] = '0';
-    for (const char* p = first; p < last && n < sizeof buf - 2; ++p) buf[n++] = *p;
-    if (buf[n - 1] == '.') buf[n++] = '0';
-    std::from_chars(buf, buf + n, v);
-  } else {
-    std::from_chars(first, last, v);
+  // At most 15 digits: the mantissa is exact in a double and one division
+  // by an exact power of ten is correctly rounded, so this equals strtod.
+  static constexpr double kPow10[] = {1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7,
+                                      1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15};
+  uint64_t mant = 0;
+  int frac = 0;
+  bool after = false;
+  for (size_t k = digits_start; k < i_; ++k) {
+    char ch = s_[k];
+    if (ch == '.') {
+      after = true;
+      continue;
+    }
+    mant = mant * 10 + static_cast<uint64_t>(ch - '0');
+    if (after) ++frac;
   }
+  double v = static_cast<double>(mant) / kPow10[frac];
   value = (s_[start] == '-') ? -v : v;
   return true;
 }

@@ -21,20 +21,6 @@ inline Eigen::Matrix3d error_rotation(const Eigen::Vector3d& epsilon_rad) {
   return Eigen::AngleAxisd(angle, epsilon_rad / angle).toRotationMatrix();
 }
 
-/// Location-error transform E of one axis (parent frame, at the axis
-/// point): rotation error_rotation(epsilon) followed by translation delta.
-/// ISO 230-7 writes E as the small-angle matrix
-///   [1 -ez ey dx; ez 1 -ex dy; -ey ex 1 dz; 0 0 0 1],
-/// which is not orthonormal; the rotation built here from the same vector
-/// is equal to it to first order in epsilon and keeps the result a rigid
-/// transform (Isometry).
-inline Eigen::Isometry3d error_transform(const LocationErrors& e) {
-  Eigen::Isometry3d E = Eigen::Isometry3d::Identity();
-  E.linear() = error_rotation(e.epsilon_rad);
-  E.translation() = e.delta_mm;
-  return E;
-}
-
 /// Unit direction of travel of a linear axis in the parent frame: the
 /// nominal direction tilted by its squareness / parallelism errors
 /// (epsilon); delta is a constant shift and is ignored.
@@ -42,23 +28,53 @@ inline Eigen::Vector3d linear_direction(const Axis& a) {
   return error_rotation(a.errors.epsilon_rad) * a.direction.normalized();
 }
 
+/// Unit vector along `v` (the loader normalises; hand-built models may not).
+inline Eigen::Vector3d unit(const Eigen::Vector3d& v) {
+  const double n2 = v.squaredNorm();
+  return std::abs(n2 - 1.0) < 1e-15 ? v : Eigen::Vector3d(v / std::sqrt(n2));
+}
+
+/// True direction of a rotary axis (nominal tilted by the normal part of
+/// epsilon) and its zero-position error `along` (rad), see link_transform_impl.
+inline Eigen::Vector3d true_rotary_direction(const Axis& a, double& along) {
+  Eigen::Vector3d d = unit(a.direction);
+  along = a.errors.epsilon_rad.dot(d);
+  const Eigen::Vector3d tilt = a.errors.epsilon_rad - along * d;
+  if (!tilt.isZero(0.0)) d = error_rotation(tilt) * d;
+  return d;
+}
+
 template <typename S>
 Eigen::Transform<S, 3, Eigen::Isometry> link_transform_impl(const Axis& a, const S& q) {
+  using std::cos;
+  using std::sin;
   using Iso = Eigen::Transform<S, 3, Eigen::Isometry>;
   Iso T = Iso::Identity();
   if (a.type == AxisType::Linear) {
-    const Eigen::Vector3d step = linear_direction(a) * a.sense;
-    T.translation() = step.cast<S>() * q;
+    const Eigen::Vector3d dir = a.errors.epsilon_rad.isZero(0.0) ? unit(a.direction) : linear_direction(a);
+    T.translation() = dir.cast<S>() * (S(a.sense) * q);
     return T;
   }
-  // Rotary: Trans(p) * E * Rot(d, sense*q) * Trans(-p).
-  const Eigen::Isometry3d E = error_transform(a.errors);
-  const Eigen::Matrix<S, 3, 3> R =
-      Eigen::AngleAxis<S>(S(a.sense) * q, a.direction.normalized().cast<S>())
-          .toRotationMatrix();
-  T.linear() = E.linear().cast<S>() * R;
-  const Eigen::Vector3d fixed = a.point + E.translation();
-  T.translation() = fixed.cast<S>() - T.linear() * a.point.cast<S>();
+  // Rotary: rotation by sense*q about the *true* axis line. The location
+  // errors move the nominal line (point, direction) by E = Trans(delta) *
+  // Rot(epsilon_tilt), i.e. the link is E-conjugated: Trans(p) E Rot E^-1
+  // Trans(-p); the component of epsilon along the axis is the zero-position
+  // error and adds to the angle. At q = 0 a pure line error leaves the table
+  // where it was, as in SCIENCE.md's m(b, c) with true pivots.
+  double along = 0.0;
+  const Eigen::Vector3d d = true_rotary_direction(a, along);
+  const Eigen::Vector3d p = a.point + a.errors.delta_mm;
+  const S th = S(a.sense) * q + S(along);
+  const S c = cos(th), sn = sin(th), v = S(1.0) - c;
+  // Rodrigues: R = c I + s [d]x + (1 - c) d d^T
+  const S dx = S(d.x()), dy = S(d.y()), dz = S(d.z());
+  Eigen::Matrix<S, 3, 3> R;
+  R << c + v * dx * dx, v * dx * dy - sn * dz, v * dx * dz + sn * dy,
+       v * dy * dx + sn * dz, c + v * dy * dy, v * dy * dz - sn * dx,
+       v * dz * dx - sn * dy, v * dz * dy + sn * dx, c + v * dz * dz;
+  T.linear() = R;
+  const Eigen::Matrix<S, 3, 1> ps = p.cast<S>();
+  T.translation() = ps - R * ps;
   return T;
 }
 

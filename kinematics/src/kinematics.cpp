@@ -34,8 +34,9 @@ constexpr double kLimitTol = 1e-9;
 /// A closed-form candidate whose tip misses by more than this (mm) is not a
 /// solution (too few linear axes to reach the point).
 constexpr double kTipAcceptMm = 1e-6;
-/// Same for the tool axis (unit vector difference).
-constexpr double kAxisAccept = 1e-9;
+/// Same for the tool axis (unit vector difference); above the ~2e-9 a
+/// near-singular solution keeps when its free angle comes from the seed.
+constexpr double kAxisAccept = 1e-8;
 /// Weight of the tool-axis residual of the numeric inverse (mm per unit of
 /// axis difference), so that both parts have comparable size.
 constexpr double kAxisWeightMm = 100.0;
@@ -55,9 +56,8 @@ using Vector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxAxes, 1>;
 
 void check_joint_count(const MachineModel& m, const Joints& q, const char* what) {
   if (q.size() != m.axis_count())
-    throw std::invalid_argument(std::string(what) + ": expected " +
-                                std::to_string(m.axis_count()) + " joints, got " +
-                                std::to_string(q.size()));
+    throw std::invalid_argument(std::string(what) + ": expected " + std::to_string(m.axis_count()) +
+                                " joints, got " + std::to_string(q.size()));
 }
 
 /// R_spindle_tool: z = tool direction; x is the spindle x axis made
@@ -199,8 +199,13 @@ Eigen::Isometry3d forward(const MachineModel& m, const Joints& q, double tool_le
 }
 
 ToolPose tool_pose(const MachineModel& m, const Joints& q, double tool_length_mm) {
-  const Eigen::Isometry3d T_table_tool = forward(m, q, tool_length_mm);
-  return ToolPose{T_table_tool.translation(), T_table_tool.linear().col(2)};
+  // Same as forward(), without building the tool frame's x and y.
+  assert(q.size() == m.axis_count());
+  const Eigen::Isometry3d T_machine_spindle = machine_spindle<double>(m, q);
+  const Eigen::Isometry3d T_table_machine = machine_table<double>(m, q).inverse();
+  const Eigen::Vector3d tip_machine = T_machine_spindle * spindle_tip(m, tool_length_mm);
+  const Eigen::Vector3d axis_machine = T_machine_spindle.linear() * m.tool_direction;
+  return ToolPose{T_table_machine * tip_machine, T_table_machine.linear() * axis_machine};
 }
 
 double nearest_equivalent(double angle, double reference) {
@@ -217,18 +222,16 @@ int inverse_table_table(const MachineModel& m, const Eigen::Vector3d& tip_table,
   const Axis& a1 = m.axes[static_cast<size_t>(first)];
   const Axis& a2 = m.axes[static_cast<size_t>(second)];
 
-  // R_machine_table = RE1 Rot(d1, s1 θ1) RE2 Rot(d2, s2 θ2) (linear links
-  // do not rotate) must map the table-frame tool axis v onto the machine
-  // tool axis t. RE2 Rot(d2, φ) = Rot(RE2 d2, φ) RE2 turns this into the
-  // standard subproblem 2: Rot(w1, φ1) Rot(w2, φ2) p = r.
-  const Eigen::Vector3d t =
+  // R_machine_table = Rot(w1, φ1) Rot(w2, φ2) with w the true axis
+  // directions and φ = sense θ + zero-position error (linear links do not
+  // rotate) must map the table-frame tool axis p onto the machine tool axis
+  // r: the standard subproblem 2.
+  const Eigen::Vector3d r =
       machine_spindle<double>(m, seed).linear() * m.tool_direction.normalized();
-  const Eigen::Matrix3d RE1 = detail::error_rotation(a1.errors.epsilon_rad);
-  const Eigen::Matrix3d RE2 = detail::error_rotation(a2.errors.epsilon_rad);
-  const Eigen::Vector3d w1 = a1.direction.normalized();
-  const Eigen::Vector3d w2 = RE2 * a2.direction.normalized();
-  const Eigen::Vector3d p = RE2 * axis_table.normalized();
-  const Eigen::Vector3d r = RE1.transpose() * t;
+  double along1 = 0.0, along2 = 0.0;
+  const Eigen::Vector3d w1 = detail::true_rotary_direction(a1, along1);
+  const Eigen::Vector3d w2 = detail::true_rotary_direction(a2, along2);
+  const Eigen::Vector3d p = axis_table.normalized();
   const Eigen::Vector3d w12 = w1.cross(w2);
   if (w12.norm() < kParallelTol) return 0;
 
@@ -243,20 +246,19 @@ int inverse_table_table(const MachineModel& m, const Eigen::Vector3d& tip_table,
     // change the axis, so keep the seed's.
     Candidate c;
     c.free2 = true;
-    c.phi2 = a2.sense * seed(second);
+    c.phi2 = a2.sense * seed(second) + along2;
     const Eigen::Vector3d rotated = Eigen::AngleAxisd(c.phi2, w2) * p;
     if (std::abs(w1.dot(rotated) - w1.dot(r)) > kAxisAccept) return 0;
     c.free1 = !rotation_angle(w1, rotated, r, c.phi1);
-    if (c.free1) c.phi1 = a1.sense * seed(first);
+    if (c.free1) c.phi1 = a1.sense * seed(first) + along1;
     candidates[static_cast<size_t>(candidate_count++)] = c;
   } else {
     const double d = w1.dot(w2);
     const double den = d * d - 1.0;
     const double alpha = (d * w2.dot(p) - w1.dot(r)) / den;
     const double beta = (d * w1.dot(r) - w2.dot(p)) / den;
-    const double gamma2 =
-        (p.squaredNorm() - alpha * alpha - beta * beta - 2.0 * alpha * beta * d) /
-        w12.squaredNorm();
+    const double gamma2 = (p.squaredNorm() - alpha * alpha - beta * beta - 2.0 * alpha * beta * d) /
+                          w12.squaredNorm();
     if (gamma2 < -kReachTol) return 0;
     const double gamma = std::sqrt(std::max(gamma2, 0.0));
     const int branches = gamma > 0.0 ? 2 : 1;
@@ -264,9 +266,9 @@ int inverse_table_table(const MachineModel& m, const Eigen::Vector3d& tip_table,
       const Eigen::Vector3d mid = alpha * w1 + beta * w2 + (k == 0 ? gamma : -gamma) * w12;
       Candidate c;
       c.free2 = !rotation_angle(w2, p, mid, c.phi2);
-      if (c.free2) c.phi2 = a2.sense * seed(second);
+      if (c.free2) c.phi2 = a2.sense * seed(second) + along2;
       c.free1 = !rotation_angle(w1, mid, r, c.phi1);
-      if (c.free1) c.phi1 = a1.sense * seed(first);
+      if (c.free1) c.phi1 = a1.sense * seed(first) + along1;
       candidates[static_cast<size_t>(candidate_count++)] = c;
     }
   }
@@ -277,8 +279,8 @@ int inverse_table_table(const MachineModel& m, const Eigen::Vector3d& tip_table,
   for (int k = 0; k < candidate_count; ++k) {
     const Candidate& c = candidates[static_cast<size_t>(k)];
     Joints q = seed;
-    q(first) = c.free1 ? seed(first) : reduce_rotary(a1, c.phi1 / a1.sense, seed(first));
-    q(second) = c.free2 ? seed(second) : reduce_rotary(a2, c.phi2 / a2.sense, seed(second));
+    q(first) = c.free1 ? seed(first) : reduce_rotary(a1, (c.phi1 - along1) / a1.sense, seed(first));
+    q(second) = c.free2 ? seed(second) : reduce_rotary(a2, (c.phi2 - along2) / a2.sense, seed(second));
     if (solve_linear_joints(m, q, tip_spindle, tip_table) > kTipAcceptMm) continue;
     const ToolPose pose = tool_pose(m, q, tool_length_mm);
     if ((pose.tip - tip_table).norm() > kTipAcceptMm ||
@@ -286,9 +288,9 @@ int inverse_table_table(const MachineModel& m, const Eigen::Vector3d& tip_table,
       continue;
     IkResult& result = out[static_cast<size_t>(count++)];
     result.q = q;
-    result.status = !within_limits(m, q)        ? IkStatus::OutOfLimits
+    result.status = !within_limits(m, q)   ? IkStatus::OutOfLimits
                     : (c.free1 || c.free2) ? IkStatus::NearSingular
-                                            : IkStatus::Ok;
+                                           : IkStatus::Ok;
   }
   return count;
 }
@@ -303,10 +305,9 @@ IkResult inverse(const MachineModel& m, const Eigen::Vector3d& tip_table,
   const int count = inverse_table_table(m, tip_table, axis_table, tool_length_mm, seed, solutions);
   if (count == 0) return IkResult{IkStatus::Unreachable, seed};
   // Solutions outside the limits only compete when nothing else is left.
-  const bool any_in_limits = std::any_of(solutions.begin(), solutions.begin() + count,
-                                         [](const IkResult& s) {
-                                           return s.status != IkStatus::OutOfLimits;
-                                         });
+  const bool any_in_limits =
+      std::any_of(solutions.begin(), solutions.begin() + count,
+                  [](const IkResult& s) { return s.status != IkStatus::OutOfLimits; });
   int best = -1;
   for (int k = 0; k < count; ++k) {
     const IkResult& s = solutions[static_cast<size_t>(k)];

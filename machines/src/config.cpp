@@ -48,8 +48,10 @@
 // in chains.tool; head-table: exactly two rotary axes, one in each chain;
 // other: anything.
 //
-// Numbers must be plain (unquoted) finite YAML numbers; booleans are
-// true / false. Unknown and duplicate keys are errors everywhere.
+// The file holds exactly one YAML document. Numbers must be plain (unquoted)
+// finite YAML numbers; booleans are true / false. Unknown and duplicate keys
+// are errors everywhere; a near miss of a known key ("diretion") gets a
+// "did you mean" hint and no second "missing key" error.
 //
 // Errors: every problem is a Diagnostic at the offending YAML node
 // (file:line:column, 1-based); all problems found are reported, sorted by
@@ -58,6 +60,7 @@
 #include "pivot/machines/config.hpp"
 
 #include <fmt/format.h>
+#include <yaml-cpp/eventhandler.h>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -68,6 +71,7 @@
 #include <exception>
 #include <fstream>
 #include <numbers>
+#include <sstream>
 #include <string_view>
 #include <system_error>
 #include <utility>
@@ -90,7 +94,7 @@ constexpr double kMinDirectionNorm = 1e-12;
 constexpr std::size_t kMaxFileBytes = 16u << 20;  // machine files are a few kB
 constexpr std::size_t kMaxEchoChars = 40;
 
-constexpr std::array<std::string_view, 6> kTopKeys = {"name",           "kind",  "axes",
+constexpr std::array<std::string_view, 6> kTopKeys = {"name",           "kind",   "axes",
                                                       "tool_direction", "chains", "true_geometry"};
 constexpr std::array<std::string_view, 7> kLinearKeys = {
     "name", "type", "direction", "limits_mm", "rapid_mm_per_min", "home_mm", "sense"};
@@ -98,8 +102,8 @@ constexpr std::array<std::string_view, 9> kRotaryKeys = {
     "name",       "type",       "direction",         "point_mm", "sense",
     "limits_deg", "continuous", "rapid_deg_per_min", "home_deg"};
 constexpr std::array<std::string_view, 12> kAnyAxisKeys = {
-    "name",     "type",       "direction",  "limits_mm",         "rapid_mm_per_min", "home_mm",
-    "sense",    "point_mm",   "limits_deg", "continuous",        "rapid_deg_per_min", "home_deg"};
+    "name",  "type",     "direction",  "limits_mm",  "rapid_mm_per_min",  "home_mm",
+    "sense", "point_mm", "limits_deg", "continuous", "rapid_deg_per_min", "home_deg"};
 constexpr std::array<std::string_view, 2> kChainKeys = {"tool", "table"};
 constexpr std::array<std::string_view, 2> kErrorKeys = {"delta_um", "epsilon_urad"};
 constexpr std::array<std::string_view, 9> kAxisLetters = {"X", "Y", "Z", "U", "V",
@@ -187,11 +191,10 @@ class Reporter {
   const std::string& file() const { return file_; }
 
   std::vector<Diagnostic> take() {
-    std::stable_sort(diagnostics_.begin(), diagnostics_.end(),
-                     [](const Diagnostic& a, const Diagnostic& b) {
-                       return std::pair(a.where.line, a.where.column) <
-                              std::pair(b.where.line, b.where.column);
-                     });
+    std::stable_sort(
+        diagnostics_.begin(), diagnostics_.end(), [](const Diagnostic& a, const Diagnostic& b) {
+          return std::pair(a.where.line, a.where.column) < std::pair(b.where.line, b.where.column);
+        });
     return std::move(diagnostics_);
   }
 
@@ -231,6 +234,36 @@ struct Entry {
   }
 };
 
+/// True when `got` is a near miss of `want`: at most two single-character
+/// edits (insert, delete, substitute) or one swap of neighbours apart.
+bool is_typo_of(std::string_view got, std::string_view want) {
+  if (got == want || want.size() <= 3 || got.size() > want.size() + 2 ||
+      want.size() > got.size() + 2)
+    return false;
+  if (got.size() == want.size()) {
+    for (std::size_t i = 0; i + 1 < got.size(); ++i) {
+      if (got[i] != want[i]) {
+        if (got[i] == want[i + 1] && got[i + 1] == want[i] &&
+            got.substr(i + 2) == want.substr(i + 2))
+          return true;
+        break;
+      }
+    }
+  }
+  // Levenshtein distance, two rows (keys are short).
+  std::vector<std::size_t> prev(want.size() + 1), cur(want.size() + 1);
+  for (std::size_t j = 0; j <= want.size(); ++j) prev[j] = j;
+  for (std::size_t i = 1; i <= got.size(); ++i) {
+    cur[0] = i;
+    for (std::size_t j = 1; j <= want.size(); ++j) {
+      const std::size_t substitute = prev[j - 1] + (got[i - 1] == want[j - 1] ? 0 : 1);
+      cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, substitute});
+    }
+    std::swap(prev, cur);
+  }
+  return prev[want.size()] <= 2;
+}
+
 /// The entries of a YAML map, with checks for duplicate and unknown keys.
 class Fields {
  public:
@@ -247,16 +280,25 @@ class Fields {
   }
 
   /// Report keys given twice, then keys not in `allowed`; `where` names the
-  /// map ("axis B"); `why` qualifies the allowed set ("for a rotary axis").
+  /// map ("axis B"); `why` says why a known key does not apply here ("not
+  /// used by a rotary axis").
   template <std::size_t N>
   void check_keys(const std::array<std::string_view, N>& allowed, std::string_view where,
                   std::string_view why = "") {
     check_duplicates(where);
     for (const Entry& e : entries_) {
       if (std::find(allowed.begin(), allowed.end(), e.key) != allowed.end()) continue;
+      std::string hint;
+      for (std::string_view a : allowed) {
+        if (is_typo_of(e.key, a)) {
+          hint = fmt::format("did you mean '{}'? ", a);
+          break;
+        }
+      }
+      if (hint.empty() && !why.empty()) hint = fmt::format("{}; ", why);
       reporter_.error(e.key_node.Mark(),
-                      fmt::format("unknown key '{}' in {}{} (expected one of {})", echo(e.key),
-                                  where, why, join(allowed, ", ")));
+                      fmt::format("unknown key '{}' in {} ({}expected one of {})", echo(e.key),
+                                  where, hint, join(allowed, ", ")));
     }
   }
 
@@ -264,10 +306,10 @@ class Fields {
     for (std::size_t i = 0; i < entries_.size(); ++i) {
       for (std::size_t j = 0; j < i; ++j) {
         if (entries_[i].key != entries_[j].key) continue;
-        reporter_.error(entries_[i].key_node.Mark(),
-                        fmt::format("duplicate key '{}' in {} (first given on line {})",
-                                    echo(entries_[i].key), where,
-                                    entries_[j].key_node.Mark().line + 1));
+        reporter_.error(
+            entries_[i].key_node.Mark(),
+            fmt::format("duplicate key '{}' in {} (first given on line {})", echo(entries_[i].key),
+                        where, entries_[j].key_node.Mark().line + 1));
         break;
       }
     }
@@ -280,13 +322,16 @@ class Fields {
     return nullptr;
   }
 
-  /// Like find(), but reports a missing key at the map.
-  const Entry* require(std::string_view key, std::string_view where,
-                       std::string_view hint = "") {
+  /// Like find(), but reports a missing key at the map, unless a misspelt
+  /// key explains it (check_keys reports that one, with a suggestion).
+  const Entry* require(std::string_view key, std::string_view where, std::string_view hint = "") {
     const Entry* e = find(key);
-    if (!e)
+    if (e) return e;
+    const bool misspelt = std::any_of(entries_.begin(), entries_.end(),
+                                      [&](const Entry& x) { return is_typo_of(x.key, key); });
+    if (!misspelt)
       reporter_.error(mark_, fmt::format("missing required key '{}' in {}{}", key, where, hint));
-    return e;
+    return nullptr;
   }
 
   const std::vector<Entry>& entries() const { return entries_; }
@@ -304,8 +349,8 @@ std::optional<double> parse_number(std::string_view s, bool& non_finite) {
   non_finite = false;
   std::string lower;
   for (char ch : s) lower += static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
-  for (std::string_view special : {".inf", "+.inf", "-.inf", ".nan", "inf", "+inf", "-inf",
-                                   "nan", "infinity", "+infinity", "-infinity"}) {
+  for (std::string_view special : {".inf", "+.inf", "-.inf", ".nan", "inf", "+inf", "-inf", "nan",
+                                   "infinity", "+infinity", "-infinity"}) {
     if (lower == special) {
       non_finite = true;
       return std::nullopt;
@@ -366,8 +411,8 @@ class Reader {
   std::optional<std::array<double, N>> numbers(const Entry& e, std::string_view where) {
     const std::string what = key_in(e, where);
     if (!e.value.IsSequence() || e.value.size() != N) {
-      reporter_.error(e.value_mark(), fmt::format("{}: expected a list of {} numbers, got {}",
-                                                  what, N, describe(e.value)));
+      reporter_.error(e.value_mark(), fmt::format("{}: expected a list of {} numbers, got {}", what,
+                                                  N, describe(e.value)));
       return std::nullopt;
     }
     std::array<double, N> out{};
@@ -455,8 +500,27 @@ bool is_machine_name(std::string_view s) {
 struct ParsedAxis {
   Axis axis;
   bool name_ok = false;
-  bool ok = false;         // every key of this axis was valid
-  YAML::Mark name_mark;    // the name's value (or the axis map when absent)
+  bool ok = false;       // every key of this axis was valid
+  YAML::Mark name_mark;  // the name's value (or the axis map when absent)
+};
+
+/// Records where each YAML document starts; ignores everything else.
+class DocumentStarts : public YAML::EventHandler {
+ public:
+  void OnDocumentStart(const YAML::Mark& mark) override { marks.push_back(mark); }
+  void OnDocumentEnd() override {}
+  void OnNull(const YAML::Mark&, YAML::anchor_t) override {}
+  void OnAlias(const YAML::Mark&, YAML::anchor_t) override {}
+  void OnScalar(const YAML::Mark&, const std::string&, YAML::anchor_t,
+                const std::string&) override {}
+  void OnSequenceStart(const YAML::Mark&, const std::string&, YAML::anchor_t,
+                       YAML::EmitterStyle::value) override {}
+  void OnSequenceEnd() override {}
+  void OnMapStart(const YAML::Mark&, const std::string&, YAML::anchor_t,
+                  YAML::EmitterStyle::value) override {}
+  void OnMapEnd() override {}
+
+  std::vector<YAML::Mark> marks;
 };
 
 class Loader {
@@ -465,32 +529,52 @@ class Loader {
 
   LoadResult run(const std::string& text) {
     LoadResult result;
-    std::vector<YAML::Node> docs;
-    try {
-      docs = YAML::LoadAll(text);
-    } catch (const YAML::ParserException& e) {
-      reporter_.error(e.mark, fmt::format("YAML syntax error: {}", e.msg));
-    } catch (const YAML::Exception& e) {
-      reporter_.error(e.mark, fmt::format("YAML error: {}", e.msg));
-    }
-    if (reporter_.error_count() == 0) {
-      if (docs.empty()) {
-        reporter_.error(YAML::Mark(),
-                        fmt::format("empty machine file: expected a map with keys {}",
-                                    join(kTopKeys, ", ")));
-      } else if (docs.size() > 1) {
-        reporter_.error(mark_or(docs[1], YAML::Mark()),
-                        fmt::format("expected a single YAML document, got {}", docs.size()));
-      } else {
-        machine(docs.front(), result);
-      }
-    }
+    if (std::optional<YAML::Node> root = single_document(text)) machine(*root, result);
     result.diagnostics = reporter_.take();
     if (has_error(result.diagnostics)) result.config.reset();
     return result;
   }
 
  private:
+  /// The one YAML document of `text`, or nullopt after reporting why not.
+  std::optional<YAML::Node> single_document(const std::string& text) {
+    try {
+      // YAML::LoadAll loops forever (allocating) on a stray top-level ','
+      // (yaml-cpp 0.7, jbeder/yaml-cpp#1040), so count documents with a
+      // bounded parser loop first and build the node with YAML::Load.
+      std::istringstream in(text);
+      YAML::Parser parser(in);
+      DocumentStarts starts;
+      int count = 0;
+      while (count < 2 && parser.HandleNextDocument(starts)) ++count;
+      if (count == 0) {
+        reporter_.error(YAML::Mark(), fmt::format("empty machine file: expected a map with keys {}",
+                                                  join(kTopKeys, ", ")));
+        return std::nullopt;
+      }
+      if (count == 2) {
+        const YAML::Mark& second = starts.marks[1];
+        if (second.pos == starts.marks[0].pos) {
+          // The parser made no progress: a token no document can start with.
+          const std::size_t pos = static_cast<std::size_t>(std::max(second.pos, 0));
+          reporter_.error(
+              second, fmt::format("YAML syntax error: unexpected '{}'", echo(text.substr(pos, 1))));
+        } else {
+          reporter_.error(second,
+                          "expected a single YAML document, got more than one (a "
+                          "second one starts here)");
+        }
+        return std::nullopt;
+      }
+      return YAML::Load(text);
+    } catch (const YAML::ParserException& e) {
+      reporter_.error(e.mark, fmt::format("YAML syntax error: {}", e.msg));
+    } catch (const YAML::Exception& e) {
+      reporter_.error(e.mark, fmt::format("YAML error: {}", e.msg));
+    }
+    return std::nullopt;
+  }
+
   void machine(const YAML::Node& root, LoadResult& result) {
     const YAML::Mark origin;
     if (!root.IsMap()) {
@@ -546,14 +630,20 @@ class Loader {
 
     std::vector<ParsedAxis> axes;
     bool axes_ok = false;
-    if (const Entry* e = top.require("axes", "the machine file")) axes_ok = read_axes(*e, axes);
+    // Without a list of axes, axis names in chains / true_geometry cannot be
+    // checked; complaining about each of them would only echo that error.
+    bool axes_listed = false;
+    if (const Entry* e = top.require("axes", "the machine file")) {
+      axes_listed = e->value.IsSequence();
+      axes_ok = read_axes(*e, axes);
+    }
 
     bool chains_ok = false;
     if (const Entry* e = top.require("chains", "the machine file"))
-      chains_ok = read_chains(*e, axes, model);
+      chains_ok = read_chains(*e, axes, axes_listed, model);
     chains_ok = chains_ok && axes_ok;
 
-    if (const Entry* e = top.find("true_geometry")) read_true_geometry(*e, axes);
+    if (const Entry* e = top.find("true_geometry")) read_true_geometry(*e, axes, axes_listed);
 
     // Kind consistency only makes sense once axes and chains are known to be
     // right; otherwise it would only echo the earlier errors.
@@ -651,9 +741,9 @@ class Loader {
     if (!type)
       f.check_keys(kAnyAxisKeys, where);
     else if (*type == AxisType::Linear)
-      f.check_keys(kLinearKeys, where, " (a linear axis)");
+      f.check_keys(kLinearKeys, where, "not used by a linear axis");
     else
-      f.check_keys(kRotaryKeys, where, " (a rotary axis)");
+      f.check_keys(kRotaryKeys, where, "not used by a rotary axis");
 
     Axis& a = p.axis;
     a.type = type.value_or(AxisType::Linear);
@@ -664,8 +754,9 @@ class Loader {
         if (*s == 1.0 || *s == -1.0)
           a.sense = *s;
         else
-          reporter_.error(e->value_mark(), fmt::format("key 'sense' in {}: expected 1 or -1, got {}",
-                                                       where, describe(e->value)));
+          reporter_.error(e->value_mark(),
+                          fmt::format("key 'sense' in {}: expected 1 or -1, got {}", where,
+                                      describe(e->value)));
       }
     }
 
@@ -679,12 +770,13 @@ class Loader {
     a.rapid_per_s = (rotary ? kDefaultRapidDegPerMin * kRadPerDeg : kDefaultRapidMmPerMin) / 60.0;
     if (type) {
       if (rotary) {
-        if (const Entry* e = f.require("point_mm", where,
-                                       " (a rotary axis needs a point on its axis line, mm)"))
+        if (const Entry* e =
+                f.require("point_mm", where, " (a rotary axis needs a point on its axis line, mm)"))
           if (std::optional<Eigen::Vector3d> v = read_.vector3(*e, where)) a.point = *v;
         if (const Entry* e = f.find("continuous"))
           if (std::optional<bool> c = read_.boolean(*e, where)) a.continuous = *c;
       }
+      std::array<double, 2> limits_user = {-kUnlimited, kUnlimited};  // mm or deg
       const Entry* limits = f.find(limits_key);
       if (limits) {
         if (a.continuous) {
@@ -693,6 +785,7 @@ class Loader {
                                       "'{}' or set continuous: false",
                                       limits_key, where, limits_key));
         } else if (std::optional<std::array<double, 2>> l = read_.limits(*limits, where)) {
+          limits_user = *l;
           a.min = (*l)[0] * scale;
           a.max = (*l)[1] * scale;
         }
@@ -702,12 +795,12 @@ class Loader {
       if (const Entry* e = f.find(home_key)) {
         if (std::optional<double> h = read_.number(*e, where)) {
           a.home = *h * scale;
-          if (a.home < a.min || a.home > a.max)
-            reporter_.error(e->value_mark(),
-                            fmt::format("key '{}' in {}: expected a value within {} [{}, {}], "
-                                        "got {}",
-                                        home_key, where, limits_key, a.min / scale,
-                                        a.max / scale, *h));
+          if (*h < limits_user[0] || *h > limits_user[1])
+            reporter_.error(
+                e->value_mark(),
+                fmt::format("key '{}' in {}: expected a value within {} [{}, {}], "
+                            "got {}",
+                            home_key, where, limits_key, limits_user[0], limits_user[1], *h));
         }
       }
     }
@@ -716,7 +809,8 @@ class Loader {
   }
 
   /// Resolves chains.tool / chains.table into axis indices.
-  bool read_chains(const Entry& e, const std::vector<ParsedAxis>& axes, MachineModel& model) {
+  bool read_chains(const Entry& e, const std::vector<ParsedAxis>& axes, bool resolve,
+                   MachineModel& model) {
     if (!e.value.IsMap()) {
       reporter_.error(e.value_mark(),
                       fmt::format("key 'chains' in the machine file: expected a map with keys "
@@ -750,10 +844,11 @@ class Loader {
         const YAML::Node item = c->value[i];
         const YAML::Mark at = mark_or(item, c->value_mark());
         if (!item.IsScalar()) {
-          reporter_.error(at, fmt::format("{}: expected an axis name, got {}", where,
-                                          describe(item)));
+          reporter_.error(at,
+                          fmt::format("{}: expected an axis name, got {}", where, describe(item)));
           continue;
         }
+        if (!resolve) continue;
         const std::string& name = item.Scalar();
         int index = -1;
         for (std::size_t k = 0; k < axes.size(); ++k)
@@ -780,14 +875,14 @@ class Loader {
     }
     for (std::size_t k = 0; k < axes.size(); ++k) {
       if (axes[k].name_ok && chain_of[k].empty())
-        reporter_.error(axes[k].name_mark,
-                        fmt::format("axis {} is in neither chains.tool nor chains.table",
-                                    axes[k].axis.name));
+        reporter_.error(
+            axes[k].name_mark,
+            fmt::format("axis {} is in neither chains.tool nor chains.table", axes[k].axis.name));
     }
     return reporter_.error_count() == errors_before;
   }
 
-  void read_true_geometry(const Entry& e, std::vector<ParsedAxis>& axes) {
+  void read_true_geometry(const Entry& e, std::vector<ParsedAxis>& axes, bool resolve) {
     if (e.value.IsNull()) return;  // `true_geometry:` with nothing: no errors
     if (!e.value.IsMap()) {
       reporter_.error(e.value_mark(),
@@ -806,6 +901,7 @@ class Loader {
       for (ParsedAxis& p : axes)
         if (p.name_ok && p.axis.name == entry.key) target = &p;
       if (!target) {
+        if (!resolve) continue;
         reporter_.error(entry.key_node.Mark(),
                         fmt::format("true_geometry: unknown axis '{}' (defined axes: {})",
                                     echo(entry.key), join(defined, ", ")));
@@ -854,12 +950,8 @@ class Loader {
     };
     const std::vector<std::string> tool = rotaries_in(model.tool_chain);
     const std::vector<std::string> table = rotaries_in(model.table_chain);
-    const auto list = [](const std::vector<std::string>& v) {
-      return v.empty() ? std::string("none") : join(v, ", ");
-    };
-    const std::string got =
-        fmt::format("got rotary axes {} in chains.tool and {} in chains.table", list(tool),
-                    list(table));
+    const std::string got = fmt::format("found rotary axes: chains.tool [{}], chains.table [{}]",
+                                        join(tool, ", "), join(table, ", "));
     switch (kind) {
       case MachineKind::ThreeAxis:
         if (!tool.empty() || !table.empty())
@@ -908,8 +1000,8 @@ LoadResult load_text(const std::string& text, const std::string& file) {
   try {
     return Loader(file).run(text);
   } catch (const std::exception& e) {
-    return single_error(file, fmt::format("internal error while reading the machine file: {}",
-                                          e.what()));
+    return single_error(file,
+                        fmt::format("internal error while reading the machine file: {}", e.what()));
   } catch (...) {
     return single_error(file, "internal error while reading the machine file");
   }

@@ -1,1 +1,2 @@
-# tests for interpreter
+pivot_add_test(interpreter_parser_test SOURCES parser_test.cpp LIBS pivot_interpreter)
+pivot_add_test(interpreter_controller_test SOURCES controller_test.cpp LIBS pivot_interpreter pivot_machines)

@@ -1,2 +1,2 @@
 # tests for kinematics
-pivot_add_test(kinematics_test SOURCES kinematics_test.cpp LIBS pivot_kinematics)
+pivot_add_test(kinematics_test SOURCES kinematics_test.cpp model_test.cpp LIBS pivot_kinematics)

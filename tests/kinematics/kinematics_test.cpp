@@ -31,9 +31,10 @@
 //   L = tool-offset     gauge point to tip along the tool (+z);
 //   world = tip_table + L ez
 //                       a constant translation along the table z: at b = c = 0
-//                       the formula gives world = J (the gauge point, as G43
-//                       has added the tool length to the programmed Z), while
-//                       the tool tip is J - L ez. Equivalently, L = 0 with the
+//                       the formula gives world = J (the gauge point: LinuxCNC's
+//                       world z still carries the tool length, which the kins
+//                       take out through tool-offset), while the tool tip is
+//                       J - L ez. Equivalently, L = 0 with the
 //                       B line raised to zr + z-offset + tool-offset gives
 //                       world = tip_table exactly (also checked below).
 // The tool axis in the table frame is the coefficient vector of joint z in the
@@ -47,9 +48,12 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cmath>
+#include <cstddef>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <numbers>
@@ -58,6 +62,23 @@
 #include <stdexcept>
 #include <string>
 #include <vector>
+
+// The chain templates, to instantiate them for another scalar (private
+// header of kinematics/, included by path on purpose).
+#include "../../kinematics/src/chain_impl.hpp"
+
+// --- allocation counter (glibc): every malloc in the process while counting ---
+#if defined(__GLIBC__)
+namespace {
+std::atomic<bool> g_count_allocations{false};
+std::atomic<long> g_allocations{0};
+}  // namespace
+extern "C" void* __libc_malloc(std::size_t size);
+extern "C" void* malloc(std::size_t size) noexcept {
+  if (g_count_allocations.load(std::memory_order_relaxed)) ++g_allocations;
+  return __libc_malloc(size);
+}
+#endif
 
 namespace pivot::kin {
 namespace {
@@ -138,10 +159,9 @@ MachineModel science_bc() { return bc_table(kScienceB, kScienceC); }
 
 /// AC trunnion: A about +X through (0, 0, -70), C about +Z through 0.
 MachineModel ac_trunnion() {
-  return table_table(rotary_axis("A", Eigen::Vector3d::UnitX(), Eigen::Vector3d(0, 0, -70), 1.0,
-                                 false),
-                     rotary_axis("C", Eigen::Vector3d::UnitZ(), Eigen::Vector3d::Zero(), 1.0,
-                                 true));
+  return table_table(
+      rotary_axis("A", Eigen::Vector3d::UnitX(), Eigen::Vector3d(0, 0, -70), 1.0, false),
+      rotary_axis("C", Eigen::Vector3d::UnitZ(), Eigen::Vector3d::Zero(), 1.0, true));
 }
 
 MachineModel three_axis() {
@@ -178,8 +198,8 @@ class Random {
   std::mt19937_64 engine_;
 };
 
-#define PIVOT_TRACE_SEED(seed)                                       \
-  SCOPED_TRACE("random seed " + std::to_string(seed) +               \
+#define PIVOT_TRACE_SEED(seed)                                               \
+  SCOPED_TRACE("random seed " + std::to_string(seed) +                       \
                " (rerun with PIVOT_KIN_SEED=" + std::to_string(seed) + ")"); \
   ::testing::Test::RecordProperty("seed", std::to_string(seed))
 
@@ -258,14 +278,11 @@ TEST(KinematicsForward, BcToolPoseMatchesInvertedClosedForm) {
   }
 }
 
-// ISO 230-7 location errors. E is applied in the parent frame at the axis
-// point and *before* the commanded rotation (kinematics.hpp), so for pure
-// deltas machine_table = Trans(dB + Ry(b) dC) * nominal: E_B also moves the C
-// line (C rides on B), and at b = c = 0 the table frame is already shifted by
-// dB + dC. SCIENCE.md's e compares points registered where they physically
-// are at b = c = 0 (a probed sphere) and uses absolute pivots. With that
-// registration, s_table = T(0)^-1 s, the model reproduces e exactly with
-//   dB_science = dB,   dC_science = dB + dC   (true C pivot minus believed).
+// ISO 230-7 location errors move each axis line: the true B line passes
+// through pB + dB, the true C line through pC + dC (both given with all axes
+// at 0). At b = c = 0 nothing moves, so SCIENCE.md's closed form with the
+// true pivots and its error formula hold as written, without registration:
+//   e = (I - Ry(b)) dB + Ry(b) (I - Rz(c)) dC.
 TEST(KinematicsForward, LocationDeltasMatchScienceErrorFormula) {
   const std::uint64_t seed = test_seed();
   PIVOT_TRACE_SEED(seed);
@@ -280,26 +297,19 @@ TEST(KinematicsForward, LocationDeltasMatchScienceErrorFormula) {
     const Eigen::Vector3d dC(0.004 * 100, -0.006 * 100, 0.0);
     with_errors.axes[3].errors.delta_mm = dB;
     with_errors.axes[4].errors.delta_mm = dC;
-    const Eigen::Vector3d dC_science = dB + dC;
     const Joints zero = joints({0, 0, 0, 0, 0});
-    const Eigen::Isometry3d T_registration = machine_table<double>(with_errors, zero);
-    ASSERT_LT((T_registration.translation() - (dB + dC)).norm(), 1e-12);
+    ASSERT_TRUE(machine_table<double>(with_errors, zero).isApprox(Eigen::Isometry3d::Identity(), 1e-15));
     for (int k = 0; k < 200; ++k) {
       const Joints q = random_joints(rng);
       const double b = q(3), c = q(4);
       const Eigen::Vector3d s(rng.uniform(-500, 0), rng.uniform(-400, 0), rng.uniform(-400, 100));
-      const Eigen::Vector3d m_true =
-          machine_table<double>(with_errors, q) * (T_registration.inverse() * s);
+      const Eigen::Vector3d m_true = machine_table<double>(with_errors, q) * s;
       const Eigen::Vector3d m_belief = machine_table<double>(nominal, q) * s;
       const Eigen::Vector3d e = (Eigen::Matrix3d::Identity() - rot_y(b)) * dB +
-                                rot_y(b) * (Eigen::Matrix3d::Identity() - rot_z(c)) * dC_science;
+                                rot_y(b) * (Eigen::Matrix3d::Identity() - rot_z(c)) * dC;
       ASSERT_LT((m_true - m_belief - e).norm(), 1e-11) << "b = " << b << " c = " << c;
-      // Same thing seen as true pivots in the closed form.
-      const Eigen::Vector3d m_closed = science_point(kScienceB + dB, pC + dC_science, s, b, c);
+      const Eigen::Vector3d m_closed = science_point(kScienceB + dB, pC + dC, s, b, c);
       ASSERT_LT((m_true - m_closed).norm(), 1e-11);
-      // Unregistered, the difference is the constant-in-s shift dB + Ry(b) dC.
-      const Eigen::Vector3d shift = machine_table<double>(with_errors, q) * s - m_belief;
-      ASSERT_LT((shift - (dB + rot_y(b) * dC)).norm(), 1e-11);
     }
   }
 }
@@ -320,16 +330,19 @@ Eigen::Matrix4d homogeneous(const Eigen::Matrix3d& R, const Eigen::Vector3d& t) 
   return T;
 }
 
-/// The BC table chain with ISO 230-7's small-angle error matrices.
+/// The BC table chain with ISO 230-7's small-angle error matrices: each
+/// rotation is conjugated by its axis' E (the line moved by E), and the
+/// epsilon component along the axis adds to the angle (zero position).
 Eigen::Vector3d iso_table_point(const MachineModel& m, double b, double c,
                                 const Eigen::Vector3d& s) {
   const Axis& B = m.axes[3];
   const Axis& C = m.axes[4];
   const Eigen::Matrix3d I = Eigen::Matrix3d::Identity();
-  const Eigen::Matrix4d T = homogeneous(I, B.point) * iso_error_matrix(B.errors) *
-                            homogeneous(rot_y(b), Eigen::Vector3d::Zero()) *
-                            homogeneous(I, C.point - B.point) * iso_error_matrix(C.errors) *
-                            homogeneous(rot_z(c), Eigen::Vector3d::Zero()) *
+  const Eigen::Matrix4d EB = iso_error_matrix(B.errors), EC = iso_error_matrix(C.errors);
+  const double b0 = B.errors.epsilon_rad.y(), c0 = C.errors.epsilon_rad.z();
+  const Eigen::Matrix4d T = homogeneous(I, B.point) * EB * homogeneous(rot_y(b + b0), Eigen::Vector3d::Zero()) *
+                            EB.inverse() * homogeneous(I, C.point - B.point) * EC *
+                            homogeneous(rot_z(c + c0), Eigen::Vector3d::Zero()) * EC.inverse() *
                             homogeneous(I, -C.point);
   return (T * s.homogeneous()).head<3>();
 }
@@ -365,8 +378,8 @@ TEST(KinematicsForward, AngularLocationErrorsMatchIso230MatrixToFirstOrder) {
 
 TEST(KinematicsForward, LinearSquarenessTiltsTheDirectionOfTravel) {
   Axis x = linear_axis("X", Eigen::Vector3d::UnitX());
-  x.errors.epsilon_rad = Eigen::Vector3d(0, 0, 50e-6);    // X-Y squareness
-  x.errors.delta_mm = Eigen::Vector3d(1.0, 2.0, 3.0);      // ignored for linear axes
+  x.errors.epsilon_rad = Eigen::Vector3d(0, 0, 50e-6);  // X-Y squareness
+  x.errors.delta_mm = Eigen::Vector3d(1.0, 2.0, 3.0);   // ignored for linear axes
   const Eigen::Isometry3d T = link_transform<double>(x, 100.0);
   EXPECT_TRUE(T.linear().isIdentity(0.0));
   const Eigen::Vector3d expected(100.0 * std::cos(50e-6), 100.0 * std::sin(50e-6), 0.0);
@@ -460,11 +473,51 @@ std::vector<MachineModel> round_trip_models() {
   e.axes[0].errors.epsilon_rad = Eigen::Vector3d(0, 1e-4, -2e-4);
   e.axes[1].errors.epsilon_rad = Eigen::Vector3d(3e-4, 0, 1e-4);
   e.axes[2].errors.epsilon_rad = Eigen::Vector3d(-1e-4, 2e-4, 0);
-  e.axes[3].errors = LocationErrors{Eigen::Vector3d(0.02, 0.0, -0.03), Eigen::Vector3d(1e-4, 2e-4, -3e-4)};
-  e.axes[4].errors = LocationErrors{Eigen::Vector3d(0.04, -0.06, 0.0), Eigen::Vector3d(-2e-4, 1e-4, 5e-4)};
+  e.axes[3].errors =
+      LocationErrors{Eigen::Vector3d(0.02, 0.0, -0.03), Eigen::Vector3d(1e-4, 2e-4, -3e-4)};
+  e.axes[4].errors =
+      LocationErrors{Eigen::Vector3d(0.04, -0.06, 0.0), Eigen::Vector3d(-2e-4, 1e-4, 5e-4)};
   e.tool_direction = Eigen::Vector3d(0.0, std::sin(0.2), std::cos(0.2));
   models.push_back(e);
   return models;
+}
+
+TEST(KinematicsForward, ForwardPathDoesNotAllocate) {
+#if defined(__GLIBC__)
+  MachineModel m = round_trip_models()[2];  // errors on every axis
+  const Joints q = joints({10, -20, 30, 0.5, -2.0});
+  double sink = 0.0;
+  g_allocations = 0;
+  g_count_allocations = true;
+  for (int k = 0; k < 100; ++k) {
+    sink += forward(m, q, 50.0 + k).translation().x();
+    sink += tool_pose(m, q, 50.0).tip.y();
+    sink += machine_spindle<double>(m, q).translation().z();
+    sink += machine_table<double>(m, q).linear()(0, 1);
+    sink += link_transform<double>(m.axes[3], 0.1 * k).translation().x();
+  }
+  g_count_allocations = false;
+  EXPECT_EQ(g_allocations.load(), 0) << sink;
+  // The counter does see heap use (the check above is not vacuous).
+  g_count_allocations = true;
+  const std::vector<double>* heap = new std::vector<double>(1000, sink);
+  g_count_allocations = false;
+  EXPECT_GE(g_allocations.load(), 2);
+  delete heap;
+#else
+  GTEST_SKIP() << "allocation counting needs glibc";
+#endif
+}
+
+TEST(KinematicsForward, ChainTemplatesInstantiateForAnotherScalar) {
+  using LongJoints = Eigen::Matrix<long double, Eigen::Dynamic, 1, 0, kMaxAxes, 1>;
+  const MachineModel m = round_trip_models()[2];
+  const Joints q = joints({10, -20, 30, 0.5, -2.0});
+  const LongJoints q_long = q.cast<long double>();
+  const Eigen::Transform<long double, 3, Eigen::Isometry> T_long =
+      machine_table<long double>(m, q_long) * machine_spindle<long double>(m, q_long);
+  const Eigen::Isometry3d T = machine_table<double>(m, q) * machine_spindle<double>(m, q);
+  EXPECT_LT((T_long.matrix().cast<double>() - T.matrix()).cwiseAbs().maxCoeff(), 1e-12);
 }
 
 TEST(KinematicsInverse, ClosedFormRoundTrip) {
@@ -529,8 +582,8 @@ TEST(KinematicsInverse, ClosedFormAgreesWithNumeric) {
       std::array<IkResult, 2> out;
       const int n = inverse_table_table(m, pose.tip, pose.axis, L, seed_q, out);
       ASSERT_EQ(n, 2);
-      const double d = std::min(joint_distance(m, numeric.q, out[0].q),
-                                joint_distance(m, numeric.q, out[1].q));
+      const double d =
+          std::min(joint_distance(m, numeric.q, out[0].q), joint_distance(m, numeric.q, out[1].q));
       ASSERT_LT(d, kTolMm) << "q = " << q.transpose();
       ASSERT_LT(joint_distance(m, numeric.q, q), kTolMm);
     }
@@ -661,7 +714,8 @@ std::vector<std::string> split_csv(const std::string& line) {
 }
 
 TEST(KinematicsLinuxCnc, XyzbcTrtOracleBothDirections) {
-  const std::string path = std::string(PIVOT_SHARED_DIR) + "/data/linuxcnc-trt/xyzbc_trt_samples.csv";
+  const std::string path =
+      std::string(PIVOT_SHARED_DIR) + "/data/linuxcnc-trt/xyzbc_trt_samples.csv";
   std::ifstream in(path);
   if (!in) GTEST_SKIP() << "LinuxCNC oracle not found: " << path;
 
@@ -721,15 +775,16 @@ TEST(KinematicsLinuxCnc, XyzbcTrtOracleBothDirections) {
     const Eigen::Vector3d world(r.world[0], r.world[1], r.world[2]);
     const Eigen::Vector3d tip_table = world - Eigen::Vector3d(0, 0, L);
     const Eigen::Vector3d axis_table(con * std::cos(c) * std::sin(b), std::sin(c) * std::sin(b),
-                                      std::cos(b));
+                                     std::cos(b));
     if (r.given == "joints") {
       ++forward_rows;
       const ToolPose pose = tool_pose(m, q, L);
-      const double err = (pose.tip - tip_table).norm();
+      const double err = (pose.tip - tip_table).cwiseAbs().maxCoeff();
       max_forward = std::max(max_forward, err);
       EXPECT_LT(err, kTolMm);
       EXPECT_LT((pose.axis - axis_table).norm(), 1e-12);
-      const double folded = (tool_pose(trt_model(p, r.conventional, true), q, 0.0).tip - world).norm();
+      const double folded =
+          (tool_pose(trt_model(p, r.conventional, true), q, 0.0).tip - world).cwiseAbs().maxCoeff();
       max_folded = std::max(max_folded, folded);
       EXPECT_LT(folded, kTolMm);
     } else {
@@ -865,8 +920,8 @@ TEST(KinematicsEdge, NumericInverseGivesUpOnAnUnreachableTip) {
   // Only X and Z: a tip off the XZ plane cannot be reached.
   MachineModel m = three_axis();
   m.tool_chain = {0, 2};
-  const IkResult r = inverse(m, Eigen::Vector3d(1, 5, 2), Eigen::Vector3d::UnitZ(), 0.0,
-                             joints({0, 0, 0}));
+  const IkResult r =
+      inverse(m, Eigen::Vector3d(1, 5, 2), Eigen::Vector3d::UnitZ(), 0.0, joints({0, 0, 0}));
   EXPECT_EQ(r.status, IkStatus::Unreachable);
 }
 
@@ -887,6 +942,118 @@ TEST(KinematicsEdge, WrongJointCountIsRejected) {
   EXPECT_THROW(inverse_table_table(m, Eigen::Vector3d::Zero(), Eigen::Vector3d::UnitZ(), 0.0,
                                    joints({0, 0}), out),
                std::invalid_argument);
+}
+
+// ============================================================================
+// 6. Golden files: tests/golden/kinematics/<model>.csv
+// ============================================================================
+
+/// Models with golden files, by file stem.
+bool golden_model(const std::string& name, MachineModel& m) {
+  if (name == "bc-science") {
+    m = science_bc();
+  } else if (name == "ac-trunnion") {
+    m = ac_trunnion();
+  } else if (name == "bc-errors") {
+    m = round_trip_models()[2];
+  } else {
+    return false;
+  }
+  m.name = name;
+  return true;
+}
+
+std::string golden_text(const MachineModel& m) {
+  std::string text =
+      "# pivot kinematics golden file: forward(model, q, tool_length_mm) = T_table_tool\n"
+      "# model: " +
+      m.name +
+      " (built by golden_model() in tests/kinematics/kinematics_test.cpp)\n"
+      "# provenance: written by kinematics_test with PIVOT_UPDATE_GOLDEN=1 from pivot's own\n"
+      "#   forward(); that forward is checked against independent closed forms (SCIENCE.md\n"
+      "#   section 1 BC table, AC trunnion) and LinuxCNC xyzbc-trt-kins in the same test.\n"
+      "#   A person reviews every diff of this file.\n"
+      "# units: joints in model axis order (mm, rad); T row-major 3x4 [R | t], t in mm.\n"
+      "q0,q1,q2,q3,q4,tool_length_mm,r00,r01,r02,t0,r10,r11,r12,t1,r20,r21,r22,t2\n";
+  Random rng(12345);
+  std::vector<std::pair<Joints, double>> cases = {
+      {joints({0, 0, 0, 0, 0}), 0.0},
+      {joints({0, 0, 0, kPi / 2, 0}), 100.0},
+      {joints({0, 0, 0, -kPi / 2, kPi / 2}), 100.0},
+  };
+  // Joints and lengths on a 1e-6 grid, so the printed values read back exactly.
+  const auto grid = [](double v) { return std::round(v * 1e6) / 1e6; };
+  for (int k = 0; k < 20; ++k) {
+    Joints q = random_joints(rng);
+    for (int i = 0; i < q.size(); ++i) q(i) = grid(q(i));
+    cases.emplace_back(q, grid(rng.uniform(0, 250)));
+  }
+  for (auto& [q, L] : cases)
+    for (int i = 0; i < q.size(); ++i) q(i) = grid(q(i));
+  char buffer[64];
+  for (const auto& [q, L] : cases) {
+    const Eigen::Isometry3d T = forward(m, q, L);
+    std::string row;
+    const auto add = [&](double v) {
+      std::snprintf(buffer, sizeof buffer, "%.10f", v);
+      if (!row.empty()) row += ',';
+      row += buffer;
+    };
+    for (int i = 0; i < q.size(); ++i) add(q(i));
+    add(L);
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 4; ++c) add(T.matrix()(r, c));
+    text += row + "\n";
+  }
+  return text;
+}
+
+TEST(KinematicsGolden, ForwardMatchesGoldenFiles) {
+  const std::filesystem::path dir =
+      std::filesystem::path(PIVOT_SOURCE_DIR) / "tests" / "golden" / "kinematics";
+  const char* update = std::getenv("PIVOT_UPDATE_GOLDEN");
+  if (update != nullptr && std::string(update) == "1") {
+    std::filesystem::create_directories(dir);
+    for (const char* name : {"bc-science", "ac-trunnion", "bc-errors"}) {
+      MachineModel m;
+      ASSERT_TRUE(golden_model(name, m));
+      std::ofstream(dir / (std::string(name) + ".csv")) << golden_text(m);
+    }
+  }
+  int cases = 0;
+  for (const std::filesystem::directory_entry& entry : std::filesystem::directory_iterator(dir)) {
+    const std::string stem = entry.path().stem().string();
+    if (entry.path().extension() != ".csv" || stem.starts_with("_")) continue;
+    SCOPED_TRACE(entry.path().string());
+    MachineModel m;
+    ASSERT_TRUE(golden_model(stem, m)) << "no model for golden file " << stem;
+    std::ifstream in(entry.path());
+    std::string line;
+    bool header_seen = false;
+    int rows = 0;
+    while (std::getline(in, line)) {
+      if (line.empty() || line[0] == '#') continue;
+      if (!header_seen) {
+        header_seen = true;
+        continue;
+      }
+      const std::vector<std::string> f = split_csv(line);
+      const size_t n = static_cast<size_t>(m.axis_count());
+      ASSERT_EQ(f.size(), n + 1 + 12) << line;
+      Joints q(m.axis_count());
+      for (size_t i = 0; i < n; ++i) q(static_cast<Eigen::Index>(i)) = std::stod(f[i]);
+      const double L = std::stod(f[n]);
+      const Eigen::Isometry3d T = forward(m, q, L);
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 4; ++c)
+          ASSERT_NEAR(T.matrix()(r, c), std::stod(f[n + 1 + static_cast<size_t>(4 * r + c)]), 1e-9)
+              << line;
+      ++rows;
+    }
+    EXPECT_GT(rows, 0);
+    ++cases;
+  }
+  EXPECT_GT(cases, 0) << "no golden files in " << dir << " (PIVOT_UPDATE_GOLDEN=1 writes them)";
 }
 
 }  // namespace

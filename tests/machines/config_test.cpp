@@ -56,8 +56,8 @@ std::vector<std::string> names_of(const kin::MachineModel& m, const std::vector<
 }
 
 void expect_vec(const Eigen::Vector3d& got, const Eigen::Vector3d& want, double tol = kTight) {
-  EXPECT_TRUE((got - want).norm() <= tol) << "got " << got.transpose() << ", want "
-                                          << want.transpose();
+  EXPECT_TRUE((got - want).norm() <= tol)
+      << "got " << got.transpose() << ", want " << want.transpose();
 }
 
 void expect_no_errors_in_nominal(const MachineConfig& c) {
@@ -232,7 +232,7 @@ TEST(LoadText, DefaultsAndConversions) {
   EXPECT_NEAR(a.rapid_per_s, 7200.0 / 60.0 * kDeg, kTight);  // default 7200 deg/min
   expect_vec(a.errors.epsilon_rad, Eigen::Vector3d(10e-6, -20e-6, 30e-6));
   const kin::Axis& c = m.axes[2];
-  EXPECT_NEAR(c.rapid_per_s, std::numbers::pi / 30.0, kTight);  // 3600 deg/min = 1 rev/10 s... 60 deg/s
+  EXPECT_NEAR(c.rapid_per_s, std::numbers::pi / 3.0, kTight);  // 3600 deg/min = 60 deg/s
   EXPECT_FALSE(c.continuous);
   EXPECT_TRUE(r.config->nominal.axes[1].errors.is_zero());
   EXPECT_EQ(r.config->source, fs::path("t.yaml"));
@@ -275,8 +275,11 @@ TEST(LoadText, CollectsSeveralErrorsInFileOrder) {
 }
 
 TEST(LoadText, FormatShape) {
-  const LoadResult r = load_text("name: x\nkind: nope\n", "machines/x.yaml");
-  ASSERT_FALSE(r.diagnostics.empty());
+  const LoadResult r = load_text(
+      "name: x\nkind: nope\naxes: [{name: X, type: linear, direction: [1, 0, 0]}]\n"
+      "chains: {tool: [X]}\n",
+      "machines/x.yaml");
+  ASSERT_EQ(r.diagnostics.size(), 1u) << all_messages(r);
   EXPECT_EQ(format(r.diagnostics[0]),
             "machines/x.yaml:2:7: error: key 'kind' in the machine file: expected one of "
             "three-axis, table-table, head-head, head-table, other, got 'nope'");
@@ -317,7 +320,8 @@ std::vector<BadCase> discover_bad_cases() {
       if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
     out.push_back({name, e.path()});
   }
-  std::sort(out.begin(), out.end(), [](const BadCase& a, const BadCase& b) { return a.name < b.name; });
+  std::sort(out.begin(), out.end(),
+            [](const BadCase& a, const BadCase& b) { return a.name < b.name; });
   return out;
 }
 
@@ -329,7 +333,8 @@ TEST_P(BadYaml, FirstDiagnosticMatchesExpectation) {
   const std::string first_line = text.substr(0, text.find('\n'));
   // "# expect L:C: substring"
   const std::string prefix = "# expect ";
-  ASSERT_EQ(first_line.rfind(prefix, 0), 0u) << c.path << ": first line must be '# expect L:C: ...'";
+  ASSERT_EQ(first_line.rfind(prefix, 0), 0u)
+      << c.path << ": first line must be '# expect L:C: ...'";
   const std::string spec = first_line.substr(prefix.size());
   int line = 0, column = 0, used = 0;
   ASSERT_EQ(std::sscanf(spec.c_str(), "%d:%d:%n", &line, &column, &used), 2) << spec;
@@ -345,8 +350,12 @@ TEST_P(BadYaml, FirstDiagnosticMatchesExpectation) {
   EXPECT_EQ(d.where.file, c.path.string());
   EXPECT_EQ(d.where.line, line) << all_messages(r);
   EXPECT_EQ(d.where.column, column) << all_messages(r);
-  EXPECT_NE(d.message.find(substring), std::string::npos)
-      << "want substring: " << substring << "\n" << all_messages(r);
+  EXPECT_NE(d.message.find(substring), std::string::npos) << "want substring: " << substring << "\n"
+                                                          << all_messages(r);
+  for (const Diagnostic& each : r.diagnostics) {
+    EXPECT_GT(each.where.line, 0) << format(each);
+    EXPECT_GT(each.where.column, 0) << format(each);
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Golden, BadYaml, ::testing::ValuesIn(discover_bad_cases()),
@@ -376,10 +385,14 @@ TEST(Robustness, DegenerateInputs) {
       "a: *undefined_alias\n",
       "axes: !!map [1]\n",
       "name: x\nkind: other\naxes: [~, [], 7, {}]\nchains: [tool]\n",
-      "name: x\nkind: other\naxes:\n  - name: [X]\n    type: {a: b}\n    direction: 5\nchains: {tool: 1, table: {}}\ntrue_geometry: [1]\n",
-      "name: x\nkind: other\naxes: [{name: X, type: linear, direction: [1e999, 0, 0]}]\nchains: {tool: [X]}\n",
-      "name: x\nkind: other\naxes: [{name: X, type: linear, direction: [nan, 0, 0]}]\nchains: {tool: [[X]]}\n",
-      "name: x\nkind: other\naxes: [{name: X, type: linear, direction: [1, 0, 0]}]\nchains: {tool: [X]}\ntrue_geometry: {X: ~, X: 1}\n",
+      "name: x\nkind: other\naxes:\n  - name: [X]\n    type: {a: b}\n    direction: 5\nchains: "
+      "{tool: 1, table: {}}\ntrue_geometry: [1]\n",
+      "name: x\nkind: other\naxes: [{name: X, type: linear, direction: [1e999, 0, 0]}]\nchains: "
+      "{tool: [X]}\n",
+      "name: x\nkind: other\naxes: [{name: X, type: linear, direction: [nan, 0, 0]}]\nchains: "
+      "{tool: [[X]]}\n",
+      "name: x\nkind: other\naxes: [{name: X, type: linear, direction: [1, 0, 0]}]\nchains: {tool: "
+      "[X]}\ntrue_geometry: {X: ~, X: 1}\n",
   };
   for (const std::string& in : inputs) {
     LoadResult r;
@@ -408,9 +421,15 @@ TEST(Robustness, MutatedMachineFiles) {
     for (int k = 0; k < edits && !s.empty(); ++k) {
       const size_t pos = rng() % s.size();
       switch (rng() % 4) {
-        case 0: s.erase(pos, 1 + rng() % 8); break;
-        case 1: s.insert(pos, 1, alphabet[rng() % alphabet.size()]); break;
-        case 2: s[pos] = alphabet[rng() % alphabet.size()]; break;
+        case 0:
+          s.erase(pos, 1 + rng() % 8);
+          break;
+        case 1:
+          s.insert(pos, 1, alphabet[rng() % alphabet.size()]);
+          break;
+        case 2:
+          s[pos] = alphabet[rng() % alphabet.size()];
+          break;
         default: {
           const size_t from = rng() % s.size();
           s.insert(pos, s.substr(from, rng() % 40));

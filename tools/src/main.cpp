@@ -11,6 +11,7 @@
 
 #include <fmt/format.h>
 
+#include "pivot/app/check.hpp"
 #include "pivot/app/diff.hpp"
 #include "pivot/app/run.hpp"
 #include "pivot/machines/config.hpp"
@@ -135,6 +136,13 @@ int main(int argc, char** argv) {
   run->add_flag("--progress", progress, "show progress on stderr (default: only when stderr is a terminal)");
   run->add_flag("--quiet,-q", quiet, "no summary");
 
+  // ---- check ----
+  std::string check_file;
+  int max_errors = 50;
+  CLI::App* check = app.add_subcommand("check", "parse an NC file without executing it; report every syntax error");
+  check->add_option("program", check_file, "NC file")->required();
+  check->add_option("--max-errors", max_errors, "stop after this many errors")->check(CLI::PositiveNumber)->capture_default_str();
+
   // ---- diff ----
   std::string diff_a, diff_b, align = "sample", which = "actual";
   double tol = 0.001;
@@ -200,6 +208,15 @@ int main(int argc, char** argv) {
       };
     }
     return pivot::app::run_program(rq, std::cout, std::cerr);
+  }
+  if (*check) {
+    pivot::app::CheckResult r;
+    std::vector<pivot::Diagnostic> diags;
+    bool ok = pivot::app::check_program(check_file, max_errors, r, diags);
+    for (const auto& d : diags) std::cerr << pivot::format(d) << '\n';
+    std::cout << fmt::format("{}: {} lines, {} blocks, {} bytes, {} errors\n", check_file, r.lines, r.blocks,
+                             r.bytes, r.errors);
+    return ok ? 0 : 1;
   }
   if (*diff) {
     pivot::app::DiffOptions o;

@@ -1,4 +1,4 @@
-# expect 21:17: axis Z is in both chains.tool and chains.table
+# expect 20:17: axis Z is in both chains.tool and chains.table
 name: bad
 kind: table-table
 axes:

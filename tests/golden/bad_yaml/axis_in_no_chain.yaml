@@ -1,4 +1,4 @@
-# expect 7:13: axis Z is in neither chains.tool nor chains.table
+# expect 7:12: axis Z is in neither chains.tool nor chains.table
 name: bad
 kind: table-table
 axes:

@@ -1,4 +1,4 @@
-# expect 20:16: chains.tool: axis X is listed twice
+# expect 19:19: chains.tool: axis X is listed twice
 name: bad
 kind: table-table
 axes:

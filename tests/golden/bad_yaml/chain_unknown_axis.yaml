@@ -1,4 +1,4 @@
-# expect 20:16: chains.tool: unknown axis 'W'
+# expect 19:19: chains.tool: unknown axis 'W'
 name: bad
 kind: table-table
 axes:

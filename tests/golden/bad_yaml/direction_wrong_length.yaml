@@ -1,4 +1,4 @@
-# expect 5:42: key 'direction' in axis X: expected a list of 3 numbers, got a list of 2 items
+# expect 5:40: key 'direction' in axis X: expected a list of 3 numbers, got a list of 2 items
 name: bad
 kind: table-table
 axes:

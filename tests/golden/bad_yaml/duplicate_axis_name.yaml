@@ -1,4 +1,4 @@
-# expect 7:13: duplicate axis name 'Y' (first defined on line 6)
+# expect 7:12: duplicate axis name 'Y' (first defined on line 6)
 name: bad
 kind: table-table
 axes:

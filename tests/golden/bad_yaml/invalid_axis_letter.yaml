@@ -1,4 +1,4 @@
-# expect 7:13: key 'name' in axis #3: expected one of X Y Z U V W A B C, got 'Q'
+# expect 7:12: key 'name' in axis #3: expected one of X Y Z U V W A B C, got 'Q'
 name: bad
 kind: table-table
 axes:

@@ -1,4 +1,4 @@
-# expect 12:5: unknown key 'limits_mm' in axis B (a rotary axis)
+# expect 12:5: unknown key 'limits_mm' in axis B (not used by a rotary axis; expected one of
 name: bad
 kind: table-table
 axes:

@@ -1,4 +1,4 @@
-# expect 22:1: expected a single YAML document, got 2
+# expect 21:1: expected a single YAML document
 name: bad
 kind: table-table
 axes:

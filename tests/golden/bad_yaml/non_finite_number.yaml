@@ -1,4 +1,4 @@
-# expect 11:27: expected a finite number, got '.inf'
+# expect 11:28: expected a finite number, got '.inf'
 name: bad
 kind: table-table
 axes:

@@ -1,4 +1,4 @@
-# expect 5:54: key 'limits_mm' in axis X, element 1: expected a number, got the string '-800'
+# expect 5:63: key 'limits_mm' in axis X, element 1: expected a number, got the string '-800'
 name: bad
 kind: table-table
 axes:

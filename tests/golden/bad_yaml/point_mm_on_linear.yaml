@@ -1,4 +1,4 @@
-# expect 5:43: unknown key 'point_mm' in axis X (a linear axis)
+# expect 5:51: unknown key 'point_mm' in axis X (not used by a linear axis; expected one of
 name: bad
 kind: table-table
 axes:

@@ -1,4 +1,4 @@
-# expect 5:62: key 'rapid_mm_per_min' in axis X: expected a number > 0, got '0'
+# expect 5:69: key 'rapid_mm_per_min' in axis X: expected a number > 0, got '0'
 name: bad
 kind: table-table
 axes:

@@ -1,4 +1,4 @@
-# expect 6:1: YAML syntax error
+# expect 6:48: YAML syntax error: illegal flow end
 name: bad
 kind: table-table
 axes:

@@ -1,4 +1,4 @@
-# expect 22:31: key 'epsilon_urad' in true_geometry.C: expected a list of 3 numbers, got a list of 2 items
+# expect 22:21: key 'epsilon_urad' in true_geometry.C: expected a list of 3 numbers, got a list of 2 items
 name: bad
 kind: table-table
 axes:

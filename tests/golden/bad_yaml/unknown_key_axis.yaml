@@ -1,4 +1,4 @@
-# expect 10:5: unknown key 'diretion' in axis B
+# expect 10:5: unknown key 'diretion' in axis B (did you mean 'direction'? expected one of
 name: bad
 kind: table-table
 axes:

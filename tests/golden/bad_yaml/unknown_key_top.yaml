@@ -1,4 +1,4 @@
-# expect 3:1: unknown key 'knd' in the machine file
+# expect 4:1: unknown key 'knd' in the machine file
 name: bad
 kind: table-table
 knd: other

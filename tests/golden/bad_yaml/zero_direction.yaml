@@ -1,4 +1,4 @@
-# expect 7:42: expected a non-zero direction vector
+# expect 7:40: expected a non-zero direction vector
 name: bad
 kind: table-table
 axes:

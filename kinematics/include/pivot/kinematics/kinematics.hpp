@@ -11,7 +11,8 @@ namespace pivot::kin {
 /// Transform of one link for joint value q (mm or rad) as a 4x4 matrix in
 /// scalar S (double, or an autodiff type later):
 ///   linear : Trans(R_err * direction * sense * q)
-///   rotary : Trans(point) * E(errors) * Rot(direction, sense * q) * Trans(-point)
+///   rotary : rotation by sense * q (+ zero-position error) about the true
+///            axis line (nominal line moved by the location errors, model.hpp)
 template <typename S>
 Eigen::Transform<S, 3, Eigen::Isometry> link_transform(const Axis& a, const S& q);
 

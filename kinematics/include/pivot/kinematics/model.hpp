@@ -25,10 +25,13 @@ inline constexpr int kMaxAxes = 8;
 
 enum class AxisType { Linear, Rotary };
 
-/// ISO 230-7 position-independent location errors of one axis (the axis
-/// average line relative to its nominal line), applied at the axis point in
-/// the parent frame as the small-angle transform
-///   E = [ 1 -ez  ey dx ; ez 1 -ex dy ; -ey ex 1 dz ; 0 0 0 1 ].
+/// ISO 230-7 position-independent location errors of one axis: where its
+/// axis average line really is, relative to the nominal line. For a rotary
+/// axis the true line passes through point + delta with the direction
+/// tilted by the part of epsilon normal to it (E = Trans(delta) Rot(eps),
+/// first-order equal to ISO 230-7's [1 -ez ey dx; ez 1 -ex dy; -ey ex 1 dz]),
+/// and the part of epsilon along the axis is the zero-position error (an
+/// angle offset). At zero command a line error does not move the table.
 /// For a rotary axis about y (B): delta.x = δx0b, delta.z = δz0b,
 /// epsilon.x = εx0b, epsilon.z = εz0b, epsilon.y = εb0b (zero position).
 /// For a linear axis only epsilon is used: it tilts the direction of travel

@@ -1,0 +1,16 @@
+# Google Benchmark micro-benchmarks (not tests: not registered with CTest).
+# Built when PIVOT_BUILD_BENCH is ON and Debian's libbenchmark-dev is present.
+#   cmake --build build --target pivot_bench && build/tests/bench/pivot_bench
+if(NOT PIVOT_BUILD_BENCH)
+  return()
+endif()
+find_package(benchmark QUIET)
+if(NOT benchmark_FOUND)
+  message(STATUS "pivot_bench: Google Benchmark not found (apt-get install libbenchmark-dev); skipped")
+  return()
+endif()
+
+add_executable(pivot_bench parse_bench.cpp)
+target_link_libraries(pivot_bench PRIVATE pivot_interpreter benchmark::benchmark)
+target_compile_definitions(pivot_bench PRIVATE
+  PIVOT_SHARED_DIR="${PIVOT_SHARED_DIR}")

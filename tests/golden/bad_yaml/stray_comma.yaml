@@ -1,0 +1,2 @@
+# expect 2:1: YAML syntax error: unexpected ','
+, name: bad

@@ -1,0 +1,447 @@
+// Controller: modal groups, the decimal-point rule, offsets, arcs, feed
+// time, Macro B and program flow, transactions. Oracles are hand-derived
+// closed forms (stated next to each expectation).
+
+#include <gtest/gtest.h>
+#include <sys/resource.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+
+#include "pivot/interp/controller.hpp"
+#include "pivot/machines/config.hpp"
+
+using namespace pivot;
+using namespace pivot::interp;
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+struct Recorder : MotionSink {
+  std::vector<Motion> motions;
+  void on_motion(const Motion& m) override { motions.push_back(m); }
+};
+
+const machines::MachineConfig& machine(const std::string& name) {
+  static std::map<std::string, machines::MachineConfig> cache;
+  auto it = cache.find(name);
+  if (it == cache.end()) {
+    machines::LoadResult r = machines::load(std::string(PIVOT_SOURCE_DIR) + "/machines/" + name + ".yaml");
+    if (!r.config) throw std::runtime_error("cannot load machine " + name);
+    it = cache.emplace(name, *r.config).first;
+  }
+  return it->second;
+}
+
+offsets::Store make_store(const kin::MachineModel& m) {
+  std::vector<std::string> names;
+  std::vector<bool> rot;
+  for (const kin::Axis& a : m.axes) {
+    names.push_back(a.name);
+    rot.push_back(a.type == kin::AxisType::Rotary);
+  }
+  return offsets::Store(names, rot);
+}
+
+fs::path temp_dir() {
+  static fs::path d = [] {
+    fs::path p = fs::temp_directory_path() / ("pivot-ctl-" + std::to_string(::getpid()));
+    fs::create_directories(p);
+    return p;
+  }();
+  return d;
+}
+
+fs::path write(const std::string& name, const std::string& text) {
+  fs::path p = temp_dir() / name;
+  std::ofstream(p) << text;
+  return p;
+}
+
+struct Prog {
+  explicit Prog(const std::string& text, const std::string& m = "mill-3axis", Options o = {})
+      : cfg(machine(m)), store(make_store(cfg.nominal)), ctl(cfg.nominal, store, o) {
+    static int counter = 0;
+    path = write("p" + std::to_string(counter++) + ".nc", text);
+    ok = ctl.run_file(path.string(), rec, diags);
+  }
+  std::string first_error() const {
+    for (const Diagnostic& d : diags)
+      if (d.severity == Severity::Error) return d.code + " " + d.message;
+    return "";
+  }
+  const Motion& last() const { return rec.motions.back(); }
+  const machines::MachineConfig& cfg;
+  offsets::Store store;
+  Controller ctl;
+  Recorder rec;
+  std::vector<Diagnostic> diags;
+  fs::path path;
+  bool ok = false;
+};
+
+// mill-3axis has G54 set here to (-100, -50, -300).
+const char* kHead = "G21 G90 G17 G40 G49 G80\nG10 L2 P1 X-100. Y-50. Z-300.\nG54\n";
+
+}  // namespace
+
+TEST(Controller, DecimalPointRule) {
+  Prog r(std::string(kHead) + "G0 X1 Y1. Z-1500\nM30\n");
+  ASSERT_TRUE(r.ok) << r.first_error();
+  EXPECT_NEAR(r.last().end(0), -100.0 + 0.001, 1e-12);  // X1 = 1 um
+  EXPECT_NEAR(r.last().end(1), -50.0 + 1.0, 1e-12);     // Y1. = 1 mm
+  EXPECT_NEAR(r.last().end(2), -300.0 - 1.5, 1e-12);    // Z-1500 = -1.5 mm
+  Options pc;
+  pc.pocket_calculator = true;
+  Prog q(std::string(kHead) + "G0 X1 Y1.\nM30\n", "mill-3axis", pc);
+  ASSERT_TRUE(q.ok);
+  EXPECT_NEAR(q.last().end(0), -99.0, 1e-12);
+}
+
+TEST(Controller, InchInput) {
+  Prog r(std::string(kHead) + "G20 G0 X1. Y1\nM30\n");
+  ASSERT_TRUE(r.ok);
+  EXPECT_NEAR(r.last().end(0), -100.0 + 25.4, 1e-12);
+  EXPECT_NEAR(r.last().end(1), -50.0 + 0.00254, 1e-12);  // 0.0001 in
+}
+
+TEST(Controller, LastGCodeOfAGroupWinsAndUnknownIsPS0010) {
+  Prog r(std::string(kHead) + "G0 X10. F100.\nG00 G01 X20.\nM30\n");
+  ASSERT_TRUE(r.ok);
+  EXPECT_EQ(r.last().kind, MotionKind::Linear);
+  EXPECT_EQ(r.ctl.modal().motion, 10);
+  Prog bad(std::string(kHead) + "G07 X1.\n");
+  EXPECT_FALSE(bad.ok);
+  EXPECT_EQ(bad.first_error(), "PS0010 G07 is not a G code of this control");
+}
+
+TEST(Controller, BlockIsATransaction) {
+  const machines::MachineConfig& cfg = machine("mill-3axis");
+  offsets::Store store = make_store(cfg.nominal);
+  Controller c(cfg.nominal, store);
+  Recorder rec;
+  std::vector<Diagnostic> d;
+  Block b;
+  ASSERT_TRUE(parse_block("G10 L2 P1 X-100. Y-50. Z-300.", 1, "t", b, d));
+  ASSERT_TRUE(c.execute(b, "t", rec, d));
+  ASSERT_TRUE(parse_block("G54 G0 X5. Y5. Z5.", 2, "t", b, d));
+  ASSERT_TRUE(c.execute(b, "t", rec, d));
+  ModalState before = c.modal();
+  kin::Joints q = c.machine_position();
+  // G91, G55, G01 and F come before the failing word: none may take effect.
+  ASSERT_TRUE(parse_block("G91 G55 G01 F200. X1. H999", 3, "t", b, d));
+  EXPECT_FALSE(c.execute(b, "t", rec, d));
+  EXPECT_EQ(c.modal().distance, before.distance);
+  EXPECT_EQ(c.modal().work, before.work);
+  EXPECT_EQ(c.modal().motion, before.motion);
+  EXPECT_EQ(c.modal().feed, before.feed);
+  EXPECT_EQ(c.machine_position(), q);
+  EXPECT_EQ(rec.motions.size(), 1u);
+  // G10 with an illegal value writes nothing.
+  ASSERT_TRUE(parse_block("G10 L2 P2 X1. Y999999.", 4, "t", b, d));
+  EXPECT_FALSE(c.execute(b, "t", rec, d));
+  EXPECT_EQ(store.work(offsets::kG54 + 1)[0], 0.0);
+}
+
+TEST(Controller, WorkOffsetsG54G59G541G52G92) {
+  Prog r(std::string(kHead) +
+        "G10 L2 P2 X-200. Y-50. Z-300.\nG10 L20 P7 X-150. Y-100. Z-250.\n"
+        "G0 X0 Y0 Z0\nG55 X0 Y0\nG54.1 P7 X0 Y0\nG54 P7 X10.\n"
+        "G54 X0 Y0\nG52 X10. Y5.\nX0 Y0\nG52 X0 Y0\nG92 X50. Y50.\nX60. Y60.\n"
+        "G91 G10 L2 P1 X1.\nG90\n#5221 = #5221 - 2.\n#500 = #5221\n#501 = #5001\nM30\n");
+  ASSERT_TRUE(r.ok) << r.first_error();
+  const auto& m = r.rec.motions;
+  ASSERT_EQ(m.size(), 7u);
+  EXPECT_NEAR(m[1].end(0), -200.0, 1e-12);  // G55 X0
+  EXPECT_NEAR(m[2].end(0), -150.0, 1e-12);  // G54.1 P7 X0
+  EXPECT_NEAR(m[2].end(1), -100.0, 1e-12);
+  EXPECT_NEAR(m[3].end(0), -140.0, 1e-12);  // G54 P7 = G54.1 P7, X10
+  EXPECT_NEAR(m[5].end(0), -90.0, 1e-12);   // G52 X10 on top of G54
+  EXPECT_NEAR(m[5].end(1), -45.0, 1e-12);
+  // After G52 X0 the point at machine X -90 reads work X10; G92 X50 makes
+  // it 50, so the origin moves to -140 and X60 goes to machine -80.
+  EXPECT_NEAR(m[6].end(0), -80.0, 1e-12);
+  EXPECT_NEAR(r.store.work(offsets::kG54)[0], -100.0 + 1.0 - 2.0, 1e-12);
+  EXPECT_NEAR(r.store.common(500).value, -101.0, 1e-12);
+  EXPECT_EQ(r.ctl.modal().work_index, offsets::kG54);
+}
+
+TEST(Controller, ToolLengthG43G44G49) {
+  Prog r(std::string(kHead) +
+        "G10 L10 P1 R100.\nG10 L11 P1 R-0.05\nG0 G43 H1 Z50.\nG44 H1 Z50.\nG49 Z50.\n"
+        "G91 G10 L10 P1 R1.\nG90 G43 H1 Z50.\nM30\n");
+  ASSERT_TRUE(r.ok) << r.first_error();
+  const auto& m = r.rec.motions;
+  EXPECT_NEAR(m[0].end(2), -300.0 + 50.0 + 99.95, 1e-12);
+  EXPECT_NEAR(m[0].tool_length_mm, 99.95, 1e-12);
+  EXPECT_NEAR(m[1].end(2), -300.0 + 50.0 - 99.95, 1e-12);
+  EXPECT_NEAR(m[2].end(2), -250.0, 1e-12);
+  EXPECT_NEAR(m[3].end(2), -300.0 + 50.0 + 100.95, 1e-12);
+}
+
+TEST(Controller, ArcsByCentreAndRadius) {
+  Prog r(std::string(kHead) +
+        "G0 X20. Y0 Z0\nG3 X-20. Y0 I-20. J0 F600.\nG3 X20. Y0 R20.\nG2 I-20.\n"
+        "G2 X0 Y20. R-20.\nG3 X0 Y-20. Z-5. J-20.\nM30\n");
+  ASSERT_TRUE(r.ok) << r.first_error();
+  const auto& m = r.rec.motions;
+  // Half circle of radius 20 CCW from angle 0: sweep +pi, centre at work (0,0).
+  EXPECT_NEAR(m[1].sweep, std::numbers::pi, 1e-12);
+  EXPECT_NEAR(m[1].center_a, -100.0, 1e-12);
+  EXPECT_NEAR(m[1].center_b, -50.0, 1e-12);
+  // Length pi*20 at 600 mm/min: 2*pi s.
+  EXPECT_NEAR(m[1].duration_s, 2.0 * std::numbers::pi, 1e-9);
+  EXPECT_NEAR(m[2].sweep, std::numbers::pi, 1e-12);
+  EXPECT_NEAR(m[3].sweep, -2.0 * std::numbers::pi, 1e-12);  // full circle CW
+  // R-20 from (20,0) to (0,20) clockwise: the 270-degree arc.
+  EXPECT_NEAR(m[4].sweep, -1.5 * std::numbers::pi, 1e-12);
+  // Helix: quarter... from (0,20) to (0,-20) CCW about (0,0): sweep pi, z -5.
+  EXPECT_NEAR(m[5].sweep, std::numbers::pi, 1e-12);
+  kin::Joints q;
+  for (double u : {0.1, 0.37, 0.5, 0.9}) {
+    interpolate(m[5], u, q);
+    EXPECT_NEAR(std::hypot(q(0) + 100.0, q(1) + 50.0), 20.0, 1e-12);
+    EXPECT_NEAR(q(2), -300.0 - 5.0 * u, 1e-12);
+  }
+  EXPECT_NEAR(m[5].duration_s, std::hypot(20.0 * std::numbers::pi, 5.0) / 600.0 * 60.0, 1e-9);
+}
+
+TEST(Controller, ArcErrors) {
+  Prog off(std::string(kHead) + "G0 X20. Y0\nG2 X0 Y25. I-20. F100.\n");
+  EXPECT_EQ(off.first_error().substr(0, 6), "PS0020");
+  Prog none(std::string(kHead) + "G0 X20. Y0\nG2 X0 Y25. F100.\n");
+  EXPECT_EQ(none.first_error().substr(0, 6), "PS0022");
+  Prog small(std::string(kHead) + "G0 X20. Y0\nG2 X-20. Y0 R5. F100.\n");
+  EXPECT_EQ(small.first_error().substr(0, 6), "PS0020");
+}
+
+TEST(Controller, FeedTimeCompositeAndRapid) {
+  // 3-axis: 30 mm at F1800 = 1 s. Rapid: the slowest axis sets the time.
+  Prog r(std::string(kHead) + "G0 X0 Y0 Z0\nG1 X30. F1800.\nG0 X0 Y40.\nM30\n");
+  ASSERT_TRUE(r.ok);
+  EXPECT_NEAR(r.rec.motions[1].duration_s, 1.0, 1e-12);
+  const kin::Axis& ax = r.cfg.nominal.axes[1];
+  EXPECT_NEAR(r.rec.motions[2].duration_s, 40.0 / ax.rapid_per_s, 1e-12);
+  // 5-axis composite: sqrt(3^2 + 4^2) with 4 deg of C -> 5 "units" at F300 = 1 s.
+  Prog b("G21 G90 G54\nG0 X0 Y0 Z-100. B0 C0\nG1 X3. C4. F300.\nM30\n", "bc-trunnion");
+  ASSERT_TRUE(b.ok) << b.first_error();
+  EXPECT_NEAR(b.rec.motions[1].duration_s, 1.0, 1e-12);
+  Prog nof(std::string(kHead) + "G1 X1.\n");
+  EXPECT_EQ(nof.first_error().substr(0, 6), "PS0011");
+}
+
+TEST(Controller, ReferenceReturnAndMachineCoordinates) {
+  Prog r(std::string(kHead) + "G0 X20. Y20. Z10.\nG28 Z20.\nG53 X-50. Y-60.\nM30\n");
+  ASSERT_TRUE(r.ok);
+  const auto& m = r.rec.motions;
+  ASSERT_EQ(m.size(), 4u);
+  EXPECT_NEAR(m[1].end(2), -280.0, 1e-12);  // intermediate point work Z20
+  EXPECT_NEAR(m[2].end(2), r.cfg.nominal.axes[2].home, 1e-12);
+  EXPECT_NEAR(m[2].end(0), -80.0, 1e-12);   // X untouched
+  EXPECT_NEAR(m[3].end(0), -50.0, 1e-12);
+  EXPECT_NEAR(m[3].end(1), -60.0, 1e-12);
+}
+
+TEST(Controller, RotationG68) {
+  Prog r(std::string(kHead) + "G0 X0 Y0 Z0\nG68 X0 Y0 R30.\nG1 X20. Y0 F600.\nG69 G0 X0 Y0\nM30\n");
+  ASSERT_TRUE(r.ok) << r.first_error();
+  EXPECT_NEAR(r.rec.motions[1].end(0), -100.0 + 20.0 * std::cos(30 * kDeg), 1e-12);
+  EXPECT_NEAR(r.rec.motions[1].end(1), -50.0 + 20.0 * std::sin(30 * kDeg), 1e-12);
+}
+
+TEST(Controller, OvertravelAlarms) {
+  Prog p(std::string(kHead) + "G0 X600.\n");
+  EXPECT_EQ(p.first_error().substr(0, 6), "OT0500");
+  Prog n(std::string(kHead) + "G0 Z-400.\n");
+  EXPECT_EQ(n.first_error().substr(0, 6), "OT0501");
+}
+
+TEST(Controller, MacroArithmeticFunctionsAndNull) {
+  Prog r("#1 = 2 + 3 * 4\n#2 = [2 + 3] * 4\n#3 = #0\n#4 = #3\n#5 = #3 + 1\n"
+        "IF [#3 EQ #0] THEN #6 = 1\nIF [#3 EQ 0] THEN #7 = 1\nIF [#3 LT 1] THEN #8 = 1\n"
+        "#100 = #1\n#101 = #2\n#102 = #5\n#103 = [#4 EQ #0]\n#104 = #6\n#105 = #7\n#106 = #8\n"
+        "#110 = SQRT[16.]\n#111 = ATAN[1.]/[-1.]\n#112 = ATAN[-1.]/[-1.]\n#113 = ROUND[-2.5]\n"
+        "#114 = FIX[-2.7]\n#115 = FUP[-2.1]\n#116 = ASIN[-0.5]\n#117 = ACOS[0.5]\n#118 = POW[2., 10.]\n"
+        "#119 = LN[EXP[2.]]\n#120 = 7 MOD 3\n#121 = 6 AND 3\n#122 = 6 OR 3\n#123 = 6 XOR 3\n"
+        "#124 = [1 GT 0] AND [2 GT 1]\n#125 = BCD[12]\n#126 = BIN[18]\n#127 = SIN[30.] + COS[60.] + TAN[45.]\nM30\n");
+  ASSERT_TRUE(r.ok) << r.first_error();
+  auto v = [&](int n) { return r.store.common(n); };
+  EXPECT_EQ(v(100).value, 14.0);
+  EXPECT_EQ(v(101).value, 20.0);
+  EXPECT_EQ(v(102).value, 1.0);      // null counts as 0 in arithmetic
+  EXPECT_EQ(v(103).value, 1.0);      // #4 = #3 copies null
+  EXPECT_EQ(v(104).value, 1.0);      // null EQ null
+  EXPECT_TRUE(v(105).null);          // null EQ 0 is false: THEN not executed
+  EXPECT_EQ(v(106).value, 1.0);      // LT treats null as 0
+  EXPECT_EQ(v(110).value, 4.0);
+  EXPECT_NEAR(v(111).value, 135.0, 1e-12);
+  EXPECT_NEAR(v(112).value, 225.0, 1e-12);  // NAT=0: 0..360
+  EXPECT_EQ(v(113).value, -3.0);
+  EXPECT_EQ(v(114).value, -2.0);
+  EXPECT_EQ(v(115).value, -3.0);
+  EXPECT_NEAR(v(116).value, 330.0, 1e-12);  // NAT=0: 270..90
+  EXPECT_NEAR(v(117).value, 60.0, 1e-12);
+  EXPECT_EQ(v(118).value, 1024.0);
+  EXPECT_NEAR(v(119).value, 2.0, 1e-12);
+  EXPECT_EQ(v(120).value, 1.0);
+  EXPECT_EQ(v(121).value, 2.0);
+  EXPECT_EQ(v(122).value, 7.0);
+  EXPECT_EQ(v(123).value, 5.0);
+  EXPECT_EQ(v(124).value, 1.0);
+  EXPECT_EQ(v(125).value, 18.0);  // 12 -> 0x12
+  EXPECT_EQ(v(126).value, 12.0);
+  EXPECT_NEAR(v(127).value, 2.0, 1e-12);
+}
+
+TEST(Controller, NullWordIsDroppedAndSystemVariables) {
+  Prog r(std::string(kHead) + "G0 X5. Y7. Z0\nG1 X#1 Y8. F100.\n#100 = #5001\n#101 = #5002\n"
+        "#102 = #5021\n#103 = #4001\n#104 = #4003\n#105 = #4014\n#106 = #4109\n#107 = #5221\nM30\n");
+  ASSERT_TRUE(r.ok) << r.first_error();
+  EXPECT_NEAR(r.last().end(0), -95.0, 1e-12);  // X#1 dropped: X stays 5
+  auto v = [&](int n) { return r.store.common(n).value; };
+  EXPECT_NEAR(v(100), 5.0, 1e-12);
+  EXPECT_NEAR(v(101), 8.0, 1e-12);
+  EXPECT_NEAR(v(102), -95.0, 1e-12);
+  EXPECT_EQ(v(103), 1.0);
+  EXPECT_EQ(v(104), 90.0);
+  EXPECT_EQ(v(105), 54.0);
+  EXPECT_EQ(v(106), 100.0);
+  EXPECT_EQ(v(107), -100.0);
+}
+
+TEST(Controller, LoopsAndGoto) {
+  Prog r("#1 = 0\n#2 = 0\nWHILE [#1 LT 5] DO1\n#3 = 0\nWHILE [#3 LT 3] DO2\n#2 = #2 + 1\n#3 = #3 + 1\n"
+        "END2\n#1 = #1 + 1\nEND1\n#100 = #2\n#4 = 0\nN10 #4 = #4 + 1\nIF [#4 LT 7] GOTO 10\n#101 = #4\n"
+        "GOTO 20\n#102 = 1\nN20 #103 = 1\nWHILE [0 GT 1] DO3\n#104 = 1\nEND3\nM30\n");
+  ASSERT_TRUE(r.ok) << r.first_error();
+  EXPECT_EQ(r.store.common(100).value, 15.0);
+  EXPECT_EQ(r.store.common(101).value, 7.0);
+  EXPECT_TRUE(r.store.common(102).null);
+  EXPECT_EQ(r.store.common(103).value, 1.0);
+  EXPECT_TRUE(r.store.common(104).null);
+}
+
+TEST(Controller, RunawayLoopEndsWithAlarmNotHang) {
+  Options o;
+  o.max_loop_iterations = 1000;
+  Prog r("N1 GOTO 1\n", "mill-3axis", o);
+  EXPECT_FALSE(r.ok);
+  EXPECT_EQ(r.first_error().substr(0, 6), "PV0002");
+  Prog w("WHILE [1 EQ 1] DO1\nEND1\n", "mill-3axis", o);
+  EXPECT_EQ(w.first_error().substr(0, 6), "PV0002");
+}
+
+TEST(Controller, SubprogramsRepeatReturnToSequence) {
+  Prog r("#100 = 0\nM98 P100 L3\n#101 = 1\nM98 P200\nN50 #102 = 1\nN60 #103 = 1\nM30\n"
+        "O100\n#100 = #100 + 1\nM99\n"
+        "O200\nM99 P60\n");
+  ASSERT_TRUE(r.ok) << r.first_error();
+  EXPECT_EQ(r.store.common(100).value, 3.0);
+  EXPECT_EQ(r.store.common(101).value, 1.0);
+  EXPECT_TRUE(r.store.common(102).null);  // M99 P60 skips N50
+  EXPECT_EQ(r.store.common(103).value, 1.0);
+}
+
+TEST(Controller, SubprogramFromSearchPath) {
+  fs::path dir = temp_dir() / "lib";
+  fs::create_directories(dir);
+  std::ofstream(dir / "O4321.nc") << "O4321\n#100 = 42\nM99\n";
+  Options o;
+  o.program_path.push_back(dir.string());
+  Prog r("M98 P4321\nM30\n", "mill-3axis", o);
+  ASSERT_TRUE(r.ok) << r.first_error();
+  EXPECT_EQ(r.store.common(100).value, 42.0);
+  Prog missing("M98 P4322\n");
+  EXPECT_EQ(missing.first_error().substr(0, 6), "PS0076");
+}
+
+TEST(Controller, G65ArgumentsAndLocalLevels) {
+  Prog r("#1 = 99\nG65 P9000 A1. B2. I3. J4. K5. I6. X7. R8.\n#100 = #1\nM30\n"
+        "O9000\n#101 = #1\n#102 = #2\n#103 = #4\n#104 = #5\n#105 = #6\n#106 = #7\n#107 = #24\n"
+        "#108 = #18\n#109 = #9\nG65 P9001 A5.\n#110 = #1\nM99\n"
+        "O9001\n#111 = #1\n#112 = #2\nM99\n");
+  ASSERT_TRUE(r.ok) << r.first_error();
+  auto v = [&](int n) { return r.store.common(n); };
+  EXPECT_EQ(v(100).value, 99.0);  // caller's #1 untouched
+  EXPECT_EQ(v(101).value, 1.0);
+  EXPECT_EQ(v(102).value, 2.0);
+  EXPECT_EQ(v(103).value, 3.0);   // I -> #4
+  EXPECT_EQ(v(104).value, 4.0);
+  EXPECT_EQ(v(105).value, 5.0);
+  EXPECT_EQ(v(106).value, 6.0);   // second I -> #7 (specification II)
+  EXPECT_EQ(v(107).value, 7.0);   // X -> #24
+  EXPECT_EQ(v(108).value, 8.0);   // R -> #18
+  EXPECT_TRUE(v(109).null);       // F not given
+  EXPECT_EQ(v(110).value, 1.0);   // nested call does not touch this level
+  EXPECT_EQ(v(111).value, 5.0);
+  EXPECT_TRUE(v(112).null);
+  // Arguments without a decimal point are in least increments too.
+  Prog inc("G65 P9002 A1 X1\nM30\nO9002\n#100 = #1\n#101 = #24\nM99\n");
+  ASSERT_TRUE(inc.ok) << inc.first_error();
+  EXPECT_NEAR(inc.store.common(100).value, 0.001, 1e-15);
+  EXPECT_NEAR(inc.store.common(101).value, 0.001, 1e-15);
+}
+
+TEST(Controller, NestingLimitAndUserAlarm) {
+  Prog r("M98 P1\nM30\nO1\nM98 P1\nM99\n");
+  EXPECT_EQ(r.first_error().substr(0, 6), "PS0077");
+  Prog g("G65 P2\nM30\nO2\nG65 P2\nM99\n");
+  EXPECT_EQ(g.first_error().substr(0, 6), "PS0077");
+  Prog a("#3000 = 12 (SPINDLE NOT READY)\n");
+  EXPECT_EQ(a.first_error(), "MC3012 SPINDLE NOT READY");
+}
+
+TEST(Controller, BlockSkipSwitches) {
+  Options o;
+  o.block_skip[1] = true;
+  Prog on(std::string(kHead) + "G0 X1.\n/G0 X2.\n/2 G0 X3.\nM30\n", "mill-3axis", o);
+  ASSERT_TRUE(on.ok);
+  EXPECT_NEAR(on.last().end(0), -97.0, 1e-12);
+  EXPECT_EQ(on.rec.motions.size(), 2u);
+  Prog off(std::string(kHead) + "G0 X1.\n/G0 X2.\n/2 G0 X3.\nM30\n");
+  EXPECT_EQ(off.rec.motions.size(), 3u);
+}
+
+TEST(Controller, ProgramEndsAtM30AndIgnoresWhatFollows) {
+  Prog r(std::string(kHead) + "G0 X1.\nM30\nG0 X2.\n");
+  ASSERT_TRUE(r.ok);
+  EXPECT_EQ(r.rec.motions.size(), 1u);
+  EXPECT_TRUE(r.ctl.summary().ended_by_m30);
+}
+
+TEST(Controller, StreamsInConstantMemory) {
+  // Peak RSS after a 300k-block run must not exceed that after a 30k-block
+  // run by more than 2 MiB: the program is never held in memory.
+  auto gen = [](const fs::path& p, int n) {  // streamed: the test holds no copy either
+    std::ofstream out(p);
+    out << "G21 G90 G54\nG10 L2 P1 X-100. Y-50. Z-300.\nG1 F1000.\n";
+    for (int k = 0; k < n; ++k) out << "X" << k % 100 << ".123 Y" << k % 50 << ".5 Z-1.\n";
+    out << "M30\n";
+  };
+  struct Null : MotionSink {
+    long n = 0;
+    void on_motion(const Motion&) override { ++n; }
+  };
+  auto run = [&](int n) {
+    fs::path p = temp_dir() / ("stream" + std::to_string(n) + ".nc");
+    gen(p, n);
+    const machines::MachineConfig& cfg = machine("mill-3axis");
+    offsets::Store store = make_store(cfg.nominal);
+    Controller c(cfg.nominal, store);
+    Null sink;
+    std::vector<Diagnostic> d;
+    EXPECT_TRUE(c.run_file(p.string(), sink, d));
+    EXPECT_EQ(sink.n, n);
+    fs::remove(p);
+    rusage u{};
+    getrusage(RUSAGE_SELF, &u);
+    return u.ru_maxrss;  // KiB
+  };
+  long small = run(30000);
+  long large = run(300000);
+  EXPECT_LT(large - small, 2048) << "peak RSS grew from " << small << " KiB to " << large << " KiB";
+}

@@ -1,0 +1,221 @@
+// Bad-input corpus runner: every tests/golden/bad/<case>.nc must fail with
+// exactly the first diagnostic named on its line 1,
+//   ; expect L:C: error: CODE message
+// and must leave no partial output behind (no trace, no state JSON, no
+// temporary files). Files whose name starts with '_' are skipped: they
+// document known bugs (see the test report) and are re-enabled by renaming.
+//
+// PIVOT_UPDATE_GOLDEN=1 rewrites line 1 of every failing case with what
+// pivot printed; a person reviews the diff before committing.
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "pivot/app/run.hpp"
+#include "pivot/interp/controller.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// Paths in diagnostics are relative to the source tree, so that the expected
+// lines do not depend on where the build directory is.
+const bool kInSourceDir = [] {
+  if (::chdir(PIVOT_SOURCE_DIR) != 0) std::abort();
+  return true;
+}();
+
+constexpr const char* kBadDir = "tests/golden/bad";
+constexpr const char* kExpectPrefix = "; expect ";
+constexpr long kLoopLimit = 100000;  // runaway cases must stop well within a second
+
+struct Case {
+  std::string name;  // gtest name (the file stem, sanitised)
+  std::string path;  // as passed to pivot: tests/golden/bad/<stem>.nc
+};
+
+std::vector<Case> discover() {
+  std::vector<Case> cases;
+  std::error_code ec;
+  for (const fs::directory_entry& e : fs::directory_iterator(kBadDir, ec)) {
+    const fs::path& p = e.path();
+    std::string stem = p.stem().string();
+    if (p.extension() != ".nc" || stem.empty() || stem[0] == '_') continue;
+    std::string name = stem;
+    for (char& ch : name)
+      if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
+    cases.push_back({name, (fs::path(kBadDir) / p.filename()).string()});
+  }
+  std::sort(cases.begin(), cases.end(), [](const Case& a, const Case& b) { return a.name < b.name; });
+  return cases;
+}
+
+std::string read_file(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+std::vector<std::string> lines_of(const std::string& text) {
+  std::vector<std::string> out;
+  std::istringstream ss(text);
+  for (std::string l; std::getline(ss, l);) out.push_back(l);
+  return out;
+}
+
+// A fresh directory per case; removed on destruction.
+struct TempDir {
+  fs::path path;
+  TempDir() {
+    std::string templ = (fs::temp_directory_path() / "pivot-bad-XXXXXX").string();
+    if (::mkdtemp(templ.data()) == nullptr) std::abort();
+    path = templ;
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::remove_all(path, ec);
+  }
+  std::vector<std::string> entries() const {
+    std::vector<std::string> out;
+    for (const fs::directory_entry& e : fs::directory_iterator(path)) out.push_back(e.path().filename().string());
+    std::sort(out.begin(), out.end());
+    return out;
+  }
+};
+
+struct Outcome {
+  int code = -1;
+  std::string out, err;
+  double seconds = 0;
+};
+
+// Runs `program` exactly as `pivot run` does, with every output switched on.
+Outcome run_case(const std::string& program, const TempDir& dir) {
+  pivot::app::RunRequest rq;
+  rq.program = program;
+  // The program's (MACHINE name) comment wins; otherwise the corpus default.
+  if (pivot::interp::Controller::machine_hint(program).empty()) rq.machine = "mill-3axis";
+  rq.offsets = dir.path / "offsets.txt";
+  rq.trace = dir.path / "trace.csv";
+  rq.state_json = dir.path / "state.json";
+  rq.controller.max_loop_iterations = kLoopLimit;
+  std::ostringstream out, err;
+  auto t0 = std::chrono::steady_clock::now();
+  Outcome o;
+  o.code = pivot::app::run_program(rq, out, err);
+  o.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  o.out = out.str();
+  o.err = err.str();
+  return o;
+}
+
+std::vector<std::string> error_lines(const std::string& err) {
+  std::vector<std::string> out;
+  for (const std::string& l : lines_of(err))
+    if (l.find(": error: ") != std::string::npos || l.rfind("error: ", 0) == 0) out.push_back(l);
+  return out;
+}
+
+void update_golden(const std::string& path, const std::string& got_line) {
+  std::string prefix = path + ":";
+  if (got_line.rfind(prefix, 0) != 0) return;
+  std::string text = read_file(path);
+  size_t nl = text.find('\n');
+  std::string rest = nl == std::string::npos ? std::string() : text.substr(nl);
+  std::ofstream(path, std::ios::binary) << kExpectPrefix << got_line.substr(prefix.size()) << rest;
+}
+
+class BadProgram : public ::testing::TestWithParam<Case> {};
+
+TEST_P(BadProgram, FailsWithTheExpectedFirstDiagnostic) {
+  const Case& c = GetParam();
+  std::vector<std::string> src = lines_of(read_file(c.path));
+  ASSERT_FALSE(src.empty()) << c.path << " is empty";
+  std::string first = src[0];
+  if (!first.empty() && first.back() == '\r') first.pop_back();
+  ASSERT_EQ(first.rfind(kExpectPrefix, 0), 0u)
+      << c.path << ":1: line 1 must be \"; expect L:C: error: CODE message\", got: " << first;
+  const std::string expected = c.path + ":" + first.substr(std::string(kExpectPrefix).size());
+
+  TempDir dir;
+  Outcome o = run_case(c.path, dir);
+  std::vector<std::string> errors = error_lines(o.err);
+  if (std::getenv("PIVOT_UPDATE_GOLDEN") && !errors.empty() && errors.front() != expected)
+    update_golden(c.path, errors.front());
+
+  EXPECT_EQ(o.code, 1) << "stderr:\n" << o.err;
+  ASSERT_FALSE(errors.empty()) << "no error line on stderr:\n" << o.err;
+  EXPECT_EQ(errors.front(), expected);
+  EXPECT_EQ(errors.size(), 1u) << "stderr:\n" << o.err;
+  EXPECT_LT(o.seconds, 1.0) << "the alarm took " << o.seconds << " s";
+
+  // All or nothing: an alarm leaves no trace, no state and no temporaries;
+  // the offsets file is saved (state changes before the alarm stay).
+  EXPECT_FALSE(fs::exists(dir.path / "trace.csv"));
+  EXPECT_FALSE(fs::exists(dir.path / "state.json"));
+  for (const std::string& e : dir.entries()) EXPECT_EQ(e, "offsets.txt") << "left behind: " << e;
+}
+
+INSTANTIATE_TEST_SUITE_P(bad_programs, BadProgram, ::testing::ValuesIn(discover()),
+                         [](const ::testing::TestParamInfo<Case>& info) { return info.param.name; });
+
+TEST(bad_programs, CorpusIsLargeAndWellFormed) {
+  std::vector<Case> cases = discover();
+  EXPECT_GE(cases.size(), 45u);
+  for (const Case& c : cases) {
+    std::vector<std::string> src = lines_of(read_file(c.path));
+    ASSERT_FALSE(src.empty()) << c.path;
+    EXPECT_EQ(src[0].rfind(kExpectPrefix, 0), 0u) << c.path;
+    EXPECT_EQ(src[0].find("TODO"), std::string::npos) << c.path;
+  }
+}
+
+// Cases too big to keep as files are generated here.
+
+// A line longer than the reader's buffer is one alarm, not a crash.
+TEST(bad_programs, LineLongerThanTheBuffer) {
+  TempDir dir;
+  fs::path p = dir.path / "long_line.nc";
+  {
+    std::ofstream f(p);
+    f << "G21 G90\n(" << std::string(pivot::interp::LineReader::kBufferSize + 10, 'A') << ")\nM30\n";
+  }
+  pivot::app::RunRequest rq;
+  rq.program = p;
+  rq.machine = "mill-3axis";
+  rq.trace = dir.path / "trace.csv";
+  std::ostringstream out, err;
+  EXPECT_EQ(pivot::app::run_program(rq, out, err), 1);
+  std::vector<std::string> errors = error_lines(err.str());
+  ASSERT_EQ(errors.size(), 1u) << err.str();
+  EXPECT_EQ(errors[0], p.string() + ":2:1: error: PV0003 line longer than " +
+                           std::to_string(pivot::interp::LineReader::kBufferSize) + " bytes");
+  EXPECT_FALSE(fs::exists(dir.path / "trace.csv"));
+}
+
+// BUG (see report): Word::column is uint16_t, so a word beyond column 65535
+// is reported at column % 65536 (here 4465 instead of 70001).
+TEST(bad_programs, DISABLED_ColumnBeyond65535) {
+  TempDir dir;
+  fs::path p = dir.path / "wide.nc";
+  std::ofstream(p) << "G21 G90\n" << std::string(70000, ' ') << "G07 X0\n";
+  pivot::app::RunRequest rq;
+  rq.program = p;
+  rq.machine = "mill-3axis";
+  std::ostringstream out, err;
+  EXPECT_EQ(pivot::app::run_program(rq, out, err), 1);
+  std::vector<std::string> errors = error_lines(err.str());
+  ASSERT_EQ(errors.size(), 1u) << err.str();
+  EXPECT_EQ(errors[0], p.string() + ":2:70001: error: PS0010 G07 is not a G code of this control");
+}
+
+}  // namespace
