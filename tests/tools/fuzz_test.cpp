@@ -62,7 +62,11 @@ std::string read_file(const fs::path& p) {
 struct TempDir {
   fs::path path;
   TempDir() {
-    std::string templ = (fs::temp_directory_path() / "pivot-fuzz-XXXXXX").string();
+    // tmpfs when there is one: every run fsyncs its offsets, trace and state.
+    std::error_code ec;
+    fs::path base = fs::is_directory("/dev/shm", ec) && ::access("/dev/shm", W_OK) == 0 ? fs::path("/dev/shm")
+                                                                                         : fs::temp_directory_path();
+    std::string templ = (base / "pivot-fuzz-XXXXXX").string();
     if (::mkdtemp(templ.data()) == nullptr) std::abort();
     path = templ;
   }

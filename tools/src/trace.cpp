@@ -1,10 +1,47 @@
 #include "pivot/app/trace.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <iterator>
 #include <numbers>
 
 namespace pivot::app {
+namespace {
+
+// Fixed-decimal formatting without printf: scale, round half away from zero,
+// print the integer. Deterministic, about 5x faster than "{:.4f}"; "-0.0000"
+// is printed as "0.0000" so that traces diff cleanly.
+void put_fixed(fmt::memory_buffer& b, double v, int decimals) {
+  static constexpr double kPow10[] = {1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12};
+  static constexpr long long kIPow10[] = {1, 10, 100, 1000, 10000, 100000, 1000000, 10000000, 100000000,
+                                          1000000000, 10000000000LL, 100000000000LL, 1000000000000LL};
+  const double scaled = v * kPow10[decimals];
+  if (!(std::abs(scaled) < 9.0e15)) {
+    fmt::format_to(std::back_inserter(b), "{:.{}f}", v, decimals);
+    return;
+  }
+  long long n = std::llround(scaled);
+  char buf[32];
+  char* end = buf + sizeof buf;
+  char* p = end;
+  bool neg = n < 0;
+  unsigned long long u = neg ? static_cast<unsigned long long>(-n) : static_cast<unsigned long long>(n);
+  unsigned long long ip = u / static_cast<unsigned long long>(kIPow10[decimals]);
+  unsigned long long fp = u % static_cast<unsigned long long>(kIPow10[decimals]);
+  for (int k = 0; k < decimals; ++k) {
+    *--p = static_cast<char>('0' + fp % 10);
+    fp /= 10;
+  }
+  if (decimals > 0) *--p = '.';
+  do {
+    *--p = static_cast<char>('0' + ip % 10);
+    ip /= 10;
+  } while (ip);
+  if (neg) *--p = '-';
+  b.append(p, end);
+}
+
+}  // namespace
 
 TipSample evaluate_tip(const kin::MachineModel& nominal, const kin::MachineModel& actual,
                        const interp::Motion& m, const kin::Joints& q) {
@@ -44,20 +81,28 @@ void TraceWriter::row(const interp::Motion& m, const kin::Joints& q, double t) {
   TipSample s = evaluate_tip(nominal_, actual_, m, q);
   auto it = std::back_inserter(buf_);
   const int d = options_.decimals;
-  fmt::format_to(it, "{},{}:{},{},{},{:.{}f}", sample_++, m.file ? *m.file : std::string_view("?"),
-                 m.line, m.n_number, interp::motion_kind_name(m.kind), t, d);
+  fmt::format_to(it, "{},{}:{},", sample_++, m.file ? *m.file : std::string_view("?"), m.line);
+  if (m.n_number >= 0) fmt::format_to(it, "{}", m.n_number);
+  buf_.push_back(',');
+  buf_.append(std::string_view(interp::motion_kind_name(m.kind)));
+  buf_.push_back(',');
+  put_fixed(buf_, t, d);
   for (int i = 0; i < q.size(); ++i) {
     double v = q(i);
     if (nominal_.axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary) v *= 180.0 / std::numbers::pi;
-    fmt::format_to(it, ",{:.{}f}", v + 0.0, d);
+    buf_.push_back(',');
+    put_fixed(buf_, v, d);
   }
   auto vec = [&](const Eigen::Vector3d& v, int dec) {
-    fmt::format_to(it, ",{:.{}f},{:.{}f},{:.{}f}", v.x() + 0.0, dec, v.y() + 0.0, dec, v.z() + 0.0, dec);
+    for (int k = 0; k < 3; ++k) {
+      buf_.push_back(',');
+      put_fixed(buf_, v(k), dec);
+    }
   };
   vec(s.cmd_tip, d);
-  vec(s.cmd_axis, d + 4);
+  vec(s.cmd_axis, std::min(d + 4, 12));
   vec(s.act_tip, d);
-  vec(s.act_axis, d + 4);
+  vec(s.act_axis, std::min(d + 4, 12));
   buf_.push_back('\n');
   if (buf_.size() > (1u << 20)) flush();
 }

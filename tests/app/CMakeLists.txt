@@ -1,0 +1,1 @@
+pivot_add_test(app_trace_test SOURCES trace_test.cpp LIBS pivot_app)

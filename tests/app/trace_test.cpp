@@ -1,0 +1,181 @@
+// The trace of a program on a machine with ISO 230-7 location errors shows
+// act - cmd equal to SCIENCE.md's closed form, written independently here:
+// with pure line offsets dB, dC every table point's machine position moves
+// by e = (I - Ry(b)) dB + Ry(b) (I - Rz(c)) dC, so the fixed tool tip seen in
+// the table frame moves by -Rz(c)^T Ry(b)^T e.
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+#include <sstream>
+
+#include "pivot/app/diff.hpp"
+#include "pivot/app/run.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+Eigen::Matrix3d ry(double a) { return Eigen::AngleAxisd(a, Eigen::Vector3d::UnitY()).toRotationMatrix(); }
+Eigen::Matrix3d rz(double a) { return Eigen::AngleAxisd(a, Eigen::Vector3d::UnitZ()).toRotationMatrix(); }
+
+struct Row {
+  std::map<std::string, double> v;
+  std::string source, kind;
+};
+
+std::vector<Row> read_trace(const fs::path& p) {
+  std::ifstream in(p);
+  std::string line;
+  std::vector<std::string> header;
+  std::vector<Row> rows;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    std::string x;
+    while (std::getline(ss, x, ',')) f.push_back(x);
+    if (header.empty()) {
+      header = f;
+      continue;
+    }
+    Row r;
+    for (size_t k = 0; k < f.size() && k < header.size(); ++k) {
+      if (header[k] == "source") r.source = f[k];
+      else if (header[k] == "kind") r.kind = f[k];
+      else if (header[k] != "n") r.v[header[k]] = std::stod(f[k]);
+    }
+    rows.push_back(r);
+  }
+  return rows;
+}
+
+fs::path tmpdir() {
+  fs::path d = fs::temp_directory_path() / ("pivot-trace-" + std::to_string(::getpid()));
+  fs::create_directories(d);
+  return d;
+}
+
+}  // namespace
+
+TEST(Trace, ActualMinusCommandedFollowsTheClosedForm) {
+  ASSERT_EQ(::chdir(PIVOT_SOURCE_DIR), 0);
+  pivot::app::RunRequest rq;
+  rq.program = "tests/golden/programs/bc_c_sweep/input.nc";
+  rq.machine = "tests/golden/programs/bc_c_sweep/machine.yaml";
+  rq.trace = tmpdir() / "sweep.csv";
+  rq.trace_options.step_mm = 1.0;
+  rq.trace_options.step_deg = 1.0;
+  rq.trace_options.decimals = 7;
+  rq.quiet = true;
+  std::ostringstream out, err;
+  ASSERT_EQ(pivot::app::run_program(rq, out, err), 0) << err.str();
+  // machine.yaml: dB = (10, 0, -20) um, dC = (40, -30, 0) um.
+  const Eigen::Vector3d dB(0.010, 0.0, -0.020), dC(0.040, -0.030, 0.0);
+  std::vector<Row> rows = read_trace(*rq.trace);
+  ASSERT_GT(rows.size(), 100u);
+  double worst = 0.0;
+  for (const Row& r : rows) {
+    double b = r.v.at("B") * kDeg, c = r.v.at("C") * kDeg;
+    Eigen::Vector3d e = (Eigen::Matrix3d::Identity() - ry(b)) * dB + ry(b) * (Eigen::Matrix3d::Identity() - rz(c)) * dC;
+    Eigen::Vector3d expected = -(ry(b) * rz(c)).transpose() * e;
+    Eigen::Vector3d got(r.v.at("act_x") - r.v.at("cmd_x"), r.v.at("act_y") - r.v.at("cmd_y"),
+                        r.v.at("act_z") - r.v.at("cmd_z"));
+    // 7 decimals in the trace and in B, C: a few 1e-7 mm of rounding.
+    worst = std::max(worst, (got - expected).norm());
+    ASSERT_LT((got - expected).norm(), 5e-7) << r.source << " B " << r.v.at("B") << " C " << r.v.at("C");
+  }
+  RecordProperty("worst_mm", std::to_string(worst));
+  // The C sweep at B = 0 is a circle of radius |dC_xy| = 50 um about the
+  // mean: check the extreme distance of act - cmd from the dB part.
+  double rmax = 0.0;
+  for (const Row& r : rows)
+    if (std::abs(r.v.at("B")) < 1e-9)
+      rmax = std::max(rmax, std::hypot(r.v.at("act_x") - r.v.at("cmd_x"), r.v.at("act_y") - r.v.at("cmd_y")));
+  EXPECT_NEAR(rmax, 2 * 0.050, 1e-6);  // diameter of the circle through the origin
+}
+
+TEST(Trace, ErrorFreeMachineHasActualEqualCommanded) {
+  ASSERT_EQ(::chdir(PIVOT_SOURCE_DIR), 0);
+  fs::path nominal = tmpdir() / "nominal.yaml";
+  {
+    std::ifstream in("machines/bc-trunnion.yaml");
+    std::ofstream o(nominal);
+    std::string l;
+    while (std::getline(in, l)) {
+      if (l.rfind("true_geometry:", 0) == 0) break;
+      o << l << '\n';
+    }
+  }
+  pivot::app::RunRequest rq;
+  rq.program = "programs/10_five_axis_dpp.nc";
+  rq.machine = nominal.string();
+  rq.trace = tmpdir() / "dpp.csv";
+  rq.trace_options.decimals = 9;
+  rq.quiet = true;
+  std::ostringstream out, err;
+  ASSERT_EQ(pivot::app::run_program(rq, out, err), 0) << err.str();
+  pivot::app::DiffOptions d;
+  d.which = pivot::app::DiffWhich::Actual;
+  // The DPP program puts the tip on the sphere |p - (0,0,100)| = 25 at every
+  // block end: an independent check of the commanded tip (the program's own
+  // macro arithmetic against the kinematics).
+  pivot::app::RunRequest ends = rq;
+  ends.trace = tmpdir() / "dpp-ends.csv";
+  ends.trace_options.endpoints_only = true;
+  ASSERT_EQ(pivot::app::run_program(ends, out, err), 0) << err.str();
+  int on_sphere = 0;
+  for (const Row& r : read_trace(*ends.trace)) {
+    EXPECT_NEAR(r.v.at("act_x"), r.v.at("cmd_x"), 1e-9);
+    EXPECT_NEAR(r.v.at("act_z"), r.v.at("cmd_z"), 1e-9);
+    if (r.kind != "G01") continue;
+    Eigen::Vector3d p(r.v.at("cmd_x"), r.v.at("cmd_y"), r.v.at("cmd_z") - 100.0);
+    EXPECT_NEAR(p.norm(), 25.0, 1e-8) << r.source;
+    // and the tool axis is the sphere normal
+    Eigen::Vector3d axis(r.v.at("cmd_i"), r.v.at("cmd_j"), r.v.at("cmd_k"));
+    EXPECT_NEAR((axis - p.normalized()).norm(), 0.0, 1e-8) << r.source;
+    ++on_sphere;
+  }
+  EXPECT_EQ(on_sphere, 4 * 12);
+  (void)d;
+}
+
+TEST(Trace, DiffReportsTheFirstSampleBeyondTolerance) {
+  ASSERT_EQ(::chdir(PIVOT_SOURCE_DIR), 0);
+  pivot::app::RunRequest a;
+  a.program = "tests/golden/programs/bc_c_sweep/input.nc";
+  a.machine = "tests/golden/programs/bc_c_sweep/machine.yaml";
+  a.trace = tmpdir() / "a.csv";
+  a.trace_options.endpoints_only = true;
+  a.trace_options.decimals = 6;
+  a.quiet = true;
+  std::ostringstream out, err;
+  ASSERT_EQ(pivot::app::run_program(a, out, err), 0) << err.str();
+  pivot::app::DiffOptions o;
+  o.tol_mm = 1e-6;
+  pivot::app::DiffResult r;
+  std::vector<pivot::Diagnostic> diags;
+  // actual against commanded of the same trace: the error map itself
+  pivot::app::DiffOptions oc = o;
+  ASSERT_TRUE(pivot::app::diff_traces(*a.trace, *a.trace, o, r, diags));
+  EXPECT_TRUE(r.within_tolerance());
+  EXPECT_EQ(r.max_tip_mm, 0.0);
+  // the same program on the error-free nominal machine
+  pivot::app::RunRequest b = a;
+  b.machine = "bc-trunnion";
+  b.trace = tmpdir() / "b.csv";
+  ASSERT_EQ(pivot::app::run_program(b, out, err), 0) << err.str();
+  ASSERT_TRUE(pivot::app::diff_traces(*a.trace, *b.trace, o, r, diags));
+  EXPECT_FALSE(r.within_tolerance());
+  EXPECT_GT(r.max_tip_mm, 0.040);
+  EXPECT_LT(r.max_tip_mm, 0.120);
+  EXPECT_GE(r.first_beyond, 0);
+  (void)oc;
+}

@@ -1,0 +1,1 @@
+pivot_add_test(golden_programs_test SOURCES golden_programs_test.cpp LIBS pivot_app)
