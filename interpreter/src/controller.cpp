@@ -90,6 +90,16 @@ struct ResolvedWord {
   int column;
 };
 
+/// A word's value as the user wrote it ("1." or "1500"), for messages.
+std::string written(const ResolvedWord& w) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, w.has_decimal ? "%.6g" : "%.0f", w.value);
+  std::string s = buf;
+  if (w.has_decimal && s.find('.') == std::string::npos && s.find('e') == std::string::npos) s += '.';
+  return s;
+}
+
+
 // One block, fully evaluated and checked; nothing applied yet.
 struct BlockPlan {
   ModalState modal;
@@ -136,6 +146,7 @@ struct Controller::Impl {
   std::deque<std::string> files;  // stable storage for file names
   const std::string* current_file = nullptr;
   std::vector<ResolvedWord> words;  // reused per block
+  bool feed_in_block = false;       // F written in the block being planned (G93)
   std::vector<Diagnostic>* diags = nullptr;
   int current_line = 0;
   long current_n = -1;
@@ -404,6 +415,7 @@ Value Controller::Impl::read_var(int n, int column, bool& ok) {
 
 bool Controller::Impl::write_var(int n, Value v, int column) {
   const ModalState& m = c.modal_;
+  if (n == 0) return alarm(column, alarm::kWriteProtected, "variable #0 is always null and cannot be assigned");
   if (n >= 1 && n <= 33) {
     locals[static_cast<size_t>(level)][static_cast<size_t>(n - 1)] = v;
     return true;
@@ -535,7 +547,11 @@ bool Controller::Impl::eval(const Block& b, int32_t idx, Value& out) {
       r = std::log(a);
       break;
     case Op::Exp: r = std::exp(a); break;
-    case Op::Pow: r = std::pow(a, bb); break;
+    case Op::Pow:
+      if (a < 0 && bb != std::floor(bb)) return domain("POW (negative base with a non-integer exponent)");
+      if (a == 0 && bb < 0) return alarm(nd.column, alarm::kDivideByZero, "POW[0, negative] divides by zero");
+      r = std::pow(a, bb);
+      break;
     case Op::Bin: {  // BCD -> binary
       long long v = ival(a), out_v = 0, mul = 1;
       while (v > 0) { out_v += (v & 0xF) * mul; mul *= 10; v >>= 4; }
@@ -617,8 +633,8 @@ bool Controller::Impl::plan_motion(BlockPlan& p, int kind, const kin::Joints& ta
       double h2 = r * r - 0.25 * d * d;
       if (h2 < -c.options_.arc_tolerance_mm * std::abs(r))
         return alarm(r_w->column, alarm::kArcRadiusTolerance,
-                     "R" + std::to_string(std::abs(r)) + " is smaller than half the chord (" +
-                         std::to_string(d / 2) + " mm)");
+                     "R" + written(*r_w) + " (" + std::to_string(std::abs(r)) +
+                         " mm) is smaller than half the chord (" + std::to_string(d / 2) + " mm)");
       double h = std::sqrt(std::max(0.0, h2));
       bool ccw = mk == MotionKind::ArcCcw;
       double side = (ccw ? 1.0 : -1.0) * (r < 0 ? -1.0 : 1.0);
@@ -632,8 +648,17 @@ bool Controller::Impl::plan_motion(BlockPlan& p, int kind, const kin::Joints& ta
       auto present = [&](int axis) {
         return (axis == ax ? i_w : axis == ay ? j_w : k_w) != nullptr;
       };
-      if (!present(pa) && !present(pb))
-        return alarm(column, alarm::kNoCircleRadius, "G02/G03 needs I/J/K or R; none given");
+      if (!present(pa) && !present(pb)) {
+        static constexpr const char* kPlane[] = {"G17", "G18", "G19"};
+        static constexpr const char* kLetters[] = {"I/J", "I/K", "J/K"};
+        static constexpr const char* kName[] = {"XY", "ZX", "YZ"};
+        int k = p.modal.plane == 170 ? 0 : p.modal.plane == 180 ? 1 : 2;
+        const ResolvedWord* stray = i_w ? i_w : j_w ? j_w : k_w;
+        return alarm(stray ? stray->column : column, alarm::kNoCircleRadius,
+                     std::string("G02/G03 in ") + kPlane[k] + " needs " + kLetters[k] + " or R; " +
+                         (stray ? std::string(1, stray->letter) + " is not in the " + kName[k] + " plane"
+                                : std::string("none given")));
+      }
       double oa = off(pa), ob = off(pb);
       if (p.modal.rotation == 680) {  // offsets are in the rotated program frame
         double cr = std::cos(p.modal.rot_angle), sr = std::sin(p.modal.rot_angle);
@@ -691,7 +716,7 @@ bool Controller::Impl::plan_motion(BlockPlan& p, int kind, const kin::Joints& ta
     double dist = std::sqrt(lin2 + rot2);
     double f = p.modal.feed;
     if (p.modal.feed_mode == 930) {
-      if (f <= 0) return alarm(column, alarm::kNoFeedrate, "G93 inverse-time feed needs F in every motion block");
+      if (f <= 0 || !feed_in_block) return alarm(column, alarm::kNoFeedrate, "G93 inverse-time feed needs F in every motion block");
       mo.duration_s = 60.0 / f;
       mo.feed_mm_per_min = dist * f;
     } else {
@@ -729,6 +754,7 @@ bool Controller::Impl::prepare(const Block& b, BlockPlan& p) {
   int group_code[17];
   int group_col[17];
   std::fill(std::begin(group_code), std::end(group_code), -1);
+  std::fill(std::begin(group_col), std::end(group_col), 0);
   int g0 = -1, g0_col = 0;
   int m_codes[3];
   int m_cols[3];
@@ -738,6 +764,8 @@ bool Controller::Impl::prepare(const Block& b, BlockPlan& p) {
     if (w.letter == 'G' && std::abs(w.value - 65.0) < 1e-9) is_g65 = true;
 
   for (const ResolvedWord& w : words) {
+    if (is_g65 && (w.letter == 'N' || w.letter == 'O' || (w.letter == 'G' && std::abs(w.value - 65.0) > 1e-9)))
+      return alarm(w.column, alarm::kIllegalArgument, std::string(1, w.letter) + " cannot be a G65 argument");
     if (w.letter == 'G') {
       double tenth = w.value * 10.0;
       int code10 = static_cast<int>(std::lround(tenth));
@@ -790,6 +818,7 @@ bool Controller::Impl::prepare(const Block& b, BlockPlan& p) {
     by_letter[li] = &w;
   }
   auto word = [&](char l) { return by_letter[l - 'A']; };
+  feed_in_block = word('F') != nullptr;
   // A B C on a machine without that rotary: improper address (G65 args excepted).
   if (!is_g65)
     for (char l : {'A', 'B', 'C'})
@@ -1096,8 +1125,11 @@ bool Controller::Impl::find_program(long number, std::string& path, SourcePositi
   std::string plain = std::to_string(number);
   for (const std::string& d : dirs) {
     std::filesystem::path dir = d.empty() ? std::filesystem::path(".") : std::filesystem::path(d);
-    for (const std::string& name : {"O" + std::string(digits) + ".nc", "O" + std::string(digits) + ".NC",
-                                    "O" + std::string(digits), "O" + plain + ".nc", plain + ".nc"}) {
+    std::string o4 = "O";
+    o4 += digits;
+    std::string o = "O";
+    o += plain;
+    for (const std::string& name : {o4 + ".nc", o4 + ".NC", o4, o + ".nc", plain + ".nc"}) {
       std::filesystem::path f = dir / name;
       std::error_code ec;
       if (!std::filesystem::is_regular_file(f, ec)) continue;
@@ -1268,6 +1300,7 @@ bool Controller::Impl::ret(long seq, int column) {
     return true;
   }
   if (--f.repeat > 0) {
+    if (!count_loop(column)) return false;
     f.loops.clear();
     f.reader->seek(f.program_start);
     return true;
@@ -1392,7 +1425,10 @@ bool Controller::run_file(const std::string& path, MotionSink& sink, std::vector
           I.warn(0, "program ended without M02/M30");
         break;
       }
-      I.warn(0, "O" + std::to_string(f.program_number) + " ended without M99; returning");
+      std::string msg = "O";
+      msg += std::to_string(f.program_number);
+      msg += " ended without M99; returning";
+      I.warn(0, std::move(msg));
       if (!I.ret(-1, 0)) return false;
       continue;
     }

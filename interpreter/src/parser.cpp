@@ -13,6 +13,8 @@ namespace {
 
 constexpr int kMaxBracketDepth = 5;  // Fanuc: 5 levels incl. function brackets
 constexpr int kMaxDigits = 15;       // significant digits in one literal
+constexpr size_t kMaxNodes = 512;    // expression nodes per block (bounds evaluation depth)
+constexpr int kMaxNesting = 64;      // unary signs / '#' indirections in a row
 
 inline char up(char c) { return (c >= 'a' && c <= 'z') ? static_cast<char>(c - 32) : c; }
 inline bool is_digit(char c) { return c >= '0' && c <= '9'; }
@@ -70,8 +72,20 @@ class Lexer {
 
   // --- expressions (Macro B) ----------------------------------------------
   int32_t node(Op op, int column, int32_t a = -1, int32_t b = -1, double number = 0.0) {
-    b_.nodes.push_back(ExprNode{op, number, a, b, static_cast<uint16_t>(column)});
+    if (b_.nodes.size() >= kMaxNodes) {
+      error(column, alarm::kIllegalExpression,
+            "expression too long (more than " + std::to_string(kMaxNodes) + " terms in one block)");
+      return 0;
+    }
+    b_.nodes.push_back(ExprNode{op, number, a, b, static_cast<int32_t>(column)});
     return static_cast<int32_t>(b_.nodes.size() - 1);
+  }
+  // Guards the recursive descent: unary signs and '#' indirections nest
+  // without brackets, so they are counted here.
+  bool enter(int column) {
+    if (++nest_ > kMaxNesting)
+      return error(column, alarm::kTooManyBrackets, "expression nested too deeply");
+    return true;
   }
   bool expr(int32_t& out);        // comparison level
   bool sum(int32_t& out);         // + - OR XOR
@@ -89,6 +103,7 @@ class Lexer {
   Block& b_;
   std::vector<Diagnostic>& diags_;
   int depth_ = 0;
+  int nest_ = 0;
   bool failed_ = false;
 };
 
@@ -171,6 +186,7 @@ bool Lexer::number(double& value, bool& has_decimal, bool allow_sign) {
 
 bool Lexer::variable(int32_t& out) {
   int c = col();
+  if (!enter(c)) return false;
   ++i_;  // '#'
   skip_blanks();
   int32_t index = -1;
@@ -187,7 +203,8 @@ bool Lexer::variable(int32_t& out) {
     return error(c, alarm::kIllegalExpression, "'#' must be followed by a number or [expression]");
   }
   out = node(Op::Var, c, index);
-  return true;
+  --nest_;
+  return !failed_;
 }
 
 bool Lexer::bracket(int32_t& out) {
@@ -290,11 +307,13 @@ bool Lexer::unary(int32_t& out) {
   if (peek() == '-' || peek() == '+') {
     bool neg = peek() == '-';
     int c = col();
+    if (!enter(c)) return false;
     ++i_;
     int32_t a = -1;
     if (!unary(a)) return false;
     out = neg ? node(Op::Neg, c, a) : a;
-    return true;
+    --nest_;
+    return !failed_;
   }
   return primary(out);
 }
@@ -437,7 +456,7 @@ bool Lexer::statement() {
 bool Lexer::word(char letter, int column) {
   Word w;
   w.letter = letter;
-  w.column = static_cast<uint16_t>(column);
+  w.column = static_cast<int32_t>(column);
   ++i_;  // the letter
   skip_blanks();
   if (failed_) return false;
@@ -464,7 +483,7 @@ bool Lexer::word(char letter, int column) {
     return error(column, alarm::kNoDataAfterAddress,
                  std::string("address ") + letter + " must be followed by a number, # or [");
   }
-  w.end_column = static_cast<uint16_t>(col());
+  w.end_column = static_cast<int32_t>(col());
   b_.words.push_back(w);
   return true;
 }
@@ -494,8 +513,10 @@ bool Lexer::run() {
     char ch = peek();
     int c = col();
     if (ch == ';') break;  // end of block; the rest of the line is ignored
-    if (statement_done)
+    if (statement_done) {
+      if (is_alpha(ch)) return error(c, "PS0127", "a macro statement and NC words cannot share a block");
       return error(c, alarm::kMacroFormat, "unexpected text after the macro statement");
+    }
     char u = up(ch);
     if (ch == '#') {
       if (!b_.words.empty())

@@ -13,9 +13,9 @@
 // the seed and the number of mutated runs.
 
 #include <gtest/gtest.h>
+#include <poll.h>
 #include <signal.h>
 #include <sys/wait.h>
-#include <time.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -180,85 +180,142 @@ class Mutator {
   std::mt19937_64 rng_;
 };
 
-// ---- one isolated run -----------------------------------------------------
+// ---- isolated runs ---------------------------------------------------------
+//
+// Inputs run in forked children, a batch per child (forking per input costs
+// more than most runs), each child reporting one status byte per finished
+// input through a pipe. A child that dies or stops reporting marks the input
+// it was on; the next child continues after it. A failure is re-run alone in
+// a fresh child before it is reported, so that a crash caused by an earlier
+// input of the batch is not pinned on an innocent one.
 
 enum class Verdict { Ok, Crashed, Hung, BadExit };
+
+struct Job {
+  std::string text;
+  std::string machine;
+  std::string file_name = "fuzz.nc";
+  bool sampled = false;  // interpolated trace (else end points only)
+  enum class Inject { None, Abort, Hang } inject = Inject::None;  // tests of the harness itself
+};
 
 struct RunResult {
   Verdict verdict = Verdict::Ok;
   int detail = 0;  // exit code or signal
-  double seconds = 0;
 };
 
 const char* name_of(Verdict v) {
   switch (v) {
     case Verdict::Ok: return "ok";
-    case Verdict::Crashed: return "crashed (signal)";
-    case Verdict::Hung: return "hung";
-    case Verdict::BadExit: return "exit code not 0/1 (or an exception)";
+    case Verdict::Crashed: return "crashed with signal";
+    case Verdict::Hung: return "hung (killed after the time limit)";
+    case Verdict::BadExit: return "ended with exit code";
   }
   return "?";
 }
 
-/// Parses, checks and runs `program` (written in `dir`) in a child process,
-/// with a trace, a state file and an offsets file, as `pivot run` would.
-RunResult run_isolated(const fs::path& program, const std::string& machine, const TempDir& dir, bool sampled) {
-  auto t0 = std::chrono::steady_clock::now();
+constexpr size_t kBatch = 50;
+
+/// Parses, checks and runs `job` (written into `dir`) with a trace, a state
+/// file and an offsets file, as `pivot run` would. Returns the exit code.
+int run_one(const Job& job, const TempDir& dir) {
+  if (job.inject == Job::Inject::Abort) std::abort();
+  if (job.inject == Job::Inject::Hang)
+    for (;;) ::pause();
+  try {
+    dir.clear();
+    fs::path program = dir.path / job.file_name;
+    std::ofstream(program, std::ios::binary) << job.text;
+    pivot::interp::ParseResult pr = pivot::interp::parse(job.text, program.string());
+    (void)pr;
+    pivot::app::CheckResult cr;
+    std::vector<pivot::Diagnostic> cd;
+    (void)pivot::app::check_program(program.string(), 1000, cr, cd);
+    pivot::app::RunRequest rq;
+    rq.program = program;
+    rq.machine = job.machine;
+    rq.offsets = dir.path / "offsets.txt";
+    rq.trace = dir.path / "trace.csv";
+    rq.state_json = dir.path / "state.json";
+    rq.trace_options.endpoints_only = !job.sampled;
+    rq.trace_options.step_mm = 5.0;
+    rq.trace_options.step_deg = 5.0;
+    rq.controller.max_loop_iterations = kLoopLimit;
+    rq.quiet = true;
+    std::ostringstream out, err;
+    return pivot::app::run_program(rq, out, err);
+  } catch (...) {
+    return 71;  // an exception escaped a public function
+  }
+}
+
+/// Runs jobs [first, last) in one child; returns how many finished (their
+/// results appended to `results`) and, if the child failed on the next one,
+/// that failure.
+size_t run_batch(const std::vector<Job>& jobs, size_t first, size_t last, std::vector<RunResult>& results,
+                 RunResult& failure, double timeout_s) {
+  int fds[2];
+  if (::pipe(fds) != 0) std::abort();
+  TempDir dir;  // the parent's: removed even when the child is killed
   std::fflush(nullptr);
   pid_t pid = ::fork();
-  if (pid < 0) return {Verdict::BadExit, -1, 0};
+  if (pid < 0) std::abort();
   if (pid == 0) {
-    int code = 70;
-    try {
-      std::string text = read_file(program);
-      pivot::interp::ParseResult pr = pivot::interp::parse(text, program.string());
-      (void)pr;
-      pivot::app::CheckResult cr;
-      std::vector<pivot::Diagnostic> cd;
-      (void)pivot::app::check_program(program.string(), 1000, cr, cd);
-      pivot::app::RunRequest rq;
-      rq.program = program;
-      rq.machine = machine;
-      rq.offsets = dir.path / "offsets.txt";
-      rq.trace = dir.path / "trace.csv";
-      rq.state_json = dir.path / "state.json";
-      rq.trace_options.endpoints_only = !sampled;
-      rq.trace_options.step_mm = 5.0;
-      rq.trace_options.step_deg = 5.0;
-      rq.controller.max_loop_iterations = kLoopLimit;
-      rq.quiet = true;
-      std::ostringstream out, err;
-      code = pivot::app::run_program(rq, out, err);
-    } catch (...) {
-      code = 71;
+    ::close(fds[0]);
+    for (size_t k = first; k < last; ++k) {
+      unsigned char code = static_cast<unsigned char>(run_one(jobs[k], dir));
+      if (::write(fds[1], &code, 1) != 1) ::_exit(99);
     }
-    ::_exit(code);
+    ::_exit(0);  // no destructors: `dir` belongs to the parent
   }
-  RunResult r;
-  int status = 0;
-  long sleep_ns = 20'000;
-  for (;;) {
-    pid_t w = ::waitpid(pid, &status, WNOHANG);
-    r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    if (w == pid) break;
-    if (r.seconds > kRunTimeoutS) {
+  ::close(fds[1]);
+  size_t done = 0;
+  failure = RunResult{};
+  for (size_t k = first; k < last; ++k) {
+    pollfd pfd{fds[0], POLLIN, 0};
+    int ready = ::poll(&pfd, 1, static_cast<int>(timeout_s * 1000));
+    unsigned char code = 0;
+    ssize_t n = ready > 0 ? ::read(fds[0], &code, 1) : 0;
+    if (ready == 0) {  // no answer in time: hung
       ::kill(pid, SIGKILL);
-      ::waitpid(pid, &status, 0);
-      r.verdict = Verdict::Hung;
-      return r;
+      failure = {Verdict::Hung, 0};
+      break;
     }
-    timespec ts{0, sleep_ns};
-    ::nanosleep(&ts, nullptr);
-    sleep_ns = std::min(sleep_ns * 2, 5'000'000L);
+    if (n != 1) {  // the child died on job k
+      failure = {Verdict::Crashed, 0};
+      break;
+    }
+    results.push_back(code <= 1 ? RunResult{} : RunResult{Verdict::BadExit, code});
+    ++done;
   }
-  if (WIFSIGNALED(status)) {
-    r.verdict = Verdict::Crashed;
-    r.detail = WTERMSIG(status);
-  } else if (WIFEXITED(status) && WEXITSTATUS(status) != 0 && WEXITSTATUS(status) != 1) {
-    r.verdict = Verdict::BadExit;
-    r.detail = WEXITSTATUS(status);
+  ::close(fds[0]);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  if (failure.verdict == Verdict::Crashed) {
+    if (WIFSIGNALED(status)) failure.detail = WTERMSIG(status);
+    else failure = {Verdict::BadExit, WIFEXITED(status) ? WEXITSTATUS(status) : -1};
   }
-  return r;
+  return done;
+}
+
+std::vector<RunResult> run_jobs(const std::vector<Job>& jobs, double timeout_s = kRunTimeoutS) {
+  std::vector<RunResult> results;
+  results.reserve(jobs.size());
+  size_t next = 0;
+  while (next < jobs.size()) {
+    RunResult failure;
+    size_t last = std::min(jobs.size(), next + kBatch);
+    next += run_batch(jobs, next, last, results, failure, timeout_s);
+    if (next == last) continue;
+    // Job `next` failed: confirm alone (a batch of one).
+    std::vector<RunResult> alone;
+    RunResult again;
+    if (run_batch(jobs, next, next + 1, alone, again, timeout_s) == 1) failure = alone[0];
+    else failure = again;
+    results.push_back(failure);
+    ++next;
+  }
+  return results;
 }
 
 fs::path save_regression(const std::string& text, uint64_t seed, long run, Verdict v) {
@@ -285,50 +342,73 @@ TEST(fuzz, MutatedProgramsEndInExitCode0Or1) {
   std::vector<Seed> seeds = corpus();
   ASSERT_GE(seeds.size(), 20u) << "programs/ and tests/golden/bad/ should hold the corpus";
   Mutator mut(seed);
-  TempDir dir;
-  auto t0 = std::chrono::steady_clock::now();
-  long failures = 0;
-  double slowest = 0;
-  std::string slowest_log;
+  std::vector<Job> jobs;
+  std::vector<std::string> logs;
   for (long i = 0; i < runs; ++i) {
     const Seed& s = seeds[static_cast<size_t>(i) % seeds.size()];
     std::string log;
-    std::string text = mut.mutate(s.text, log);
-    dir.clear();
-    fs::path program = dir.path / "fuzz.nc";
-    std::ofstream(program, std::ios::binary) << text;
-    RunResult r = run_isolated(program, s.machine, dir, i % 4 == 0);
-    if (r.seconds > slowest) {
-      slowest = r.seconds;
-      slowest_log = s.path + log;
-    }
-    if (r.verdict == Verdict::Ok) continue;
-    ++failures;
-    fs::path saved = save_regression(text, seed, i, r.verdict);
-    ADD_FAILURE() << "run " << i << " (seed " << seed << "): " << name_of(r.verdict) << " " << r.detail
-                  << " after " << r.seconds << " s\n  from " << s.path << " mutated by" << log
-                  << "\n  saved as " << saved.string();
-    if (failures >= 10) break;
+    Job j;
+    j.text = mut.mutate(s.text, log);
+    j.machine = s.machine;
+    j.sampled = i % 4 == 0;
+    jobs.push_back(std::move(j));
+    logs.push_back(s.path + " mutated by" + log);
   }
+  auto t0 = std::chrono::steady_clock::now();
+  std::vector<RunResult> results = run_jobs(jobs);
   double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::printf("fuzz: %ld runs in %.1f s, %ld failures; slowest %.3f s (%s)\n", runs, total, failures, slowest,
-              slowest_log.c_str());
+  ASSERT_EQ(results.size(), jobs.size());
+  long failures = 0;
+  for (size_t i = 0; i < results.size(); ++i) {
+    if (results[i].verdict == Verdict::Ok) continue;
+    fs::path saved = save_regression(jobs[i].text, seed, static_cast<long>(i), results[i].verdict);
+    ADD_FAILURE() << "run " << i << " (seed " << seed << "): " << name_of(results[i].verdict) << " "
+                  << results[i].detail << "\n  from " << logs[i] << "\n  saved as " << saved.string();
+    if (++failures >= 20) break;
+  }
+  std::printf("fuzz: %ld runs in %.1f s, %ld failures\n", runs, total, failures);
   EXPECT_LT(total, kTotalBudgetS);
 }
 
 TEST(fuzz, RegressionsReplay) {
   std::vector<std::string> files = nc_files(kRegressionDir, true);
   std::printf("replaying %zu inputs from %s\n", files.size(), kRegressionDir);
-  TempDir dir;
+  std::vector<Job> jobs;
   for (const std::string& f : files) {
-    dir.clear();
-    // Run a copy so that outputs and M98 look-ups stay in the scratch folder.
-    fs::path program = dir.path / fs::path(f).filename();
-    fs::copy_file(f, program);
-    RunResult r = run_isolated(program, machine_of(f), dir, true);
-    EXPECT_EQ(r.verdict, Verdict::Ok) << f << ": " << name_of(r.verdict) << " " << r.detail << " after "
-                                      << r.seconds << " s";
+    Job j;
+    j.text = read_file(f);
+    j.machine = machine_of(f);
+    j.file_name = fs::path(f).filename().string();
+    j.sampled = true;
+    jobs.push_back(std::move(j));
   }
+  std::vector<RunResult> results = run_jobs(jobs);
+  ASSERT_EQ(results.size(), files.size());
+  for (size_t i = 0; i < files.size(); ++i)
+    EXPECT_EQ(results[i].verdict, Verdict::Ok) << files[i] << ": " << name_of(results[i].verdict) << " "
+                                               << results[i].detail;
+}
+
+// The harness itself must see a crash, a hang and a bad exit code, pin each
+// on its own input, and go on with the next one.
+TEST(fuzz, HarnessSeesCrashesHangsAndBadExits) {
+  Job ok;
+  ok.text = "G21\nG0 X1.\nM30\n";
+  ok.machine = "mill-3axis";
+  std::vector<Job> jobs(6, ok);
+  jobs[1].inject = Job::Inject::Abort;
+  jobs[3].machine = "no-such-machine";  // run_program answers 2 (usage)
+  jobs[4].inject = Job::Inject::Hang;
+  std::vector<RunResult> r = run_jobs(jobs, 0.5);
+  ASSERT_EQ(r.size(), jobs.size());
+  EXPECT_EQ(r[0].verdict, Verdict::Ok);
+  EXPECT_EQ(r[1].verdict, Verdict::Crashed);
+  EXPECT_EQ(r[1].detail, SIGABRT);
+  EXPECT_EQ(r[2].verdict, Verdict::Ok);
+  EXPECT_EQ(r[3].verdict, Verdict::BadExit);
+  EXPECT_EQ(r[3].detail, 2);
+  EXPECT_EQ(r[4].verdict, Verdict::Hung);
+  EXPECT_EQ(r[5].verdict, Verdict::Ok);
 }
 
 TEST(fuzz, MutatorIsDeterministic) {

@@ -1,4 +1,4 @@
-; expect 5:14: error: PS0020 R10.000000 is smaller than half the chord (50.000000 mm)
+; expect 5:14: error: PS0020 R10. (10.000000 mm) is smaller than half the chord (50.000000 mm)
 (R SMALLER THAN HALF THE CHORD)
 G21 G90 G17
 G00 X0 Y0

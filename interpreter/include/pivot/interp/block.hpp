@@ -25,7 +25,7 @@ struct ExprNode {
   Op op = Op::Number;
   double number = 0.0;
   int32_t a = -1, b = -1;
-  uint16_t column = 0;  // 1-based column of the node's first character
+  int32_t column = 0;  // 1-based column of the node's first character
 };
 
 /// One address word, e.g., X#1, X[#1+2].
@@ -35,8 +35,8 @@ struct Word {
   bool negative_var = false;  // "-#1" form folded into the expression
   int32_t expr = -1;          // arena root, or -1 for a literal
   double literal = 0.0;       // the literal as written (no unit scaling)
-  uint16_t column = 0;        // 1-based column of the letter
-  uint16_t end_column = 0;    // column one past the word
+  int32_t column = 0;         // 1-based column of the letter
+  int32_t end_column = 0;     // column one past the word
 };
 
 enum class StatementKind : uint8_t {
