@@ -1397,8 +1397,10 @@ bool Controller::run_file(const std::string& path, MotionSink& sink, std::vector
     LineReader::Status st = f.reader->next(line);
     I.current_file = f.file;
     I.current_line = f.reader->last_position().line;
-    if (st == LineReader::Status::TooLong)
+    if (st == LineReader::Status::TooLong) {
+      I.current_line = f.reader->position().line;  // the line that does not fit
       return I.alarm(1, alarm::kBlockTooLong, "line longer than " + std::to_string(LineReader::kBufferSize) + " bytes");
+    }
     if (st == LineReader::Status::IoError)
       return I.alarm(0, alarm::kProgramNotFound, std::string("read error: ") + std::strerror(errno));
     bool end_of_program = st == LineReader::Status::End;

@@ -728,8 +728,70 @@ bool Store::load(const std::filesystem::path& path, std::vector<Diagnostic>& dia
   return true;
 }
 
+bool Store::apply_record(std::string_view record, const std::string& file, int line,
+                         std::vector<Diagnostic>& diagnostics) {
+  // Parse the record as the third line of a minimal file into a scratch
+  // store, then copy over only the fields it names.
+  std::string text = "pivot-offsets 1\naxes";
+  for (const std::string& n : axis_names_) text += ' ' + n;
+  text += '\n';
+  text += record;
+  text += "\nend\n";
+  Store scratch(axis_names_, rotary_);
+  std::vector<Diagnostic> local;
+  Parser parser(file, scratch, local);
+  bool ok = parser.run(text);
+  for (Diagnostic& d : local) {
+    if (d.where.line == 3) d.where.line = line;
+    else d.where.column = 0;
+    d.where.file = file;
+    diagnostics.push_back(std::move(d));
+  }
+  if (!ok) return false;
+  std::vector<Token> tokens = tokenize(record);
+  if (tokens.empty()) {
+    diagnostics.push_back(make_diag(file, line, 1, "empty record"));
+    return false;
+  }
+  Store next = *this;
+  const std::string_view kind = tokens[0].text;
+  auto key_of = [](std::string_view t) { return t.substr(0, t.find('=')); };
+  if (ascii_iequal(kind, "work")) {
+    int index = *parse_work_name(tokens[1].text);
+    for (size_t k = 2; k < tokens.size(); ++k) {
+      std::string_view key = key_of(tokens[k].text);
+      for (int a = 0; a < axis_count(); ++a)
+        if (ascii_iequal(key, axis_names_[static_cast<size_t>(a)]))
+          next.set_work(index, a, scratch.work(index)[static_cast<size_t>(a)]);
+    }
+  } else if (ascii_iequal(kind, "tool")) {
+    int n = *parse_uint(tokens[1].text);
+    const ToolOffset& t = scratch.tool(n);
+    ToolOffset& dst = next.tool(n);
+    for (size_t k = 2; k < tokens.size(); ++k) {
+      std::string_view key = key_of(tokens[k].text);
+      if (ascii_iequal(key, "hg")) dst.h_geometry_mm = t.h_geometry_mm;
+      if (ascii_iequal(key, "hw")) dst.h_wear_mm = t.h_wear_mm;
+      if (ascii_iequal(key, "dg")) dst.d_geometry_mm = t.d_geometry_mm;
+      if (ascii_iequal(key, "dw")) dst.d_wear_mm = t.d_wear_mm;
+    }
+  } else {  // var
+    std::string_view num = tokens[1].text;
+    if (!num.empty() && num[0] == '#') num.remove_prefix(1);
+    int n = *parse_uint(num);
+    next.set_common(n, scratch.common(n));
+  }
+  *this = std::move(next);
+  return true;
+}
+
 bool Store::save(const std::filesystem::path& path, std::vector<Diagnostic>& diagnostics) const {
-  const std::string file = path.string();
+  std::string out;
+  if (!to_text(out, path.string(), diagnostics)) return false;
+  return atomic_write(path, out, diagnostics);
+}
+
+bool Store::to_text(std::string& out, const std::string& file, std::vector<Diagnostic>& diagnostics) const {
   // A non-finite value would make a file that load() refuses; fail now, while
   // the old file is still good.
   auto refuse = [&](const std::string& what) {
@@ -737,7 +799,7 @@ bool Store::save(const std::filesystem::path& path, std::vector<Diagnostic>& dia
         make_diag(file, 0, 0, "cannot save: " + what + " is not a finite number"));
     return false;
   };
-  std::string out;
+  out.clear();
   out.reserve(size_t{64} * 1024);
   out += "; pivot offsets file; see offsets/src/store.cpp for the format\n";
   out += "pivot-offsets 1\n";
@@ -779,7 +841,7 @@ bool Store::save(const std::filesystem::path& path, std::vector<Diagnostic>& dia
     out += "var " + std::to_string(n) + ' ' + format_double(m.value) + '\n';
   }
   out += "end\n";
-  return atomic_write(path, out, diagnostics);
+  return true;
 }
 
 // ---- atomic_write ----------------------------------------------------------

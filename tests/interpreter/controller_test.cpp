@@ -66,7 +66,10 @@ struct Prog {
   explicit Prog(const std::string& text, const std::string& m = "mill-3axis", Options o = {})
       : cfg(machine(m)), store(make_store(cfg.nominal)), ctl(cfg.nominal, store, o) {
     static int counter = 0;
-    path = write("p" + std::to_string(counter++) + ".nc", text);
+    std::string name = "p";
+    name += std::to_string(counter++);
+    name += ".nc";
+    path = write(name, text);
     ok = ctl.run_file(path.string(), rec, diags);
   }
   std::string first_error() const {

@@ -217,7 +217,7 @@ TEST(bad_programs, LineLongerThanTheBuffer) {
 // BUG (see report): the PV0003 alarm names the line before the long one
 // (LineReader::last_position() is not advanced on TooLong); `pivot check`
 // names the right line.
-TEST(bad_programs, DISABLED_LineLongerThanTheBufferIsReportedAtItsLine) {
+TEST(bad_programs, LineLongerThanTheBufferIsReportedAtItsLine) {
   TempDir dir;
   fs::path p = write_long_line_program(dir);
   int code = -1;
@@ -228,7 +228,7 @@ TEST(bad_programs, DISABLED_LineLongerThanTheBufferIsReportedAtItsLine) {
 
 // BUG (see report): Word::column is uint16_t, so a word beyond column 65535
 // is reported at column % 65536 (here 4465 instead of 70001).
-TEST(bad_programs, DISABLED_ColumnBeyond65535) {
+TEST(bad_programs, ColumnBeyond65535) {
   TempDir dir;
   fs::path p = dir.path / "wide.nc";
   std::ofstream(p) << "G21 G90\n" << std::string(70000, ' ') << "G07 X0\n";

@@ -475,7 +475,7 @@ TEST(cli, OffsetsSetWithBadRecordLeavesTheFileUnchanged) {
 // BUG (see report): the location of a bad record is the line of the merged
 // scratch file (5 here: after the header lines and the saved G54 record),
 // not the position of the record on the command line (record 1).
-TEST(cli, DISABLED_OffsetsSetBadRecordLocationIsTheRecord) {
+TEST(cli, OffsetsSetBadRecordLocationIsTheRecord) {
   TempDir d;
   fs::path off = d.path / "o.txt";
   Result r = pivot("offsets set --machine mill-3axis --offsets " + quote(off.string()) + " 'work G99 X=1'");

@@ -9,8 +9,10 @@
 // hang. An input that breaks it is written to tests/fuzz_regressions/ (and
 // the test fails); every file kept there is replayed by this test too.
 //
-// The seed is printed; PIVOT_FUZZ_SEED=<n> and PIVOT_FUZZ_RUNS=<n> change
-// the seed and the number of mutated runs.
+// The seed is printed; PIVOT_FUZZ_SEED=<n>, PIVOT_FUZZ_RUNS=<n> and
+// PIVOT_FUZZ_MUTATIONS=<n> change the seed, the number of mutated runs and
+// the largest number of mutations per input (default 4) for longer local
+// campaigns; the time budget applies to the default run count only.
 
 #include <gtest/gtest.h>
 #include <poll.h>
@@ -115,12 +117,12 @@ std::vector<Seed> corpus() {
 
 class Mutator {
  public:
-  explicit Mutator(uint64_t seed) : rng_(seed) {}
+  explicit Mutator(uint64_t seed, int max_mutations = 4) : rng_(seed), max_(max_mutations < 1 ? 1 : max_mutations) {}
   uint64_t below(uint64_t n) { return n == 0 ? 0 : rng_() % n; }
 
-  /// Applies 1..4 mutations; `log` names them (for the failure report).
+  /// Applies 1..max mutations; `log` names them (for the failure report).
   std::string mutate(std::string s, std::string& log) {
-    int count = 1 + static_cast<int>(below(4));
+    int count = 1 + static_cast<int>(below(static_cast<uint64_t>(max_)));
     for (int k = 0; k < count; ++k) {
       uint64_t op = below(100);
       if (op < 30) flip(s, log);
@@ -178,6 +180,7 @@ class Mutator {
   }
 
   std::mt19937_64 rng_;
+  int max_;
 };
 
 // ---- isolated runs ---------------------------------------------------------
@@ -341,7 +344,7 @@ TEST(fuzz, MutatedProgramsEndInExitCode0Or1) {
 
   std::vector<Seed> seeds = corpus();
   ASSERT_GE(seeds.size(), 20u) << "programs/ and tests/golden/bad/ should hold the corpus";
-  Mutator mut(seed);
+  Mutator mut(seed, static_cast<int>(env_number("PIVOT_FUZZ_MUTATIONS", 4)));
   std::vector<Job> jobs;
   std::vector<std::string> logs;
   for (long i = 0; i < runs; ++i) {
@@ -367,7 +370,9 @@ TEST(fuzz, MutatedProgramsEndInExitCode0Or1) {
     if (++failures >= 20) break;
   }
   std::printf("fuzz: %ld runs in %.1f s, %ld failures\n", runs, total, failures);
-  EXPECT_LT(total, kTotalBudgetS);
+  if (runs <= kDefaultRuns) {
+    EXPECT_LT(total, kTotalBudgetS);
+  }
 }
 
 TEST(fuzz, RegressionsReplay) {

@@ -8,6 +8,7 @@
 #include <iostream>
 #include <numbers>
 #include <sstream>
+#include <fstream>
 
 #include <fmt/format.h>
 
@@ -32,6 +33,9 @@ std::vector<std::string> split_list(const std::string& s) {
 int offsets_command(const std::string& machine_arg, const std::string& file, const std::vector<std::string>& sets,
                     bool show) {
   using namespace pivot;
+  auto print = [](const std::vector<Diagnostic>& ds) {
+    for (const Diagnostic& d : ds) std::cerr << format(d) << '\n';
+  };
   std::filesystem::path mp = app::resolve_machine(machine_arg, ".");
   if (mp.empty()) {
     std::cerr << "error: machine '" << machine_arg << "' not found\n";
@@ -39,7 +43,7 @@ int offsets_command(const std::string& machine_arg, const std::string& file, con
   }
   machines::LoadResult lr = machines::load(mp);
   if (!lr.config) {
-    for (const Diagnostic& d : lr.diagnostics) std::cerr << format(d) << '\n';
+    print(lr.diagnostics);
     return 1;
   }
   std::vector<std::string> names;
@@ -52,57 +56,28 @@ int offsets_command(const std::string& machine_arg, const std::string& file, con
   std::vector<Diagnostic> diags;
   std::error_code ec;
   if (std::filesystem::exists(file, ec) && !store.load(file, diags)) {
-    for (const Diagnostic& d : diags) std::cerr << format(d) << '\n';
+    print(diags);
     return 1;
   }
   if (!sets.empty()) {
-    // Each argument is one record of the offsets file format, e.g.
-    // "work G54 X=-300 Y=-200"; check them by loading a scratch file.
-    std::string text = "pivot-offsets 1\naxes";
-    for (const std::string& n : names) text += " " + n;
-    text += "\n";
-    // keep existing contents: save the current store to text first
-    std::filesystem::path tmp = std::filesystem::temp_directory_path() /
-                                ("pivot-offsets-" + std::to_string(::getpid()) + ".txt");
-    if (!store.save(tmp, diags)) {
-      for (const Diagnostic& d : diags) std::cerr << format(d) << '\n';
-      return 1;
-    }
-    std::ifstream in(tmp);
-    std::stringstream cur;
-    cur << in.rdbuf();
-    std::string body = cur.str();
-    size_t end_at = body.rfind("\nend");
-    std::string merged = body.substr(0, end_at + 1);
-    for (const std::string& s : sets) merged += s + "\n";
-    merged += "end\n";
-    std::filesystem::remove(tmp, ec);
-    std::vector<Diagnostic> ld;
-    offsets::Store next(names, rotary);
-    std::filesystem::path scratch = std::filesystem::temp_directory_path() /
-                                    ("pivot-offsets-set-" + std::to_string(::getpid()) + ".txt");
-    if (!offsets::atomic_write(scratch, merged, ld) || !next.load(scratch, ld)) {
-      std::filesystem::remove(scratch, ec);
-      for (Diagnostic d : ld) {
-        d.where.file = "<command line>";
-        std::cerr << format(d) << '\n';
+    // Each argument is one record; all are checked before anything is saved.
+    for (size_t k = 0; k < sets.size(); ++k)
+      if (!store.apply_record(sets[k], "<command line>", static_cast<int>(k + 1), diags)) {
+        print(diags);
+        return 1;
       }
-      return 1;
-    }
-    std::filesystem::remove(scratch, ec);
-    store = next;
     if (!store.save(file, diags)) {
-      for (const Diagnostic& d : diags) std::cerr << format(d) << '\n';
+      print(diags);
       return 1;
     }
   }
   if (show || sets.empty()) {
-    std::filesystem::path tmp = std::filesystem::temp_directory_path() /
-                                ("pivot-offsets-show-" + std::to_string(::getpid()) + ".txt");
-    if (!store.save(tmp, diags)) return 1;
-    std::ifstream in(tmp);
-    std::cout << in.rdbuf();
-    std::filesystem::remove(tmp, ec);
+    std::string text;
+    if (!store.to_text(text, file, diags)) {
+      print(diags);
+      return 1;
+    }
+    std::cout << text;
   }
   return 0;
 }

@@ -88,6 +88,16 @@ class Store {
   /// fsync it, then rename it over `path`. Returns false (and a diagnostic)
   /// on an I/O error; the old file is then untouched.
   bool save(const std::filesystem::path& path, std::vector<Diagnostic>& diagnostics) const;
+  /// The file contents save() would write; false (and a diagnostic naming
+  /// `file`) if a value is not finite.
+  bool to_text(std::string& out, const std::string& file, std::vector<Diagnostic>& diagnostics) const;
+
+  /// Apply one record of the file format ("work G54 X=-300 Y=-200",
+  /// "tool 1 hg=50", "var 500 1.5") on top of the store: only the fields the
+  /// record names change. All or nothing; diagnostics point at `file:line`
+  /// and the column within `record`.
+  bool apply_record(std::string_view record, const std::string& file, int line,
+                    std::vector<Diagnostic>& diagnostics);
 
   bool operator==(const Store& o) const;
 
