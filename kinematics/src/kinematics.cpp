@@ -208,6 +208,11 @@ ToolPose tool_pose(const MachineModel& m, const Joints& q, double tool_length_mm
   return ToolPose{T_table_machine * tip_machine, T_table_machine.linear() * axis_machine};
 }
 
+double place_tip(const MachineModel& m, const Eigen::Vector3d& tip_table, double tool_length_mm, Joints& q) {
+  check_joint_count(m, q, "place_tip");
+  return solve_linear_joints(m, q, spindle_tip(m, tool_length_mm), tip_table);
+}
+
 double nearest_equivalent(double angle, double reference) {
   return angle + kTwoPi * std::round((reference - angle) / kTwoPi);
 }

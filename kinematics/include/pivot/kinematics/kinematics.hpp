@@ -72,6 +72,12 @@ IkResult inverse_numeric(const MachineModel& m, const Eigen::Vector3d& tip_table
                          const Eigen::Vector3d& axis_table, double tool_length_mm,
                          const Joints& seed);
 
+/// With the rotary joints of `q` fixed, set its linear joints so that the
+/// tool tip lands on `tip_table` (table frame, mm): what a tool-centre-point
+/// control does between rotary positions. Least squares over all linear
+/// axes. Returns the remaining distance (mm; ~0 when reachable).
+double place_tip(const MachineModel& m, const Eigen::Vector3d& tip_table, double tool_length_mm, Joints& q);
+
 /// Angle equivalent to `angle` (mod 2π) nearest to `reference` (rad).
 double nearest_equivalent(double angle, double reference);
 
