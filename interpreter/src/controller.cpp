@@ -12,9 +12,12 @@
 #include <filesystem>
 #include <fstream>
 #include <numbers>
+#include <limits>
 #include <optional>
 
 #include "pivot/interp/alarms.hpp"
+#include "pivot/interp/twp.hpp"
+#include "pivot/kinematics/kinematics.hpp"
 
 namespace pivot::interp {
 namespace {
@@ -51,15 +54,16 @@ constexpr GInfo kGCodes[] = {
     {540, 14, true}, {550, 14, true}, {560, 14, true}, {570, 14, true}, {580, 14, true},
     {590, 14, true}, {541, 14, true}, {610, 15, true}, {620, 15, true}, {630, 15, true},
     {640, 15, true}, {680, 16, true}, {690, 16, true},
+    {434, 8, true},  {435, 8, true},  {542, 23, true}, {682, 16, true}, {683, 16, true},
+    {684, 16, true}, {531, 0, true},  {536, 0, true},
     // known Fanuc codes not simulated (yet)
     {50, 0, false},  {51, 0, false},  {71, 0, false},  {101, 0, false}, {121, 0, false},
     {130, 0, false}, {150, 0, false}, {160, 0, false}, {220, 0, false}, {230, 0, false},
     {270, 0, false}, {290, 0, false}, {300, 0, false}, {310, 0, false}, {330, 0, false},
-    {410, 7, false}, {420, 7, false}, {431, 8, false}, {434, 8, false}, {435, 8, false},
+    {410, 7, false}, {420, 7, false}, {431, 8, false},
     {450, 0, false}, {460, 0, false}, {470, 0, false}, {480, 0, false}, {500, 0, false},
-    {510, 0, false}, {511, 0, false}, {531, 0, false}, {536, 0, false}, {542, 14, false},
-    {600, 0, false}, {660, 0, false}, {661, 0, false}, {670, 0, false}, {682, 16, false},
-    {683, 16, false}, {684, 16, false}, {730, 9, false}, {740, 9, false}, {760, 9, false},
+    {510, 0, false}, {511, 0, false},
+    {600, 0, false}, {660, 0, false}, {661, 0, false}, {670, 0, false}, {730, 9, false}, {740, 9, false}, {760, 9, false},
     {810, 9, false}, {820, 9, false}, {830, 9, false}, {840, 9, false}, {850, 9, false},
     {860, 9, false}, {870, 9, false}, {880, 9, false}, {890, 9, false},
 };
@@ -142,6 +146,96 @@ struct Controller::Impl {
 
   // skip position (G31, later issues)
   kin::Joints skip_q;
+
+  // ---- five-axis state (README "Programming modes") ----
+  ParameterAccess* params = nullptr;
+  std::unique_ptr<DefaultParameters> default_params;
+  // DPP / RTDFO belief: the nominal model with every table rotary line moved
+  // through the active work offset point (one pivot, SCIENCE.md eq. 10).
+  kin::MachineModel g54_model;
+  Eigen::Vector3d g54_point = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  bool used_g54_mode = false, used_p1970x_mode = false, warned_mismatch = false;
+  // G68.2 P2 / P3 collect their points over several blocks
+  std::array<Eigen::Vector3d, 4> tw_points{};
+  int tw_points_seen = 0;
+
+  const kin::MachineModel& p1970x() const { return params->p1970x_model(); }
+  Eigen::Vector3d active_pivot(const ModalState& m) const {
+    const offsets::AxisValues& w = c.store_.work(m.work_index);
+    const offsets::AxisValues& e = c.store_.work(offsets::kExternal);
+    Eigen::Vector3d p = Eigen::Vector3d::Zero();
+    if (ax >= 0) p.x() = w[static_cast<size_t>(ax)] + e[static_cast<size_t>(ax)];
+    if (ay >= 0) p.y() = w[static_cast<size_t>(ay)] + e[static_cast<size_t>(ay)];
+    if (az >= 0) p.z() = w[static_cast<size_t>(az)] + e[static_cast<size_t>(az)];
+    return p;
+  }
+  void refresh_g54_model(const ModalState& m) {
+    Eigen::Vector3d p = active_pivot(m);
+    if (p == g54_point) return;
+    g54_point = p;
+    g54_model = c.machine_;
+    for (int i : g54_model.table_chain)
+      if (g54_model.axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary)
+        g54_model.axes[static_cast<size_t>(i)].point = p;
+  }
+  const kin::MachineModel& belief(const ModalState& m) const {
+    return (m.tcp || m.tw) ? p1970x() : g54_model;
+  }
+  double length_for(const ModalState& m) const {
+    return m.tcp ? m.tcp_length_mm : (m.length == 490 || m.h == 0) ? 0.0 : std::abs(tool_offset(az, m));
+  }
+  Eigen::Vector3d xyz(const kin::Joints& p) const {
+    return Eigen::Vector3d(ax >= 0 ? p(ax) : 0.0, ay >= 0 ? p(ay) : 0.0, az >= 0 ? p(az) : 0.0);
+  }
+  bool has_table_rotaries() const {
+    for (int i : c.machine_.table_chain)
+      if (c.machine_.axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary) return true;
+    return false;
+  }
+  /// The single point the P1970x page implies both table rotary lines pass
+  /// through (closest point of the first line to the second).
+  Eigen::Vector3d p1970x_pivot() const {
+    const kin::MachineModel& b = p1970x();
+    std::array<int, 2> r{-1, -1};
+    int n = 0;
+    for (int i : b.table_chain)
+      if (b.axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary && n < 2) r[static_cast<size_t>(n++)] = i;
+    if (n < 2) return n == 1 ? b.axes[static_cast<size_t>(r[0])].point : Eigen::Vector3d::Zero();
+    const kin::Axis& a1 = b.axes[static_cast<size_t>(r[0])];
+    const kin::Axis& a2 = b.axes[static_cast<size_t>(r[1])];
+    Eigen::Vector3d d1 = a1.direction.normalized(), d2 = a2.direction.normalized(), w = a1.point - a2.point;
+    double bb = d1.dot(d2), den = 1.0 - bb * bb;
+    if (den < 1e-12) return a1.point;
+    double t = (bb * d2.dot(w) - d1.dot(w)) / den;
+    Eigen::Vector3d on1 = a1.point + t * d1;
+    double s2 = d2.dot(on1 - a2.point);
+    Eigen::Vector3d on2 = a2.point + s2 * d2;
+    // the C line gives x/y, the B line the coordinate along C (SCIENCE.md eq. 10)
+    return on2 + d2 * d2.dot(on1 - on2);
+  }
+  void check_mode_mix(const ModalState& m, int column) {
+    if (warned_mismatch || !used_g54_mode || !used_p1970x_mode) return;
+    warned_mismatch = true;
+    Eigen::Vector3d d = active_pivot(m) - p1970x_pivot();
+    if (d.norm() <= c.options_.pivot_mismatch_tol_mm) return;
+    char buf[200];
+    std::snprintf(buf, sizeof buf,
+                  "G54-pivot and P1970x modes on one machine, but the stored pivots differ: %s - P1970x = "
+                  "(%.1f, %.1f, %.1f) um (tolerance %.1f um; pivot params check-pivots)",
+                  offsets::Store::work_name(m.work_index).c_str(), d.x() * 1000, d.y() * 1000, d.z() * 1000,
+                  c.options_.pivot_mismatch_tol_mm * 1000);
+    warn(column, buf);
+  }
+  bool plan_tcp(BlockPlan& p, const ResolvedWord* const* axis_word, const ResolvedWord* iw,
+                const ResolvedWord* jw, const ResolvedWord* kw, int column);
+  bool plan_tw(BlockPlan& p, const ResolvedWord* const* axis_word, const ResolvedWord* iw,
+               const ResolvedWord* jw, const ResolvedWord* kw, const ResolvedWord* rw, int column);
+  bool plan_fixture(BlockPlan& p, const ResolvedWord* const* axis_word, int column);
+  bool setup_tw(BlockPlan& p, int code, const ResolvedWord* const* axis_word, const ResolvedWord* const* by_letter,
+                int column);
+  bool plan_g53_1(BlockPlan& p, bool hold_tip, int column);
+  bool finish_tip_motion(BlockPlan& p, MotionKind kind, const kin::Joints& target, const Eigen::Vector3d& tip_start,
+                         const Eigen::Vector3d& tip_end, PathMode path, int column);
 
   std::deque<std::string> files;  // stable storage for file names
   const std::string* current_file = nullptr;
@@ -239,6 +333,11 @@ struct Controller::Impl {
     kin::Joints p(q.size());
     for (int i = 0; i < q.size(); ++i) p(i) = to_work(i, q(i), m, s52, s92);
     rotate(m, p, -1.0);
+    if (m.tcp || m.tw || m.fixture) {
+      if (ax >= 0) p(ax) = m.prog_tip.x();
+      if (ay >= 0) p(ay) = m.prog_tip.y();
+      if (az >= 0) p(az) = m.prog_tip.z();
+    }
     return p;
   }
 
@@ -280,8 +379,10 @@ struct Controller::Impl {
     mo.plane_a = mo.plane_b = -1;
     mo.sweep = 0;
     mo.feed_mm_per_min = 0;
-    mo.tool_length_mm = (p.modal.length == 490 || p.modal.h == 0) ? 0.0 : std::abs(tool_offset(az, p.modal));
+    mo.tool_length_mm = length_for(p.modal);
     mo.work_origin_mm = work_origin(p.modal, p.g52, p.g92);
+    mo.belief = &belief(p.modal);
+    mo.path = PathMode::Joint;
   }
 
   // ---- program flow ----
@@ -615,6 +716,13 @@ bool Controller::Impl::plan_motion(BlockPlan& p, int kind, const kin::Joints& ta
   if (!check_limits(target, column)) return false;
   Motion& mo = p.motions[static_cast<size_t>(p.motion_count)];
   const kin::Joints from = p.q;
+  if (!used_g54_mode && has_table_rotaries())
+    for (int i : c.machine_.table_chain)
+      if (c.machine_.axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary && std::abs(target(i)) > 1e-12) {
+        used_g54_mode = true;  // a DPP five-axis move: the G54 pivot is in use
+        check_mode_mix(p.modal, column);
+        break;
+      }
   MotionKind mk = kind == 0 ? MotionKind::Rapid : kind == 10 ? MotionKind::Linear
                  : kind == 20 ? MotionKind::ArcCw : MotionKind::ArcCcw;
   fill_motion(mo, mk, from, target, p);
@@ -748,11 +856,36 @@ bool Controller::Impl::prepare(const Block& b, BlockPlan& p) {
   p.end_program = p.m30 = false;
   if (!resolve_words(b)) return false;
   load_origins(c.modal_, g52, g92);
+  refresh_g54_model(c.modal_);
+  if (c.modal_.g10_l52) {
+    // Programmable parameter input: "N<no> R<value>" (a bit parameter takes
+    // Q<bit> R0/1, or R<byte>) until G11.
+    for (const ResolvedWord& w : words)
+      if (w.letter == 'G' && std::lround(w.value * 10) == 110) {
+        p.modal.g10_l52 = 0;
+        return true;
+      }
+    const ResolvedWord* rw = nullptr;
+    const ResolvedWord* qw = nullptr;
+    for (const ResolvedWord& w : words) {
+      if (w.letter == 'R') rw = &w;
+      else if (w.letter == 'Q') qw = &w;
+      else if (w.letter != 'P')
+        return alarm(w.column, alarm::kIllegalG10, std::string("parameter input (G10 L52) takes N, R, Q, P; not ") + w.letter);
+    }
+    if (b.n_number < 0 || !rw)
+      return alarm(b.n_column > 0 ? b.n_column : 1, alarm::kIllegalG10, "parameter input needs N<number> R<value> (end with G11)");
+    std::string src = (current_file ? *current_file : std::string()) + ":" + std::to_string(current_line);
+    int bitno = qw ? static_cast<int>(std::lround(qw->value)) : -1;
+    std::string err = params->write(static_cast<int>(b.n_number), rw->value, bitno, src);
+    if (!err.empty()) return alarm(b.n_column > 0 ? b.n_column : 1, "PV0007", err);
+    return true;
+  }
 
   const ResolvedWord* by_letter[26] = {};
   const ResolvedWord* axis_word[kin::kMaxAxes] = {};
-  int group_code[17];
-  int group_col[17];
+  int group_code[24];
+  int group_col[24];
   std::fill(std::begin(group_code), std::end(group_code), -1);
   std::fill(std::begin(group_col), std::end(group_col), 0);
   int g0 = -1, g0_col = 0;
@@ -879,7 +1012,78 @@ bool Controller::Impl::prepare(const Block& b, BlockPlan& p) {
     if (!int_word(dw, "D", 0, offsets::kMaxTools, d)) return false;
     m.d = static_cast<int>(d);
   }
-  if (group_code[8] >= 0) m.length = group_code[8];
+  const bool tcp_before = c.modal_.tcp != 0;
+  if (tcp_before && group_code[8] != 490) {
+    // Codes a conservative TCP control refuses while G43.4/G43.5 is on [U].
+    int bad_col = 0;
+    const char* what = nullptr;
+    if (group_code[14] >= 0) { bad_col = group_col[14]; what = "a work coordinate change"; }
+    if (group_code[16] >= 0) { bad_col = group_col[16]; what = "G68 / G68.2 / G69"; }
+    if (group_code[23] >= 0) { bad_col = group_col[23]; what = "G54.2"; }
+    if (g0 == 520 || g0 == 920 || g0 == 100 || g0 == 280 || g0 == 531 || g0 == 536) {
+      bad_col = g0_col;
+      what = g0 == 520 ? "G52" : g0 == 920 ? "G92" : g0 == 100 ? "G10" : g0 == 280 ? "G28" : "G53.1 / G53.6";
+    }
+    if (what)
+      return alarm(bad_col, "PS5421", std::string(what) + " is not allowed while tool centre point control (G43.4/G43.5) is on; cancel with G49 first");
+  }
+  if (group_code[8] >= 0) {
+    int code = group_code[8];
+    if (code == 434 || code == 435) {
+      if (m.tw || (group_code[16] >= 0 && group_code[16] != 690))
+        return alarm(group_col[8], "PS5421", "G43.4/G43.5 cannot start while a tilted working plane (G68.2) is on");
+      if (m.fixture)
+        return alarm(group_col[8], "PS5421", "G43.4/G43.5 cannot start while G54.2 is on; cancel it with G54.2 P0");
+      if (code == 435 && (word('I') || word('J') || word('K')) && has_table_rotaries())
+        return alarm(group_col[8], "PS5421", "I J K in the G43.5 block itself need a tool-rotation (head/head) machine");
+      if (code == 435 && params->bit(19696, 5))
+        return alarm(group_col[8], "PS5459", "G43.5 is not allowed with No. 19696#5 WKP = 1");
+      if (params->bit(19696, 5))
+        return alarm(group_col[8], alarm::kImproperGCode, "No. 19696#5 WKP = 1 (non-rotating programming frame) is not simulated; set WKP = 0");
+      if (m.h == 0) return alarm(group_col[8], alarm::kIllegalOffsetNumber, "G43.4/G43.5 needs an H offset number (H1..)");
+      if (!c.modal_.tcp) {
+        m.tcp = code;
+        m.tcp_length_mm = c.store_.tool(m.h).length_mm() + params->value(19666);
+        m.tcp_origin = xyz(kin::Joints(Eigen::Map<const Eigen::VectorXd>(org.data(), c.machine_.axis_count())));
+        const kin::ToolPose tp = kin::tool_pose(p1970x(), p.q, m.tcp_length_mm);
+        m.prog_tip = tp.tip - m.tcp_origin;
+        m.tool_vector = tp.axis;
+        used_p1970x_mode = true;
+      } else {
+        m.tcp = code;
+        m.tcp_length_mm = c.store_.tool(m.h).length_mm() + params->value(19666);
+      }
+    } else {
+      m.tcp = 0;
+    }
+    m.length = code;
+  } else if (m.tcp && word('H')) {
+    m.tcp_length_mm = c.store_.tool(m.h).length_mm() + params->value(19666);
+  }
+  if (group_code[23] >= 0) {  // G54.2 Pn: rotary table dynamic fixture offset
+    const ResolvedWord* pw = word('P');
+    long n = 0;
+    if (!pw) return alarm(group_col[23], alarm::kIllegalOffsetNumber, "G54.2 needs P0..P8");
+    if (!int_word(pw, "G54.2 P", 0, offsets::kFixtureCount, n)) return false;
+    if (m.tw) return alarm(group_col[23], "PS5421", "G54.2 cannot be used while G68.2 is on");
+    m.fixture = static_cast<int>(n);
+    if (n > 0) {
+      used_g54_mode = true;
+      Motion probe;
+      BlockPlan tmp = p;
+      tmp.modal = m;
+      fill_motion(probe, MotionKind::Rapid, p.q, p.q, tmp);
+      probe.belief = &g54_model;
+      const offsets::AxisValues& fx = c.store_.work(offsets::fixture(static_cast<int>(n)));
+      probe.fixture_ref = kin::Joints::Zero(c.machine_.axis_count());
+      for (int i = 0; i < c.machine_.axis_count(); ++i)
+        if (c.machine_.axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary) probe.fixture_ref(i) = fx[static_cast<size_t>(i)];
+      probe.fixture_point = active_pivot(m) + xyz(kin::Joints(Eigen::Map<const Eigen::VectorXd>(fx.data(), c.machine_.axis_count())));
+      const Eigen::Vector3d tip_machine = kin::machine_table<double>(g54_model, p.q) *
+                                          kin::tool_pose(g54_model, p.q, length_for(m)).tip;
+      m.prog_tip = tip_machine - fixture_origin(probe, p.q);
+    }
+  }
   if (const ResolvedWord* fw = word('F')) {
     if (fw->value < 0) return alarm(fw->column, alarm::kIllegalNegative, "F cannot be negative");
     // F without a decimal point is whole mm/min (not an increment).
@@ -912,9 +1116,14 @@ bool Controller::Impl::prepare(const Block& b, BlockPlan& p) {
   if (flow_m) p_used = true;  // P and L belong to M98/M99
   (void)p_used;
 
+  if (group_code[16] == 682 || group_code[16] == 683 || group_code[16] == 684) {
+    if (!setup_tw(p, group_code[16], axis_word, by_letter, group_col[16])) return false;
+    return true;  // the block only defines the plane
+  }
   if (group_code[16] >= 0) {
     if (group_code[16] == 690) {
       m.rotation = 690;
+      m.tw = 0;
     } else {
       int pa = m.plane == 170 ? ax : m.plane == 180 ? az : ay;
       int pb = m.plane == 170 ? ay : m.plane == 180 ? ax : az;
@@ -955,6 +1164,7 @@ bool Controller::Impl::prepare(const Block& b, BlockPlan& p) {
       return true;
     }
     case 90: case 110: break;  // G09 exact stop, G11: no effect here
+    case 531: case 536: return plan_g53_1(p, g0 == 536, g0_col);
     case 100: {
       const ResolvedWord* lw = word('L');
       const ResolvedWord* pw = word('P');
@@ -962,6 +1172,23 @@ bool Controller::Impl::prepare(const Block& b, BlockPlan& p) {
       long l = 0;
       if (!int_word(lw, "G10 L", 0, 99, l)) return false;
       bool inc = m.distance == 910;
+      if (l == 52 || l == 50) {  // programmable parameter input until G11
+        m.g10_l52 = static_cast<int>(l);
+        return true;
+      }
+      if (l == 21) {  // G54.2 fixture offset data: vector (linear) + reference angles (rotary)
+        long pn = 0;
+        if (!pw) return alarm(g0_col, alarm::kIllegalG10, "G10 L21 needs P1..P8 (fixture offset set)");
+        if (!int_word(pw, "G10 L21 P", 1, offsets::kFixtureCount, pn)) return false;
+        int index = offsets::fixture(static_cast<int>(pn));
+        for (int i = 0; i < c.machine_.axis_count(); ++i) {
+          if (!axis_word[i]) continue;
+          double v = axis_value(i, *axis_word[i], m);
+          if (inc) v += c.store_.work(index)[static_cast<size_t>(i)];
+          p.work_writes[static_cast<size_t>(p.work_write_count++)] = {index, i, v};
+        }
+        return true;
+      }
       if (l == 2 || l == 20) {
         long pn = 0;
         if (!pw) return alarm(g0_col, alarm::kIllegalG10, "G10 L" + std::to_string(l) + " needs P");
@@ -1040,6 +1267,20 @@ bool Controller::Impl::prepare(const Block& b, BlockPlan& p) {
     default: break;
   }
 
+  // ---- motion of group 01 in the five-axis modes ----
+  if (m.tcp || m.tw || m.fixture) {
+    const ResolvedWord* iw5 = word('I');
+    const ResolvedWord* jw5 = word('J');
+    const ResolvedWord* kw5 = word('K');
+    bool any5 = any_axis || ((m.motion == 20 || m.motion == 30) && (iw5 || jw5 || kw5 || word('R'))) ||
+                (m.tcp == 435 && (iw5 || jw5 || kw5));
+    if (!any5) return true;
+    int col5 = words.empty() ? 1 : words.front().column;
+    if (m.tcp) return plan_tcp(p, axis_word, iw5, jw5, kw5, col5);
+    if (m.tw) return plan_tw(p, axis_word, iw5, jw5, kw5, word('R'), col5);
+    return plan_fixture(p, axis_word, col5);
+  }
+
   // ---- motion of group 01 ----
   bool arc = m.motion == 20 || m.motion == 30;
   const ResolvedWord* iw = word('I');
@@ -1088,6 +1329,343 @@ void Controller::Impl::commit(BlockPlan& p, MotionSink& sink) {
   }
   c.summary_.time_s = time_s;
   if (p.m30) ++parts;
+}
+
+
+// ------------------------------------------------------------------------
+// Five-axis modes
+
+bool Controller::Impl::finish_tip_motion(BlockPlan& p, MotionKind kind, const kin::Joints& target,
+                                         const Eigen::Vector3d& tip_start, const Eigen::Vector3d& tip_end,
+                                         PathMode path, int column) {
+  if (!check_limits(target, column)) return false;
+  Motion& mo = p.motions[static_cast<size_t>(p.motion_count)];
+  fill_motion(mo, kind, p.q, target, p);
+  mo.path = path;
+  mo.tip_start = tip_start;
+  mo.tip_end = tip_end;
+  double rot_deg = 0.0;
+  for (int i = 0; i < target.size(); ++i)
+    if (c.machine_.axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary)
+      rot_deg = std::max(rot_deg, std::abs(target(i) - p.q(i)) / kDeg);
+  double dist = (tip_end - tip_start).norm();
+  if (kind == MotionKind::Rapid) {
+    mo.duration_s = rapid_time(p.q, target);
+  } else {
+    double f = p.modal.feed_mode == 950 ? p.modal.feed * p.modal.spindle_rpm : p.modal.feed;
+    if (f <= 0) return alarm(column, alarm::kNoFeedrate, "cutting feed is zero: program F before G01");
+    // TCP: F is the tool-tip feed in the workpiece; a rotary-only move runs
+    // its degrees at F (No. 19696#6 RFC = 1 behaviour).
+    mo.feed_mm_per_min = f;
+    mo.duration_s = (dist > 1e-9 ? dist : rot_deg) / f * 60.0;
+  }
+  p.q = target;
+  ++p.motion_count;
+  return true;
+}
+
+bool Controller::Impl::plan_tcp(BlockPlan& p, const ResolvedWord* const* axis_word, const ResolvedWord* iw,
+                                const ResolvedWord* jw, const ResolvedWord* kw, int column) {
+  ModalState& m = p.modal;
+  const kin::MachineModel& bel = p1970x();
+  if (m.motion == 20 || m.motion == 30)
+    return alarm(column, alarm::kImproperGCode, "G02/G03 under G43.4/G43.5 is not simulated");
+  Eigen::Vector3d prog = m.prog_tip;
+  const bool inc = m.distance == 910;
+  kin::Joints target = p.q;
+  bool rotary_words = false;
+  for (int i = 0; i < c.machine_.axis_count(); ++i) {
+    if (!axis_word[i]) continue;
+    const double v = axis_value(i, *axis_word[i], m);
+    if (i == ax || i == ay || i == az) {
+      int k = i == ax ? 0 : i == ay ? 1 : 2;
+      prog(k) = inc ? prog(k) + v : v;
+    } else if (c.machine_.axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary) {
+      rotary_words = true;
+      target(i) = inc ? p.q(i) + v : to_machine(i, v, m, p.g52, p.g92);
+    }
+  }
+  const Eigen::Vector3d tip_end = m.tcp_origin + prog;
+  if (m.tcp == 435) {
+    if (rotary_words)
+      return alarm(column, "PS5421", "G43.5 (type 2) takes the tool axis as I J K, not rotary axis words");
+    if (iw || jw || kw) {
+      Eigen::Vector3d v(iw ? iw->value : 0.0, jw ? jw->value : 0.0, kw ? kw->value : 0.0);
+      if (v.norm() < 1e-12) return alarm(column, "PS5421", "I J K is the zero vector");
+      m.tool_vector = v.normalized();
+    }
+    kin::IkResult r = kin::inverse(bel, tip_end, m.tool_vector, m.tcp_length_mm, p.q);
+    if (r.status == kin::IkStatus::Unreachable)
+      return alarm(column, "PV0006", "the tool axis I J K cannot be reached by this machine's rotary axes");
+    for (int i = 0; i < c.machine_.axis_count(); ++i)
+      if (c.machine_.axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary) target(i) = r.q(i);
+  }
+  if (kin::place_tip(bel, tip_end, m.tcp_length_mm, target) > 1e-6)
+    return alarm(column, "PV0006", "the tool tip cannot be placed there with these rotary angles");
+  const Eigen::Vector3d tip_start = kin::tool_pose(bel, p.q, m.tcp_length_mm).tip;
+  if (!finish_tip_motion(p, m.motion == 0 ? MotionKind::Rapid : MotionKind::Linear, target, tip_start, tip_end,
+                         PathMode::TipLinear, column))
+    return false;
+  m.prog_tip = prog;
+  check_mode_mix(m, column);
+  return true;
+}
+
+bool Controller::Impl::plan_tw(BlockPlan& p, const ResolvedWord* const* axis_word, const ResolvedWord* iw,
+                               const ResolvedWord* jw, const ResolvedWord* kw, const ResolvedWord* rw, int column) {
+  ModalState& m = p.modal;
+  const kin::MachineModel& bel = p1970x();
+  const bool inc = m.distance == 910;
+  Eigen::Vector3d prog = m.prog_tip;
+  for (int i = 0; i < c.machine_.axis_count(); ++i) {
+    if (!axis_word[i]) continue;
+    if (c.machine_.axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary)
+      return alarm(axis_word[i]->column, "PS5421",
+                   "rotary axes cannot be commanded while G68.2 is on (use G53.1 / G53.6); no simultaneous linear and rotary motion");
+    const double v = length_mm(*axis_word[i], m);
+    int k = i == ax ? 0 : i == ay ? 1 : 2;
+    prog(k) = inc ? prog(k) + v : v;
+  }
+  const Eigen::Vector3d origin = xyz(kin::Joints(Eigen::Map<const Eigen::VectorXd>(org.data(), c.machine_.axis_count())));
+  auto to_table = [&](const Eigen::Vector3d& f) -> Eigen::Vector3d { return origin + m.tw_origin + m.tw_rotation * f; };
+  const double L = length_for(m);
+  const Eigen::Vector3d tip_start = kin::tool_pose(bel, p.q, L).tip;
+  const Eigen::Vector3d tip_end = to_table(prog);
+  kin::Joints target = p.q;
+  if (kin::place_tip(bel, tip_end, L, target) > 1e-6)
+    return alarm(column, "PV0006", "the tool tip cannot be placed there with the present rotary angles");
+  MotionKind kind = m.motion == 0 ? MotionKind::Rapid : m.motion == 10 ? MotionKind::Linear
+                    : m.motion == 20 ? MotionKind::ArcCw : MotionKind::ArcCcw;
+  if (kind == MotionKind::Rapid || kind == MotionKind::Linear) {
+    // rotaries fixed, linear tool chain: joint interpolation is the straight line
+    if (!finish_tip_motion(p, kind, target, tip_start, tip_end, PathMode::Joint, column)) return false;
+    m.prog_tip = prog;
+    return true;
+  }
+  // Arc in the feature plane (G17 XY, G18 ZX, G19 YZ of the feature frame).
+  int a = m.plane == 170 ? 0 : m.plane == 180 ? 2 : 1;
+  int b = m.plane == 170 ? 1 : m.plane == 180 ? 0 : 2;
+  int n = 3 - a - b;
+  const Eigen::Vector3d s = m.prog_tip;
+  const Eigen::Vector3d e = prog;
+  Eigen::Vector3d ctr = s;
+  if (rw) {
+    double r = length_mm(*rw, m);
+    double dx = e(a) - s(a), dy = e(b) - s(b), d = std::hypot(dx, dy);
+    if (d < 1e-12) return true;
+    double h2 = r * r - 0.25 * d * d;
+    if (h2 < -c.options_.arc_tolerance_mm * std::abs(r))
+      return alarm(rw->column, alarm::kArcRadiusTolerance, "R is smaller than half the chord");
+    double h = std::sqrt(std::max(0.0, h2));
+    double side = (kind == MotionKind::ArcCcw ? 1.0 : -1.0) * (r < 0 ? -1.0 : 1.0);
+    ctr(a) = 0.5 * (s(a) + e(a)) + side * h * (-dy / d);
+    ctr(b) = 0.5 * (s(b) + e(b)) + side * h * (dx / d);
+  } else {
+    const ResolvedWord* off[3] = {iw, jw, kw};
+    if (!off[a] && !off[b]) return alarm(column, alarm::kNoCircleRadius, "G02/G03 needs I/J/K or R; none given");
+    ctr(a) = s(a) + (off[a] ? length_mm(*off[a], m) : 0.0);
+    ctr(b) = s(b) + (off[b] ? length_mm(*off[b], m) : 0.0);
+  }
+  double rs = std::hypot(s(a) - ctr(a), s(b) - ctr(b)), re = std::hypot(e(a) - ctr(a), e(b) - ctr(b));
+  if (std::abs(rs - re) > c.options_.arc_tolerance_mm || rs < 1e-9)
+    return alarm(column, alarm::kArcRadiusTolerance, "arc end point is not on the circle (No. 3410)");
+  double a0 = std::atan2(s(b) - ctr(b), s(a) - ctr(a)), a1 = std::atan2(e(b) - ctr(b), e(a) - ctr(a));
+  double sweep = a1 - a0;
+  bool same = std::hypot(e(a) - s(a), e(b) - s(b)) < 1e-9;
+  if (kind == MotionKind::ArcCcw) {
+    while (sweep <= 1e-12) sweep += 2 * kPi;
+    if (same) sweep = 2 * kPi;
+  } else {
+    while (sweep >= -1e-12) sweep -= 2 * kPi;
+    if (same) sweep = -2 * kPi;
+  }
+  if (!finish_tip_motion(p, kind, target, tip_start, tip_end, PathMode::TipArc, column)) return false;
+  Motion& mo = p.motions[static_cast<size_t>(p.motion_count - 1)];
+  Eigen::Vector3d c3 = ctr;
+  c3(n) = s(n);
+  mo.arc_center = to_table(c3);
+  mo.arc_e1 = m.tw_rotation.col(a);
+  mo.arc_e2 = m.tw_rotation.col(b);
+  mo.arc_e3 = m.tw_rotation.col(n);
+  mo.rise = e(n) - s(n);
+  mo.radius_start = rs;
+  mo.radius_end = re;
+  mo.start_angle = a0;
+  mo.sweep = sweep;
+  double arc = 0.5 * (rs + re) * std::abs(sweep);
+  if (kind != MotionKind::Rapid) mo.duration_s = std::hypot(arc, mo.rise) / mo.feed_mm_per_min * 60.0;
+  m.prog_tip = prog;
+  return true;
+}
+
+bool Controller::Impl::plan_fixture(BlockPlan& p, const ResolvedWord* const* axis_word, int column) {
+  ModalState& m = p.modal;
+  if (m.motion == 20 || m.motion == 30)
+    return alarm(column, alarm::kImproperGCode, "G02/G03 under G54.2 is not simulated");
+  const bool inc = m.distance == 910;
+  Eigen::Vector3d prog = m.prog_tip;
+  kin::Joints target = p.q;
+  for (int i = 0; i < c.machine_.axis_count(); ++i) {
+    if (!axis_word[i]) continue;
+    const double v = axis_value(i, *axis_word[i], m);
+    if (i == ax || i == ay || i == az) {
+      int k = i == ax ? 0 : i == ay ? 1 : 2;
+      prog(k) = inc ? prog(k) + v : v;
+    } else {
+      target(i) = inc ? p.q(i) + v : to_machine(i, v, m, p.g52, p.g92);
+    }
+  }
+  const double L = length_for(m);
+  Motion probe;
+  fill_motion(probe, MotionKind::Rapid, p.q, p.q, p);
+  probe.belief = &g54_model;
+  const offsets::AxisValues& fx = c.store_.work(offsets::fixture(m.fixture));
+  probe.fixture_ref = kin::Joints::Zero(c.machine_.axis_count());
+  for (int i = 0; i < c.machine_.axis_count(); ++i)
+    if (c.machine_.axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary) probe.fixture_ref(i) = fx[static_cast<size_t>(i)];
+  probe.fixture_point = active_pivot(m) + xyz(kin::Joints(Eigen::Map<const Eigen::VectorXd>(fx.data(), c.machine_.axis_count())));
+  const Eigen::Vector3d tip_machine_end = prog + fixture_origin(probe, target);
+  const Eigen::Vector3d tip_end = kin::machine_table<double>(g54_model, target).inverse() * tip_machine_end;
+  if (kin::place_tip(g54_model, tip_end, L, target) > 1e-6)
+    return alarm(column, "PV0006", "the tool tip cannot be placed there");
+  const Eigen::Vector3d tip_start = kin::tool_pose(g54_model, p.q, L).tip;
+  if (!finish_tip_motion(p, m.motion == 0 ? MotionKind::Rapid : MotionKind::Linear, target, tip_start, tip_end,
+                         PathMode::FixtureOffset, column))
+    return false;
+  Motion& mo = p.motions[static_cast<size_t>(p.motion_count - 1)];
+  mo.prog_start = m.prog_tip;
+  mo.prog_end = prog;
+  mo.fixture_point = probe.fixture_point;
+  mo.fixture_ref = probe.fixture_ref;
+  if (mo.kind != MotionKind::Rapid) {
+    double rot_deg = 0;
+    for (int i = 0; i < target.size(); ++i)
+      if (c.machine_.axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary)
+        rot_deg = std::max(rot_deg, std::abs(mo.end(i) - mo.start(i)) / kDeg);
+    double d = (prog - m.prog_tip).norm();
+    mo.duration_s = std::sqrt(d * d + rot_deg * rot_deg) / mo.feed_mm_per_min * 60.0;
+  }
+  m.prog_tip = prog;
+  check_mode_mix(m, column);
+  return true;
+}
+
+bool Controller::Impl::setup_tw(BlockPlan& p, int code, const ResolvedWord* const* axis_word,
+                                const ResolvedWord* const* by_letter, int column) {
+  ModalState& m = p.modal;
+  auto word = [&](char l) { return by_letter[l - 'A']; };
+  if (m.tcp) return alarm(column, "PS5421", "G68.2 cannot start while G43.4/G43.5 is on");
+  if (m.fixture) return alarm(column, "PS5421", "G68.2 cannot start while G54.2 is on");
+  if (m.cutter != 400) return alarm(column, "PS5421", "cancel cutter compensation (G40) before G68.2");
+  if (code == 684 && !m.tw) return alarm(column, "PS5421", "G68.4 (incremental) needs an active tilted working plane");
+  const kin::MachineModel& bel = p1970x();
+  const double L = length_for(m);
+  const Eigen::Vector3d origin_w = xyz(kin::Joints(Eigen::Map<const Eigen::VectorXd>(org.data(), c.machine_.axis_count())));
+  const kin::ToolPose now = kin::tool_pose(bel, p.q, L);
+  auto lin = [&](char l, double dflt) {
+    const ResolvedWord* w = word(l);
+    return w ? length_mm(*w, m) : dflt;
+  };
+  auto ang = [&](char l) {
+    const ResolvedWord* w = word(l);
+    return w ? angle_rad(*w) : 0.0;
+  };
+  (void)axis_word;
+  Eigen::Vector3d O(lin('X', 0.0), lin('Y', 0.0), lin('Z', 0.0));
+  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
+  std::string err;
+  long form = 0;
+  if (const ResolvedWord* pw = word('P')) form = std::lround(pw->value);
+  if (code == 683) {
+    int given = (word('X') != nullptr) + (word('Y') != nullptr) + (word('Z') != nullptr);
+    if (given == 1 || given == 2)
+      return alarm(column, "PS5457", "G68.3 needs all of X Y Z or none");
+    if (given == 0) O = now.tip - origin_w;
+    if (!twp::from_tool_axis(now.axis, static_cast<int>(params->value(12321)), static_cast<int>(params->value(19697)),
+                             params->value(12322) * kDeg, R, err))
+      return alarm(column, "PS5459", err);
+  } else if (form == 0) {
+    R = twp::euler_zxz(ang('I'), ang('J'), ang('K'));
+  } else if (form == 1) {
+    long q = 123;
+    if (const ResolvedWord* qw = word('Q')) q = std::lround(qw->value);
+    if (!twp::roll_pitch_yaw(static_cast<int>(q), ang('I'), ang('J'), ang('K'), R, err))
+      return alarm(column, "PS5459", err);
+  } else if (form == 2 || form == 3) {
+    // Points / vectors arrive in consecutive blocks, Q1.. (Q0: origin shift).
+    long q = word('Q') ? std::lround(word('Q')->value) : -1;
+    if (form == 2) {
+      if (q < 0 || q > 3) return alarm(column, "PS5459", "G68.2 P2 needs Q0..Q3 (three points Q1 Q2 Q3)");
+      if (q == 1) tw_points_seen = 0;
+      tw_points[static_cast<size_t>(q)] = O;
+      tw_points_seen |= 1 << q;
+      if (q != 3) return true;  // wait for the remaining points
+      if ((tw_points_seen & 0b1110) != 0b1110) return alarm(column, "PS5459", "G68.2 P2 Q3 before Q1 and Q2");
+      if (!twp::three_points(tw_points[1], tw_points[2], tw_points[3], 10.0, R, err))
+        return alarm(column, "PS5459", err);
+      O = tw_points[1] + ((tw_points_seen & 1) ? tw_points[0] : Eigen::Vector3d::Zero());
+    } else {
+      if (q != 1 && q != 2) return alarm(column, "PS5459", "G68.2 P3 needs Q1 (origin, X direction) then Q2 (Z direction)");
+      Eigen::Vector3d v(word('I') ? word('I')->value : 0.0, word('J') ? word('J')->value : 0.0,
+                        word('K') ? word('K')->value : 0.0);
+      if (q == 1) {
+        tw_points[0] = O;
+        tw_points[1] = v;
+        tw_points_seen = 1;
+        return true;
+      }
+      if (tw_points_seen != 1) return alarm(column, "PS5459", "G68.2 P3 Q2 before Q1");
+      if (!twp::two_vectors(tw_points[1], v, R, err)) return alarm(column, "PS5459", err);
+      O = tw_points[0];
+    }
+  } else {
+    return alarm(column, "PS5459", "G68.2 P" + std::to_string(form) + " is not a plane definition pivot knows (P0..P3)");
+  }
+  if (const ResolvedWord* rw = word('R'); rw && code != 684 && form != 3)
+    R = R * Eigen::AngleAxisd(angle_rad(*rw), Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  if (code == 684) {
+    m.tw_origin = m.tw_origin + m.tw_rotation * O;
+    m.tw_rotation = m.tw_rotation * R;
+  } else {
+    m.tw_origin = O;
+    m.tw_rotation = R;
+  }
+  m.tw = code;
+  m.rotation = 690;
+  m.prog_tip = m.tw_rotation.transpose() * (now.tip - origin_w - m.tw_origin);
+  used_p1970x_mode = true;
+  check_mode_mix(m, column);
+  return true;
+}
+
+bool Controller::Impl::plan_g53_1(BlockPlan& p, bool hold_tip, int column) {
+  ModalState& m = p.modal;
+  if (!m.tw) return alarm(column, "PS5421", std::string(hold_tip ? "G53.6" : "G53.1") + " needs an active G68.2 plane");
+  const kin::MachineModel& bel = p1970x();
+  const double L = length_for(m);
+  const kin::ToolPose now = kin::tool_pose(bel, p.q, L);
+  const Eigen::Vector3d axis = m.tw_rotation.col(2);
+  kin::IkResult r = kin::inverse(bel, now.tip, axis, L, p.q);
+  if (r.status == kin::IkStatus::Unreachable)
+    return alarm(column, "PV0006", "the feature Z axis cannot be reached by this machine's rotary axes");
+  if (r.status == kin::IkStatus::OutOfLimits)
+    return alarm(column, alarm::kOvertravelPlus, "every rotary solution for the feature Z axis is beyond the soft limits");
+  kin::Joints target = p.q;
+  for (int i = 0; i < c.machine_.axis_count(); ++i)
+    if (c.machine_.axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary) target(i) = r.q(i);
+  Eigen::Vector3d tip_end = now.tip;
+  if (hold_tip) {
+    if (kin::place_tip(bel, now.tip, L, target) > 1e-6)
+      return alarm(column, "PV0006", "the tool tip cannot be held at this point while the rotaries turn");
+  } else {
+    tip_end = kin::tool_pose(bel, target, L).tip;  // G53.1 turns the rotaries only
+  }
+  if (!finish_tip_motion(p, MotionKind::Rapid, target, now.tip, tip_end,
+                         hold_tip ? PathMode::TipLinear : PathMode::Joint, column))
+    return false;
+  const Eigen::Vector3d origin_w = xyz(kin::Joints(Eigen::Map<const Eigen::VectorXd>(org.data(), c.machine_.axis_count())));
+  m.prog_tip = m.tw_rotation.transpose() * (tip_end - origin_w - m.tw_origin);
+  return true;
 }
 
 // ------------------------------------------------------------------------
@@ -1323,8 +1901,15 @@ bool Controller::Impl::ret(long seq, int column) {
 
 // ------------------------------------------------------------------------
 
-Controller::Controller(const kin::MachineModel& machine, offsets::Store& store, Options options)
+Controller::Controller(const kin::MachineModel& machine, offsets::Store& store, Options options,
+                       ParameterAccess* parameters)
     : machine_(machine), store_(store), options_(std::move(options)), impl_(std::make_unique<Impl>(*this)) {
+  if (!parameters) {
+    impl_->default_params = std::make_unique<DefaultParameters>(machine);
+    parameters = impl_->default_params.get();
+  }
+  impl_->params = parameters;
+  impl_->g54_model = machine;
   if (store.axis_count() != machine.axis_count())
     throw std::invalid_argument("offsets store has " + std::to_string(store.axis_count()) +
                                 " axes, machine has " + std::to_string(machine.axis_count()));

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "pivot/kinematics/kinematics.hpp"
+
 namespace pivot::interp {
 
 const char* motion_kind_name(MotionKind k) {
@@ -16,9 +18,42 @@ const char* motion_kind_name(MotionKind k) {
   return "?";
 }
 
+Eigen::Vector3d fixture_origin(const Motion& m, const kin::Joints& q) {
+  const Eigen::Isometry3d T_ref = kin::machine_table<double>(*m.belief, m.fixture_ref);
+  const Eigen::Isometry3d T_now = kin::machine_table<double>(*m.belief, q);
+  return T_now * (T_ref.inverse() * m.fixture_point);
+}
+
 void interpolate(const Motion& m, double u, kin::Joints& q) {
   q = m.start + u * (m.end - m.start);
-  if ((m.kind == MotionKind::ArcCw || m.kind == MotionKind::ArcCcw) && m.plane_a >= 0) {
+  if (u >= 1.0) {
+    q = m.end;
+    return;
+  }
+  switch (m.path) {
+    case PathMode::Joint: break;
+    case PathMode::TipLinear: {
+      const Eigen::Vector3d tip = m.tip_start + u * (m.tip_end - m.tip_start);
+      kin::place_tip(*m.belief, tip, m.tool_length_mm, q);
+      return;
+    }
+    case PathMode::TipArc: {
+      const double a = m.start_angle + u * m.sweep;
+      const double r = m.radius_start + u * (m.radius_end - m.radius_start);
+      const Eigen::Vector3d tip =
+          m.arc_center + r * (std::cos(a) * m.arc_e1 + std::sin(a) * m.arc_e2) + (u * m.rise) * m.arc_e3;
+      kin::place_tip(*m.belief, tip, m.tool_length_mm, q);
+      return;
+    }
+    case PathMode::FixtureOffset: {
+      const Eigen::Vector3d p = m.prog_start + u * (m.prog_end - m.prog_start) + fixture_origin(m, q);
+      const Eigen::Vector3d tip_table = kin::machine_table<double>(*m.belief, q).inverse() * p;
+      kin::place_tip(*m.belief, tip_table, m.tool_length_mm, q);
+      return;
+    }
+  }
+  if ((m.kind == MotionKind::ArcCw || m.kind == MotionKind::ArcCcw) && m.plane_a >= 0 &&
+      m.path == PathMode::Joint) {
     double ang = m.start_angle + u * m.sweep;
     double r = m.radius_start + u * (m.radius_end - m.radius_start);
     if (u >= 1.0) {
@@ -43,7 +78,11 @@ int subdivisions(const Motion& m, const kin::MachineModel& model, double step_mm
     }
   }
   double lin = std::sqrt(lin2);
-  if (m.plane_a >= 0) {
+  if (m.path == PathMode::TipLinear || m.path == PathMode::FixtureOffset) {
+    lin = std::max(lin, (m.path == PathMode::TipLinear ? (m.tip_end - m.tip_start) : (m.prog_end - m.prog_start)).norm());
+  } else if (m.path == PathMode::TipArc) {
+    lin = std::hypot(std::max(m.radius_start, m.radius_end) * std::abs(m.sweep), m.rise);
+  } else if (m.plane_a >= 0) {
     double r = std::max(m.radius_start, m.radius_end);
     lin = std::hypot(lin, r * std::abs(m.sweep));
   } else {

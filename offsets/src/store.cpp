@@ -11,8 +11,10 @@
 //   pivot-offsets 1                        first record: magic and version
 //   axes X Y Z B C                         second record: machine axis names,
 //                                          in order; must equal the store's
-//   work G54 X=100 Y=50 Z=-200 B=0 C=90    work offset: EXT, G54..G59 or
-//                                          G54.1P1..G54.1P48 (no space);
+//   work G54 X=100 Y=50 Z=-200 B=0 C=90    work offset: EXT, G54..G59,
+//                                          G54.1P1..G54.1P48 (no space) or
+//                                          FIX1..FIX8 (G54.2 fixture offsets:
+//                                          vector + reference angles);
 //                                          AXIS=value fields, any order,
 //                                          omitted axes are 0; linear axes
 //                                          in mm, rotary axes in degrees
@@ -665,14 +667,17 @@ void Store::clear_volatile() { volatile_.fill(MacroValue{}); }
 std::string Store::work_name(int index) {
   if (index == kExternal) return "EXT";
   if (index >= kG54 && index <= kG59) return "G" + std::to_string(53 + index);
-  if (index >= kG541First && index < kWorkCount)
+  if (index >= kG541First && index < kFixtureFirst)
     return "G54.1 P" + std::to_string(index - kG541First + 1);
+  if (index >= kFixtureFirst && index < kWorkCount) return "FIX" + std::to_string(index - kFixtureFirst + 1);
   throw std::out_of_range("offsets::Store::work_name: index " + std::to_string(index) +
                           " outside 0.." + std::to_string(kWorkCount - 1));
 }
 
 std::optional<int> Store::parse_work_name(std::string_view s) {
   if (ascii_iequal(s, "EXT")) return kExternal;
+  if (s.size() == 4 && ascii_iequal(s.substr(0, 3), "FIX") && s[3] >= '1' && s[3] <= '8')
+    return fixture(s[3] - '0');
   auto p_number = [](std::string_view rest) -> std::optional<int> {
     if (rest.empty() || (rest[0] != 'P' && rest[0] != 'p')) return std::nullopt;
     std::optional<int> p = parse_uint(rest.substr(1));

@@ -226,13 +226,15 @@ TEST(StoreTest, WorkNameRoundTrip) {
   EXPECT_EQ(Store::work_name(kG59), "G59");
   EXPECT_EQ(Store::work_name(g54_1(1)), "G54.1 P1");
   EXPECT_EQ(Store::work_name(g54_1(48)), "G54.1 P48");
+  EXPECT_EQ(Store::work_name(fixture(1)), "FIX1");
+  EXPECT_EQ(Store::work_name(fixture(8)), "FIX8");
   for (int i = 0; i < kWorkCount; ++i) {
     std::string name = Store::work_name(i);
     EXPECT_EQ(Store::parse_work_name(name), i) << name;
     std::string lower = name;
     for (char& c : lower) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
     EXPECT_EQ(Store::parse_work_name(lower), i) << lower;
-    if (i >= kG541First) {
+    if (i >= kG541First && i < kFixtureFirst) {
       std::string p = std::to_string(i - kG541First + 1);
       EXPECT_EQ(Store::parse_work_name("G54.1P" + p), i);
       EXPECT_EQ(Store::parse_work_name("P" + p), i);
@@ -241,7 +243,7 @@ TEST(StoreTest, WorkNameRoundTrip) {
   }
   for (const char* bad :
        {"", "G53", "G60", "G5", "G540", "G54.1", "G54.1 P0", "G54.1 P49", "G54.1P", "P0", "P49",
-        "P", "Pa", "P-1", "EXTX", "G54 ", " G54", "G54.2 P1", "X"}) {
+        "P", "Pa", "P-1", "EXTX", "G54 ", " G54", "G54.2 P1", "X", "FIX0", "FIX9", "FIX"}) {
     EXPECT_EQ(Store::parse_work_name(bad), std::nullopt) << '"' << bad << '"';
   }
 }

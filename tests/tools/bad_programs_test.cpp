@@ -210,13 +210,13 @@ TEST(bad_programs, LineLongerThanTheBuffer) {
   EXPECT_EQ(code, 1);
   ASSERT_EQ(errors.size(), 1u);
   EXPECT_EQ(errors[0].rfind(p.string() + ":", 0), 0u) << errors[0];
-  EXPECT_NE(errors[0].find(kTooLong), std::string::npos) << errors[0];  // line: see below
+  EXPECT_NE(errors[0].find(kTooLong), std::string::npos) << errors[0];
   EXPECT_FALSE(fs::exists(dir.path / "trace.csv"));
 }
 
-// BUG (see report): the PV0003 alarm names the line before the long one
-// (LineReader::last_position() is not advanced on TooLong); `pivot check`
-// names the right line.
+// The PV0003 alarm names the long line itself, as `pivot check` does (it
+// once named the line before: LineReader::last_position() was not advanced
+// on TooLong).
 TEST(bad_programs, LineLongerThanTheBufferIsReportedAtItsLine) {
   TempDir dir;
   fs::path p = write_long_line_program(dir);
@@ -226,8 +226,8 @@ TEST(bad_programs, LineLongerThanTheBufferIsReportedAtItsLine) {
   EXPECT_EQ(errors[0], p.string() + ":2:1:" + kTooLong);
 }
 
-// BUG (see report): Word::column is uint16_t, so a word beyond column 65535
-// is reported at column % 65536 (here 4465 instead of 70001).
+// Columns beyond 65535 are reported as they are (they were once stored in
+// 16 bits and came out as column % 65536: 4465 instead of 70001).
 TEST(bad_programs, ColumnBeyond65535) {
   TempDir dir;
   fs::path p = dir.path / "wide.nc";

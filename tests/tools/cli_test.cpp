@@ -124,6 +124,26 @@ TEST(cli, UnknownOptionIsUsage) {
   EXPECT_TRUE(contains(r.err, "--frobnicate")) << r;
 }
 
+// BUG (see report): `pivot frobnicate` says only "A subcommand is required";
+// the word it did not understand should be named.
+TEST(cli, UnknownSubcommandIsNamed) {
+  Result r = pivot("frobnicate");
+  EXPECT_EQ(r.code, 2) << r;
+  EXPECT_TRUE(contains(r.err, "frobnicate")) << r;
+}
+
+// BUG (see report): CLI::PositiveNumber prints its upper bound, DBL_MAX, in
+// full: "--step-mm: Value -1 not in range 0.000000 to 1797693...(309 digits)".
+TEST(cli, RangeErrorsAreShort) {
+  for (const char* args : {"run programs/01_linear.nc --step-mm -1", "run programs/01_linear.nc --max-loops 0",
+                           "check --max-errors 0 programs/01_linear.nc"}) {
+    Result r = pivot(args);
+    EXPECT_EQ(r.code, 2) << r;
+    EXPECT_FALSE(contains(r.err, "17976931348623157")) << r;
+    EXPECT_TRUE(contains(r.err, "must be > 0") || contains(r.err, "positive")) << r;
+  }
+}
+
 TEST(cli, RunWithoutProgramIsUsage) {
   Result r = pivot("run");
   EXPECT_EQ(r.code, 2) << r;
@@ -472,9 +492,8 @@ TEST(cli, OffsetsSetWithBadRecordLeavesTheFileUnchanged) {
   }
 }
 
-// BUG (see report): the location of a bad record is the line of the merged
-// scratch file (5 here: after the header lines and the saved G54 record),
-// not the position of the record on the command line (record 1).
+// A bad record is located by its position on the command line (record 1,
+// column 6), not by its line in a merged scratch file (once line 5).
 TEST(cli, OffsetsSetBadRecordLocationIsTheRecord) {
   TempDir d;
   fs::path off = d.path / "o.txt";

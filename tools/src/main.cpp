@@ -84,6 +84,21 @@ int offsets_command(const std::string& machine_arg, const std::string& file, con
 
 }  // namespace
 
+// CLI::PositiveNumber prints its upper bound (DBL_MAX) in full; say it short.
+const CLI::Validator kPositive(
+    [](std::string& in) -> std::string {
+      double v = 0;
+      try {
+        size_t used = 0;
+        v = std::stod(in, &used);
+        if (used != in.size()) return "'" + in + "' is not a number";
+      } catch (...) {
+        return "'" + in + "' is not a number";
+      }
+      return v > 0 ? std::string() : "value must be > 0, got " + in;
+    },
+    "> 0", "positive");
+
 int main(int argc, char** argv) {
   CLI::App app{"pivot: a virtual Fanuc-style five-axis CNC controller"};
   app.require_subcommand(1);
@@ -101,12 +116,12 @@ int main(int argc, char** argv) {
   run->add_option("--trace,-t", trace_file, "write the tool-tip trace (CSV) here");
   run->add_option("--state-json", state_file, "write the controller's final state (JSON) here");
   run->add_flag("--endpoints", endpoints, "trace block end points only (default: interpolated samples)");
-  run->add_option("--step-mm", rq.trace_options.step_mm, "largest linear step between samples (mm)")->check(CLI::PositiveNumber)->capture_default_str();
-  run->add_option("--step-deg", rq.trace_options.step_deg, "largest rotary step between samples (deg)")->check(CLI::PositiveNumber)->capture_default_str();
+  run->add_option("--step-mm", rq.trace_options.step_mm, "largest linear step between samples (mm)")->check(kPositive)->capture_default_str();
+  run->add_option("--step-deg", rq.trace_options.step_deg, "largest rotary step between samples (deg)")->check(kPositive)->capture_default_str();
   run->add_option("--decimals", rq.trace_options.decimals, "decimals of mm/deg values in the trace")->check(CLI::Range(0, 12))->capture_default_str();
   run->add_option("--block-skip", skip_list, "block-skip switches that are ON, e.g. 1 or 1,3 (default all off)");
   run->add_flag("--pocket-calculator", pocket, "No. 3401#0 DPI: values without decimal point are mm/deg, not increments");
-  run->add_option("--max-loops", rq.controller.max_loop_iterations, "loop-iteration limit before alarm PV0002")->check(CLI::PositiveNumber)->capture_default_str();
+  run->add_option("--max-loops", rq.controller.max_loop_iterations, "loop-iteration limit before alarm PV0002")->check(kPositive)->capture_default_str();
   run->add_option("--program-path", program_path, "extra folders (':'-separated) searched for M98/G65 programs");
   run->add_flag("--progress", progress, "show progress on stderr (default: only when stderr is a terminal)");
   run->add_flag("--quiet,-q", quiet, "no summary");
@@ -116,7 +131,7 @@ int main(int argc, char** argv) {
   int max_errors = 50;
   CLI::App* check = app.add_subcommand("check", "parse an NC file without executing it; report every syntax error");
   check->add_option("program", check_file, "NC file")->required();
-  check->add_option("--max-errors", max_errors, "stop after this many errors")->check(CLI::PositiveNumber)->capture_default_str();
+  check->add_option("--max-errors", max_errors, "stop after this many errors")->check(kPositive)->capture_default_str();
 
   // ---- diff ----
   std::string diff_a, diff_b, align = "sample", which = "actual";
@@ -141,6 +156,18 @@ int main(int argc, char** argv) {
   }
   off_set->add_option("records", off_sets, "records in the offsets file format")->required();
 
+  if (argc > 1 && argv[1][0] != '-') {
+    bool known = false;
+    for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; }))
+      if (sub->get_name() == argv[1]) known = true;
+    if (!known) {
+      std::cerr << "error: unknown command '" << argv[1] << "'; commands:";
+      for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; }))
+        std::cerr << ' ' << sub->get_name();
+      std::cerr << " (pivot --help)\n";
+      return kUsage;
+    }
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

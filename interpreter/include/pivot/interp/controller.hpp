@@ -3,6 +3,7 @@
 // M98/M99, G65) over a streamed NC file. Executes block by block; each block
 // is a transaction (checked whole, then state changes and motion goes out).
 
+#include <Eigen/Core>
 #include <array>
 #include <deque>
 #include <functional>
@@ -14,6 +15,7 @@
 #include "pivot/diag/diagnostic.hpp"
 #include "pivot/interp/block.hpp"
 #include "pivot/interp/motion.hpp"
+#include "pivot/interp/parameters.hpp"
 #include "pivot/interp/source.hpp"
 #include "pivot/kinematics/model.hpp"
 #include "pivot/offsets/store.hpp"
@@ -39,6 +41,9 @@ struct Options {
   long max_loop_iterations = 10'000'000;
   int max_call_depth = 10;         // M98 + G65 nesting (Fanuc 0i/16i: 10)
   int max_macro_levels = 4;        // G65 local-variable levels below main
+  /// Warn when a G54-pivot mode (DPP, G54.2) and a P1970x mode (G43.4/5,
+  /// G68.2) run on one machine whose stored pivots differ by more (mm).
+  double pivot_mismatch_tol_mm = 0.005;
   /// No. 6004#0 NAT: 0 -> ATAN in 0..360 and ASIN in 270..90 (Fanuc
   /// default), 1 -> ATAN in -180..180 and ASIN in -90..90.
   bool nat = false;
@@ -74,6 +79,17 @@ struct ModalState {
   // G68 in-plane rotation
   int rot_a = -1, rot_b = -1;  // plane axis indices
   double rot_ca = 0, rot_cb = 0, rot_angle = 0;
+  // Five-axis functions (README "Programming modes").
+  int tcp = 0;                 // 434 (G43.4) / 435 (G43.5) while tool centre point control is on
+  double tcp_length_mm = 0;    // tip-to-pivot length: H + No. 19666
+  Eigen::Vector3d tcp_origin = Eigen::Vector3d::Zero();  // programming frame origin (table frame)
+  Eigen::Vector3d prog_tip = Eigen::Vector3d::Zero();    // last tip in the programming / feature frame
+  Eigen::Vector3d tool_vector = Eigen::Vector3d::UnitZ(); // G43.5 I J K (programming frame)
+  int fixture = 0;             // G54.2 P1..P8, 0 = off
+  int tw = 0;                  // 682 / 683 / 684 while a tilted working plane is on
+  Eigen::Matrix3d tw_rotation = Eigen::Matrix3d::Identity();  // feature axes in the work frame
+  Eigen::Vector3d tw_origin = Eigen::Vector3d::Zero();        // feature origin in the work frame
+  int g10_l52 = 0;             // 52 / 50 while programmable parameter input is on (until G11)
 };
 
 /// "G01" style name of a code*10 value ("G54.1").
@@ -90,7 +106,8 @@ class Controller {
  public:
   /// `machine` is the controller's (nominal) model; `store` the offsets it
   /// reads and writes. Both must outlive the controller.
-  Controller(const kin::MachineModel& machine, offsets::Store& store, Options options = {});
+  Controller(const kin::MachineModel& machine, offsets::Store& store, Options options = {},
+             ParameterAccess* parameters = nullptr);
   ~Controller();
 
   /// Execute the program in `path` from its start to M02/M30 (or the end of

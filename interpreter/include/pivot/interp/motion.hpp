@@ -12,6 +12,16 @@ namespace pivot::interp {
 
 enum class MotionKind : uint8_t { Rapid, Linear, ArcCw, ArcCcw, Dwell };
 
+/// How the control moves the axes between the end points.
+enum class PathMode : uint8_t {
+  Joint,          // every axis linear (G43/G49 positioning, DPP): the default
+  TipLinear,      // tool tip on a straight line in the table frame, rotaries
+                  // linear, linear axes solved per sample (G43.4/G43.5, G53.6)
+  TipArc,         // tool tip on an arc in the table frame, rotaries fixed (G02/G03 under G68.2)
+  FixtureOffset   // G54.2: the program point is linear in a machine-parallel
+                  // frame whose origin rides with the table
+};
+
 /// "G00", "G01", "G02", "G03", "G04".
 const char* motion_kind_name(MotionKind k);
 
@@ -39,7 +49,30 @@ struct Motion {
   /// Origin of the active workpiece frame in the table frame (mm): the sum
   /// of the active work offset, external offset, G52 and G92 shifts.
   Eigen::Vector3d work_origin_mm = Eigen::Vector3d::Zero();
+  /// The model the controller computes with for this motion (its belief):
+  /// the G54-pivot model for DPP / RTDFO, the P1970x model for RTCP / TW.
+  /// The trace's commanded tip is FK of this model. Never null.
+  const kin::MachineModel* belief = nullptr;
+  PathMode path = PathMode::Joint;
+  /// TipLinear / TipArc: tool tip at the start and end (table frame, mm).
+  Eigen::Vector3d tip_start = Eigen::Vector3d::Zero(), tip_end = Eigen::Vector3d::Zero();
+  /// TipArc: centre and in-plane unit axes (table frame); the tip is
+  /// centre + r (cos a e1 + sin a e2) + h e3 with a from start_angle over
+  /// sweep, r from radius_start to radius_end and h from 0 to `rise`.
+  Eigen::Vector3d arc_center = Eigen::Vector3d::Zero(), arc_e1 = Eigen::Vector3d::UnitX(),
+                  arc_e2 = Eigen::Vector3d::UnitY(), arc_e3 = Eigen::Vector3d::UnitZ();
+  double rise = 0.0;
+  /// FixtureOffset: program point (machine-parallel frame) at start and end,
+  /// and the fixture origin: `fixture_point` (machine frame) at the rotary
+  /// angles `fixture_ref`.
+  Eigen::Vector3d prog_start = Eigen::Vector3d::Zero(), prog_end = Eigen::Vector3d::Zero();
+  Eigen::Vector3d fixture_point = Eigen::Vector3d::Zero();
+  kin::Joints fixture_ref;
 };
+
+/// G54.2 origin for rotary angles in q: the fixture point carried by the
+/// table from its reference angles (machine frame, mm).
+Eigen::Vector3d fixture_origin(const Motion& m, const kin::Joints& q);
 
 class MotionSink {
  public:

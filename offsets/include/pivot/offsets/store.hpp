@@ -29,8 +29,15 @@ inline constexpr int kG54 = 1;
 inline constexpr int kG59 = 6;
 inline constexpr int kG541First = 7;
 inline constexpr int kG541Count = 48;
-inline constexpr int kWorkCount = kG541First + kG541Count;
+/// 55..62 = G54.2 P1..P8 rotary-table dynamic fixture offsets ("FIX1".."FIX8"):
+/// the linear entries hold the offset vector (mm, measured at the reference
+/// angles), the rotary entries the reference angles (rad). Set by
+/// G10 L21 Pn (pivot's choice for the [U] data entry, see README).
+inline constexpr int kFixtureFirst = kG541First + kG541Count;
+inline constexpr int kFixtureCount = 8;
+inline constexpr int kWorkCount = kFixtureFirst + kFixtureCount;
 inline constexpr int g54_1(int p) { return kG541First + p - 1; }  // p = 1..48
+inline constexpr int fixture(int p) { return kFixtureFirst + p - 1; }  // p = 1..8
 
 /// Tool offset numbers 1..kMaxTools (H and D share one table, memory C).
 inline constexpr int kMaxTools = 400;
@@ -76,7 +83,7 @@ class Store {
   /// Power-off semantics: #100-#199 become null, #500-#999 stay.
   void clear_volatile();
 
-  /// Human-readable name of a work offset index: "EXT", "G54".."G59", "G54.1 P7".
+  /// Human-readable name of a work offset index: "EXT", "G54".."G59", "G54.1 P7", "FIX3".
   static std::string work_name(int index);
   /// Inverse of work_name (also accepts "G54.1P7" and "P7"); nullopt if unknown.
   static std::optional<int> parse_work_name(std::string_view s);

@@ -77,7 +77,8 @@ class Store {
   /// numbers, directions and senses (19681-19690), and the table/head
   /// pivot vectors (19700-19714) from the nominal geometry, written as
   /// source "machine file" regardless of PWE (this is how the page is filled
-  /// the first time). See README "Parameters" for the mapping.
+  /// the first time). See README "Parameters" for the mapping (documented
+  /// in full at the top of params/src/store.cpp).
   static Store from_machine(const kin::MachineModel& nominal);
   /// Same, with the caller's source (where and time stamp) on the entries.
   static Store from_machine(const kin::MachineModel& nominal, const Source& source);

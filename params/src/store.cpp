@@ -1,0 +1,1071 @@
+// params::Store: Fanuc-numbered parameters, PWE, audit log, persistence.
+//
+// ---------------------------------------------------------------------------
+// Parameter file format, version 1
+// ---------------------------------------------------------------------------
+// Line-oriented text (ASCII/UTF-8), one record per line, fields separated by
+// spaces or tabs. `;` starts a comment that runs to the end of the line.
+// Blank and comment-only lines are ignored; a trailing CR is ignored.
+//
+//   pivot-params 1          first record: magic and format version
+//   pwe 0                   second record: parameter write enable, 0 or 1
+//   N19700 P-300            one record per parameter that differs from its
+//   N1401 P00000000         default, in number order: N<number> P<value>.
+//   end                     last record: detects truncation
+//
+// Values, as format_value() writes them and parse_value() reads them:
+//   bit parameters  8 binary digits, bit 0 FIRST, leading zeros kept, as in
+//                   Fanuc's tape format (30i parameter manual B-63950EN p20:
+//                   "N1401 P01000000" = only #1 set)
+//   Int             an integer (a number with an integral value is accepted)
+//   Real            the shortest decimal that parses back to the same double
+//                   (std::to_chars), so a save/load round trip is exact;
+//                   optional sign and exponent on input; inf/nan refused
+// Fanuc's `Q1` (and `%` brackets) are not used. save() appends the
+// parameter's name as a comment; every value in range is accepted, protected
+// or not (a file is how commissioning data is restored; PWE guards edits).
+// No. 8000#0 shows PWE; it is stored by the `pwe` record only, so an N8000
+// record with bit 0 set is an error.
+//
+// Loading is all or nothing: the file is parsed into scratch values that
+// replace the store only when the whole file is valid (the audit log starts
+// empty then: the store now mirrors the file). Every problem is a
+// Diagnostic at file:line:column (1-based): the record's first token for a
+// bad/unknown/duplicate number or record, the first character after `P` for a
+// bad, non-finite or out-of-range value, just past the last token for a
+// missing field, the end of the last line for a missing `end`. Up to 20
+// errors are collected.
+//
+// ---------------------------------------------------------------------------
+// Audit log `<path>.log`
+// ---------------------------------------------------------------------------
+// save() first appends the entries made since the last save (or load), one
+// line each, then replaces the parameter file:
+//   2026-12-13T21:40:00Z CLI No.19700 -300 -> -299.998
+//   2026-12-13T21:40:00Z CLI PWE 0 -> 1
+//   2026-12-13T21:39:58Z machine file No.19680 0 -> 12
+// fields: time stamp (caller's; `-` when empty), source (may contain
+// spaces), `No.<n>` or `PWE`, old and new value in the file form (bits as 8
+// digits). Only real changes are entries: writing the value a parameter
+// already has, or switching PWE to the state it is in, logs nothing.
+// The log is opened O_APPEND, written, fsync'ed (a failed write is cut back
+// with ftruncate) and only then is the parameter file replaced; a log
+// failure fails save() and leaves the parameter file untouched. Once the
+// log is written the entries count as saved even if the file replace then
+// fails, so no entry is ever logged twice.
+//
+// Replacing the file: <path>.tmp.<pid>.<n> is created next to it (O_EXCL,
+// 0644), written, fsync'ed, closed and rename()d over <path>; then the
+// directory is fsync'ed. A process killed at any point leaves the old or the
+// new file, never a mix (at worst a stray *.tmp.* file).
+//
+// ---------------------------------------------------------------------------
+// from_machine() mapping (nominal model -> parameters)
+// ---------------------------------------------------------------------------
+// Rotaries: table-table: 1st = the first rotary of table_chain (the master,
+// riding on the base and carrying the 2nd), 2nd = the next one. Head-head:
+// 1st = the first rotary of tool_chain (master, nearer the base), 2nd = the
+// next (slave, carries the spindle). Head-table: 1st = the tool-chain
+// rotary, 2nd = the table-chain rotary (FANUC.md §4: 21 = 1st tool, 2nd
+// table). Three-axis / other: only 19680 = 0 is written.
+//   19680  TableTable 12, HeadHead 2, HeadTable 21, ThreeAxis / Other 0
+//   19681 / 19686  1-based index of the axis in nominal.axes
+//   19682 / 19687  1, 2, 3 for the principal axis X, Y, Z nearest the
+//                  direction (largest |component|)
+//   19683 / 19688  angle (deg) between the direction and that principal
+//                  axis, unsigned: pivot's reading of "inclination" [U]
+//   19684 / 19689  0 when the axis turns its link right-handed about the +
+//                  principal axis (sense * sign of the principal component
+//                  = +1: CW seen from - to +), 1 otherwise. The shipped
+//                  machines use sense +1 on table axes, so they get 0 where
+//                  a Fanuc table axis usually has 1 (FANUC.md: the sense
+//                  definition is [S], its usual values are not checked).
+//   19697          principal axis nearest tool_direction (1, 2, 3)
+//   table-table:
+//     19700-19702  A = the 1st rotary's `point` as the machine file gives it
+//     19703-19705  B - A, where B is the foot of the perpendicular from A on
+//                  the 2nd rotary's line: the 2nd point minus the 1st point
+//                  with its component along the 2nd direction removed (any
+//                  point of the line would be valid; this one is unique). 0
+//                  when the lines intersect (both shipped trunnions).
+//   head-head (all axes at 0, machine frame; gauge point at the origin):
+//     D = gauge point + No.19666 * tool_direction (FANUC.md: D = tip + H +
+//         19666, and pivot's tool length is H), i.e. the origin for 19666 = 0
+//     19709-19711  E - D, E = foot of the perpendicular from D on the 2nd
+//                  (slave) rotary's line
+//     19712-19714  F - E, F = foot of the perpendicular from E on the 1st
+//                  (master) rotary's line
+//   head-table:
+//     19700-19702  the table rotary's `point`
+//     19709-19711  E - D, E = foot of the perpendicular from D on the tool
+//                  rotary's line
+// Everything else keeps its default. Entries have source "machine file".
+//
+// p1970x_model() is the inverse: the nominal model (errors cleared) with the
+// points of the same rotaries replaced: table-table 1st = (19700..02), 2nd =
+// 1st + (19703..05); head-head 2nd = D + (19709..11), 1st = 2nd +
+// (19712..14); head-table tool rotary = D + (19709..11), table rotary =
+// (19700..02). Directions, senses and axis numbers stay the model's (see
+// machine_mismatches() for a file that disagrees), so
+// p1970x_model(from_machine(m), m) has the same forward kinematics as m.
+// ---------------------------------------------------------------------------
+
+#include "pivot/params/store.hpp"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <system_error>
+#include <utility>
+
+namespace pivot::params {
+
+namespace {
+
+constexpr std::string_view kMagic = "pivot-params";
+constexpr int kFormatVersion = 1;
+constexpr int kMaxErrors = 20;
+constexpr int kPweNumber = 8000;  // #0 mirrors the store's PWE flag
+
+constexpr double kRealMax = 999999.999;
+constexpr double kAngleMax = 360.0;
+
+// ---- definitions -----------------------------------------------------------
+
+Definition bit_param(int n, bool prot, int def, const char* name, const char* fact) {
+  Definition d;
+  d.number = n;
+  d.type = Type::Bit;
+  d.min = 0;
+  d.max = 255;
+  d.is_protected = prot;
+  d.default_value = def;
+  d.name = name;
+  d.fact = fact;
+  return d;
+}
+
+Definition int_param(int n, int lo, int hi, bool prot, int def, const char* name, const char* fact) {
+  Definition d;
+  d.number = n;
+  d.type = Type::Int;
+  d.min = lo;
+  d.max = hi;
+  d.is_protected = prot;
+  d.default_value = def;
+  d.name = name;
+  d.fact = fact;
+  return d;
+}
+
+Definition real_param(int n, const char* unit, double lo, double hi, bool prot, double def,
+                      const char* name, const char* fact) {
+  Definition d;
+  d.number = n;
+  d.type = Type::Real;
+  d.unit = unit;
+  d.min = lo;
+  d.max = hi;
+  d.is_protected = prot;
+  d.default_value = def;
+  d.name = name;
+  d.fact = fact;
+  return d;
+}
+
+Definition mm_param(int n, bool prot, const char* name, const char* fact) {
+  return real_param(n, "mm", -kRealMax, kRealMax, prot, 0, name, fact);
+}
+
+Definition deg_param(int n, bool prot, const char* name, const char* fact) {
+  return real_param(n, "deg", -kAngleMax, kAngleMax, prot, 0, name, fact);
+}
+
+std::vector<Definition> build_definitions() {
+  constexpr bool kProt = true, kFree = false;
+  std::vector<Definition> d = {
+      bit_param(1401, kFree, 0b10, "#1 LRP RAPID IS LINEAR INTERPOLATION", "U"),
+      real_param(1422, "mm/min", 0, kRealMax, kFree, 10000, "MAXIMUM CUTTING FEEDRATE", "S"),
+      bit_param(3401, kFree, 0, "#0 DPI POCKET-CALCULATOR DECIMAL POINT", "U"),
+      real_param(3410, "mm", 0, kRealMax, kFree, 0.02, "ARC RADIUS TOLERANCE", "U"),
+      bit_param(6004, kFree, 0, "#0 NAT ATAN/ASIN RESULT RANGE", "U"),
+      bit_param(kPweNumber, kFree, 0, "#0 PWE PARAMETER WRITE ENABLE (INFO)", "U"),
+      int_param(12321, 0, 3, kFree, 0, "G68.3 VERTICAL AXIS (0=19697 1=X 2=Y 3=Z)", "S"),
+      deg_param(12322, kFree, "G68.3 PARALLEL TOLERANCE ANGLE", "S"),
+      bit_param(19604, kFree, 0, "#0 TPC TOOL POSTURE CONTROL IF NO P", "S"),
+      bit_param(19665, kProt, 0, "TCP GENERAL OPTIONS", "U"),
+      mm_param(19666, kProt, "TOOL HOLDER OFFSET", "S"),
+      int_param(19680, 0, 21, kProt, 0, "MECHANISM TYPE (0, 2, 12, 21)", "S"),
+      int_param(19681, 0, 8, kProt, 0, "1ST ROTARY AXIS NUMBER", "S"),
+      int_param(19682, 1, 3, kProt, 3, "1ST ROTARY DIRECTION (1=X 2=Y 3=Z)", "U"),
+      deg_param(19683, kProt, "1ST ROTARY INCLINATION ANGLE", "U"),
+      int_param(19684, 0, 1, kProt, 0, "1ST ROTARY SENSE (0=RIGHT-HAND)", "S"),
+      deg_param(19685, kProt, "1ST ROTARY FIXED ANGLE (HYPOTHETICAL)", "S"),
+      int_param(19686, 0, 8, kProt, 0, "2ND ROTARY AXIS NUMBER", "S"),
+      int_param(19687, 1, 3, kProt, 3, "2ND ROTARY DIRECTION (1=X 2=Y 3=Z)", "U"),
+      deg_param(19688, kProt, "2ND ROTARY INCLINATION ANGLE", "U"),
+      int_param(19689, 0, 1, kProt, 0, "2ND ROTARY SENSE (0=RIGHT-HAND)", "S"),
+      deg_param(19690, kProt, "2ND ROTARY FIXED ANGLE (HYPOTHETICAL)", "S"),
+      bit_param(19696, kProt, 0, "#0 IA1 #1 IA2 #5 WKP #6 RFC #7 SUP", "S"),
+      int_param(19697, 1, 3, kProt, 3, "REFERENCE TOOL AXIS (1=X 2=Y 3=Z)", "U"),
+      deg_param(19698, kProt, "REFERENCE ANGLE RA", "U"),
+      deg_param(19699, kProt, "REFERENCE ANGLE RB", "U"),
+      mm_param(19700, kProt, "ROTARY TABLE POSITION X", "U"),
+      mm_param(19701, kProt, "ROTARY TABLE POSITION Y", "U"),
+      mm_param(19702, kProt, "ROTARY TABLE POSITION Z", "U"),
+      mm_param(19703, kProt, "TABLE INTERSECTION OFFSET X (1ST->2ND)", "S"),
+      mm_param(19704, kProt, "TABLE INTERSECTION OFFSET Y (1ST->2ND)", "S"),
+      mm_param(19705, kProt, "TABLE INTERSECTION OFFSET Z (1ST->2ND)", "S"),
+      mm_param(19706, kProt, "NOT FOUND IN SOURCES X", "U"),
+      mm_param(19707, kProt, "NOT FOUND IN SOURCES Y", "U"),
+      mm_param(19708, kProt, "NOT FOUND IN SOURCES Z", "U"),
+      mm_param(19709, kProt, "TOOL INTERSECTION OFFSET X (D->E)", "S"),
+      mm_param(19710, kProt, "TOOL INTERSECTION OFFSET Y (D->E)", "S"),
+      mm_param(19711, kProt, "TOOL INTERSECTION OFFSET Z (D->E)", "S"),
+      mm_param(19712, kProt, "TOOL INTERSECTION OFFSET X (E->F)", "S"),
+      mm_param(19713, kProt, "TOOL INTERSECTION OFFSET Y (E->F)", "S"),
+      mm_param(19714, kProt, "TOOL INTERSECTION OFFSET Z (E->F)", "S"),
+      real_param(19745, "mm", 0, kRealMax, kFree, 0, "ALLOWED PATH DEVIATION (SUP)", "S"),
+  };
+  return d;
+}
+
+// Parameters whose legal values are a set rather than a range.
+bool in_value_set(int number, double v) {
+  if (number == 19680) return v == 0 || v == 2 || v == 12 || v == 21;
+  return true;
+}
+
+size_t index_of(const Definition* d) { return static_cast<size_t>(d - definitions().data()); }
+
+// ---- small helpers ---------------------------------------------------------
+
+std::string errno_text(int err) { return std::error_code(err, std::generic_category()).message(); }
+
+// Built member by member: brace-initialising the aggregate trips a false
+// -Wmaybe-uninitialized in GCC 12.
+Diagnostic make_diag(const std::string& file, int line, int column, std::string message,
+                     Severity severity = Severity::Error) {
+  Diagnostic d;
+  d.where.file = file;
+  d.where.line = line;
+  d.where.column = column;
+  d.message = std::move(message);
+  d.severity = severity;
+  return d;
+}
+
+bool is_space(char c) { return c == ' ' || c == '\t'; }
+
+std::string format_double(double v) {
+  char buf[64];
+  auto [p, ec] = std::to_chars(buf, buf + sizeof buf, v);
+  (void)ec;  // 64 bytes always hold the shortest form of a double
+  return std::string(buf, p);
+}
+
+std::string format_bits(int byte) {
+  std::string s(8, '0');
+  for (int b = 0; b < 8; ++b)
+    if (byte & (1 << b)) s[static_cast<size_t>(b)] = '1';
+  return s;
+}
+
+enum class NumError { None, Bad, Range, NonFinite };
+
+NumError parse_number(std::string_view s, double& out) {
+  // from_chars rejects a leading '+', which hand-edited files may carry.
+  if (s.size() > 1 && s[0] == '+' && s[1] != '-' && s[1] != '+') s.remove_prefix(1);
+  if (s.empty()) return NumError::Bad;
+  auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), out);
+  if (ec == std::errc::invalid_argument || p != s.data() + s.size()) return NumError::Bad;
+  if (ec == std::errc::result_out_of_range) return NumError::Range;
+  if (!std::isfinite(out)) return NumError::NonFinite;
+  return NumError::None;
+}
+
+std::optional<int> parse_bits(std::string_view s) {
+  if (s.size() != 8) return std::nullopt;
+  int byte = 0;
+  for (int b = 0; b < 8; ++b) {
+    const char c = s[static_cast<size_t>(b)];
+    if (c != '0' && c != '1') return std::nullopt;
+    if (c == '1') byte |= 1 << b;
+  }
+  return byte;
+}
+
+std::optional<int> parse_uint(std::string_view s) {
+  if (s.empty() || s.size() > 9) return std::nullopt;
+  for (char c : s)
+    if (c < '0' || c > '9') return std::nullopt;
+  int v = 0;
+  std::from_chars(s.data(), s.data() + s.size(), v);
+  return v;
+}
+
+std::string number_text(int n) { return "No. " + std::to_string(n); }
+
+// ---- geometry helpers ------------------------------------------------------
+
+// Index (0..2) of the largest |component|; ties go to the earlier one.
+int principal(const Eigen::Vector3d& d) {
+  int best = 0;
+  for (int i = 1; i < 3; ++i)
+    if (std::abs(d(i)) > std::abs(d(best))) best = i;
+  return best;
+}
+
+Eigen::Vector3d unit(const Eigen::Vector3d& v) {
+  const double n = v.norm();
+  return n > 0 ? Eigen::Vector3d(v / n) : v;
+}
+
+// Foot of the perpendicular from `p` on the line through `q` along `d`.
+Eigen::Vector3d foot(const Eigen::Vector3d& p, const Eigen::Vector3d& q, const Eigen::Vector3d& d) {
+  const Eigen::Vector3d u = unit(d);
+  return q + (p - q).dot(u) * u;
+}
+
+// The two rotaries of the P1970x page, as axis indices (-1 when absent).
+struct Rotaries {
+  int first = -1, second = -1;
+};
+
+void rotaries_in(const kin::MachineModel& m, const std::vector<int>& chain, std::vector<int>& out) {
+  for (int i : chain)
+    if (i >= 0 && i < m.axis_count() && m.axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary)
+      out.push_back(i);
+}
+
+Rotaries rotaries_of(const kin::MachineModel& m) {
+  std::vector<int> tool, table;
+  rotaries_in(m, m.tool_chain, tool);
+  rotaries_in(m, m.table_chain, table);
+  Rotaries r;
+  switch (m.kind) {
+    case kin::MachineKind::TableTable:
+      if (!table.empty()) r.first = table[0];
+      if (table.size() > 1) r.second = table[1];
+      break;
+    case kin::MachineKind::HeadHead:
+      if (!tool.empty()) r.first = tool[0];
+      if (tool.size() > 1) r.second = tool[1];
+      break;
+    case kin::MachineKind::HeadTable:
+      if (!tool.empty()) r.first = tool[0];
+      if (!table.empty()) r.second = table[0];
+      break;
+    case kin::MachineKind::ThreeAxis:
+    case kin::MachineKind::Other:
+      break;
+  }
+  return r;
+}
+
+int mechanism_code(kin::MachineKind k) {
+  switch (k) {
+    case kin::MachineKind::TableTable: return 12;
+    case kin::MachineKind::HeadHead: return 2;
+    case kin::MachineKind::HeadTable: return 21;
+    case kin::MachineKind::ThreeAxis:
+    case kin::MachineKind::Other: return 0;
+  }
+  return 0;
+}
+
+Eigen::Vector3d triple(const Store& p, int first) {
+  return {p.value(first), p.value(first + 1), p.value(first + 2)};
+}
+
+// D: the control point with every axis at 0 (gauge point at the origin).
+Eigen::Vector3d control_point(const Store& p, const kin::MachineModel& m) {
+  return p.value(19666) * unit(m.tool_direction);
+}
+
+// ---- files -----------------------------------------------------------------
+
+bool read_file(const std::filesystem::path& path, std::string& out, std::vector<Diagnostic>& diags) {
+  const std::string file = path.string();
+  int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) {
+    const int err = errno;
+    diags.push_back(make_diag(file, 0, 0, "cannot open: " + errno_text(err)));
+    return false;
+  }
+  struct stat st {};
+  if (::fstat(fd, &st) == 0 && !S_ISREG(st.st_mode)) {
+    ::close(fd);
+    diags.push_back(make_diag(file, 0, 0, "cannot open: not a regular file"));
+    return false;
+  }
+  char buf[1 << 16];
+  for (;;) {
+    ssize_t n = ::read(fd, buf, sizeof buf);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      const int err = errno;
+      ::close(fd);
+      diags.push_back(make_diag(file, 0, 0, "cannot read: " + errno_text(err)));
+      return false;
+    }
+    if (n == 0) break;
+    out.append(buf, static_cast<size_t>(n));
+  }
+  ::close(fd);
+  return true;
+}
+
+bool write_all(int fd, std::string_view data, int& err) {
+  const char* p = data.data();
+  size_t left = data.size();
+  while (left > 0) {
+    ssize_t n = ::write(fd, p, left);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      err = errno;
+      return false;
+    }
+    p += n;
+    left -= static_cast<size_t>(n);
+  }
+  return true;
+}
+
+// Appends `text` to the audit log and fsyncs it; on failure the log is cut
+// back to its old length so that no half line stays behind.
+bool append_log(const std::string& log, std::string_view text, std::vector<Diagnostic>& diags) {
+  auto fail = [&](const std::string& what, int err) {
+    diags.push_back(make_diag(log, 0, 0, "cannot append to the audit log: " + what + ": " + errno_text(err)));
+    return false;
+  };
+  int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+  if (fd < 0) return fail("open", errno);
+  struct stat st {};
+  const bool have_size = ::fstat(fd, &st) == 0;
+  int err = 0;
+  if (!write_all(fd, text, err) || ::fsync(fd) != 0) {
+    if (err == 0) err = errno;
+    if (have_size && ::ftruncate(fd, st.st_size) == 0) ::fsync(fd);
+    ::close(fd);
+    return fail("write", err);
+  }
+  if (::close(fd) != 0) return fail("close", errno);
+  return true;
+}
+
+std::atomic<unsigned> temp_counter{0};
+
+bool atomic_write(const std::filesystem::path& path, std::string_view contents,
+                  std::vector<Diagnostic>& diags) {
+  const std::string file = path.string();
+  auto fail = [&](const std::string& what, int err) {
+    diags.push_back(make_diag(file, 0, 0, "cannot save: " + what + ": " + errno_text(err)));
+    return false;
+  };
+  if (path.empty() || !path.has_filename()) return fail("bad file name", EINVAL);
+  // Same directory as the target, so rename() never crosses a file system.
+  std::string tmp;
+  int fd = -1;
+  int err = 0;
+  for (int attempt = 0; attempt < 100 && fd < 0; ++attempt) {
+    tmp = file + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(temp_counter.fetch_add(1));
+    fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+    err = errno;
+    // EEXIST: a stale temporary of an earlier process that had our pid.
+    if (fd < 0 && err != EEXIST && err != EINTR) break;
+  }
+  if (fd < 0) return fail("cannot create temporary file " + tmp, err);
+  auto abandon = [&](const std::string& what, int e) {
+    if (fd >= 0) ::close(fd);
+    ::unlink(tmp.c_str());
+    return fail(what, e);
+  };
+  if (!write_all(fd, contents, err)) return abandon("write to " + tmp, err);
+  // On disk before the rename makes it the file, or a crash could leave a
+  // renamed but empty file.
+  if (::fsync(fd) != 0) return abandon("fsync " + tmp, errno);
+  const int rc = ::close(fd);
+  err = errno;
+  fd = -1;
+  if (rc != 0) return abandon("close " + tmp, err);
+  if (::rename(tmp.c_str(), file.c_str()) != 0) return abandon("rename " + tmp, errno);
+  // Make the rename durable. The new file is in place already, so a failure
+  // here is only a warning.
+  std::filesystem::path dir = path.parent_path();
+  if (dir.empty()) dir = ".";
+  int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  int derr = 0;
+  if (dfd < 0) {
+    derr = errno;
+  } else {
+    if (::fsync(dfd) != 0) derr = errno;
+    ::close(dfd);
+  }
+  if (derr != 0 && derr != EINVAL && derr != ENOTSUP) {
+    diags.push_back(make_diag(file, 0, 0,
+                              "saved, but fsync of directory " + dir.string() + " failed: " + errno_text(derr),
+                              Severity::Warning));
+  }
+  return true;
+}
+
+// ---- parsing ---------------------------------------------------------------
+
+struct Token {
+  std::string_view text;
+  int column = 0;  // 1-based
+};
+
+std::vector<Token> tokenize(std::string_view line) {
+  std::vector<Token> out;
+  size_t i = 0;
+  while (i < line.size()) {
+    while (i < line.size() && is_space(line[i])) ++i;
+    if (i >= line.size()) break;
+    const size_t start = i;
+    while (i < line.size() && !is_space(line[i])) ++i;
+    out.push_back({line.substr(start, i - start), static_cast<int>(start) + 1});
+  }
+  return out;
+}
+
+bool is_number_record(std::string_view t) {
+  return !t.empty() && (t[0] == 'N' || t[0] == 'n') && (t.size() == 1 || (t[1] >= '0' && t[1] <= '9'));
+}
+
+class Parser {
+ public:
+  Parser(std::string file, std::vector<double>& values, bool& pwe, std::vector<Diagnostic>& diags)
+      : file_(std::move(file)), values_(values), pwe_(pwe), diags_(diags), seen_(values.size(), 0) {}
+
+  bool run(std::string_view text) {
+    int line_no = 0, last_line = 1, last_col = 1;
+    size_t pos = 0;
+    while (pos < text.size() && !stop_) {
+      const size_t nl = text.find('\n', pos);
+      std::string_view line = text.substr(pos, nl == std::string_view::npos ? std::string_view::npos : nl - pos);
+      pos = nl == std::string_view::npos ? text.size() : nl + 1;
+      ++line_no;
+      if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+      last_line = line_no;
+      last_col = static_cast<int>(line.size()) + 1;
+      if (const size_t semi = line.find(';'); semi != std::string_view::npos) line = line.substr(0, semi);
+      const std::vector<Token> toks = tokenize(line);
+      if (toks.empty()) continue;
+      line_ = line_no;
+      line_end_col_ = toks.back().column + static_cast<int>(toks.back().text.size());
+      record(toks);
+    }
+    if (!stop_) {
+      if (state_ == State::Header)
+        error(last_line, last_col, "missing header: expected 'pivot-params 1' as the first record");
+      else if (state_ != State::Done)
+        error(last_line, last_col, "file ends without an 'end' record (truncated?)");
+    }
+    return errors_ == 0;
+  }
+
+ private:
+  enum class State { Header, Pwe, Records, Done };
+
+  void error(int line, int column, std::string message) {
+    ++errors_;
+    if (errors_ > kMaxErrors) {
+      if (!stop_) diags_.push_back(make_diag(file_, line, column, "too many errors; giving up on this file"));
+      stop_ = true;
+      return;
+    }
+    diags_.push_back(make_diag(file_, line, column, std::move(message)));
+  }
+  void error(const Token& t, std::string message) { error(line_, t.column, std::move(message)); }
+  void error_at_end(std::string message) { error(line_, line_end_col_, std::move(message)); }
+
+  bool no_more(const std::vector<Token>& toks, size_t from, std::string_view what) {
+    if (toks.size() <= from) return true;
+    error(toks[from], "unexpected '" + std::string(toks[from].text) + "' after " + std::string(what));
+    return false;
+  }
+
+  void record(const std::vector<Token>& toks) {
+    const Token& kw = toks[0];
+    switch (state_) {
+      case State::Header:
+        header(toks);
+        return;
+      case State::Pwe:
+        state_ = State::Records;
+        if (kw.text == "pwe") {
+          pwe(toks);
+          return;
+        }
+        // Report, then read the record as it stands so that later errors show too.
+        error(kw, "expected 'pwe 0' or 'pwe 1' after the header, got '" + std::string(kw.text) + "'");
+        break;
+      case State::Done:
+        error(kw, "unexpected '" + std::string(kw.text) + "' after the 'end' record");
+        stop_ = true;
+        return;
+      case State::Records:
+        break;
+    }
+    if (is_number_record(kw.text)) {
+      parameter(toks);
+    } else if (kw.text == "end") {
+      no_more(toks, 1, "'end'");
+      state_ = State::Done;
+    } else if (kw.text == "pwe") {
+      error(kw, "duplicate record: 'pwe' may appear only once, right after the header");
+    } else if (kw.text == kMagic) {
+      error(kw, "duplicate record: 'pivot-params' may appear only once");
+    } else {
+      error(kw, "unknown record '" + std::string(kw.text) + "' (expected N<number> P<value> or end)");
+    }
+  }
+
+  void header(const std::vector<Token>& toks) {
+    stop_ = true;  // without a valid header this is not our file at all
+    if (toks[0].text != kMagic) {
+      error(toks[0], "missing header: expected 'pivot-params 1' as the first record");
+      return;
+    }
+    if (toks.size() < 2) {
+      error_at_end("missing format version after 'pivot-params'");
+      return;
+    }
+    const std::optional<int> v = parse_uint(toks[1].text);
+    if (!v) {
+      error(toks[1], "bad format version '" + std::string(toks[1].text) + "'");
+      return;
+    }
+    if (*v != kFormatVersion) {
+      error(toks[1], "unsupported parameter file version " + std::to_string(*v) + " (this build reads version 1)");
+      return;
+    }
+    if (!no_more(toks, 2, "the format version")) return;
+    stop_ = false;
+    state_ = State::Pwe;
+  }
+
+  void pwe(const std::vector<Token>& toks) {
+    if (toks.size() < 2) return error_at_end("'pwe' needs a value, 0 or 1");
+    if (toks[1].text != "0" && toks[1].text != "1")
+      return error(toks[1], "bad PWE value '" + std::string(toks[1].text) + "' (expected 0 or 1)");
+    if (!no_more(toks, 2, "the PWE value")) return;
+    pwe_ = toks[1].text == "1";
+  }
+
+  void parameter(const std::vector<Token>& toks) {
+    const Token& kw = toks[0];
+    const std::optional<int> n = parse_uint(kw.text.substr(1));
+    if (!n) return error(kw, "bad parameter number '" + std::string(kw.text) + "'");
+    const Definition* d = find(*n);
+    if (!d) return error(kw, "unknown parameter " + number_text(*n));
+    int& seen = seen_[index_of(d)];
+    if (seen != 0)
+      return error(kw, "duplicate record: " + number_text(*n) + " already given at line " + std::to_string(seen));
+    seen = line_;
+    if (toks.size() < 2) return error_at_end(number_text(*n) + " needs a value: P<value>");
+    const Token& p = toks[1];
+    if (p.text[0] != 'P' && p.text[0] != 'p')
+      return error(p, "expected P<value> after N" + std::to_string(*n) + ", got '" + std::string(p.text) + "'");
+    const std::string_view text = p.text.substr(1);
+    if (text.empty()) return error(p, "missing value after 'P'");
+    const Token value{text, p.column + 1};
+    double v = 0;
+    if (d->type == Type::Bit) {
+      const std::optional<int> byte = parse_bits(text);
+      if (!byte)
+        return error(value, "bit parameter " + number_text(*n) +
+                                " needs 8 binary digits, bit 0 first (e.g. P01000000), got '" + std::string(text) +
+                                "'");
+      v = *byte;
+    } else {
+      switch (parse_number(text, v)) {
+        case NumError::None: break;
+        case NumError::Bad: return error(value, "bad number '" + std::string(text) + "'");
+        case NumError::Range:
+          return error(value, "number '" + std::string(text) + "' is out of range of a double");
+        case NumError::NonFinite: return error(value, "non-finite value '" + std::string(text) + "'");
+      }
+    }
+    if (!in_range(*d, v))
+      return error(value, number_text(*n) + ": " + std::string(text) + " is out of range (" + range_text(*d) + ")");
+    if (*n == kPweNumber && (static_cast<int>(v) & 1))
+      return error(value, "No. 8000#0 is PWE: give it with the 'pwe' record, not as a parameter");
+    if (!no_more(toks, 2, "the value")) return;
+    values_[index_of(d)] = v + 0.0;  // no -0 in the store
+  }
+
+  std::string file_;
+  std::vector<double>& values_;
+  bool& pwe_;
+  std::vector<Diagnostic>& diags_;
+  std::vector<int> seen_;  // line of each parameter's record, 0 = not yet
+  State state_ = State::Header;
+  int line_ = 0;
+  int line_end_col_ = 1;
+  int errors_ = 0;
+  bool stop_ = false;
+};
+
+std::string clean_field(const std::string& s) {
+  if (s.empty()) return "-";
+  std::string out = s;
+  for (char& c : out)
+    if (c == '\n' || c == '\r') c = ' ';
+  return out;
+}
+
+}  // namespace
+
+// ---- definitions -----------------------------------------------------------
+
+const std::vector<Definition>& definitions() {
+  static const std::vector<Definition> defs = build_definitions();
+  return defs;
+}
+
+const Definition* find(int number) {
+  const std::vector<Definition>& defs = definitions();
+  auto it = std::lower_bound(defs.begin(), defs.end(), number,
+                             [](const Definition& d, int n) { return d.number < n; });
+  return it != defs.end() && it->number == number ? &*it : nullptr;
+}
+
+bool in_range(const Definition& d, double value) {
+  if (!std::isfinite(value) || value < d.min || value > d.max) return false;
+  if (d.type != Type::Real && std::floor(value) != value) return false;
+  return in_value_set(d.number, value);
+}
+
+std::string range_text(const Definition& d) {
+  if (d.number == 19680) return "0, 2, 12 or 21";
+  switch (d.type) {
+    case Type::Bit: return "8 bits, #0 first";
+    case Type::Int: return "integer " + format_double(d.min) + ".." + format_double(d.max);
+    case Type::Real: break;
+  }
+  return format_double(d.min) + ".." + format_double(d.max);
+}
+
+std::string format_value(const Definition& d, double value) {
+  switch (d.type) {
+    case Type::Bit: return format_bits(static_cast<int>(value) & 0xff);
+    case Type::Int:
+      if (std::floor(value) == value && std::abs(value) < 1e15)
+        return std::to_string(static_cast<long long>(value));
+      break;
+    case Type::Real: break;
+  }
+  return format_double(value + 0.0);
+}
+
+std::optional<double> parse_value(const Definition& d, std::string_view text) {
+  if (d.type == Type::Bit) {
+    const std::optional<int> byte = parse_bits(text);
+    if (!byte) return std::nullopt;
+    return *byte;
+  }
+  double v = 0;
+  if (parse_number(text, v) != NumError::None) return std::nullopt;
+  return v + 0.0;
+}
+
+// ---- Store -----------------------------------------------------------------
+
+Store::Store() {
+  values_.reserve(definitions().size());
+  for (const Definition& d : definitions()) values_.push_back(d.default_value);
+}
+
+Store Store::from_machine(const kin::MachineModel& nominal) {
+  Source s;
+  s.where = "machine file";
+  return from_machine(nominal, s);
+}
+
+Store Store::from_machine(const kin::MachineModel& nominal, const Source& source) {
+  Store s;
+  // Commissioning fills the protected page without PWE (header); the flag is
+  // raised only for the writes below and is not logged.
+  s.pwe_ = true;
+  // A value outside a parameter's range (a machine kilometres wide) keeps
+  // the default; set() refuses it.
+  auto put = [&](int number, double v) { s.set(number, v, source); };
+  auto put3 = [&](int first, const Eigen::Vector3d& v) {
+    for (int i = 0; i < 3; ++i) put(first + i, v(i));
+  };
+  put(19680, mechanism_code(nominal.kind));
+  put(19697, principal(nominal.tool_direction) + 1);
+  const Rotaries r = rotaries_of(nominal);
+  auto describe = [&](int axis, int base) {
+    if (axis < 0) return;
+    const kin::Axis& a = nominal.axes[static_cast<size_t>(axis)];
+    const Eigen::Vector3d d = unit(a.direction);
+    const int k = principal(d);
+    put(base, axis + 1);
+    put(base + 1, k + 1);
+    put(base + 2, std::acos(std::min(1.0, std::abs(d(k)))) * 180.0 / 3.14159265358979323846);
+    put(base + 3, a.sense * d(k) > 0 ? 0 : 1);
+  };
+  describe(r.first, 19681);
+  describe(r.second, 19686);
+  auto axis_of = [&](int i) -> const kin::Axis& { return nominal.axes[static_cast<size_t>(i)]; };
+  switch (nominal.kind) {
+    case kin::MachineKind::TableTable:
+      if (r.first >= 0) {
+        const Eigen::Vector3d a = axis_of(r.first).point;
+        put3(19700, a);
+        if (r.second >= 0) put3(19703, foot(a, axis_of(r.second).point, axis_of(r.second).direction) - a);
+      }
+      break;
+    case kin::MachineKind::HeadHead:
+      if (r.second >= 0) {
+        const Eigen::Vector3d d = control_point(s, nominal);
+        const Eigen::Vector3d e = foot(d, axis_of(r.second).point, axis_of(r.second).direction);
+        put3(19709, e - d);
+        if (r.first >= 0) put3(19712, foot(e, axis_of(r.first).point, axis_of(r.first).direction) - e);
+      }
+      break;
+    case kin::MachineKind::HeadTable:
+      if (r.second >= 0) put3(19700, axis_of(r.second).point);
+      if (r.first >= 0) {
+        const Eigen::Vector3d d = control_point(s, nominal);
+        put3(19709, foot(d, axis_of(r.first).point, axis_of(r.first).direction) - d);
+      }
+      break;
+    case kin::MachineKind::ThreeAxis:
+    case kin::MachineKind::Other:
+      break;
+  }
+  s.pwe_ = false;
+  return s;
+}
+
+double Store::value(int number) const {
+  const Definition* d = find(number);
+  if (!d) return 0;
+  const double v = values_[index_of(d)];
+  if (number == kPweNumber) return static_cast<double>(static_cast<int>(v) | (pwe_ ? 1 : 0));
+  return v;
+}
+
+bool Store::bit(int number, int bit) const {
+  const Definition* d = find(number);
+  if (!d || d->type != Type::Bit || bit < 0 || bit > 7) return false;
+  return (static_cast<int>(value(number)) >> bit) & 1;
+}
+
+WriteStatus Store::set(int number, double value, const Source& source, int bit) {
+  const Definition* d = find(number);
+  if (!d) return WriteStatus::UnknownNumber;
+  if (bit >= 0 && (d->type != Type::Bit || bit > 7)) return WriteStatus::NotABit;
+  const double old = this->value(number);
+  double next = 0;
+  if (bit >= 0) {
+    if (value != 0 && value != 1) return WriteStatus::OutOfRange;
+    const int mask = 1 << bit;
+    const int byte = static_cast<int>(old);
+    next = value != 0 ? (byte | mask) : (byte & ~mask);
+  } else {
+    if (!in_range(*d, value)) return WriteStatus::OutOfRange;
+    next = value + 0.0;  // no -0 in the store
+  }
+  if (d->is_protected && !pwe_) return WriteStatus::Locked;
+  if (number == kPweNumber) {
+    // Bit 0 is the PWE flag itself: the other bits are stored, bit 0 goes
+    // through set_pwe() (and is logged as a PWE entry).
+    const int rest = static_cast<int>(next) & ~1;
+    const int stored = static_cast<int>(values_[index_of(d)]);
+    if (rest != stored) {
+      values_[index_of(d)] = rest;
+      audit_.push_back({number, old, static_cast<double>(rest | (pwe_ ? 1 : 0)), source});
+    }
+    set_pwe((static_cast<int>(next) & 1) != 0, source);
+    return WriteStatus::Ok;
+  }
+  if (next == old) return WriteStatus::Ok;
+  values_[index_of(d)] = next;
+  audit_.push_back({number, old, next, source});
+  return WriteStatus::Ok;
+}
+
+void Store::set_pwe(bool on, const Source& source) {
+  if (on == pwe_) return;
+  audit_.push_back({0, pwe_ ? 1.0 : 0.0, on ? 1.0 : 0.0, source});
+  pwe_ = on;
+}
+
+std::string Store::to_text() const {
+  std::string out;
+  out += "; pivot parameter file; format: see params/src/store.cpp\n";
+  out += "pivot-params 1\n";
+  out += pwe_ ? "pwe 1\n" : "pwe 0\n";
+  const std::vector<Definition>& defs = definitions();
+  for (size_t i = 0; i < defs.size(); ++i) {
+    const Definition& d = defs[i];
+    if (values_[i] == d.default_value) continue;
+    out += 'N';
+    out += std::to_string(d.number);
+    out += " P";
+    out += format_value(d, values_[i]);
+    out += " ; ";
+    out += d.name;
+    out += '\n';
+  }
+  out += "end\n";
+  return out;
+}
+
+std::string Store::log_line(const AuditEntry& e) {
+  std::string out = clean_field(e.source.time) + ' ' + clean_field(e.source.where) + ' ';
+  if (e.number == 0) {
+    out += "PWE ";
+    out += e.old_value != 0 ? '1' : '0';
+    out += " -> ";
+    out += e.new_value != 0 ? '1' : '0';
+    return out;
+  }
+  out += "No." + std::to_string(e.number) + ' ';
+  if (const Definition* d = find(e.number)) {
+    out += format_value(*d, e.old_value) + " -> " + format_value(*d, e.new_value);
+  } else {
+    out += format_double(e.old_value) + " -> " + format_double(e.new_value);
+  }
+  return out;
+}
+
+bool Store::load(const std::filesystem::path& path, std::vector<Diagnostic>& diagnostics) {
+  std::string text;
+  if (!read_file(path, text, diagnostics)) return false;
+  Store parsed;
+  Parser parser(path.string(), parsed.values_, parsed.pwe_, diagnostics);
+  if (!parser.run(text)) return false;
+  *this = std::move(parsed);
+  return true;
+}
+
+bool Store::save(const std::filesystem::path& path, std::vector<Diagnostic>& diagnostics) {
+  const std::string text = to_text();
+  if (audit_saved_ < audit_.size()) {
+    std::string lines;
+    for (size_t i = audit_saved_; i < audit_.size(); ++i) lines += log_line(audit_[i]) + '\n';
+    if (!append_log(path.string() + ".log", lines, diagnostics)) return false;
+    audit_saved_ = audit_.size();
+  }
+  return atomic_write(path, text, diagnostics);
+}
+
+std::vector<int> Store::differences(const Store& a, const Store& b) {
+  std::vector<int> out;
+  for (const Definition& d : definitions())
+    if (a.value(d.number) != b.value(d.number)) out.push_back(d.number);
+  return out;
+}
+
+std::string Store::explain(WriteStatus s, int number) {
+  const Definition* d = find(number);
+  const std::string no = number_text(number);
+  switch (s) {
+    case WriteStatus::Ok: return no + " written";
+    case WriteStatus::Locked:
+      return no + " is protected: turn parameter write enable on (pivot params unlock) first";
+    case WriteStatus::UnknownNumber: return no + " is not a parameter pivot knows";
+    case WriteStatus::OutOfRange:
+      if (!d) return no + ": value out of range";
+      if (d->type == Type::Bit) return no + ": a bit is 0 or 1, a whole value 8 bits (0..255)";
+      return no + ": value out of range (" + range_text(*d) + (d->unit[0] ? std::string(" ") + d->unit : "") + ")";
+    case WriteStatus::NotABit:
+      if (d && d->type == Type::Bit) return no + ": bits are numbered #0..#7";
+      return no + " is not a bit parameter: write it whole, without #bit";
+  }
+  return no;
+}
+
+// ---- belief model ----------------------------------------------------------
+
+kin::MachineModel p1970x_model(const Store& p, const kin::MachineModel& nominal) {
+  kin::MachineModel m = nominal.without_errors();
+  const Rotaries r = rotaries_of(m);
+  auto point = [&](int axis) -> Eigen::Vector3d& { return m.axes[static_cast<size_t>(axis)].point; };
+  switch (m.kind) {
+    case kin::MachineKind::TableTable:
+      if (r.first >= 0) point(r.first) = triple(p, 19700);
+      if (r.second >= 0) point(r.second) = triple(p, 19700) + triple(p, 19703);
+      break;
+    case kin::MachineKind::HeadHead: {
+      const Eigen::Vector3d e = control_point(p, m) + triple(p, 19709);
+      if (r.second >= 0) point(r.second) = e;
+      if (r.first >= 0) point(r.first) = e + triple(p, 19712);
+      break;
+    }
+    case kin::MachineKind::HeadTable:
+      if (r.first >= 0) point(r.first) = control_point(p, m) + triple(p, 19709);
+      if (r.second >= 0) point(r.second) = triple(p, 19700);
+      break;
+    case kin::MachineKind::ThreeAxis:
+    case kin::MachineKind::Other:
+      break;
+  }
+  return m;
+}
+
+std::vector<std::string> machine_mismatches(const Store& p, const kin::MachineModel& nominal) {
+  const Store expect = Store::from_machine(nominal);
+  const Rotaries r = rotaries_of(nominal);
+  std::vector<std::string> out;
+  auto axis_name = [&](int axis) { return axis >= 0 ? nominal.axes[static_cast<size_t>(axis)].name : std::string("-"); };
+  const struct {
+    int number;
+    const char* what;
+    int axis;
+  } checks[] = {
+      {19680, "mechanism type", -1},          {19681, "1st rotary axis number", r.first},
+      {19682, "1st rotary direction", r.first}, {19684, "1st rotary sense", r.first},
+      {19686, "2nd rotary axis number", r.second}, {19687, "2nd rotary direction", r.second},
+      {19689, "2nd rotary sense", r.second},
+  };
+  for (const auto& c : checks) {
+    const Definition* d = find(c.number);
+    const double have = p.value(c.number), want = expect.value(c.number);
+    if (have == want) continue;
+    std::string msg = number_text(c.number) + " (" + c.what + ") is " + format_value(*d, have) + ", the machine " +
+                      (nominal.name.empty() ? std::string("file") : "'" + nominal.name + "'") + " gives " +
+                      format_value(*d, want);
+    if (c.axis >= 0) msg += " (" + axis_name(c.axis) + ")";
+    out.push_back(std::move(msg));
+  }
+  return out;
+}
+
+std::optional<TablePivot> table_pivot(const Store& p, const kin::MachineModel& nominal) {
+  if (nominal.kind != kin::MachineKind::TableTable) return std::nullopt;
+  const Rotaries r = rotaries_of(nominal);
+  if (r.first < 0 || r.second < 0) return std::nullopt;
+  const kin::MachineModel m = p1970x_model(p, nominal);
+  TablePivot t;
+  t.first_point = m.axes[static_cast<size_t>(r.first)].point;
+  t.first_direction = unit(m.axes[static_cast<size_t>(r.first)].direction);
+  t.second_point = m.axes[static_cast<size_t>(r.second)].point;
+  t.second_direction = unit(m.axes[static_cast<size_t>(r.second)].direction);
+  // Nearest points of the two lines: minimise |w + s d2 - t d1|, w = P2 - P1.
+  const Eigen::Vector3d w = t.second_point - t.first_point;
+  const double b = t.second_direction.dot(t.first_direction);
+  const double dd = t.second_direction.dot(w), e = t.first_direction.dot(w);
+  const double denom = 1.0 - b * b;
+  // Parallel lines: every point of line 2 is as near; take the foot from P1.
+  const double s = denom > 1e-12 ? (b * e - dd) / denom : -dd;
+  t.pivot = t.second_point + s * t.second_direction;
+  const Eigen::Vector3d on_first = foot(t.pivot, t.first_point, t.first_direction);
+  t.gap_mm = (t.pivot - on_first).norm();
+  return t;
+}
+
+}  // namespace pivot::params

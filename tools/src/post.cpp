@@ -1,0 +1,821 @@
+// `pivot post`: CL data -> NC program in one of the four five-axis
+// programming modes (see post.hpp for the CL format).
+//
+// What each mode writes (SCIENCE.md §1, FANUC.md §1-3), for a table-table
+// machine with X Y Z on the tool chain and two rotaries on the table chain:
+//
+//   every mode   G10 L2 P1 = the pivot (G54), G10 L10/L11 P1 = the tool
+//                length (H1), so the program is self-contained and the four
+//                modes share one workpiece frame (table frame - pivot).
+//   dpp          the postprocessor does the kinematics: kin::inverse on the
+//                pivot model (both rotary lines through the pivot), then
+//                X Y Z = machine X Y Z - G54 - (0, 0, H) under G43.
+//   rtdfo        G54.2 P1 with fixture offset 1 = vector 0 at reference
+//                angles 0 (G10 L21): X Y Z = R(b, c) * CL tip, the tip in a
+//                machine-parallel frame whose origin (the pivot) rides with
+//                the table; B C from the pivot model.
+//   rtcp         G43.4 H1: X Y Z = the CL tip (table-fixed workpiece
+//                frame), B C from kin::inverse on the nominal model.
+//   tw           per point G68.2 X0 Y0 Z0 I J K (Euler Z-X-Z of a frame
+//                whose Z is the tool axis), G53.1, then X Y Z in the feature
+//                frame; 3+2, never linear and rotary motion together.
+//
+// Linking moves (identical end points in dpp, rtdfo and rtcp, so that their
+// --endpoints traces compare row by row with `pivot diff`): the tool goes to
+// the clearance height above the pivot at B = C = 0, the table turns there
+// (the tip keeps its distance from the pivot), then the tip moves over the
+// first approach point at the clearance height, down to `clearance_mm`
+// above the first CL point along its tool axis, cuts, retracts the same way,
+// climbs to the clearance height, returns over the pivot and the rotaries
+// go back to 0 (the nearest multiple of 360 deg for a continuous axis).
+// Collision checking against anything but the sphere through the CL points
+// is not attempted.
+
+#include "pivot/app/post.hpp"
+
+#include <fmt/format.h>
+
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <cctype>
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <numbers>
+#include <ostream>
+#include <sstream>
+
+#include "pivot/app/output.hpp"
+#include "pivot/app/run.hpp"
+#include "pivot/offsets/store.hpp"
+
+namespace pivot::app {
+namespace {
+
+constexpr double kRadToDeg = 180.0 / std::numbers::pi;
+constexpr int kMaxClErrors = 20;
+constexpr int kDecimals = 9;  // mm and deg in the NC program
+
+// ------------------------------------------------------------------ numbers
+
+/// Fixed 9 decimals, trailing zeros dropped, the decimal point always kept
+/// ("-300.", "12.5", "0.000000001"); never "-0.".
+std::string num(double v) {
+  std::string s = fmt::format("{:.{}f}", v, kDecimals);
+  while (!s.empty() && s.back() == '0') s.pop_back();
+  if (s == "-.") s = ".";
+  if (s == "-0.") s = "0.";
+  return s;
+}
+
+std::string deg(double rad) { return num(rad * kRadToDeg); }
+
+std::string trim_copy(std::string_view s) {
+  size_t a = 0, b = s.size();
+  while (a < b && (s[a] == ' ' || s[a] == '\t')) ++a;
+  while (b > a && (s[b - 1] == ' ' || s[b - 1] == '\t')) --b;
+  return std::string(s.substr(a, b - a));
+}
+
+/// Comment text the NC lexer accepts: upper case, no parentheses.
+std::string comment_text(std::string_view s) {
+  std::string o;
+  for (char ch : s) {
+    if (ch == '(' || ch == ')') continue;
+    if (static_cast<unsigned char>(ch) < 0x20) ch = ' ';
+    o += static_cast<char>(std::toupper(static_cast<unsigned char>(ch)));
+  }
+  return o;
+}
+
+// ------------------------------------------------------------------ CL file
+
+struct Field {
+  std::string_view text;  // trimmed
+  int column = 0;         // 1-based column of the first non-blank character (or of the field)
+};
+
+std::vector<Field> split_fields(std::string_view line) {
+  std::vector<Field> out;
+  size_t start = 0;
+  while (true) {
+    size_t end = line.find(',', start);
+    if (end == std::string_view::npos) end = line.size();
+    std::string_view f = line.substr(start, end - start);
+    size_t a = 0, b = f.size();
+    while (a < b && (f[a] == ' ' || f[a] == '\t')) ++a;
+    while (b > a && (f[b - 1] == ' ' || f[b - 1] == '\t')) --b;
+    out.push_back(Field{f.substr(a, b - a), static_cast<int>(start + a + 1)});
+    if (end == line.size()) break;
+    start = end + 1;
+  }
+  return out;
+}
+
+bool parse_double(std::string_view s, double& v) {
+  if (!s.empty() && s.front() == '+') s.remove_prefix(1);
+  if (s.empty() || s.front() == '+' || s.front() == '-' ? s.size() < 2 && s.front() != '-' : false) return false;
+  if (s.empty()) return false;
+  const char* first = s.data();
+  const char* last = s.data() + s.size();
+  auto [ptr, ec] = std::from_chars(first, last, v, std::chars_format::general);
+  return ec == std::errc() && ptr == last && std::isfinite(v);
+}
+
+constexpr std::array<const char*, 6> kClColumns = {"x", "y", "z", "i", "j", "k"};
+
+}  // namespace
+
+bool parse_cl(std::string_view text, const std::string& file, ClData& out, std::vector<Diagnostic>& diags) {
+  out.file = file;
+  out.points.clear();
+  int errors = 0;
+  auto error = [&](int line, int column, std::string msg) {
+    if (errors < kMaxClErrors)
+      diags.push_back(Diagnostic{SourceLocation{file, line, column}, std::move(msg), "", Severity::Error});
+    else if (errors == kMaxClErrors)
+      diags.push_back(Diagnostic{SourceLocation{file, line, column}, "too many errors, giving up", "",
+                                 Severity::Error});
+    ++errors;
+  };
+
+  std::array<int, 6> index{-1, -1, -1, -1, -1, -1};
+  size_t header_fields = 0;
+  bool have_header = false;
+  int line_no = 0;
+  size_t pos = 0;
+  int last_line = 0;
+  while (pos < text.size() && errors <= kMaxClErrors) {
+    size_t nl = text.find('\n', pos);
+    std::string_view line = text.substr(pos, nl == std::string_view::npos ? std::string_view::npos : nl - pos);
+    pos = nl == std::string_view::npos ? text.size() : nl + 1;
+    ++line_no;
+    last_line = line_no;
+    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+    size_t first = line.find_first_not_of(" \t");
+    if (first == std::string_view::npos || line[first] == '#') continue;
+    const std::vector<Field> fields = split_fields(line);
+    const int eol = static_cast<int>(line.size()) + 1;
+
+    if (!have_header) {
+      have_header = true;
+      header_fields = fields.size();
+      double dummy = 0;
+      if (parse_double(fields[0].text, dummy)) {
+        error(line_no, fields[0].column,
+              "the first line is not a header: expected column names x,y,z,i,j,k (extra columns allowed)");
+        return false;
+      }
+      for (size_t f = 0; f < fields.size(); ++f) {
+        std::string name = trim_copy(fields[f].text);
+        std::transform(name.begin(), name.end(), name.begin(),
+                       [](unsigned char ch) { return static_cast<char>(std::tolower(ch)); });
+        for (size_t c = 0; c < kClColumns.size(); ++c)
+          if (name == kClColumns[c]) {
+            if (index[c] >= 0)
+              error(line_no, fields[f].column, fmt::format("column '{}' appears twice in the header", name));
+            else
+              index[c] = static_cast<int>(f);
+          }
+      }
+      for (size_t c = 0; c < kClColumns.size(); ++c)
+        if (index[c] < 0)
+          error(line_no, eol,
+                fmt::format("the header has no column '{}' (needs x,y,z,i,j,k; extra columns are ignored)",
+                            kClColumns[c]));
+      if (errors) return false;
+      continue;
+    }
+
+    if (fields.size() > header_fields) {
+      error(line_no, fields[header_fields].column,
+            fmt::format("{} fields, but the header names {} columns", fields.size(), header_fields));
+      continue;
+    }
+    std::array<double, 6> v{};
+    bool ok = true;
+    for (size_t c = 0; c < kClColumns.size() && ok; ++c) {
+      const size_t f = static_cast<size_t>(index[c]);
+      if (f >= fields.size()) {
+        error(line_no, eol,
+              fmt::format("missing column '{}' (field {} of the header; this line has {} fields)", kClColumns[c],
+                          f + 1, fields.size()));
+        ok = false;
+        break;
+      }
+      if (fields[f].text.empty()) {
+        error(line_no, fields[f].column, fmt::format("empty field for column '{}'", kClColumns[c]));
+        ok = false;
+        break;
+      }
+      if (!parse_double(fields[f].text, v[c])) {
+        error(line_no, fields[f].column,
+              fmt::format("'{}' is not a finite number (column '{}')", fields[f].text, kClColumns[c]));
+        ok = false;
+      }
+    }
+    if (!ok) continue;
+    const Eigen::Vector3d axis(v[3], v[4], v[5]);
+    const int axis_column = fields[static_cast<size_t>(index[3])].column;
+    const double n = axis.norm();
+    if (!(n > 1e-12)) {
+      error(line_no, axis_column, "zero tool axis vector (i, j, k) = (0, 0, 0)");
+      continue;
+    }
+    if (std::abs(n - 1.0) > kClAxisUnitTolerance) {
+      error(line_no, axis_column,
+            fmt::format("tool axis (i, j, k) is not a unit vector: its length is {:.9g} (allowed 1 +- {:g}); "
+                        "normalise it in the CL output",
+                        n, kClAxisUnitTolerance));
+      continue;
+    }
+    out.points.push_back(ClPoint{Eigen::Vector3d(v[0], v[1], v[2]), axis / n, line_no});
+  }
+  if (errors) return false;
+  if (!have_header) {
+    error(std::max(last_line, 1), 1, "empty CL file: expected a header line x,y,z,i,j,k");
+    return false;
+  }
+  if (out.points.empty()) {
+    error(std::max(last_line, 1), 1, "no cutter locations after the header");
+    return false;
+  }
+  return true;
+}
+
+bool read_cl(const std::filesystem::path& path, ClData& out, std::vector<Diagnostic>& diags) {
+  std::ifstream in(path, std::ios::binary);
+  std::error_code ec;
+  if (!in || std::filesystem::is_directory(path, ec)) {
+    diags.push_back(Diagnostic{SourceLocation{path.string(), 0, 0}, "cannot open CL file", "", Severity::Error});
+    return false;
+  }
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return parse_cl(ss.str(), path.string(), out, diags);
+}
+
+// ------------------------------------------------------------------ modes
+
+const char* post_mode_name(PostMode mode) {
+  switch (mode) {
+    case PostMode::Dpp: return "dpp";
+    case PostMode::Rtdfo: return "rtdfo";
+    case PostMode::Rtcp: return "rtcp";
+    case PostMode::Tw: return "tw";
+  }
+  return "?";
+}
+
+std::optional<PostMode> parse_post_mode(std::string_view name) {
+  for (PostMode m : {PostMode::Dpp, PostMode::Rtdfo, PostMode::Rtcp, PostMode::Tw})
+    if (name == post_mode_name(m)) return m;
+  return std::nullopt;
+}
+
+namespace {
+
+const char* kind_name(kin::MachineKind k) {
+  switch (k) {
+    case kin::MachineKind::ThreeAxis: return "three-axis";
+    case kin::MachineKind::TableTable: return "table-table";
+    case kin::MachineKind::HeadHead: return "head-head";
+    case kin::MachineKind::HeadTable: return "head-table";
+    case kin::MachineKind::Other: return "other";
+  }
+  return "?";
+}
+
+/// Axis layout the postprocessor supports: X Y Z linear along the machine
+/// axes on the tool chain, two rotaries (and nothing else) on the table
+/// chain, tool along spindle +Z.
+struct Layout {
+  int x = -1, y = -1, z = -1;
+  int first = -1, second = -1;  // rotaries in table-chain order (master, slave)
+};
+
+bool table_table_layout(const kin::MachineModel& m, Layout& l, std::string& error) {
+  const std::string what = fmt::format("machine '{}' ({})", m.name, kind_name(m.kind));
+  if (m.kind != kin::MachineKind::TableTable) {
+    error = what + ": pivot post supports table-table machines only (two rotaries on the table chain, "
+                   "X Y Z on the tool chain); " +
+            kind_name(m.kind) + " is not supported yet";
+    return false;
+  }
+  const std::array<const char*, 3> names = {"X", "Y", "Z"};
+  std::array<int*, 3> slots = {&l.x, &l.y, &l.z};
+  for (int k = 0; k < 3; ++k) {
+    const int i = m.find_axis(names[static_cast<size_t>(k)]);
+    const bool on_tool = std::find(m.tool_chain.begin(), m.tool_chain.end(), i) != m.tool_chain.end();
+    if (i < 0 || m.axes[static_cast<size_t>(i)].type != kin::AxisType::Linear || !on_tool ||
+        (m.axes[static_cast<size_t>(i)].direction.normalized() - Eigen::Vector3d::Unit(k)).norm() > 1e-12 ||
+        m.axes[static_cast<size_t>(i)].sense != 1.0) {
+      error = what + fmt::format(": needs a linear axis {} along machine +{} on the tool chain; "
+                                 "this layout is not supported yet",
+                                 names[static_cast<size_t>(k)], names[static_cast<size_t>(k)]);
+      return false;
+    }
+    *slots[static_cast<size_t>(k)] = i;
+  }
+  if (m.tool_chain.size() != 3) {
+    error = what + ": the tool chain must be exactly X Y Z; this layout is not supported yet";
+    return false;
+  }
+  for (const int i : m.table_chain) {
+    if (m.axes[static_cast<size_t>(i)].type != kin::AxisType::Rotary) {
+      error = what + ": a linear axis on the table chain is not supported yet";
+      return false;
+    }
+    (l.first < 0 ? l.first : l.second) = i;
+  }
+  if (m.table_chain.size() != 2 || l.second < 0) {
+    error = what + ": needs exactly two rotary axes on the table chain";
+    return false;
+  }
+  if ((m.tool_direction.normalized() - Eigen::Vector3d::UnitZ()).norm() > 1e-12) {
+    error = what + ": the tool must lie along spindle +Z (G43 applies H along Z); not supported yet";
+    return false;
+  }
+  return true;
+}
+
+/// "B = 130.000000 deg is beyond the soft limits -120 .. 120 deg" for the
+/// first axis of q outside its limits.
+std::string limit_violation(const kin::MachineModel& m, const kin::Joints& q) {
+  for (int i = 0; i < m.axis_count(); ++i) {
+    const kin::Axis& a = m.axes[static_cast<size_t>(i)];
+    if (a.type == kin::AxisType::Rotary && a.continuous) continue;
+    const double f = a.type == kin::AxisType::Rotary ? kRadToDeg : 1.0;
+    const char* u = a.type == kin::AxisType::Rotary ? "deg" : "mm";
+    if (q(i) < a.min - 1e-9 || q(i) > a.max + 1e-9)
+      return fmt::format("{} = {:.6f} {} is beyond the soft limits {:g} .. {:g} {}", a.name, q(i) * f, u,
+                         a.min * f, a.max * f, u);
+  }
+  return "a joint is beyond its soft limits";
+}
+
+}  // namespace
+
+bool nominal_pivot(const kin::MachineModel& m, Eigen::Vector3d& pivot, std::string& error) {
+  Layout l;
+  if (!table_table_layout(m, l, error)) return false;
+  const kin::Axis& a1 = m.axes[static_cast<size_t>(l.first)];
+  const kin::Axis& a2 = m.axes[static_cast<size_t>(l.second)];
+  const Eigen::Vector3d w1 = a1.direction.normalized(), w2 = a2.direction.normalized();
+  const double b = w1.dot(w2);
+  const double den = 1.0 - b * b;
+  if (den < 1e-12) {
+    error = fmt::format("machine '{}': the rotary axes {} and {} are parallel; there is no single pivot", m.name,
+                        a1.name, a2.name);
+    return false;
+  }
+  // Closest point of line 1 (p1 + t w1) to line 2 (p2 + s w2).
+  const Eigen::Vector3d d = a1.point - a2.point;
+  const double t = (b * w2.dot(d) - w1.dot(d)) / den;
+  pivot = a1.point + t * w1;
+  return true;
+}
+
+kin::MachineModel pivot_model(const kin::MachineModel& m, const Eigen::Vector3d& pivot) {
+  kin::MachineModel p = m.without_errors();
+  for (const int i : p.table_chain)
+    if (p.axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary) p.axes[static_cast<size_t>(i)].point = pivot;
+  return p;
+}
+
+Eigen::Matrix3d tw_frame(const Eigen::Vector3d& axis) {
+  const Eigen::Vector3d z = axis.normalized();
+  Eigen::Vector3d x = Eigen::Vector3d::UnitX() - z * z.x();
+  if (x.norm() < 1e-6) x = Eigen::Vector3d::UnitY() - z * z.y();
+  x.normalize();
+  Eigen::Matrix3d R;
+  R.col(0) = x;
+  R.col(1) = z.cross(x);
+  R.col(2) = z;
+  return R;
+}
+
+Eigen::Vector3d euler_zxz_angles(const Eigen::Matrix3d& R) {
+  const double czz = std::clamp(R(2, 2), -1.0, 1.0);
+  const double s = std::hypot(R(0, 2), R(1, 2));  // sin b >= 0
+  if (s < 1e-12) {
+    // b = 0: R = Rz(a + c); b = pi: R = Rz(a) Rx(pi) Rz(c) = Rz(a - c) Rx(pi).
+    // Take a = 0 and give c the whole rotation.
+    const double b = czz > 0 ? 0.0 : std::numbers::pi;
+    const double c = czz > 0 ? std::atan2(R(1, 0), R(0, 0)) : std::atan2(R(1, 0), R(0, 0));
+    return Eigen::Vector3d(0.0, b, czz > 0 ? c : -c);
+  }
+  const double b = std::atan2(s, czz);  // = acos(Rzz), better conditioned
+  const double a = std::atan2(R(0, 2), -R(1, 2));
+  const double c = std::atan2(R(2, 0), R(2, 1));
+  return Eigen::Vector3d(a, b, c);
+}
+
+Eigen::Matrix3d euler_zxz_matrix(const Eigen::Vector3d& abc) {
+  return (Eigen::AngleAxisd(abc(0), Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(abc(1), Eigen::Vector3d::UnitX()) *
+          Eigen::AngleAxisd(abc(2), Eigen::Vector3d::UnitZ()))
+      .toRotationMatrix();
+}
+
+// ------------------------------------------------------------------ post
+
+namespace {
+
+class Writer {
+ public:
+  void line(std::string s) {
+    text_ += s;
+    text_ += '\n';
+    ++lines_;
+  }
+  std::string& text() { return text_; }
+  long lines() const { return lines_; }
+
+ private:
+  std::string text_;
+  long lines_ = 0;
+};
+
+}  // namespace
+
+bool postprocess(const machines::MachineConfig& mc, const ClData& cl, const PostOptions& o, PostResult& r,
+                 std::vector<Diagnostic>& diags) {
+  r = PostResult{};
+  const kin::MachineModel& nominal = mc.nominal;
+  auto fail = [&](int line, int column, std::string msg) {
+    diags.push_back(Diagnostic{SourceLocation{line > 0 ? cl.file : mc.source.string(), line, column},
+                               std::move(msg), "", Severity::Error});
+    return false;
+  };
+  std::string error;
+  Layout L;
+  if (!table_table_layout(nominal, L, error)) return fail(0, 0, error);
+  if (cl.points.empty()) return fail(0, 0, "no cutter locations to post");
+  if (!std::isfinite(o.tool_length_mm) || o.tool_length_mm < 0.0)
+    return fail(0, 0, fmt::format("tool length {} mm: must be finite and >= 0", o.tool_length_mm));
+  if (!std::isfinite(o.feed_mm_per_min) || o.feed_mm_per_min <= 0.0)
+    return fail(0, 0, fmt::format("feed {} mm/min: must be > 0", o.feed_mm_per_min));
+  if (!std::isfinite(o.clearance_mm) || o.clearance_mm < 0.0)
+    return fail(0, 0, fmt::format("clearance {} mm: must be >= 0", o.clearance_mm));
+  if (o.program_number < 1 || o.program_number > 9999)
+    return fail(0, 0, fmt::format("program number {}: must be 1..9999", o.program_number));
+
+  Eigen::Vector3d pivot;
+  if (o.pivot) {
+    pivot = *o.pivot;
+  } else if (!nominal_pivot(nominal, pivot, error)) {
+    return fail(0, 0, error);
+  }
+  r.pivot = pivot;
+  const kin::MachineModel pm = pivot_model(nominal, pivot);
+  const double H = o.tool_length_mm;
+  const int n_axes = nominal.axis_count();
+  const kin::Axis& ax1 = nominal.axes[static_cast<size_t>(L.first)];
+  const kin::Axis& ax2 = nominal.axes[static_cast<size_t>(L.second)];
+  // Rotary words in machine axis order.
+  const int rw1 = std::min(L.first, L.second), rw2 = std::max(L.first, L.second);
+  const std::string& n1 = nominal.axes[static_cast<size_t>(rw1)].name;
+  const std::string& n2 = nominal.axes[static_cast<size_t>(rw2)].name;
+  auto rotary_words = [&](const kin::Joints& q) {
+    return fmt::format("{}{} {}{}", n1, deg(q(rw1)), n2, deg(q(rw2)));
+  };
+  auto xyz_words = [&](const Eigen::Vector3d& p) {
+    return fmt::format("X{} Y{} Z{}", num(p.x()), num(p.y()), num(p.z()));
+  };
+
+  // Clearance height (work Z, mm).
+  double rmax = 0.0;
+  for (const ClPoint& p : cl.points) rmax = std::max(rmax, p.tip.norm());
+  double safe = o.safe_z_mm ? *o.safe_z_mm : rmax + o.clearance_mm;
+  if (!std::isfinite(safe)) return fail(0, 0, "clearance height must be finite");
+  const kin::Axis& zaxis = nominal.axes[static_cast<size_t>(L.z)];
+  if (!o.safe_z_mm && pivot.z() + safe + H > zaxis.max) {
+    const double lowered = zaxis.max - pivot.z() - H;
+    diags.push_back(Diagnostic{
+        SourceLocation{cl.file, 0, 0},
+        fmt::format("clearance height lowered from Z{} to Z{} (the Z soft limit {:g} mm with the pivot at Z{} and "
+                    "H {} mm); it no longer clears every CL point by {} mm",
+                    num(safe), num(lowered), zaxis.max, num(pivot.z()), num(H), num(o.clearance_mm)),
+        "", Severity::Warning});
+    safe = lowered;
+  }
+
+  // ---- kinematics per point ----
+  const kin::MachineModel& ik_model = (o.mode == PostMode::Rtcp || o.mode == PostMode::Tw) ? nominal : pm;
+  kin::Joints seed = kin::Joints::Zero(n_axes);
+  std::vector<Eigen::Matrix3d> rot;  // R_machine_table per point (rotation part)
+  for (const ClPoint& p : cl.points) {
+    const kin::IkResult ik = kin::inverse(ik_model, pivot + p.tip, p.axis, H, seed);
+    if (ik.status == kin::IkStatus::Unreachable)
+      return fail(p.line, 1,
+                  fmt::format("cutter location cannot be reached on machine '{}': no {} {} puts the tool axis "
+                              "along ({:.9g}, {:.9g}, {:.9g}) with the tip at ({}, {}, {})",
+                              nominal.name, ax1.name, ax2.name, p.axis.x(), p.axis.y(), p.axis.z(), num(p.tip.x()),
+                              num(p.tip.y()), num(p.tip.z())));
+    if (ik.status == kin::IkStatus::OutOfLimits)
+      return fail(p.line, 1,
+                  fmt::format("cutter location out of reach on machine '{}': {}", nominal.name,
+                              limit_violation(ik_model, ik.q)));
+    r.joints.push_back(ik.q);
+    rot.push_back(kin::machine_table<double>(ik_model, ik.q).linear());
+    seed = ik.q;
+  }
+  const size_t n = cl.points.size();
+  r.xyz.resize(n);
+  r.euler.assign(n, Eigen::Vector3d::Zero());
+  std::vector<Eigen::Matrix3d> frames(n);
+  for (size_t k = 0; k < n; ++k) {
+    const ClPoint& p = cl.points[k];
+    switch (o.mode) {
+      case PostMode::Dpp: {
+        const kin::Joints& q = r.joints[k];
+        r.xyz[k] = Eigen::Vector3d(q(L.x), q(L.y), q(L.z)) - pivot - Eigen::Vector3d(0, 0, H);
+        break;
+      }
+      case PostMode::Rtdfo: r.xyz[k] = rot[k] * p.tip; break;
+      case PostMode::Rtcp: r.xyz[k] = p.tip; break;
+      case PostMode::Tw: {
+        frames[k] = tw_frame(p.axis);
+        r.euler[k] = euler_zxz_angles(frames[k]);
+        r.xyz[k] = frames[k].transpose() * p.tip;
+        break;
+      }
+    }
+  }
+
+  // ---- the program ----
+  Writer w;
+  const char* mode = post_mode_name(o.mode);
+  std::string title = o.title.empty()
+                          ? fmt::format("{} POSTED FOR {}", std::filesystem::path(cl.file).filename().string(), mode)
+                          : o.title;
+  const std::string pv = fmt::format("X{} Y{} Z{}", num(pivot.x()), num(pivot.y()), num(pivot.z()));
+  w.line("%");
+  w.line(fmt::format("O{:04d} ({})", o.program_number, comment_text(title)));
+  w.line(fmt::format("(MACHINE {})", mc.name));
+  w.line(comment_text(fmt::format("(pivot post, mode {}, {} cutter locations from {})", mode, n,
+                                  std::filesystem::path(cl.file).filename().string()))
+             .insert(0, "(")
+             .append(")"));
+  switch (o.mode) {
+    case PostMode::Dpp:
+      w.line("(DPP - DIRECT PIVOT POINT: THE POSTPROCESSOR COMPUTED X Y Z " + n1 + " " + n2 +
+             " FOR A MACHINE WHOSE TABLE ROTARY LINES)");
+      w.line("(BOTH PASS THROUGH THE PIVOT " + pv + ". THE CONTROL ONLY ADDS G54 = THAT PIVOT)");
+      w.line("(AND H1 = " + num(H) + " MM ALONG Z - NO TOOL CENTRE POINT CONTROL, NO ROTARY KINEMATICS.)");
+      break;
+    case PostMode::Rtdfo:
+      w.line("(RTDFO - ROTARY TABLE DYNAMIC FIXTURE OFFSET: X Y Z ARE THE TOOL TIP IN A MACHINE-PARALLEL FRAME)");
+      w.line("(WHOSE ORIGIN RIDES WITH THE TABLE. FIXTURE OFFSET 1 = VECTOR 0 AT " + n1 + "0 " + n2 +
+             "0, SO THE ORIGIN IS THE G54 PIVOT)");
+      w.line("(" + pv + ". " + n1 + " " + n2 + " FROM THE POSTPROCESSOR; THE CONTROL TURNS THE FIXTURE VECTOR WITH " +
+             "THE TABLE AND ADDS H1 = " + num(H) + " MM ALONG Z.)");
+      break;
+    case PostMode::Rtcp:
+      w.line("(RTCP - TOOL CENTRE POINT CONTROL G43.4, TYPE 1: X Y Z ARE THE TOOL TIP IN THE WORKPIECE FRAME)");
+      w.line("(FIXED TO THE TABLE, ORIGIN G54 = " + pv + ", AND " + n1 + " " + n2 +
+             " THE ROTARY POSITIONS. THE CONTROL MOVES THE LINEAR)");
+      w.line("(AXES FROM ITS OWN PER-AXIS PIVOTS SO THAT THE TIP FOLLOWS THE PROGRAMMED LINE, H1 = " + num(H) +
+             " MM.)");
+      break;
+    case PostMode::Tw:
+      w.line("(TW - TILTED WORKING PLANE, 3+2: PER CUTTER LOCATION G68.2 SETS A FEATURE FRAME AT THE WORKPIECE)");
+      w.line("(ORIGIN G54 = " + pv + " WHOSE Z IS THE TOOL AXIS - EULER Z-X-Z I J K - G53.1 TURNS THE TABLE)");
+      w.line("(SO THE TOOL LIES ALONG FEATURE +Z, AND X Y Z ARE THE TIP IN THAT FRAME. H1 = " + num(H) +
+             " MM. NO SIMULTANEOUS LINEAR AND ROTARY MOTION.)");
+      break;
+  }
+  w.line("G21 G90 G17 G40 G49 G80");
+  w.line(fmt::format("G10 L2 P1 {} {}0. {}0. (G54 = THE PIVOT, MACHINE COORDINATES)", pv, n1, n2));
+  w.line(fmt::format("G10 L10 P1 R{} (H1 GEOMETRY = TOOL LENGTH)", num(H)));
+  w.line("G10 L11 P1 R0. (H1 WEAR)");
+  if (o.mode == PostMode::Rtdfo)
+    w.line(fmt::format("G10 L21 P1 X0. Y0. Z0. {}0. {}0. (FIXTURE OFFSET 1: VECTOR 0 AT REFERENCE ANGLES 0)", n1, n2));
+  w.line("G54");
+  w.line("T1 M6");
+
+  const std::string feed = " F" + num(o.feed_mm_per_min);
+  bool feed_written = false;
+  auto next_feed = [&]() -> std::string {
+    if (feed_written) return "";
+    feed_written = true;
+    return feed;
+  };
+  // Rotaries back to 0 (nearest multiple of 360 deg for a continuous axis).
+  kin::Joints home = r.joints.back();
+  for (const int i : {rw1, rw2}) {
+    const kin::Axis& a = nominal.axes[static_cast<size_t>(i)];
+    home(i) = a.continuous ? kin::nearest_equivalent(0.0, home(i)) : 0.0;
+  }
+
+  if (o.mode == PostMode::Tw) {
+    w.line(fmt::format("G0 G43 H1 X0. Y0. Z{}", num(safe)));
+    for (size_t k = 0; k < n; ++k) {
+      const Eigen::Vector3d& f = r.xyz[k];
+      const Eigen::Vector3d& e = r.euler[k];
+      w.line(fmt::format("G68.2 X0. Y0. Z0. I{} J{} K{}", deg(e(0)), deg(e(1)), deg(e(2))));
+      w.line("G53.1");
+      w.line(fmt::format("G0 X{} Y{}", num(f.x()), num(f.y())));
+      w.line(fmt::format("G0 Z{}", num(f.z() + o.clearance_mm)));
+      w.line(fmt::format("G1 {}{}", xyz_words(f), next_feed()));
+      w.line(fmt::format("G0 Z{}", num(safe)));
+      w.line("G0 X0. Y0.");
+      w.line("G69");
+    }
+    w.line(fmt::format("G0 {}", rotary_words(home)));
+    w.line("G49");
+  } else {
+    // Linking moves are planned in the machine-parallel frame with origin at
+    // the pivot (mp), where the tool is along +Z; dpp and rtdfo write mp,
+    // rtcp writes the table-fixed workpiece coordinates R^T mp.
+    const bool tcp = o.mode == PostMode::Rtcp;
+    const Eigen::Matrix3d& R1 = rot.front();
+    const Eigen::Matrix3d& Rn = rot.back();
+    const ClPoint& p1 = cl.points.front();
+    const ClPoint& pn = cl.points.back();
+    const Eigen::Vector3d a1 = R1 * (p1.tip + o.clearance_mm * p1.axis);  // approach (mp)
+    const Eigen::Vector3d an = Rn * (pn.tip + o.clearance_mm * pn.axis);  // retract (mp)
+    if (o.mode == PostMode::Rtdfo) w.line("G54.2 P1");
+    if (tcp) {
+      w.line("G43.4 H1");
+      w.line(fmt::format("G0 X0. Y0. Z{}", num(safe)));
+      w.line(fmt::format("G0 {} {}", xyz_words(R1.transpose() * Eigen::Vector3d(0, 0, safe)),
+                         rotary_words(r.joints.front())));
+      w.line(fmt::format("G0 {}", xyz_words(R1.transpose() * Eigen::Vector3d(a1.x(), a1.y(), safe))));
+      w.line(fmt::format("G0 {}", xyz_words(p1.tip + o.clearance_mm * p1.axis)));
+    } else {
+      w.line(fmt::format("G0 G43 H1 X0. Y0. Z{}", num(safe)));
+      w.line(fmt::format("G0 {}", rotary_words(r.joints.front())));
+      w.line(fmt::format("G0 X{} Y{}", num(a1.x()), num(a1.y())));
+      w.line(fmt::format("G0 Z{}", num(a1.z())));
+    }
+    for (size_t k = 0; k < n; ++k)
+      w.line(fmt::format("G1 {} {}{}", xyz_words(r.xyz[k]), rotary_words(r.joints[k]), next_feed()));
+    if (tcp) {
+      w.line(fmt::format("G0 {}", xyz_words(pn.tip + o.clearance_mm * pn.axis)));
+      w.line(fmt::format("G0 {}", xyz_words(Rn.transpose() * Eigen::Vector3d(an.x(), an.y(), safe))));
+      w.line(fmt::format("G0 {}", xyz_words(Rn.transpose() * Eigen::Vector3d(0, 0, safe))));
+      w.line(fmt::format("G0 X0. Y0. Z{} {}", num(safe), rotary_words(home)));
+    } else {
+      w.line(fmt::format("G0 Z{}", num(an.z())));
+      w.line(fmt::format("G0 Z{}", num(safe)));
+      w.line("G0 X0. Y0.");
+      w.line(fmt::format("G0 {}", rotary_words(home)));
+    }
+    w.line("G49");
+    if (o.mode == PostMode::Rtdfo) w.line("G54.2 P0");
+  }
+  w.line("M30");
+  w.line("%");
+  r.lines = w.lines();
+  r.program = std::move(w.text());
+  return true;
+}
+
+// ------------------------------------------------------------------ CLI
+
+namespace {
+
+void print(std::ostream& err, const std::vector<Diagnostic>& ds) {
+  for (const Diagnostic& d : ds) err << format(d) << '\n';
+}
+
+}  // namespace
+
+int post_command(const PostRequest& rq, std::ostream& out, std::ostream& err) {
+  std::vector<Diagnostic> diags;
+  ClData cl;
+  if (!read_cl(rq.cl, cl, diags)) {
+    print(err, diags);
+    return 1;
+  }
+  const std::filesystem::path machine_path = resolve_machine(rq.machine, rq.cl);
+  if (machine_path.empty()) {
+    err << "error: machine '" << rq.machine << "' not found (a path, or a name in machines/)\n";
+    return 2;
+  }
+  machines::LoadResult lr = machines::load(machine_path);
+  if (!lr.config) {
+    print(err, lr.diagnostics);
+    return 1;
+  }
+  const machines::MachineConfig& mc = *lr.config;
+  PostOptions options = rq.options;
+  if (rq.offsets) {
+    std::vector<std::string> names;
+    std::vector<bool> rotary;
+    for (const kin::Axis& a : mc.nominal.axes) {
+      names.push_back(a.name);
+      rotary.push_back(a.type == kin::AxisType::Rotary);
+    }
+    offsets::Store store(names, rotary);
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(*rq.offsets, ec)) {
+      err << rq.offsets->string() << ": error: cannot open offsets file (no such file)\n";
+      return 1;
+    }
+    if (!store.load(*rq.offsets, diags)) {
+      print(err, diags);
+      return 1;
+    }
+    Eigen::Vector3d p = Eigen::Vector3d::Zero();
+    const char* axes[] = {"X", "Y", "Z"};
+    for (int k = 0; k < 3; ++k) {
+      const int i = mc.nominal.find_axis(axes[k]);
+      if (i >= 0) p(k) = store.work(offsets::kG54)[static_cast<size_t>(i)];
+    }
+    options.pivot = p;
+  }
+  PostResult result;
+  const bool ok = postprocess(mc, cl, options, result, diags);
+  print(err, diags);
+  if (!ok) return 1;
+  if (!rq.output) {
+    out << result.program;
+    return 0;
+  }
+  AtomicOutput file;
+  std::string error;
+  if (!file.open(*rq.output, error)) {
+    err << "error: " << error << '\n';
+    return 1;
+  }
+  file.write(result.program);
+  if (!file.commit(error)) {
+    err << "error: " << error << '\n';
+    return 1;
+  }
+  out << fmt::format("{}: {} cutter locations posted for {} on {} (G54 pivot X{} Y{} Z{}), {} lines\n",
+                     rq.output->string(), cl.points.size(), post_mode_name(options.mode), mc.name,
+                     num(result.pivot.x()), num(result.pivot.y()), num(result.pivot.z()), result.lines);
+  return 0;
+}
+
+namespace {
+
+struct PostCli {
+  std::string cl, machine, mode, output, offsets, title;
+  double tool_length = 100.0, feed = 1000.0, safe_z = 0.0, clearance = 10.0;
+  int program_number = 1;
+  CLI::Option* safe_z_option = nullptr;
+};
+
+PostCli& cli_state() {
+  static PostCli s;
+  return s;
+}
+
+}  // namespace
+
+void add_post_command(CLI::App& app) {
+  PostCli& s = cli_state();
+  CLI::App* post = app.add_subcommand(
+      "post", "postprocess cutter-location data (CSV x,y,z,i,j,k in the workpiece frame) into an NC program");
+  post->add_option("cl", s.cl, "CL file: CSV with header x,y,z,i,j,k (tool tip mm, unit tool axis tip->spindle)")
+      ->required();
+  post->add_option("--machine,-m", s.machine, "machine YAML file or name in machines/ (table-table only)")
+      ->required();
+  post->add_option("--mode", s.mode, "dpp | rtdfo | rtcp | tw")
+      ->required()
+      ->check(CLI::IsMember({"dpp", "rtdfo", "rtcp", "tw"}));
+  post->add_option("--output,-o", s.output, "write the NC program here (default: stdout)");
+  post->add_option("--offsets", s.offsets,
+                   "take the G54 pivot from the G54 X Y Z of this offsets file (default: the nominal model's)");
+  post->add_option("--tool-length", s.tool_length, "tool length H1 (mm)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  post->add_option("--feed", s.feed, "feed on the first G01 (mm/min)")->check(CLI::PositiveNumber)->capture_default_str();
+  s.safe_z_option = post->add_option("--safe-z", s.safe_z,
+                                     "clearance height, work Z (mm; default max |CL tip| + clearance, "
+                                     "lowered to the Z soft limit)");
+  post->add_option("--clearance", s.clearance, "approach / retract distance along the tool axis (mm)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  post->add_option("--program-number", s.program_number, "O number")->check(CLI::Range(1, 9999))->capture_default_str();
+  post->add_option("--title", s.title, "comment of the O line");
+}
+
+int run_post_command(std::ostream& out, std::ostream& err) {
+  const PostCli& s = cli_state();
+  PostRequest rq;
+  rq.cl = s.cl;
+  rq.machine = s.machine;
+  if (!s.output.empty()) rq.output = s.output;
+  if (!s.offsets.empty()) rq.offsets = s.offsets;
+  std::optional<PostMode> mode = parse_post_mode(s.mode);
+  if (!mode) {
+    err << "error: --mode: '" << s.mode << "' is not one of dpp, rtdfo, rtcp, tw\n";
+    return 2;
+  }
+  rq.options.mode = *mode;
+  rq.options.tool_length_mm = s.tool_length;
+  rq.options.feed_mm_per_min = s.feed;
+  if (s.safe_z_option && s.safe_z_option->count() > 0) rq.options.safe_z_mm = s.safe_z;
+  rq.options.clearance_mm = s.clearance;
+  rq.options.program_number = s.program_number;
+  rq.options.title = s.title;
+  return post_command(rq, out, err);
+}
+
+}  // namespace pivot::app
