@@ -1645,7 +1645,12 @@ bool Controller::Impl::plan_g53_1(BlockPlan& p, bool hold_tip, int column) {
   const double L = length_for(m);
   const kin::ToolPose now = kin::tool_pose(bel, p.q, L);
   const Eigen::Vector3d axis = m.tw_rotation.col(2);
-  kin::IkResult r = kin::inverse(bel, now.tip, axis, L, p.q);
+  // Only the rotary solution matters here (G53.1 does not position the tip),
+  // so the linear axes' limits must not veto a solution.
+  kin::MachineModel rot_only = bel;
+  for (kin::Axis& a : rot_only.axes)
+    if (a.type == kin::AxisType::Linear) a.min = -1e9, a.max = 1e9;
+  kin::IkResult r = kin::inverse(rot_only, now.tip, axis, L, p.q);
   if (r.status == kin::IkStatus::Unreachable)
     return alarm(column, "PV0006", "the feature Z axis cannot be reached by this machine's rotary axes");
   if (r.status == kin::IkStatus::OutOfLimits)

@@ -124,16 +124,16 @@ TEST(cli, UnknownOptionIsUsage) {
   EXPECT_TRUE(contains(r.err, "--frobnicate")) << r;
 }
 
-// BUG (see report): `pivot frobnicate` says only "A subcommand is required";
-// the word it did not understand should be named.
+// The word pivot did not understand is named (it once said only "A
+// subcommand is required").
 TEST(cli, UnknownSubcommandIsNamed) {
   Result r = pivot("frobnicate");
   EXPECT_EQ(r.code, 2) << r;
   EXPECT_TRUE(contains(r.err, "frobnicate")) << r;
 }
 
-// BUG (see report): CLI::PositiveNumber prints its upper bound, DBL_MAX, in
-// full: "--step-mm: Value -1 not in range 0.000000 to 1797693...(309 digits)".
+// Range errors are one short sentence (CLI::PositiveNumber once printed its
+// upper bound, DBL_MAX, with all 309 digits).
 TEST(cli, RangeErrorsAreShort) {
   for (const char* args : {"run programs/01_linear.nc --step-mm -1", "run programs/01_linear.nc --max-loops 0",
                            "check --max-errors 0 programs/01_linear.nc"}) {

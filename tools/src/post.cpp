@@ -114,12 +114,11 @@ std::vector<Field> split_fields(std::string_view line) {
 }
 
 bool parse_double(std::string_view s, double& v) {
-  if (!s.empty() && s.front() == '+') s.remove_prefix(1);
-  if (s.empty() || s.front() == '+' || s.front() == '-' ? s.size() < 2 && s.front() != '-' : false) return false;
+  // from_chars takes no leading '+'; allow one before a digit or '.'.
+  if (s.size() > 1 && s.front() == '+' && s[1] != '+' && s[1] != '-') s.remove_prefix(1);
   if (s.empty()) return false;
-  const char* first = s.data();
   const char* last = s.data() + s.size();
-  auto [ptr, ec] = std::from_chars(first, last, v, std::chars_format::general);
+  auto [ptr, ec] = std::from_chars(s.data(), last, v, std::chars_format::general);
   return ec == std::errc() && ptr == last && std::isfinite(v);
 }
 
@@ -400,11 +399,10 @@ Eigen::Vector3d euler_zxz_angles(const Eigen::Matrix3d& R) {
   const double czz = std::clamp(R(2, 2), -1.0, 1.0);
   const double s = std::hypot(R(0, 2), R(1, 2));  // sin b >= 0
   if (s < 1e-12) {
-    // b = 0: R = Rz(a + c); b = pi: R = Rz(a) Rx(pi) Rz(c) = Rz(a - c) Rx(pi).
-    // Take a = 0 and give c the whole rotation.
-    const double b = czz > 0 ? 0.0 : std::numbers::pi;
-    const double c = czz > 0 ? std::atan2(R(1, 0), R(0, 0)) : std::atan2(R(1, 0), R(0, 0));
-    return Eigen::Vector3d(0.0, b, czz > 0 ? c : -c);
+    // b = 0: R = Rz(a + c). b = pi: R = Rz(a) Rx(pi) Rz(c) = Rz(a - c) Rx(pi).
+    // Either way take a = 0 and give c the whole rotation phi = atan2(Ryx, Rxx).
+    const double phi = std::atan2(R(1, 0), R(0, 0));
+    return czz > 0 ? Eigen::Vector3d(0.0, 0.0, phi) : Eigen::Vector3d(0.0, std::numbers::pi, -phi);
   }
   const double b = std::atan2(s, czz);  // = acos(Rzz), better conditioned
   const double a = std::atan2(R(0, 2), -R(1, 2));
@@ -766,6 +764,20 @@ PostCli& cli_state() {
   return s;
 }
 
+/// CLI::PositiveNumber / NonNegativeNumber print their bound (DBL_MAX) in
+/// full; these say it short.
+CLI::Validator number_check(bool allow_zero) {
+  return CLI::Validator(
+      [allow_zero](std::string& in) -> std::string {
+        double v = 0;
+        if (!parse_double(in, v)) return "'" + in + "' is not a number";
+        if (allow_zero ? v < 0 : v <= 0) return std::string(allow_zero ? "value must be >= 0" : "value must be > 0") +
+                                                ", got " + in;
+        return std::string();
+      },
+      allow_zero ? ">= 0" : "> 0", allow_zero ? "non-negative" : "positive");
+}
+
 }  // namespace
 
 void add_post_command(CLI::App& app) {
@@ -783,14 +795,18 @@ void add_post_command(CLI::App& app) {
   post->add_option("--offsets", s.offsets,
                    "take the G54 pivot from the G54 X Y Z of this offsets file (default: the nominal model's)");
   post->add_option("--tool-length", s.tool_length, "tool length H1 (mm)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(number_check(true))
       ->capture_default_str();
-  post->add_option("--feed", s.feed, "feed on the first G01 (mm/min)")->check(CLI::PositiveNumber)->capture_default_str();
+  post->add_option("--feed", s.feed, "feed on the first G01 (mm/min)")->check(number_check(false))->capture_default_str();
   s.safe_z_option = post->add_option("--safe-z", s.safe_z,
                                      "clearance height, work Z (mm; default max |CL tip| + clearance, "
-                                     "lowered to the Z soft limit)");
+                                     "lowered to the Z soft limit)")
+                        ->check([](std::string& in) -> std::string {
+                          double v = 0;
+                          return parse_double(in, v) ? std::string() : "'" + in + "' is not a number";
+                        });
   post->add_option("--clearance", s.clearance, "approach / retract distance along the tool axis (mm)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(number_check(true))
       ->capture_default_str();
   post->add_option("--program-number", s.program_number, "O number")->check(CLI::Range(1, 9999))->capture_default_str();
   post->add_option("--title", s.title, "comment of the O line");
