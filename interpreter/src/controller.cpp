@@ -966,7 +966,7 @@ bool Controller::Impl::prepare(const Block& b, BlockPlan& p) {
     double r = round_half_away(w->value);
     if (r < lo || r > hi)
       return alarm(w->column, alarm::kIllegalOffsetNumber,
-                   std::string(what) + " " + std::to_string(static_cast<long>(r)) + " out of range " +
+                   std::string(what) + std::to_string(static_cast<long>(r)) + " out of range " +
                        std::to_string(lo) + ".." + std::to_string(hi));
     out = static_cast<long>(r);
     return true;
