@@ -1124,6 +1124,8 @@ bool Controller::Impl::prepare(const Block& b, BlockPlan& p) {
     if (group_code[16] == 690) {
       m.rotation = 690;
       m.tw = 0;
+      m.tw_rotation.setIdentity();
+      m.tw_origin.setZero();
     } else {
       int pa = m.plane == 170 ? ax : m.plane == 180 ? az : ay;
       int pb = m.plane == 170 ? ay : m.plane == 180 ? ax : az;

@@ -76,6 +76,15 @@ std::string state_json(const interp::Controller& c, const machines::MachineConfi
   o += fmt::format("  \"feed\": {},\n  \"spindle_rpm\": {},\n  \"spindle\": \"M{:02d}\",\n", json_number(feed),
                    json_number(s.spindle_rpm), s.spindle);
   o += fmt::format("  \"tool\": {{\"selected\": {}, \"active\": {}}},\n", s.tool_selected, s.tool_active);
+  const Eigen::Matrix3d& R = s.tw_rotation;
+  o += fmt::format(
+      "  \"five_axis\": {{\"tcp\": {}, \"tcp_length_mm\": {}, \"fixture_offset\": {}, \"tilted_plane\": {}, "
+      "\"plane_origin_mm\": [{}, {}, {}], \"plane_rotation\": [[{}, {}, {}], [{}, {}, {}], [{}, {}, {}]]}},\n",
+      json_string(s.tcp ? interp::gcode_name(s.tcp) : "off"), json_number(s.tcp ? s.tcp_length_mm : 0.0),
+      s.fixture, json_string(s.tw ? interp::gcode_name(s.tw) : "off"), json_number(s.tw_origin.x()),
+      json_number(s.tw_origin.y()), json_number(s.tw_origin.z()), json_number(R(0, 0)), json_number(R(0, 1)),
+      json_number(R(0, 2)), json_number(R(1, 0)), json_number(R(1, 1)), json_number(R(1, 2)), json_number(R(2, 0)),
+      json_number(R(2, 1)), json_number(R(2, 2)));
   const interp::RunSummary& r = c.summary();
   o += fmt::format("  \"summary\": {{\"blocks\": {}, \"motions\": {}, \"time_s\": {}, \"ended_by_m30\": {}}}\n",
                    r.blocks, r.motions, json_number(r.time_s), r.ended_by_m30 ? "true" : "false");
