@@ -74,7 +74,7 @@ class Lexer {
   int32_t node(Op op, int column, int32_t a = -1, int32_t b = -1, double number = 0.0) {
     if (b_.nodes.size() >= kMaxNodes) {
       error(column, alarm::kIllegalExpression,
-            "expression too long (more than " + std::to_string(kMaxNodes) + " terms in one block)");
+            "expression too long (more than " + std::to_string(kMaxNodes) + " operands and operators in one block)");
       return 0;
     }
     b_.nodes.push_back(ExprNode{op, number, a, b, static_cast<int32_t>(column)});

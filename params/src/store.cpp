@@ -964,9 +964,12 @@ bool Store::save(const std::filesystem::path& path, std::vector<Diagnostic>& dia
 }
 
 std::vector<int> Store::differences(const Store& a, const Store& b) {
+  // The stored values: No. 8000#0 mirrors PWE, which callers compare with
+  // pwe(), so a PWE difference alone does not list No. 8000.
   std::vector<int> out;
-  for (const Definition& d : definitions())
-    if (a.value(d.number) != b.value(d.number)) out.push_back(d.number);
+  const std::vector<Definition>& defs = definitions();
+  for (size_t i = 0; i < defs.size(); ++i)
+    if (a.values_[i] != b.values_[i]) out.push_back(defs[i].number);
   return out;
 }
 

@@ -292,7 +292,7 @@ TEST(PostCl, BadFilesGiveFileLineColumn) {
       {"x,y,z,i,j,k\n1,2,3,0,0,1\n1,2,3,0,0\n", "3:10: error: ", "missing column 'k'"},
       {"x,y,z,i,j,k\n1,2,3, 0,0,0\n", "2:8: error: ", "zero tool axis"},
       {"x,y,z,i,j,k\n1,2,3,0,0,1.00001\n", "2:7: error: ", "not a unit vector"},
-      {"x,y,z,i,j,k\n1,2,3,0.6,0.8,0.0000015\n", "2:7: error: ", "not a unit vector"},
+      {"x,y,z,i,j,k\n1,2,3,0.6,0.8000015,0\n", "2:7: error: ", "not a unit vector"},
       {"x,y,z,i,k\n1,2,3,0,1\n", "1:10: error: ", "no column 'j'"},
       {"x,y,z,i,j,k,x\n", "1:13: error: ", "column 'x' appears twice"},
       {"1,2,3,0,0,1\n", "1:1: error: ", "not a header"},
@@ -392,7 +392,7 @@ TEST(PostDpp, ForwardKinematicsOfThePostedJointsReproducesTheCl) {
   };
   const M machines[] = {
       {"bc-trunnion", 100.0, std::nullopt},
-      {"ac-trunnion", 40.0, std::nullopt},
+      {"ac-trunnion", 20.0, std::nullopt},
       // a G54 pivot off the true lines (SCIENCE.md's inflated G54): the
       // pivot model is built on it
       {"bc-trunnion", 80.0, Eigen::Vector3d(-299.741, -199.691, -449.753)},
@@ -461,7 +461,7 @@ TEST(PostDpp, RoundTripThroughTheController) {
       SCOPED_TRACE(std::string(name) + " " + c.name);
       const ClData cl = cl_from(c.make(), c.name);
       PostOptions o;
-      o.tool_length_mm = std::string(name) == "ac-trunnion" ? 40.0 : 100.0;
+      o.tool_length_mm = std::string(name) == "ac-trunnion" ? 20.0 : 100.0;
       const PostResult r = post(mc, cl, PostMode::Dpp, o);
       const RunOutcome out = run_posted(r.program, yaml, std::string("dpp-") + name + "-" + c.name);
       ASSERT_EQ(out.rc, 0) << out.err << r.program;
@@ -561,7 +561,7 @@ TEST(PostModes, WordsPerMode) {
   std::istringstream in(tw.program);
   std::string line;
   while (std::getline(in, line)) {
-    if (line.rfind("G0", 0) != 0 && line.rfind("G1", 0) != 0) continue;
+    if (line.rfind("G0 ", 0) != 0 && line.rfind("G1 ", 0) != 0) continue;
     const std::string code = line.substr(0, line.find('('));
     const bool linear = code.find('X') != std::string::npos || code.find('Y') != std::string::npos ||
                         code.find(" Z") != std::string::npos;
@@ -575,9 +575,11 @@ TEST(PostModes, WordsPerMode) {
   while (std::getline(all, line)) {
     std::istringstream ws(line.substr(0, line.find('(')));
     std::string word;
-    while (ws >> word)
-      if (std::string("XYZBCIJKRF").find(word[0]) != std::string::npos && word.size() > 1)
+    while (ws >> word) {
+      if (std::string("XYZBCIJKRF").find(word[0]) != std::string::npos && word.size() > 1) {
         EXPECT_NE(word.find('.'), std::string::npos) << line;
+      }
+    }
   }
 }
 
@@ -623,8 +625,8 @@ TEST(PostErrors, UnsupportedMachineKind) {
       "  - {name: X, type: linear, direction: [1, 0, 0]}\n"
       "  - {name: Y, type: linear, direction: [0, 1, 0]}\n"
       "  - {name: Z, type: linear, direction: [0, 0, 1]}\n"
-      "  - {name: A, type: rotary, direction: [1, 0, 0]}\n"
-      "  - {name: C, type: rotary, direction: [0, 0, 1], continuous: true}\n"
+      "  - {name: A, type: rotary, direction: [1, 0, 0], point_mm: [0, 0, 0]}\n"
+      "  - {name: C, type: rotary, direction: [0, 0, 1], point_mm: [0, 0, 0], continuous: true}\n"
       "chains:\n  tool: [X, Y, Z, C, A]\n  table: []\n",
       "hh.yaml");
   if (kinds.config) {
@@ -652,6 +654,39 @@ TEST(PostErrors, UnreachablePointNamesItsClLine) {
   EXPECT_EQ(msg.rfind("far.csv:3:1: error: ", 0), 0u) << msg;
   EXPECT_NE(msg.find("B = "), std::string::npos) << msg;
   EXPECT_NE(msg.find("soft limits"), std::string::npos) << msg;
+}
+
+TEST(PostErrors, ApproachBeyondTheZLimit) {
+  const auto ac = load_machine(fs::path(kSource) / "machines/ac-trunnion.yaml");
+  const ClData cl = cl_from(sphere_patch(), "sphere.csv");
+  PostOptions o;
+  o.tool_length_mm = 40.0;  // pivot Z-70 + pole 125 + clearance 10 + H 40 = machine Z 105 > 100
+  PostResult r;
+  std::vector<pivot::Diagnostic> d;
+  EXPECT_FALSE(pivot::app::postprocess(ac, cl, o, r, d));
+  ASSERT_FALSE(d.empty());
+  const std::string msg = pivot::format(d.back());
+  EXPECT_EQ(msg.rfind("sphere.csv:3:1: error: the approach point 10. mm above", 0), 0u) << msg;
+  EXPECT_NE(msg.find("machine Z = 105.000000 mm, beyond the soft limit 100 mm"), std::string::npos) << msg;
+}
+
+TEST(PostErrors, ClearanceHeightLoweredToTheZLimitWithAWarning) {
+  const fs::path yaml = error_free_copy("ac-trunnion");
+  const auto ac = load_machine(yaml);
+  const ClData cl = cl_from(swarf_path(), "swarf.csv");
+  PostOptions o;
+  o.tool_length_mm = 115.0;  // default clearance height 60.25 would need machine Z 105.25
+  PostResult r;
+  std::vector<pivot::Diagnostic> d;
+  ASSERT_TRUE(pivot::app::postprocess(ac, cl, o, r, d));
+  ASSERT_EQ(d.size(), 1u);
+  EXPECT_EQ(d[0].severity, pivot::Severity::Warning);
+  EXPECT_NE(pivot::format(d[0]).find("clearance height lowered from Z60.249378106 to Z55."), std::string::npos)
+      << pivot::format(d[0]);
+  EXPECT_NE(r.program.find("\nG0 G43 H1 X0. Y0. Z55.\n"), std::string::npos) << r.program;
+  const RunOutcome out = run_posted(r.program, yaml, "dpp-ac-lowered");
+  ASSERT_EQ(out.rc, 0) << out.err;
+  expect_trace_matches(out, cl);
 }
 
 // ================================================================= CLI

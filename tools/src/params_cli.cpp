@@ -208,11 +208,13 @@ int set(const ParamsRequest& r, const std::string& time, std::ostream& out, std:
     }
   }
   const std::vector<int> changed = params::Store::differences(before, store);
-  if (changed.empty()) {
+  const bool pwe_changed = before.pwe() != store.pwe();  // a write of 8000#0
+  if (changed.empty() && !pwe_changed) {
     out << "no change\n";
     return kOk;
   }
   if (int code = save(store, r.params, err); code != kOk) return code;
+  if (pwe_changed) out << fmt::format("PWE: {} -> {}\n", before.pwe() ? 1 : 0, store.pwe() ? 1 : 0);
   for (int n : changed)
     out << fmt::format("No. {}: {} -> {}\n", n, value_text(n, before.value(n)), value_text(n, store.value(n)));
   return kOk;

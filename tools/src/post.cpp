@@ -499,6 +499,21 @@ bool postprocess(const machines::MachineConfig& mc, const ClData& cl, const Post
     safe = lowered;
   }
 
+  // The approach / retract point `clearance` above a CL point along its tool
+  // axis lies tip.axis + clearance above the pivot in machine Z in every
+  // mode (the tool is vertical there); refuse a program that would overtravel.
+  for (size_t k = 0; k < cl.points.size(); ++k) {
+    if (o.mode != PostMode::Tw && k != 0 && k + 1 != cl.points.size()) continue;
+    const ClPoint& p = cl.points[k];
+    const double z = pivot.z() + p.tip.dot(p.axis) + o.clearance_mm + H;
+    if (z > zaxis.max + 1e-9)
+      return fail(p.line, 1,
+                  fmt::format("the approach point {} mm above this cutter location along its tool axis needs "
+                              "machine {} = {:.6f} mm, beyond the soft limit {:g} mm; lower --clearance or "
+                              "--tool-length",
+                              num(o.clearance_mm), zaxis.name, z, zaxis.max));
+  }
+
   // ---- kinematics per point ----
   const kin::MachineModel& ik_model = (o.mode == PostMode::Rtcp || o.mode == PostMode::Tw) ? nominal : pm;
   kin::Joints seed = kin::Joints::Zero(n_axes);
@@ -552,36 +567,40 @@ bool postprocess(const machines::MachineConfig& mc, const ClData& cl, const Post
   w.line("%");
   w.line(fmt::format("O{:04d} ({})", o.program_number, comment_text(title)));
   w.line(fmt::format("(MACHINE {})", mc.name));
-  w.line(comment_text(fmt::format("(pivot post, mode {}, {} cutter locations from {})", mode, n,
-                                  std::filesystem::path(cl.file).filename().string()))
-             .insert(0, "(")
-             .append(")"));
+  w.line("(" +
+         comment_text(fmt::format("CL {}, {} cutter locations, posted by pivot post --mode {}",
+                                  std::filesystem::path(cl.file).filename().string(), n, mode)) +
+         ")");
+  const std::string rnames = n1 + " " + n2, h = "H1 = " + num(H) + " MM";
   switch (o.mode) {
     case PostMode::Dpp:
-      w.line("(DPP - DIRECT PIVOT POINT: THE POSTPROCESSOR COMPUTED X Y Z " + n1 + " " + n2 +
-             " FOR A MACHINE WHOSE TABLE ROTARY LINES)");
-      w.line("(BOTH PASS THROUGH THE PIVOT " + pv + ". THE CONTROL ONLY ADDS G54 = THAT PIVOT)");
-      w.line("(AND H1 = " + num(H) + " MM ALONG Z - NO TOOL CENTRE POINT CONTROL, NO ROTARY KINEMATICS.)");
+      w.line("(DPP - DIRECT PIVOT POINT, G43: THE POSTPROCESSOR COMPUTED X Y Z " + rnames +
+             " ON A MODEL WHOSE TABLE ROTARY)");
+      w.line("(LINES BOTH PASS THROUGH THE PIVOT " + pv + " MM = G54. THE CONTROL ONLY ADDS G54 AND)");
+      w.line("(" + h + " ALONG Z - NO TOOL CENTRE POINT CONTROL, NO ROTARY KINEMATICS IN THE CONTROL)");
       break;
     case PostMode::Rtdfo:
-      w.line("(RTDFO - ROTARY TABLE DYNAMIC FIXTURE OFFSET: X Y Z ARE THE TOOL TIP IN A MACHINE-PARALLEL FRAME)");
-      w.line("(WHOSE ORIGIN RIDES WITH THE TABLE. FIXTURE OFFSET 1 = VECTOR 0 AT " + n1 + "0 " + n2 +
-             "0, SO THE ORIGIN IS THE G54 PIVOT)");
-      w.line("(" + pv + ". " + n1 + " " + n2 + " FROM THE POSTPROCESSOR; THE CONTROL TURNS THE FIXTURE VECTOR WITH " +
-             "THE TABLE AND ADDS H1 = " + num(H) + " MM ALONG Z.)");
+      w.line("(RTDFO - ROTARY TABLE DYNAMIC FIXTURE OFFSET, G54.2 P1: X Y Z ARE THE TOOL TIP IN A FRAME)");
+      w.line("(PARALLEL TO THE MACHINE AXES WHOSE ORIGIN RIDES WITH THE TABLE - FIXTURE OFFSET 1 = VECTOR 0 AT " +
+             n1 + "0 " + n2 + "0,)");
+      w.line("(SO THE ORIGIN IS THE G54 PIVOT " + pv + " MM. " + rnames +
+             " FROM THE POSTPROCESSOR; THE CONTROL TURNS THE)");
+      w.line("(FIXTURE VECTOR WITH THE TABLE AND ADDS " + h + " ALONG Z)");
       break;
     case PostMode::Rtcp:
-      w.line("(RTCP - TOOL CENTRE POINT CONTROL G43.4, TYPE 1: X Y Z ARE THE TOOL TIP IN THE WORKPIECE FRAME)");
-      w.line("(FIXED TO THE TABLE, ORIGIN G54 = " + pv + ", AND " + n1 + " " + n2 +
-             " THE ROTARY POSITIONS. THE CONTROL MOVES THE LINEAR)");
-      w.line("(AXES FROM ITS OWN PER-AXIS PIVOTS SO THAT THE TIP FOLLOWS THE PROGRAMMED LINE, H1 = " + num(H) +
-             " MM.)");
+      w.line("(RTCP - TOOL CENTRE POINT CONTROL, G43.4 TYPE 1: X Y Z ARE THE TOOL TIP IN THE WORKPIECE FRAME)");
+      w.line("(FIXED TO THE TABLE, ORIGIN G54 = " + pv + " MM, AND " + rnames +
+             " THE ROTARY POSITIONS. THE CONTROL)");
+      w.line("(SOLVES THE LINEAR AXES WITH ITS OWN PER-AXIS PIVOTS - P1970X - AND " + h +
+             ", TIP ON THE PROGRAMMED LINE)");
       break;
     case PostMode::Tw:
       w.line("(TW - TILTED WORKING PLANE, 3+2: PER CUTTER LOCATION G68.2 SETS A FEATURE FRAME AT THE WORKPIECE)");
-      w.line("(ORIGIN G54 = " + pv + " WHOSE Z IS THE TOOL AXIS - EULER Z-X-Z I J K - G53.1 TURNS THE TABLE)");
-      w.line("(SO THE TOOL LIES ALONG FEATURE +Z, AND X Y Z ARE THE TIP IN THAT FRAME. H1 = " + num(H) +
-             " MM. NO SIMULTANEOUS LINEAR AND ROTARY MOTION.)");
+      w.line("(ORIGIN G54 = " + pv + " MM WHOSE Z IS THE TOOL AXIS - EULER Z-X-Z I J K - AND G53.1 TURNS " + rnames +
+             ")");
+      w.line("(SO THAT THE TOOL LIES ALONG FEATURE +Z. X Y Z ARE THE TIP IN THAT FRAME, " + h +
+             ". NO SIMULTANEOUS)");
+      w.line("(LINEAR AND ROTARY MOTION - THE PER-AXIS PIVOTS P1970X OF THE CONTROL DO THE KINEMATICS)");
       break;
   }
   w.line("G21 G90 G17 G40 G49 G80");
@@ -801,10 +820,12 @@ void add_post_command(CLI::App& app) {
   s.safe_z_option = post->add_option("--safe-z", s.safe_z,
                                      "clearance height, work Z (mm; default max |CL tip| + clearance, "
                                      "lowered to the Z soft limit)")
-                        ->check([](std::string& in) -> std::string {
-                          double v = 0;
-                          return parse_double(in, v) ? std::string() : "'" + in + "' is not a number";
-                        });
+                        ->check(CLI::Validator(
+                            [](std::string& in) -> std::string {
+                              double v = 0;
+                              return parse_double(in, v) ? std::string() : "'" + in + "' is not a number";
+                            },
+                            "NUMBER", "number"));
   post->add_option("--clearance", s.clearance, "approach / retract distance along the tool axis (mm)")
       ->check(number_check(true))
       ->capture_default_str();

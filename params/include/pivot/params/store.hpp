@@ -109,6 +109,8 @@ class Store {
   static std::string log_line(const AuditEntry& e);
 
   /// Parameters that differ between two stores (for `pivot params diff`).
+  /// Compares the stored values: a PWE difference alone (compare pwe()) does
+  /// not list No. 8000, whose bit 0 only mirrors PWE.
   static std::vector<int> differences(const Store& a, const Store& b);
 
   /// Message for a WriteStatus, e.g. "No. 19700 is protected: parameter write enable is off".
