@@ -14,6 +14,7 @@
 
 #include "pivot/app/check.hpp"
 #include "pivot/app/diff.hpp"
+#include "pivot/app/output.hpp"
 #include "pivot/app/run.hpp"
 #include "pivot/machines/config.hpp"
 #include "pivot/offsets/store.hpp"
@@ -100,6 +101,7 @@ const CLI::Validator kPositive(
     "> 0", "positive");
 
 int main(int argc, char** argv) {
+  pivot::app::install_interrupt_cleanup();
   CLI::App app{"pivot: a virtual Fanuc-style five-axis CNC controller"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "pivot 0.1.0");

@@ -4,10 +4,31 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <csignal>
 #include <cerrno>
 #include <cstring>
 
 namespace pivot::app {
+namespace {
+
+// The temporary file being written, for the SIGINT/SIGTERM handler: an
+// interrupted run must not leave a hidden partial file behind.
+char g_temp_path[4096] = {0};
+volatile sig_atomic_t g_temp_set = 0;
+
+extern "C" void remove_temp_and_exit(int sig) {
+  if (g_temp_set) ::unlink(g_temp_path);
+  ::signal(sig, SIG_DFL);
+  ::raise(sig);
+}
+
+}  // namespace
+
+void install_interrupt_cleanup() {
+  ::signal(SIGINT, remove_temp_and_exit);
+  ::signal(SIGTERM, remove_temp_and_exit);
+  ::signal(SIGHUP, remove_temp_and_exit);
+}
 
 AtomicOutput::~AtomicOutput() { abandon(); }
 
@@ -29,6 +50,11 @@ bool AtomicOutput::open(const std::filesystem::path& target, std::string& error)
     return false;
   }
   failed_ = false;
+  std::string t = temp_.string();
+  if (t.size() < sizeof g_temp_path) {
+    std::memcpy(g_temp_path, t.c_str(), t.size() + 1);
+    g_temp_set = 1;
+  }
   return true;
 }
 
@@ -38,6 +64,7 @@ void AtomicOutput::write(std::string_view s) {
 }
 
 bool AtomicOutput::commit(std::string& error) {
+  g_temp_set = 0;
   if (!file_) {
     error = "output not open";
     return false;
@@ -56,6 +83,7 @@ bool AtomicOutput::commit(std::string& error) {
 }
 
 void AtomicOutput::abandon() {
+  g_temp_set = 0;
   if (file_) {
     std::fclose(file_);
     file_ = nullptr;

@@ -10,6 +10,10 @@
 
 namespace pivot::app {
 
+/// Remove the AtomicOutput being written when the process gets SIGINT,
+/// SIGTERM or SIGHUP (then die of the signal as usual). Call once from main.
+void install_interrupt_cleanup();
+
 class AtomicOutput {
  public:
   AtomicOutput() = default;
