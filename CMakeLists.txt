@@ -23,10 +23,11 @@ add_compile_options(-Wall -Wextra -Wpedantic)
 set(PIVOT_SOURCE_DIR "${CMAKE_CURRENT_SOURCE_DIR}")
 
 # Dependency direction (see README, Architecture):
-#   diag <- kinematics <- offsets <- machines <- interpreter <- tools
+#   diag <- kinematics <- offsets, params <- machines <- interpreter <- tools
 add_subdirectory(diag)
 add_subdirectory(kinematics)
 add_subdirectory(offsets)
+add_subdirectory(params)
 add_subdirectory(machines)
 add_subdirectory(interpreter)
 add_subdirectory(tools)

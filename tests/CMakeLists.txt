@@ -17,6 +17,7 @@ endfunction()
 
 add_subdirectory(kinematics)
 add_subdirectory(offsets)
+add_subdirectory(params)
 add_subdirectory(machines)
 add_subdirectory(interpreter)
 add_subdirectory(tools)

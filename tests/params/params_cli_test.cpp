@@ -4,6 +4,8 @@
 // the audit log with its time stamps, diff and check-pivots.
 
 #include "pivot/app/params_cli.hpp"
+#include "pivot/machines/config.hpp"
+#include "pivot/params/store.hpp"
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -311,6 +313,21 @@ TEST(ParamsCli, CheckPivotsFreshFromTheMachine) {
   r = params({"check-pivots", "--params", d / "m.params", "--machine", "mill-3axis", "--offsets", off});
   EXPECT_EQ(r.code, 1) << r;
   EXPECT_TRUE(contains(r.err, "is three-axis")) << r;
+}
+
+// machines/bc-trunnion.params is what from_machine makes of the shipped
+// machine; `show` on it reads it without creating anything.
+TEST(ParamsCli, ShippedSampleMatchesTheMachine) {
+  const std::string root = PIVOT_SOURCE_DIR;
+  machines::LoadResult lr = machines::load(root + "/machines/bc-trunnion.yaml");
+  ASSERT_TRUE(lr.config.has_value());
+  params::Store sample;
+  std::vector<Diagnostic> diags;
+  ASSERT_TRUE(sample.load(root + "/machines/bc-trunnion.params", diags));
+  const params::Store expect = params::Store::from_machine(lr.config->nominal);
+  EXPECT_TRUE(params::Store::differences(sample, expect).empty());
+  EXPECT_EQ(sample.pwe(), expect.pwe());
+  EXPECT_TRUE(params::machine_mismatches(sample, lr.config->nominal).empty());
 }
 
 }  // namespace

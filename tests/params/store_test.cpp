@@ -186,7 +186,7 @@ void expect_triple(const Store& s, int first, const Eigen::Vector3d& v, double t
 
 // ---- definitions ---------------------------------------------------------------
 
-TEST(Definitions, SortedUniqueAndSane) {
+TEST(ParamsDefinitions, SortedUniqueAndSane) {
   const std::vector<Definition>& defs = definitions();
   ASSERT_FALSE(defs.empty());
   for (size_t i = 0; i < defs.size(); ++i) {
@@ -228,7 +228,7 @@ TEST(Definitions, SortedUniqueAndSane) {
   EXPECT_EQ(find(99999), nullptr);
 }
 
-TEST(Definitions, EveryNamedParameterExistsWithItsType) {
+TEST(ParamsDefinitions, EveryNamedParameterExistsWithItsType) {
   struct Want {
     int number;
     Type type;
@@ -267,7 +267,7 @@ TEST(Definitions, EveryNamedParameterExistsWithItsType) {
   EXPECT_EQ(find(12321)->max, 3);
 }
 
-TEST(Definitions, DefaultsOfAFreshStore) {
+TEST(ParamsDefinitions, DefaultsOfAFreshStore) {
   Store s;
   EXPECT_FALSE(s.pwe());
   EXPECT_TRUE(s.audit().empty());
@@ -283,7 +283,7 @@ TEST(Definitions, DefaultsOfAFreshStore) {
   EXPECT_FALSE(s.bit(1401, 8));
 }
 
-TEST(Definitions, ValueFormsAndRanges) {
+TEST(ParamsDefinitions, ValueFormsAndRanges) {
   const Definition& b = *find(1401);
   EXPECT_EQ(format_value(b, 2), "01000000") << "bit 0 first";
   EXPECT_EQ(format_value(b, 1), "10000000");
@@ -318,7 +318,7 @@ TEST(Definitions, ValueFormsAndRanges) {
 
 // ---- writes, PWE, audit ----------------------------------------------------------
 
-TEST(Writes, ProtectedParametersAreLockedUntilPwe) {
+TEST(ParamsWrites, ProtectedParametersAreLockedUntilPwe) {
   Store s;
   for (const Definition& d : definitions()) {
     if (!d.is_protected) continue;
@@ -359,7 +359,7 @@ TEST(Writes, ProtectedParametersAreLockedUntilPwe) {
   EXPECT_EQ(s.set(19700, -299.998, src("CLI")), WriteStatus::Locked) << "even the same value";
 }
 
-TEST(Writes, UnprotectedWritableWhileLocked) {
+TEST(ParamsWrites, UnprotectedWritableWhileLocked) {
   Store s;
   EXPECT_EQ(s.set(3401, 1, src("CLI"), 0), WriteStatus::Ok);
   EXPECT_TRUE(s.bit(3401, 0));
@@ -371,7 +371,7 @@ TEST(Writes, UnprotectedWritableWhileLocked) {
   EXPECT_FALSE(s.pwe());
 }
 
-TEST(Writes, BitWritesChangeOneBitAndLogTheWholeByte) {
+TEST(ParamsWrites, BitWritesChangeOneBitAndLogTheWholeByte) {
   Store s;
   EXPECT_EQ(s.set(1401, 0, src("CLI"), 1), WriteStatus::Ok);
   EXPECT_EQ(s.value(1401), 0);
@@ -394,7 +394,7 @@ TEST(Writes, BitWritesChangeOneBitAndLogTheWholeByte) {
   EXPECT_EQ(s.audit().size(), 3u);
 }
 
-TEST(Writes, RangeUnknownAndTypeChecks) {
+TEST(ParamsWrites, RangeUnknownAndTypeChecks) {
   Store s;
   s.set_pwe(true, src("CLI"));
   const size_t logged = s.audit().size();
@@ -417,7 +417,7 @@ TEST(Writes, RangeUnknownAndTypeChecks) {
   EXPECT_EQ(s.set(19698, -360, src("CLI")), WriteStatus::Ok);
 }
 
-TEST(Writes, OnlyRealChangesAreLogged) {
+TEST(ParamsWrites, OnlyRealChangesAreLogged) {
   Store s;
   EXPECT_EQ(s.set(3410, 0.02, src("CLI")), WriteStatus::Ok);
   EXPECT_EQ(s.set(1401, 1, src("CLI"), 1), WriteStatus::Ok);
@@ -431,7 +431,7 @@ TEST(Writes, OnlyRealChangesAreLogged) {
   EXPECT_FALSE(std::signbit(s.value(19700)));
 }
 
-TEST(Writes, No8000Bit0IsPwe) {
+TEST(ParamsWrites, No8000Bit0IsPwe) {
   Store s;
   EXPECT_EQ(s.set(8000, 1, src("setting screen"), 0), WriteStatus::Ok);
   EXPECT_TRUE(s.pwe());
@@ -444,7 +444,7 @@ TEST(Writes, No8000Bit0IsPwe) {
   EXPECT_EQ(s.set(19700, 6, src("CLI")), WriteStatus::Locked);
 }
 
-TEST(Writes, ExplainMessages) {
+TEST(ParamsWrites, ExplainMessages) {
   EXPECT_EQ(Store::explain(WriteStatus::Locked, 19700),
             "No. 19700 is protected: turn parameter write enable on (pivot params unlock) first");
   EXPECT_EQ(Store::explain(WriteStatus::UnknownNumber, 12345), "No. 12345 is not a parameter pivot knows");
@@ -458,7 +458,7 @@ TEST(Writes, ExplainMessages) {
 
 // ---- machine mapping -------------------------------------------------------------
 
-TEST(FromMachine, BcTrunnion) {
+TEST(ParamsFromMachine, BcTrunnion) {
   const Store p = Store::from_machine(bc_table());
   EXPECT_FALSE(p.pwe()) << "PWE stays off";
   EXPECT_EQ(p.value(19680), 12);
@@ -483,7 +483,7 @@ TEST(FromMachine, BcTrunnion) {
   EXPECT_EQ(logged, (std::set<int>{19680, 19681, 19682, 19686, 19700, 19701, 19702}));
 }
 
-TEST(FromMachine, AcTrunnion) {
+TEST(ParamsFromMachine, AcTrunnion) {
   const Store p = Store::from_machine(ac_table());
   EXPECT_EQ(p.value(19680), 12);
   EXPECT_EQ(p.value(19681), 4);
@@ -494,7 +494,7 @@ TEST(FromMachine, AcTrunnion) {
   expect_triple(p, 19703, {0, 0, 0});
 }
 
-TEST(FromMachine, OffsetLinesSensesAndDirections) {
+TEST(ParamsFromMachine, OffsetLinesSensesAndDirections) {
   // C line 50 mm in +X and 10 mm in -Y of the B pivot, at a height that is
   // not on the B line's level: only the part normal to C is kept.
   kin::MachineModel m = bc_table({-250, -210, 37});
@@ -508,7 +508,7 @@ TEST(FromMachine, OffsetLinesSensesAndDirections) {
   EXPECT_LT(max_fk_difference(m, p1970x_model(p, m), 1), 1e-9);
 }
 
-TEST(FromMachine, TiltedAxisGetsItsInclination) {
+TEST(ParamsFromMachine, TiltedAxisGetsItsInclination) {
   kin::MachineModel m = bc_table();
   m.axes[3].direction = Eigen::Vector3d(0, std::cos(0.5), std::sin(0.5));  // B tilted 0.5 rad from Y
   const Store p = Store::from_machine(m);
@@ -516,7 +516,7 @@ TEST(FromMachine, TiltedAxisGetsItsInclination) {
   EXPECT_NEAR(p.value(19683), 0.5 * 180 / std::numbers::pi, 1e-12);
 }
 
-TEST(FromMachine, HeadHeadAndHeadTable) {
+TEST(ParamsFromMachine, HeadHeadAndHeadTable) {
   const kin::MachineModel hh = head_head();
   const Store p = Store::from_machine(hh);
   EXPECT_EQ(p.value(19680), 2);
@@ -538,7 +538,7 @@ TEST(FromMachine, HeadHeadAndHeadTable) {
   expect_triple(q, 19712, {0, 0, 0});
 }
 
-TEST(FromMachine, ThreeAxisOnlyTheType) {
+TEST(ParamsFromMachine, ThreeAxisOnlyTheType) {
   kin::MachineModel m;
   m.kind = kin::MachineKind::ThreeAxis;
   m.axes = xyz();
@@ -549,7 +549,7 @@ TEST(FromMachine, ThreeAxisOnlyTheType) {
   EXPECT_EQ(max_fk_difference(m, p1970x_model(p, m), 2), 0.0);
 }
 
-TEST(BeliefModel, RoundTripKeepsForwardKinematics) {
+TEST(ParamsBeliefModel, RoundTripKeepsForwardKinematics) {
   const std::vector<kin::MachineModel> machines = {bc_table(), ac_table(), bc_table({-250, -210, 37}),
                                                    head_head(), head_table()};
   unsigned seed = 12345;
@@ -561,7 +561,7 @@ TEST(BeliefModel, RoundTripKeepsForwardKinematics) {
   }
 }
 
-TEST(BeliefModel, ErrorsAreDropped) {
+TEST(ParamsBeliefModel, ErrorsAreDropped) {
   kin::MachineModel m = bc_table();
   m.axes[4].errors.delta_mm = Eigen::Vector3d(0.004, -0.006, 0);
   const kin::MachineModel b = p1970x_model(Store::from_machine(m.without_errors()), m);
@@ -569,7 +569,7 @@ TEST(BeliefModel, ErrorsAreDropped) {
   EXPECT_LT(max_fk_difference(m.without_errors(), b, 3), 1e-9);
 }
 
-TEST(BeliefModel, Editing19700MovesTheFirstPivot) {
+TEST(ParamsBeliefModel, Editing19700MovesTheFirstPivot) {
   const kin::MachineModel m = bc_table();
   Store p = Store::from_machine(m);
   p.set_pwe(true, src("CLI"));
@@ -586,7 +586,7 @@ TEST(BeliefModel, Editing19700MovesTheFirstPivot) {
   EXPECT_EQ(p1970x_model(p, m).axes[3].point.x(), -299.998);
 }
 
-TEST(BeliefModel, ToolHolderOffsetMovesD) {
+TEST(ParamsBeliefModel, ToolHolderOffsetMovesD) {
   // D = gauge point + 19666 along the tool axis: raising 19666 by 30 and
   // lowering 19709 Z by 30 describes the same head.
   const kin::MachineModel m = head_head();
@@ -597,7 +597,7 @@ TEST(BeliefModel, ToolHolderOffsetMovesD) {
   EXPECT_LT(max_fk_difference(m, p1970x_model(p, m), 5), 1e-9);
 }
 
-TEST(BeliefModel, TablePivotIsEquation10) {
+TEST(ParamsBeliefModel, TablePivotIsEquation10) {
   // SCIENCE.md §1: P1970x B pivot = true + (0.002, 0, -0.003), C pivot =
   // true + (-0.001, 0.002, 0) with the true C line at (-299.996, -200.006).
   const kin::MachineModel m = bc_table();
@@ -625,7 +625,7 @@ TEST(BeliefModel, TablePivotIsEquation10) {
   EXPECT_FALSE(table_pivot(Store::from_machine(head_head()), head_head()).has_value());
 }
 
-TEST(BeliefModel, MismatchesNameTheParameters) {
+TEST(ParamsBeliefModel, MismatchesNameTheParameters) {
   EXPECT_TRUE(machine_mismatches(Store::from_machine(bc_table()), bc_table()).empty());
   const std::vector<std::string> m = machine_mismatches(Store::from_machine(bc_table()), ac_table());
   ASSERT_EQ(m.size(), 1u);
@@ -666,7 +666,7 @@ Store random_store(unsigned seed) {
   return s;
 }
 
-TEST(File, DefaultStoreText) {
+TEST(ParamsFile, DefaultStoreText) {
   EXPECT_EQ(Store().to_text(),
             "; pivot parameter file; format: see params/src/store.cpp\npivot-params 1\npwe 0\nend\n");
   Store s;
@@ -679,7 +679,7 @@ TEST(File, DefaultStoreText) {
             "N19700 P-299.998 ; ROTARY TABLE POSITION X\nend\n");
 }
 
-TEST(File, SaveLoadRoundTripIsExact) {
+TEST(ParamsFile, SaveLoadRoundTripIsExact) {
   TempDir dir;
   for (unsigned seed = 1; seed <= 30; ++seed) {
     SCOPED_TRACE(seed);
@@ -703,7 +703,7 @@ TEST(File, SaveLoadRoundTripIsExact) {
   }
 }
 
-TEST(File, HandWrittenFileWithCommentsCrlfTabsAndCase) {
+TEST(ParamsFile, HandWrittenFileWithCommentsCrlfTabsAndCase) {
   TempDir dir;
   const fs::path p = dir / "hand.params";
   write_text(p,
@@ -790,7 +790,7 @@ std::vector<BadFile> bad_files() {
   };
 }
 
-TEST(File, BadFilesAreRefusedWithExactPositions) {
+TEST(ParamsFile, BadFilesAreRefusedWithExactPositions) {
   TempDir dir;
   const std::vector<BadFile> cases = bad_files();
   ASSERT_GE(cases.size(), 10u);
@@ -813,7 +813,7 @@ TEST(File, BadFilesAreRefusedWithExactPositions) {
   }
 }
 
-TEST(File, OneBadLineAmongGoodOnesChangesNothing) {
+TEST(ParamsFile, OneBadLineAmongGoodOnesChangesNothing) {
   TempDir dir;
   const fs::path p = dir / "mixed.params";
   write_text(p, kHead + "N19700 P-1\nN19701 P-2\nN19702 Pzz\nN19703 P4\nend\n");
@@ -825,7 +825,7 @@ TEST(File, OneBadLineAmongGoodOnesChangesNothing) {
   EXPECT_TRUE(same(s, Store()));
 }
 
-TEST(File, SeveralErrorsAreAllReportedThenCapped) {
+TEST(ParamsFile, SeveralErrorsAreAllReportedThenCapped) {
   TempDir dir;
   const fs::path p = dir / "many.params";
   write_text(p, kHead + "N19700 Px\nN1 P1\nN19680 P3\nend\n");
@@ -846,7 +846,7 @@ TEST(File, SeveralErrorsAreAllReportedThenCapped) {
   EXPECT_EQ(diags.back().message, "too many errors; giving up on this file");
 }
 
-TEST(File, EveryTruncationIsRefused) {
+TEST(ParamsFile, EveryTruncationIsRefused) {
   TempDir dir;
   Store a = random_store(3);
   const fs::path p = dir / "full.params";
@@ -865,7 +865,7 @@ TEST(File, EveryTruncationIsRefused) {
   }
 }
 
-TEST(File, MissingFileAndDirectory) {
+TEST(ParamsFile, MissingFileAndDirectory) {
   TempDir dir;
   Store s;
   std::vector<Diagnostic> diags;
@@ -880,7 +880,7 @@ TEST(File, MissingFileAndDirectory) {
 
 // ---- audit log file --------------------------------------------------------------
 
-TEST(AuditLog, LineFormat) {
+TEST(ParamsAuditLog, LineFormat) {
   AuditEntry e;
   e.number = 19700;
   e.old_value = -300;
@@ -898,7 +898,7 @@ TEST(AuditLog, LineFormat) {
   EXPECT_EQ(Store::log_line(e), "- O1.nc:4 No.1401 01000000 -> 11000000");
 }
 
-TEST(AuditLog, EachSaveAppendsExactlyTheNewEntries) {
+TEST(ParamsAuditLog, EachSaveAppendsExactlyTheNewEntries) {
   TempDir dir;
   const fs::path p = dir / "m.params";
   const fs::path log = dir / "m.params.log";
@@ -935,7 +935,7 @@ TEST(AuditLog, EachSaveAppendsExactlyTheNewEntries) {
   EXPECT_TRUE(diags.empty()) << all(diags);
 }
 
-TEST(AuditLog, UnwritableDirectoryFailsBeforeTheFile) {
+TEST(ParamsAuditLog, UnwritableDirectoryFailsBeforeTheFile) {
   TempDir dir;
   Store s;
   s.set(3401, 1, src("CLI"), 0);
@@ -950,7 +950,7 @@ TEST(AuditLog, UnwritableDirectoryFailsBeforeTheFile) {
   EXPECT_EQ(lines_of(read_text(dir / "ok.params.log")).size(), 1u);
 }
 
-TEST(AuditLog, FileReplaceFailureDoesNotLogTwice) {
+TEST(ParamsAuditLog, FileReplaceFailureDoesNotLogTwice) {
   TempDir dir;
   const fs::path p = dir / "d.params";
   fs::create_directories(p / "x");  // a non-empty directory: rename over it fails
@@ -973,7 +973,7 @@ TEST(AuditLog, FileReplaceFailureDoesNotLogTwice) {
 
 // SIGKILL a process in the middle of saving, many times: the parameter file
 // must always be one complete version, never a mix or a prefix.
-TEST(AtomicSave, KilledSaveLeavesACompleteFile) {
+TEST(ParamsAtomicSave, KilledSaveLeavesACompleteFile) {
   TempDir dir;
   const fs::path p = dir / "k.params";
   Store a = random_store(11), b = random_store(12);

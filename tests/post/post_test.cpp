@@ -87,14 +87,16 @@ std::vector<ClPoint> sphere_patch() {
   return v;
 }
 
-/// Ruled (swarf) surface between a lower rail (radius 50, z 5) and an upper
-/// rail (radius 40, z 45, 10 deg ahead); the tip on the lower rail, the tool
-/// along the ruling.
+/// Swarf (flank) cut along a twisted ruled wall: lower rail (-40..40, -20,
+/// 5), upper rail (-35..45, -10..-30, 45); the tip on the lower rail, the tool
+/// along the ruling, so it leans 7 deg in X and -14..+14 deg in Y and C swings
+/// through about 127 deg near the middle.
 std::vector<ClPoint> swarf_path() {
   std::vector<ClPoint> v;
-  for (double t = 0; t <= 90.0 + 1e-9; t += 7.5) {
-    const Eigen::Vector3d lo(50 * std::cos(t * kDeg), 50 * std::sin(t * kDeg), 5);
-    const Eigen::Vector3d hi(40 * std::cos((t + 10) * kDeg), 40 * std::sin((t + 10) * kDeg), 45);
+  for (int s = 0; s <= 12; ++s) {
+    const double t = s / 12.0;
+    const Eigen::Vector3d lo(-40 + 80 * t, -20, 5);
+    const Eigen::Vector3d hi(-35 + 80 * t, -10 - 20 * t, 45);
     v.push_back(ClPoint{lo, (hi - lo).normalized(), 0});
   }
   return v;
@@ -279,6 +281,9 @@ TEST(PostCl, ReadsHeaderInAnyOrderWithExtraColumnsAndComments) {
   EXPECT_NEAR((cl.points[1].axis - Eigen::Vector3d(0.8, 0, 0.6)).norm(), 0.0, 1e-15);
   EXPECT_EQ(cl.points[1].line, 6);
   EXPECT_EQ(cl.points[2].tip, Eigen::Vector3d(1, 0.5, 0));
+  // a UTF-8 byte-order mark before the header is skipped
+  ASSERT_TRUE(pivot::app::parse_cl("\xEF\xBB\xBFx,y,z,i,j,k\n1,2,3,0,0,1\n", "bom.csv", cl, d));
+  EXPECT_EQ(cl.points.at(0).tip, Eigen::Vector3d(1, 2, 3));
 }
 
 TEST(PostCl, BadFilesGiveFileLineColumn) {
@@ -675,15 +680,15 @@ TEST(PostErrors, ClearanceHeightLoweredToTheZLimitWithAWarning) {
   const auto ac = load_machine(yaml);
   const ClData cl = cl_from(swarf_path(), "swarf.csv");
   PostOptions o;
-  o.tool_length_mm = 115.0;  // default clearance height 60.25 would need machine Z 105.25
+  o.tool_length_mm = 120.0;  // default clearance height 45 + 10 would need machine Z 105
   PostResult r;
   std::vector<pivot::Diagnostic> d;
   ASSERT_TRUE(pivot::app::postprocess(ac, cl, o, r, d));
   ASSERT_EQ(d.size(), 1u);
   EXPECT_EQ(d[0].severity, pivot::Severity::Warning);
-  EXPECT_NE(pivot::format(d[0]).find("clearance height lowered from Z60.249378106 to Z55."), std::string::npos)
+  EXPECT_NE(pivot::format(d[0]).find("clearance height lowered from Z55. to Z50."), std::string::npos)
       << pivot::format(d[0]);
-  EXPECT_NE(r.program.find("\nG0 G43 H1 X0. Y0. Z55.\n"), std::string::npos) << r.program;
+  EXPECT_NE(r.program.find("\nG0 G43 H1 X0. Y0. Z50.\n"), std::string::npos) << r.program;
   const RunOutcome out = run_posted(r.program, yaml, "dpp-ac-lowered");
   ASSERT_EQ(out.rc, 0) << out.err;
   expect_trace_matches(out, cl);

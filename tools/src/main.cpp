@@ -15,6 +15,7 @@
 #include "pivot/app/check.hpp"
 #include "pivot/app/diff.hpp"
 #include "pivot/app/output.hpp"
+#include "pivot/app/params_cli.hpp"
 #include "pivot/app/run.hpp"
 #include "pivot/machines/config.hpp"
 #include "pivot/offsets/store.hpp"
@@ -108,13 +109,15 @@ int main(int argc, char** argv) {
 
   // ---- run ----
   pivot::app::RunRequest rq;
+  std::string params_file;
   std::string program, offsets_file, trace_file, state_file, skip_list, program_path;
   bool endpoints = false, no_save = false, pocket = false, progress = false, quiet = false;
   CLI::App* run = app.add_subcommand("run", "execute an NC program on a virtual machine and write its tool-tip trace");
   run->add_option("program", program, "NC file")->required();
   run->add_option("--machine,-m", rq.machine, "machine YAML file or name in machines/ (default: the program's (MACHINE name) comment)");
   run->add_option("--offsets", offsets_file, "offsets file: loaded first (created if missing) and saved back after the run");
-  run->add_flag("--no-save", no_save, "do not write the offsets file back");
+  run->add_option("--params", params_file, "parameter file (P1970x page): loaded (created from the machine if missing) and saved back");
+  run->add_flag("--no-save", no_save, "do not write the offsets or parameter file back");
   run->add_option("--trace,-t", trace_file, "write the tool-tip trace (CSV) here");
   run->add_option("--state-json", state_file, "write the controller's final state (JSON) here");
   run->add_flag("--endpoints", endpoints, "trace block end points only (default: interpolated samples)");
@@ -158,6 +161,7 @@ int main(int argc, char** argv) {
   }
   off_set->add_option("records", off_sets, "records in the offsets file format")->required();
 
+  pivot::app::add_params_commands(app);
   if (argc > 1 && argv[1][0] != '-') {
     bool known = false;
     for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; }))
@@ -180,6 +184,7 @@ int main(int argc, char** argv) {
   if (*run) {
     rq.program = program;
     if (!offsets_file.empty()) rq.offsets = offsets_file;
+    if (!params_file.empty()) rq.params = params_file;
     if (!trace_file.empty()) rq.trace = trace_file;
     if (!state_file.empty()) rq.state_json = state_file;
     rq.save_offsets = !no_save;
@@ -248,6 +253,7 @@ int main(int argc, char** argv) {
     std::cout << "SAME within " << tol << " mm\n";
     return 0;
   }
+  if (pivot::app::params_command_parsed()) return pivot::app::run_params_command(std::cout, std::cerr);
   if (*off) return offsets_command(off_machine, off_file, off_sets, off_show->parsed());
   return kUsage;
 }

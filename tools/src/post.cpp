@@ -143,7 +143,7 @@ bool parse_cl(std::string_view text, const std::string& file, ClData& out, std::
   size_t header_fields = 0;
   bool have_header = false;
   int line_no = 0;
-  size_t pos = 0;
+  size_t pos = text.substr(0, 3) == "\xEF\xBB\xBF" ? 3 : 0;  // UTF-8 byte-order mark
   int last_line = 0;
   while (pos < text.size() && errors <= kMaxClErrors) {
     size_t nl = text.find('\n', pos);

@@ -3,11 +3,13 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <ctime>
 #include <cstdlib>
 #include <numbers>
 #include <ostream>
 
 #include "pivot/app/output.hpp"
+#include "pivot/app/parameters.hpp"
 #include "pivot/machines/config.hpp"
 #include "pivot/offsets/store.hpp"
 
@@ -94,6 +96,15 @@ std::string state_json(const interp::Controller& c, const machines::MachineConfi
 
 }  // namespace
 
+std::string utc_now() {
+  std::time_t t = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buf;
+}
+
 std::filesystem::path resolve_machine(const std::string& arg, const std::filesystem::path& program) {
   namespace fs = std::filesystem;
   std::error_code ec;
@@ -152,6 +163,25 @@ int run_program(const RunRequest& rq, std::ostream& out, std::ostream& err) {
     }
   }
 
+  params::Store param_store;
+  std::unique_ptr<StoreParameters> param_access;
+  interp::Options options = rq.controller;
+  if (rq.params) {
+    if (fs::exists(*rq.params, ec)) {
+      if (!param_store.load(*rq.params, diags)) {
+        print(err, diags);
+        return 1;
+      }
+    } else {
+      param_store = params::Store::from_machine(mc.nominal);
+    }
+    param_access = std::make_unique<StoreParameters>(param_store, mc.nominal, utc_now());
+    // Parameters that the controller reads as options.
+    options.pocket_calculator = options.pocket_calculator || param_store.bit(3401, 0);
+    options.nat = options.nat || param_store.bit(6004, 0);
+    if (param_store.value(3410) > 0) options.arc_tolerance_mm = param_store.value(3410);
+  }
+
   SummarySink summary(mc.nominal, mc.actual);
   AtomicOutput trace_file;
   std::unique_ptr<TraceWriter> writer;
@@ -169,11 +199,18 @@ int run_program(const RunRequest& rq, std::ostream& out, std::ostream& err) {
             : fmt::format("step {} mm / {} deg", rq.trace_options.step_mm, rq.trace_options.step_deg)));
   }
   interp::MotionSink& sink = writer ? static_cast<interp::MotionSink&>(*writer) : summary;
-  interp::Controller controller(mc.nominal, store, rq.controller);
+  interp::Controller controller(mc.nominal, store, options, param_access.get());
   bool ok = controller.run_file(rq.program.string(), sink, diags);
   if (writer) writer->flush();
   print(err, diags);
   int code = ok ? 0 : 1;
+  if (rq.params && rq.save_offsets) {
+    std::vector<Diagnostic> save_diags;
+    if (!param_store.save(*rq.params, save_diags)) {
+      print(err, save_diags);
+      code = 1;
+    }
+  }
   if (rq.offsets && rq.save_offsets) {
     std::vector<Diagnostic> save_diags;
     if (!store.save(*rq.offsets, save_diags)) {

@@ -16,6 +16,11 @@ struct RunRequest {
   std::string machine;                    // path or name; empty: the program's (MACHINE ..) comment
   std::optional<std::filesystem::path> offsets;  // offsets file (created if missing)
   bool save_offsets = true;               // write the offsets back after the run
+  /// Parameter file (P1970x page etc.); created from the machine file's
+  /// nominal geometry if missing; saved back (with its audit log) after the
+  /// run when save_offsets is set. Without it, parameters are at defaults
+  /// and the P1970x belief is the nominal geometry.
+  std::optional<std::filesystem::path> params;
   std::optional<std::filesystem::path> trace;
   std::optional<std::filesystem::path> state_json;
   TraceOptions trace_options;

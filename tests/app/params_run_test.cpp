@@ -1,0 +1,154 @@
+// Parameters in a run: G10 L52 writes obey the P1970x lock and are logged
+// with their source line; the RTCP / TW belief follows the parameter page;
+// mixing G54-pivot and P1970x modes with disagreeing pivots warns.
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <Eigen/Geometry>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "pivot/app/params_cli.hpp"
+#include "pivot/app/run.hpp"
+#include "pivot/params/store.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path dir() {
+  static fs::path d = [] {
+    fs::path p = fs::temp_directory_path() / ("pivot-params-run-" + std::to_string(::getpid()));
+    fs::remove_all(p);
+    fs::create_directories(p);
+    return p;
+  }();
+  return d;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+int run(const std::string& text, const fs::path& params, std::string& err_text, const fs::path& trace = {}) {
+  EXPECT_EQ(::chdir(PIVOT_SOURCE_DIR), 0);
+  static int n = 0;
+  fs::path prog = dir() / ("p" + std::to_string(n++) + ".nc");
+  std::ofstream(prog) << text;
+  pivot::app::RunRequest rq;
+  rq.program = prog;
+  rq.machine = "bc-trunnion";
+  rq.params = params;
+  if (!trace.empty()) {
+    rq.trace = trace;
+    rq.trace_options.endpoints_only = true;
+    rq.trace_options.decimals = 8;
+  }
+  rq.quiet = true;
+  std::ostringstream out, err;
+  int code = pivot::app::run_program(rq, out, err);
+  err_text = err.str();
+  return code;
+}
+
+int params_cli(pivot::app::ParamsAction action, const fs::path& params, std::vector<std::string> set = {}) {
+  pivot::app::ParamsRequest r;
+  r.action = action;
+  r.params = params.string();
+  r.machine = "bc-trunnion";
+  r.assignments = std::move(set);
+  r.time = "2026-12-13T00:00:00Z";
+  std::ostringstream out, err;
+  return pivot::app::run_params(r, out, err);
+}
+
+const char* kWrite = "G21 G90\nG10 L52\nN19702 R-450.010\nG11\nM30\n";
+
+}  // namespace
+
+TEST(ParamsRun, LockedWriteFromNcIsRefusedAndNothingChanges) {
+  fs::path p = dir() / "locked.params";
+  std::string err;
+  EXPECT_EQ(run("G21\nM30\n", p, err), 0) << err;  // creates the file from the machine
+  std::string before = slurp(p);
+  EXPECT_EQ(run(kWrite, p, err), 1);
+  EXPECT_NE(err.find(":3:1: error: PV0007 No. 19702 is protected"), std::string::npos) << err;
+  pivot::params::Store s;
+  std::vector<pivot::Diagnostic> d;
+  ASSERT_TRUE(s.load(p, d));
+  EXPECT_EQ(s.value(19702), -450.0);
+  EXPECT_EQ(slurp(p), before);
+}
+
+TEST(ParamsRun, UnlockedWriteIsAcceptedAndLoggedWithItsSourceLine) {
+  fs::path p = dir() / "unlocked.params";
+  ASSERT_EQ(params_cli(pivot::app::ParamsAction::Unlock, p), 0);
+  std::string err;
+  ASSERT_EQ(run(kWrite, p, err), 0) << err;
+  pivot::params::Store s;
+  std::vector<pivot::Diagnostic> d;
+  ASSERT_TRUE(s.load(p, d));
+  EXPECT_DOUBLE_EQ(s.value(19702), -450.010);
+  std::string log = slurp(fs::path(p.string() + ".log"));
+  EXPECT_NE(log.find("19702"), std::string::npos) << log;
+  EXPECT_NE(log.find(".nc:3"), std::string::npos) << log;  // the G10 L52 data block
+  ASSERT_EQ(params_cli(pivot::app::ParamsAction::Lock, p), 0);
+}
+
+TEST(ParamsRun, RtcpBelievesTheParameterPageDppTheG54) {
+  // P1970x B pivot stored 10 um too low: RTCP's actual tip moves by the
+  // closed form with dB = (0, 0, +0.010); DPP (G54 = true pivot) does not.
+  fs::path p = dir() / "shifted.params";
+  ASSERT_EQ(params_cli(pivot::app::ParamsAction::Unlock, p), 0);
+  ASSERT_EQ(params_cli(pivot::app::ParamsAction::Set, p, {"19702=-450.010"}), 0);
+  ASSERT_EQ(params_cli(pivot::app::ParamsAction::Lock, p), 0);
+  for (const char* name : {"22_sphere_rtcp", "20_sphere_dpp"}) {
+    std::string text = slurp(std::string(PIVOT_SOURCE_DIR) + "/programs/" + name + ".nc");
+    fs::path trace = dir() / (std::string(name) + ".csv");
+    std::string err;
+    ASSERT_EQ(run(text, p, err, trace), 0) << err;
+    std::ifstream in(trace);
+    std::string line;
+    int checked = 0;
+    while (std::getline(in, line)) {
+      if (line.find(",G01,") == std::string::npos) continue;
+      std::vector<double> f;
+      std::stringstream ss(line);
+      std::string x;
+      int k = 0;
+      while (std::getline(ss, x, ',')) {
+        if (k++ >= 5) f.push_back(std::stod(x));
+      }
+      // f: X Y Z B C cmd_x cmd_y cmd_z cmd_i cmd_j cmd_k act_x act_y act_z ...
+      double b = f[3] * M_PI / 180, c = f[4] * M_PI / 180;
+      Eigen::Vector3d got(f[11] - f[5], f[12] - f[6], f[13] - f[7]);
+      Eigen::Vector3d dB = std::string(name) == "22_sphere_rtcp" ? Eigen::Vector3d(0, 0, 0.010) : Eigen::Vector3d::Zero();
+      Eigen::Vector3d dC(0.004, -0.006, 0.0);  // the machine's true C line error
+      if (std::string(name) == "22_sphere_rtcp") dC += Eigen::Vector3d(0, 0, 0.010);  // C pivot rides on the stored B
+      Eigen::Matrix3d Ry = Eigen::AngleAxisd(b, Eigen::Vector3d::UnitY()).toRotationMatrix();
+      Eigen::Matrix3d Rz = Eigen::AngleAxisd(c, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+      Eigen::Vector3d e = (Eigen::Matrix3d::Identity() - Ry) * dB + Ry * (Eigen::Matrix3d::Identity() - Rz) * dC;
+      Eigen::Vector3d expected = -(Ry * Rz).transpose() * e;
+      EXPECT_LT((got - expected).norm(), 1e-7) << name << " B " << f[3] << " C " << f[4] << " got "
+                                               << got.transpose() << " expected " << expected.transpose();
+      ++checked;
+    }
+    EXPECT_GE(checked, 4) << name;
+  }
+}
+
+TEST(ParamsRun, MixingModesWithDisagreeingPivotsWarns) {
+  fs::path p = dir() / "mix.params";
+  std::string err;
+  const std::string prog =
+      "G21 G90\nG10 L2 P1 X-300. Y-199.943 Z-450.\nG10 L10 P1 R100.\nG54 G43 H1 G0 Z300. B10. C0\n"
+      "G49 G0 B0\nG43.4 H1\nG0 X0 Y0 Z300.\nG49\nM30\n";
+  ASSERT_EQ(run(prog, p, err), 0) << err;
+  EXPECT_NE(err.find("warning: G54-pivot and P1970x modes on one machine"), std::string::npos) << err;
+  EXPECT_NE(err.find("(0.0, 57.0, 0.0) um"), std::string::npos) << err;
+}
