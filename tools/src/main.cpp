@@ -16,6 +16,7 @@
 #include "pivot/app/diff.hpp"
 #include "pivot/app/output.hpp"
 #include "pivot/app/params_cli.hpp"
+#include "pivot/app/post.hpp"
 #include "pivot/app/run.hpp"
 #include "pivot/machines/config.hpp"
 #include "pivot/offsets/store.hpp"
@@ -162,6 +163,7 @@ int main(int argc, char** argv) {
   off_set->add_option("records", off_sets, "records in the offsets file format")->required();
 
   pivot::app::add_params_commands(app);
+  pivot::app::add_post_command(app);
   if (argc > 1 && argv[1][0] != '-') {
     bool known = false;
     for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; }))
@@ -253,6 +255,8 @@ int main(int argc, char** argv) {
     std::cout << "SAME within " << tol << " mm\n";
     return 0;
   }
+  if (app.got_subcommand("post"))
+    return pivot::app::run_post_command(std::cout, std::cerr);
   if (pivot::app::params_command_parsed()) return pivot::app::run_params_command(std::cout, std::cerr);
   if (*off) return offsets_command(off_machine, off_file, off_sets, off_show->parsed());
   return kUsage;
