@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <stdexcept>
 #include <string>
@@ -304,8 +305,35 @@ IkResult inverse(const MachineModel& m, const Eigen::Vector3d& tip_table,
                  const Eigen::Vector3d& axis_table, double tool_length_mm, const Joints& seed) {
   check_joint_count(m, seed, "inverse");
   int first = -1, second = -1;
-  if (!table_table_rotaries(m, first, second))
-    return inverse_numeric(m, tip_table, axis_table, tool_length_mm, seed);
+  if (!table_table_rotaries(m, first, second)) {
+    IkResult r = inverse_numeric(m, tip_table, axis_table, tool_length_mm, seed);
+    if (r.status == IkStatus::Ok || r.status == IkStatus::NearSingular) return r;
+    // A local iteration can stall where a rotary has no first-order effect
+    // (C at B = 0): restart from a small grid of rotary seeds and keep the
+    // converged solution with the smallest rotary move from `seed`.
+    std::array<int, kMaxAxes> rot{};
+    int nrot = 0;
+    for (int i = 0; i < m.axis_count(); ++i)
+      if (m.axes[static_cast<size_t>(i)].type == AxisType::Rotary && nrot < 2) rot[static_cast<size_t>(nrot++)] = i;
+    static constexpr double kGrid[] = {0.0, 0.5, -0.5, 1.5707963267948966, -1.5707963267948966, 3.141592653589793};
+    IkResult best = r;
+    double best_move = std::numeric_limits<double>::infinity();
+    for (double g0 : kGrid)
+      for (double g1 : kGrid) {
+        Joints s = seed;
+        if (nrot > 0) s(rot[0]) += g0;
+        if (nrot > 1) s(rot[1]) += g1;
+        IkResult t = inverse_numeric(m, tip_table, axis_table, tool_length_mm, s);
+        if (t.status != IkStatus::Ok && t.status != IkStatus::NearSingular) continue;
+        double move = 0.0;
+        for (int k = 0; k < nrot; ++k) move += std::abs(t.q(rot[static_cast<size_t>(k)]) - seed(rot[static_cast<size_t>(k)]));
+        if (move < best_move - 1e-12) {
+          best_move = move;
+          best = t;
+        }
+      }
+    return best;
+  }
   std::array<IkResult, 2> solutions;
   const int count = inverse_table_table(m, tip_table, axis_table, tool_length_mm, seed, solutions);
   if (count == 0) return IkResult{IkStatus::Unreachable, seed};
