@@ -152,3 +152,24 @@ TEST(ParamsRun, MixingModesWithDisagreeingPivotsWarns) {
   EXPECT_NE(err.find("warning: G54-pivot and P1970x modes on one machine"), std::string::npos) << err;
   EXPECT_NE(err.find("(0.0, 57.0, 0.0) um"), std::string::npos) << err;
 }
+
+TEST(ParamsRun, SeedMachineStoredPivotsShowTheNineMicronDiscrepancy) {
+  // machines/bc-seed.*: SCIENCE.md section 1's stored values before the test.
+  ASSERT_EQ(::chdir(PIVOT_SOURCE_DIR), 0);
+  fs::path p = dir() / "seed.params";
+  fs::copy_file("machines/bc-seed.params", p, fs::copy_options::overwrite_existing);
+  pivot::app::ParamsRequest r;
+  r.action = pivot::app::ParamsAction::CheckPivots;
+  r.params = p.string();
+  r.machine = "bc-seed";
+  r.offsets = "machines/bc-seed.offsets";
+  std::ostringstream out, err;
+  EXPECT_EQ(pivot::app::run_params(r, out, err), 3) << err.str();
+  EXPECT_NE(out.str().find("9.0  BEYOND"), std::string::npos) << out.str();
+  pivot::params::Store s;
+  std::vector<pivot::Diagnostic> d;
+  ASSERT_TRUE(s.load(p, d));
+  EXPECT_DOUBLE_EQ(s.value(19700), -299.998);  // true B pivot + 2 um
+  EXPECT_DOUBLE_EQ(s.value(19702), -450.003);  // true B pivot - 3 um
+  EXPECT_FALSE(s.pwe());
+}
