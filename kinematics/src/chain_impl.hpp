@@ -87,7 +87,14 @@ Eigen::Transform<S, 3, Eigen::Isometry> chain_product(
   Iso T = Iso::Identity();
   for (const int i : chain) {
     assert(i >= 0 && i < m.axis_count());
-    T = T * link_transform_impl<S>(m.axes[static_cast<size_t>(i)], q(i));
+    const Axis& a = m.axes[static_cast<size_t>(i)];
+    if (a.type == AxisType::Linear) {
+      // A linear link is a pure translation: T * Trans(t) = T with t rotated in.
+      const Eigen::Vector3d dir = a.errors.epsilon_rad.isZero(0.0) ? unit(a.direction) : linear_direction(a);
+      T.translation() += T.linear() * (dir.cast<S>() * (S(a.sense) * q(i)));
+    } else {
+      T = T * link_transform_impl<S>(a, q(i));
+    }
   }
   return T;
 }
