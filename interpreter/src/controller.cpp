@@ -1038,8 +1038,6 @@ bool Controller::Impl::prepare(const Block& b, BlockPlan& p) {
         return alarm(group_col[8], "PS5421", "I J K in the G43.5 block itself need a tool-rotation (head/head) machine");
       if (code == 435 && params->bit(19696, 5))
         return alarm(group_col[8], "PS5459", "G43.5 is not allowed with No. 19696#5 WKP = 1");
-      if (params->bit(19696, 5))
-        return alarm(group_col[8], alarm::kImproperGCode, "No. 19696#5 WKP = 1 (non-rotating programming frame) is not simulated; set WKP = 0");
       if (m.h == 0) return alarm(group_col[8], alarm::kIllegalOffsetNumber, "G43.4/G43.5 needs an H offset number (H1..)");
       if (!c.modal_.tcp) {
         m.tcp = code;
@@ -1047,6 +1045,8 @@ bool Controller::Impl::prepare(const Block& b, BlockPlan& p) {
         m.tcp_origin = xyz(kin::Joints(Eigen::Map<const Eigen::VectorXd>(org.data(), c.machine_.axis_count())));
         const kin::ToolPose tp = kin::tool_pose(p1970x(), p.q, m.tcp_length_mm);
         m.prog_tip = tp.tip - m.tcp_origin;
+        if (params->bit(19696, 5))  // WKP = 1: the work frame does not turn with the table
+          m.prog_tip = kin::machine_table<double>(p1970x(), p.q) * tp.tip - m.tcp_origin;
         m.tool_vector = tp.axis;
         used_p1970x_mode = true;
       } else {
@@ -1402,12 +1402,31 @@ bool Controller::Impl::plan_tcp(BlockPlan& p, const ResolvedWord* const* axis_wo
     for (int i = 0; i < c.machine_.axis_count(); ++i)
       if (c.machine_.axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary) target(i) = r.q(i);
   }
-  if (kin::place_tip(bel, tip_end, m.tcp_length_mm, target) > 1e-6)
+  const bool wkp = params->bit(19696, 5);
+  // WKP = 1: X Y Z are the tip after the table has turned, in the
+  // non-rotating work frame (machine-parallel, origin at the work offset).
+  const Eigen::Vector3d tip_end_table =
+      wkp ? Eigen::Vector3d(kin::machine_table<double>(bel, target).inverse() * tip_end) : tip_end;
+  if (kin::place_tip(bel, tip_end_table, m.tcp_length_mm, target) > 1e-6)
     return alarm(column, "PV0006", "the tool tip cannot be placed there with these rotary angles");
   const Eigen::Vector3d tip_start = kin::tool_pose(bel, p.q, m.tcp_length_mm).tip;
-  if (!finish_tip_motion(p, m.motion == 0 ? MotionKind::Rapid : MotionKind::Linear, target, tip_start, tip_end,
-                         PathMode::TipLinear, column))
+  if (!finish_tip_motion(p, m.motion == 0 ? MotionKind::Rapid : MotionKind::Linear, target, tip_start, tip_end_table,
+                         wkp ? PathMode::MachineLinear : PathMode::TipLinear, column))
     return false;
+  if (wkp) {
+    Motion& mo = p.motions[static_cast<size_t>(p.motion_count - 1)];
+    mo.prog_start = m.prog_tip;
+    mo.prog_end = prog;
+    mo.fixture_point = m.tcp_origin;
+    if (mo.kind != MotionKind::Rapid) {
+      double rot_deg = 0.0;
+      for (int i = 0; i < target.size(); ++i)
+        if (c.machine_.axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary)
+          rot_deg = std::max(rot_deg, std::abs(mo.end(i) - mo.start(i)) / kDeg);
+      double d = (prog - m.prog_tip).norm();
+      mo.duration_s = (d > 1e-9 ? d : rot_deg) / mo.feed_mm_per_min * 60.0;
+    }
+  }
   m.prog_tip = prog;
   check_mode_mix(m, column);
   return true;

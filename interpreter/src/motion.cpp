@@ -45,6 +45,12 @@ void interpolate(const Motion& m, double u, kin::Joints& q) {
       kin::place_tip(*m.belief, tip, m.tool_length_mm, q);
       return;
     }
+    case PathMode::MachineLinear: {
+      const Eigen::Vector3d p = m.prog_start + u * (m.prog_end - m.prog_start) + m.fixture_point;
+      const Eigen::Vector3d tip_table = kin::machine_table<double>(*m.belief, q).inverse() * p;
+      kin::place_tip(*m.belief, tip_table, m.tool_length_mm, q);
+      return;
+    }
     case PathMode::FixtureOffset: {
       const Eigen::Vector3d p = m.prog_start + u * (m.prog_end - m.prog_start) + fixture_origin(m, q);
       const Eigen::Vector3d tip_table = kin::machine_table<double>(*m.belief, q).inverse() * p;
@@ -78,7 +84,7 @@ int subdivisions(const Motion& m, const kin::MachineModel& model, double step_mm
     }
   }
   double lin = std::sqrt(lin2);
-  if (m.path == PathMode::TipLinear || m.path == PathMode::FixtureOffset) {
+  if (m.path == PathMode::TipLinear || m.path == PathMode::FixtureOffset || m.path == PathMode::MachineLinear) {
     lin = std::max(lin, (m.path == PathMode::TipLinear ? (m.tip_end - m.tip_start) : (m.prog_end - m.prog_start)).norm());
   } else if (m.path == PathMode::TipArc) {
     lin = std::hypot(std::max(m.radius_start, m.radius_end) * std::abs(m.sweep), m.rise);

@@ -87,7 +87,7 @@ std::vector<Row> centre_rows(const std::string& name, const std::string& machine
   rq.machine = machine;
   rq.trace = tmp() / (name + ".csv");
   rq.trace_options.endpoints_only = true;
-  rq.trace_options.decimals = 8;
+  rq.trace_options.decimals = 10;
   rq.quiet = true;
   std::ostringstream out, err;
   EXPECT_EQ(pivot::app::run_program(rq, out, err), 0) << err.str();
@@ -118,11 +118,11 @@ TEST(Modes, ErrorFreeMachineEveryModeReachesTheCentre) {
     std::vector<Row> rows = centre_rows(name, m.string(), "");
     ASSERT_EQ(rows.size(), 4u) << name;
     for (const Row& r : rows) {
-      EXPECT_NEAR(r.v.at("act_x"), 0.0, 1e-8) << name;
-      EXPECT_NEAR(r.v.at("act_y"), 0.0, 1e-8) << name;
-      EXPECT_NEAR(r.v.at("act_z"), 100.0, 1e-8) << name;
+      EXPECT_NEAR(r.v.at("act_x"), 0.0, 1e-9) << name;
+      EXPECT_NEAR(r.v.at("act_y"), 0.0, 1e-9) << name;
+      EXPECT_NEAR(r.v.at("act_z"), 100.0, 1e-9) << name;
       for (const char* k : {"x", "y", "z", "i", "j", "k"})
-        EXPECT_NEAR(r.v.at(std::string("act_") + k), r.v.at(std::string("cmd_") + k), 1e-8) << name << " " << k;
+        EXPECT_NEAR(r.v.at(std::string("act_") + k), r.v.at(std::string("cmd_") + k), 1e-9) << name << " " << k;
     }
   }
 }

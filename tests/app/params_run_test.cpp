@@ -173,3 +173,36 @@ TEST(ParamsRun, SeedMachineStoredPivotsShowTheNineMicronDiscrepancy) {
   EXPECT_DOUBLE_EQ(s.value(19702), -450.003);  // true B pivot - 3 um
   EXPECT_FALSE(s.pwe());
 }
+
+TEST(ParamsRun, Wkp1ProgramsTheTipInTheNonRotatingFrame) {
+  // No. 19696#5 WKP = 1: X Y Z are the tip after the table has turned, in the
+  // machine-parallel work frame; a rotary-only move holds the tip there.
+  fs::path p = dir() / "wkp.params";
+  ASSERT_EQ(params_cli(pivot::app::ParamsAction::Unlock, p), 0);
+  ASSERT_EQ(params_cli(pivot::app::ParamsAction::Set, p, {"19696#5=1"}), 0);
+  std::string err;
+  fs::path trace = dir() / "wkp.csv";
+  const std::string prog =
+      "G21 G90\nG10 L2 P1 X-300. Y-200. Z-450.\nG10 L10 P1 R100.\nG54 G0 B0 C0\nG43.4 H1\nG0 X0 Y0 Z150.\n"
+      "G1 B30. F1000.\nG1 X10. Y5. Z100.\nG49\nM30\n";
+  ASSERT_EQ(run(prog, p, err, trace), 0) << err;
+  std::ifstream in(trace);
+  std::string line, last;
+  std::vector<std::string> rows;
+  while (std::getline(in, line))
+    if (!line.empty() && line[0] != '#' && line.rfind("sample", 0) != 0) rows.push_back(line);
+  ASSERT_EQ(rows.size(), 4u);  // G0 B0 C0, G0 X0 Y0 Z150., G1 B30., G1 X10. Y5. Z100.
+  auto field = [](const std::string& row, int k) {
+    std::stringstream ss(row);
+    std::string x;
+    for (int i = 0; i <= k; ++i) std::getline(ss, x, ',');
+    return std::stod(x);
+  };
+  // machine X Y Z = work point + G54 + tool length along the (vertical) tool
+  EXPECT_NEAR(field(rows[2], 8), 30.0, 1e-9);     // B turned ...
+  EXPECT_NEAR(field(rows[2], 5), -300.0, 1e-9);   // ... with the linear axes held
+  EXPECT_NEAR(field(rows[2], 7), -450.0 + 150.0 + 100.0, 1e-9);
+  EXPECT_NEAR(field(rows[3], 5), -300.0 + 10.0, 1e-9);
+  EXPECT_NEAR(field(rows[3], 6), -200.0 + 5.0, 1e-9);
+  EXPECT_NEAR(field(rows[3], 7), -450.0 + 100.0 + 100.0, 1e-9);
+}

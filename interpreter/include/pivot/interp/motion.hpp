@@ -18,8 +18,10 @@ enum class PathMode : uint8_t {
   TipLinear,      // tool tip on a straight line in the table frame, rotaries
                   // linear, linear axes solved per sample (G43.4/G43.5, G53.6)
   TipArc,         // tool tip on an arc in the table frame, rotaries fixed (G02/G03 under G68.2)
-  FixtureOffset   // G54.2: the program point is linear in a machine-parallel
+  FixtureOffset,  // G54.2: the program point is linear in a machine-parallel
                   // frame whose origin rides with the table
+  MachineLinear   // G43.4 with No. 19696#5 WKP = 1: the tip is linear in the
+                  // non-rotating work frame (origin fixture_point, machine frame)
 };
 
 /// "G00", "G01", "G02", "G03", "G04".
