@@ -10,6 +10,7 @@
 
 #include "pivot/app/output.hpp"
 #include "pivot/app/parameters.hpp"
+#include "pivot/app/params_cli.hpp"
 #include "pivot/machines/config.hpp"
 #include "pivot/offsets/store.hpp"
 
@@ -96,15 +97,6 @@ std::string state_json(const interp::Controller& c, const machines::MachineConfi
 
 }  // namespace
 
-std::string utc_now() {
-  std::time_t t = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&t, &tm);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return buf;
-}
-
 std::filesystem::path resolve_machine(const std::string& arg, const std::filesystem::path& program) {
   namespace fs = std::filesystem;
   std::error_code ec;
@@ -175,7 +167,7 @@ int run_program(const RunRequest& rq, std::ostream& out, std::ostream& err) {
     } else {
       param_store = params::Store::from_machine(mc.nominal);
     }
-    param_access = std::make_unique<StoreParameters>(param_store, mc.nominal, utc_now());
+    param_access = std::make_unique<StoreParameters>(param_store, mc.nominal, utc_timestamp());
     // Parameters that the controller reads as options.
     options.pocket_calculator = options.pocket_calculator || param_store.bit(3401, 0);
     options.nat = options.nat || param_store.bit(6004, 0);

@@ -32,7 +32,4 @@ class StoreParameters : public interp::ParameterAccess {
   kin::MachineModel model_;
 };
 
-/// Current UTC time, ISO 8601 (tools/ is the only layer that reads the clock).
-std::string utc_now();
-
 }  // namespace pivot::app
