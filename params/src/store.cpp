@@ -112,6 +112,8 @@
 
 #include "pivot/params/store.hpp"
 
+#include "pivot/offsets/store.hpp"
+
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -460,60 +462,11 @@ bool append_log(const std::string& log, std::string_view text, std::vector<Diagn
   return true;
 }
 
-std::atomic<unsigned> temp_counter{0};
-
+// The same temp-file / fsync / rename / fsync-dir sequence as the offsets
+// file: one implementation, offsets::atomic_write.
 bool atomic_write(const std::filesystem::path& path, std::string_view contents,
                   std::vector<Diagnostic>& diags) {
-  const std::string file = path.string();
-  auto fail = [&](const std::string& what, int err) {
-    diags.push_back(make_diag(file, 0, 0, "cannot save: " + what + ": " + errno_text(err)));
-    return false;
-  };
-  if (path.empty() || !path.has_filename()) return fail("bad file name", EINVAL);
-  // Same directory as the target, so rename() never crosses a file system.
-  std::string tmp;
-  int fd = -1;
-  int err = 0;
-  for (int attempt = 0; attempt < 100 && fd < 0; ++attempt) {
-    tmp = file + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(temp_counter.fetch_add(1));
-    fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
-    err = errno;
-    // EEXIST: a stale temporary of an earlier process that had our pid.
-    if (fd < 0 && err != EEXIST && err != EINTR) break;
-  }
-  if (fd < 0) return fail("cannot create temporary file " + tmp, err);
-  auto abandon = [&](const std::string& what, int e) {
-    if (fd >= 0) ::close(fd);
-    ::unlink(tmp.c_str());
-    return fail(what, e);
-  };
-  if (!write_all(fd, contents, err)) return abandon("write to " + tmp, err);
-  // On disk before the rename makes it the file, or a crash could leave a
-  // renamed but empty file.
-  if (::fsync(fd) != 0) return abandon("fsync " + tmp, errno);
-  const int rc = ::close(fd);
-  err = errno;
-  fd = -1;
-  if (rc != 0) return abandon("close " + tmp, err);
-  if (::rename(tmp.c_str(), file.c_str()) != 0) return abandon("rename " + tmp, errno);
-  // Make the rename durable. The new file is in place already, so a failure
-  // here is only a warning.
-  std::filesystem::path dir = path.parent_path();
-  if (dir.empty()) dir = ".";
-  int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-  int derr = 0;
-  if (dfd < 0) {
-    derr = errno;
-  } else {
-    if (::fsync(dfd) != 0) derr = errno;
-    ::close(dfd);
-  }
-  if (derr != 0 && derr != EINVAL && derr != ENOTSUP) {
-    diags.push_back(make_diag(file, 0, 0,
-                              "saved, but fsync of directory " + dir.string() + " failed: " + errno_text(derr),
-                              Severity::Warning));
-  }
-  return true;
+  return offsets::atomic_write(path, contents, diags);
 }
 
 // ---- parsing ---------------------------------------------------------------
