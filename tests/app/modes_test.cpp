@@ -21,6 +21,7 @@
 #include <sstream>
 
 #include "pivot/app/run.hpp"
+#include "../common/trace_csv.hpp"
 
 namespace fs = std::filesystem;
 
@@ -32,35 +33,8 @@ const char* kModes[] = {"20_sphere_dpp", "21_sphere_rtdfo", "22_sphere_rtcp", "2
 Eigen::Matrix3d ry(double a) { return Eigen::AngleAxisd(a, Eigen::Vector3d::UnitY()).toRotationMatrix(); }
 Eigen::Matrix3d rz(double a) { return Eigen::AngleAxisd(a, Eigen::Vector3d::UnitZ()).toRotationMatrix(); }
 
-struct Row {
-  std::map<std::string, double> v;
-  std::string kind;
-};
-
-std::vector<Row> read_trace(const fs::path& p) {
-  std::ifstream in(p);
-  std::string line;
-  std::vector<std::string> header;
-  std::vector<Row> rows;
-  while (std::getline(in, line)) {
-    if (line.empty() || line[0] == '#') continue;
-    std::vector<std::string> f;
-    std::stringstream ss(line);
-    std::string x;
-    while (std::getline(ss, x, ',')) f.push_back(x);
-    if (header.empty()) {
-      header = f;
-      continue;
-    }
-    Row r;
-    for (size_t k = 0; k < f.size() && k < header.size(); ++k) {
-      if (header[k] == "kind") r.kind = f[k];
-      else if (header[k] != "source" && header[k] != "n") r.v[header[k]] = std::stod(f[k]);
-    }
-    rows.push_back(r);
-  }
-  return rows;
-}
+using Row = pivot::test::TraceRow;
+using pivot::test::read_trace;
 
 fs::path tmp() {
   fs::path d = fs::temp_directory_path() / ("pivot-modes-" + std::to_string(::getpid()));

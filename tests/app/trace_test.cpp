@@ -16,6 +16,7 @@
 
 #include "pivot/app/diff.hpp"
 #include "pivot/app/run.hpp"
+#include "../common/trace_csv.hpp"
 
 namespace fs = std::filesystem;
 
@@ -26,36 +27,8 @@ constexpr double kDeg = std::numbers::pi / 180.0;
 Eigen::Matrix3d ry(double a) { return Eigen::AngleAxisd(a, Eigen::Vector3d::UnitY()).toRotationMatrix(); }
 Eigen::Matrix3d rz(double a) { return Eigen::AngleAxisd(a, Eigen::Vector3d::UnitZ()).toRotationMatrix(); }
 
-struct Row {
-  std::map<std::string, double> v;
-  std::string source, kind;
-};
-
-std::vector<Row> read_trace(const fs::path& p) {
-  std::ifstream in(p);
-  std::string line;
-  std::vector<std::string> header;
-  std::vector<Row> rows;
-  while (std::getline(in, line)) {
-    if (line.empty() || line[0] == '#') continue;
-    std::vector<std::string> f;
-    std::stringstream ss(line);
-    std::string x;
-    while (std::getline(ss, x, ',')) f.push_back(x);
-    if (header.empty()) {
-      header = f;
-      continue;
-    }
-    Row r;
-    for (size_t k = 0; k < f.size() && k < header.size(); ++k) {
-      if (header[k] == "source") r.source = f[k];
-      else if (header[k] == "kind") r.kind = f[k];
-      else if (header[k] != "n") r.v[header[k]] = std::stod(f[k]);
-    }
-    rows.push_back(r);
-  }
-  return rows;
-}
+using Row = pivot::test::TraceRow;
+using pivot::test::read_trace;
 
 fs::path tmpdir() {
   fs::path d = fs::temp_directory_path() / ("pivot-trace-" + std::to_string(::getpid()));
