@@ -306,30 +306,55 @@ IkResult inverse(const MachineModel& m, const Eigen::Vector3d& tip_table,
   check_joint_count(m, seed, "inverse");
   int first = -1, second = -1;
   if (!table_table_rotaries(m, first, second)) {
-    IkResult r = inverse_numeric(m, tip_table, axis_table, tool_length_mm, seed);
-    if (r.status == IkStatus::Ok || r.status == IkStatus::NearSingular) return r;
-    // A local iteration can stall where a rotary has no first-order effect
-    // (C at B = 0): restart from a small grid of rotary seeds and keep the
-    // converged solution with the smallest rotary move from `seed`.
-    std::array<int, kMaxAxes> rot{};
+    // Head-head and mixed machines: the numerical inverse from a small grid
+    // of rotary seeds finds the candidate solutions; the choice follows
+    // FANUC.md section 3 (G53.1): head-head like table-table (master = the
+    // rotary the other rides on), mixed machines move the table rotary
+    // least first, then the tool rotary, then prefer angles nearest 0.
+    std::array<int, 2> rot{-1, -1};
     int nrot = 0;
-    for (int i = 0; i < m.axis_count(); ++i)
-      if (m.axes[static_cast<size_t>(i)].type == AxisType::Rotary && nrot < 2) rot[static_cast<size_t>(nrot++)] = i;
+    for (const std::vector<int>* chain : {&m.table_chain, &m.tool_chain})
+      for (int i : *chain)
+        if (m.axes[static_cast<size_t>(i)].type == AxisType::Rotary && nrot < 2) rot[static_cast<size_t>(nrot++)] = i;
+    // Table rotaries are collected first (the mixed-machine rule moves the
+    // table least first); on a head-head machine the tool chain's order puts
+    // the master first.
     static constexpr double kGrid[] = {0.0, 0.5, -0.5, 1.5707963267948966, -1.5707963267948966, 3.141592653589793};
-    IkResult best = r;
-    double best_move = std::numeric_limits<double>::infinity();
+    IkResult best = inverse_numeric(m, tip_table, axis_table, tool_length_mm, seed);
+    bool have = best.status == IkStatus::Ok || best.status == IkStatus::NearSingular;
+    auto reduce = [&](Joints& q) {
+      for (int k = 0; k < nrot; ++k) {
+        const Axis& a = m.axes[static_cast<size_t>(rot[static_cast<size_t>(k)])];
+        if (a.continuous) q(rot[static_cast<size_t>(k)]) = nearest_equivalent(q(rot[static_cast<size_t>(k)]), seed(rot[static_cast<size_t>(k)]));
+      }
+    };
+    auto better = [&](const Joints& x, const Joints& y) {
+      for (int k = 0; k < nrot; ++k) {
+        const int i = rot[static_cast<size_t>(k)];
+        const double dx = std::abs(x(i) - seed(i)), dy = std::abs(y(i) - seed(i));
+        if (std::abs(dx - dy) > kAngleTieTol) return dx < dy;
+      }
+      for (int k = 0; k < nrot; ++k) {
+        const int i = rot[static_cast<size_t>(k)];
+        const double zx = std::abs(nearest_equivalent(x(i), 0.0)), zy = std::abs(nearest_equivalent(y(i), 0.0));
+        if (std::abs(zx - zy) > kAngleTieTol) return zx < zy;
+      }
+      return false;
+    };
+    if (have) reduce(best.q);
     for (double g0 : kGrid)
       for (double g1 : kGrid) {
-        Joints s = seed;
-        if (nrot > 0) s(rot[0]) += g0;
-        if (nrot > 1) s(rot[1]) += g1;
-        IkResult t = inverse_numeric(m, tip_table, axis_table, tool_length_mm, s);
+        if (g0 == 0.0 && g1 == 0.0) continue;
+        Joints s0 = seed;
+        if (nrot > 0) s0(rot[0]) += g0;
+        if (nrot > 1) s0(rot[1]) += g1;
+        IkResult t = inverse_numeric(m, tip_table, axis_table, tool_length_mm, s0);
         if (t.status != IkStatus::Ok && t.status != IkStatus::NearSingular) continue;
-        double move = 0.0;
-        for (int k = 0; k < nrot; ++k) move += std::abs(t.q(rot[static_cast<size_t>(k)]) - seed(rot[static_cast<size_t>(k)]));
-        if (move < best_move - 1e-12) {
-          best_move = move;
+        reduce(t.q);
+        if (!within_limits(m, t.q)) continue;
+        if (!have || better(t.q, best.q)) {
           best = t;
+          have = true;
         }
       }
     return best;
