@@ -18,7 +18,12 @@ Eigen::Matrix3d euler_zxz(double i, double j, double k) { return rot(2, i) * rot
 
 bool roll_pitch_yaw(int order, double i, double j, double k, Eigen::Matrix3d& R, std::string& error) {
   if (order != 123 && order != 132 && order != 213 && order != 231 && order != 312 && order != 321) {
-    error = "Q" + std::to_string(order) + " is not a rotation order (123 132 213 231 312 321)";
+    // Built in a local and swapped in: GCC 12 warns (-Wrestrict, a false
+    // positive) on assigning a literal to a possibly non-empty string here.
+    std::string msg("Q");
+    msg += std::to_string(order);
+    msg += " is not a rotation order (123 132 213 231 312 321)";
+    error.swap(msg);
     return false;
   }
   const int a0 = order / 100 - 1, a1 = order / 10 % 10 - 1, a2 = order % 10 - 1;

@@ -36,8 +36,13 @@ bool AtomicOutput::open(const std::filesystem::path& target, std::string& error)
   static std::atomic<int> counter{0};
   target_ = target;
   std::filesystem::path dir = target.has_parent_path() ? target.parent_path() : std::filesystem::path(".");
-  temp_ = dir / ("." + target.filename().string() + ".tmp." + std::to_string(::getpid()) + "." +
-                 std::to_string(counter++));
+  std::string name = ".";  // += : GCC 12 warns (-Wrestrict) on "literal" + std::string
+  name += target.filename().string();
+  name += ".tmp.";
+  name += std::to_string(::getpid());
+  name += ".";
+  name += std::to_string(counter++);
+  temp_ = dir / name;
   int fd = ::open(temp_.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
   if (fd < 0) {
     error = "cannot create " + target.string() + ": " + std::strerror(errno);
