@@ -402,7 +402,6 @@ struct Controller::Impl {
   };
   std::vector<Frame> frames;
   // program number -> (file, position after its O line)
-  struct ProgramLocation { std::string file; SourcePosition pos; };
   std::unordered_map<std::string, std::unordered_map<long, SourcePosition>> program_index;
   std::unordered_map<int64_t, SourcePosition> goto_cache;  // key: frame-start ^ n
 

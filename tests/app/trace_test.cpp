@@ -95,8 +95,6 @@ TEST(Trace, ErrorFreeMachineHasActualEqualCommanded) {
   rq.quiet = true;
   std::ostringstream out, err;
   ASSERT_EQ(pivot::app::run_program(rq, out, err), 0) << err.str();
-  pivot::app::DiffOptions d;
-  d.which = pivot::app::DiffWhich::Actual;
   // The DPP program puts the tip on the sphere |p - (0,0,100)| = 25 at every
   // block end: an independent check of the commanded tip (the program's own
   // macro arithmetic against the kinematics).
@@ -117,7 +115,6 @@ TEST(Trace, ErrorFreeMachineHasActualEqualCommanded) {
     ++on_sphere;
   }
   EXPECT_EQ(on_sphere, 4 * 12);
-  (void)d;
 }
 
 TEST(Trace, DiffReportsTheFirstSampleBeyondTolerance) {
@@ -135,8 +132,7 @@ TEST(Trace, DiffReportsTheFirstSampleBeyondTolerance) {
   o.tol_mm = 1e-6;
   pivot::app::DiffResult r;
   std::vector<pivot::Diagnostic> diags;
-  // actual against commanded of the same trace: the error map itself
-  pivot::app::DiffOptions oc = o;
+  // a trace against itself
   ASSERT_TRUE(pivot::app::diff_traces(*a.trace, *a.trace, o, r, diags));
   EXPECT_TRUE(r.within_tolerance());
   EXPECT_EQ(r.max_tip_mm, 0.0);
@@ -150,5 +146,4 @@ TEST(Trace, DiffReportsTheFirstSampleBeyondTolerance) {
   EXPECT_GT(r.max_tip_mm, 0.040);
   EXPECT_LT(r.max_tip_mm, 0.120);
   EXPECT_GE(r.first_beyond, 0);
-  (void)oc;
 }

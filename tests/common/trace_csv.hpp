@@ -35,7 +35,7 @@ inline std::vector<TraceRow> read_trace(const std::filesystem::path& p) {
     for (size_t k = 0; k < f.size() && k < header.size(); ++k) {
       if (header[k] == "source") r.source = f[k];
       else if (header[k] == "kind") r.kind = f[k];
-      else if (header[k] != "n") r.v[header[k]] = std::stod(f[k]);
+      else if (header[k] != "n" && !f[k].empty()) r.v[header[k]] = std::stod(f[k]);
     }
     rows.push_back(r);
   }

@@ -102,9 +102,15 @@ TEST(Parser, ExpressionPrecedenceShape) {
   const ExprNode& root = b.nodes[static_cast<size_t>(b.rhs)];
   EXPECT_EQ(root.op, Op::Add);
   EXPECT_EQ(b.nodes[static_cast<size_t>(root.b)].op, Op::Mul);
+  // ATAN[a]/[b] is one two-argument node, not ATAN[a] divided by [b].
   Block c = parse_ok("#1 = ATAN[1]/[2] + POW[2, 3] - ATAN[1, 1]");
-  EXPECT_EQ(b.kind, StatementKind::Assign);
-  (void)c;
+  const ExprNode& sub = c.nodes[static_cast<size_t>(c.rhs)];
+  EXPECT_EQ(sub.op, Op::Sub);
+  EXPECT_EQ(c.nodes[static_cast<size_t>(sub.b)].op, Op::Atan2);
+  const ExprNode& add = c.nodes[static_cast<size_t>(sub.a)];
+  EXPECT_EQ(add.op, Op::Add);
+  EXPECT_EQ(c.nodes[static_cast<size_t>(add.a)].op, Op::Atan2);
+  EXPECT_EQ(c.nodes[static_cast<size_t>(add.b)].op, Op::Pow);
 }
 
 TEST(Parser, ErrorsCarryLineColumnAndAlarm) {

@@ -28,6 +28,7 @@
 
 #include <fmt/format.h>
 
+#include "../common/trace_csv.hpp"
 #include "pivot/app/diff.hpp"
 #include "pivot/app/post.hpp"
 #include "pivot/app/run.hpp"
@@ -158,35 +159,8 @@ std::vector<std::map<char, double>> g1_words(const std::string& program) {
 
 // ---------------------------------------------------------------- traces
 
-struct Row {
-  std::map<std::string, double> v;
-  std::string kind;
-};
-
-std::vector<Row> read_trace(const fs::path& p) {
-  std::ifstream in(p);
-  std::string line;
-  std::vector<std::string> header;
-  std::vector<Row> rows;
-  while (std::getline(in, line)) {
-    if (line.empty() || line[0] == '#') continue;
-    std::vector<std::string> f;
-    std::stringstream ss(line);
-    std::string x;
-    while (std::getline(ss, x, ',')) f.push_back(x);
-    if (header.empty()) {
-      header = f;
-      continue;
-    }
-    Row r;
-    for (size_t k = 0; k < f.size() && k < header.size(); ++k) {
-      if (header[k] == "kind") r.kind = f[k];
-      else if (header[k] != "source" && header[k] != "n" && !f[k].empty()) r.v[header[k]] = std::stod(f[k]);
-    }
-    rows.push_back(r);
-  }
-  return rows;
-}
+using Row = pivot::test::TraceRow;
+using pivot::test::read_trace;
 
 struct RunOutcome {
   int rc = -1;
