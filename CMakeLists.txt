@@ -26,6 +26,8 @@ set(PIVOT_SOURCE_DIR "${CMAKE_CURRENT_SOURCE_DIR}")
 #   diag <- kinematics <- offsets, params <- machines <- interpreter <- tools
 add_subdirectory(diag)
 add_subdirectory(kinematics)
+add_subdirectory(probing)
+add_subdirectory(calibration)
 add_subdirectory(offsets)
 add_subdirectory(params)
 add_subdirectory(machines)

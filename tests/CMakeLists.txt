@@ -16,6 +16,8 @@ function(pivot_add_test name)
 endfunction()
 
 add_subdirectory(kinematics)
+add_subdirectory(calibration)
+add_subdirectory(probing)
 add_subdirectory(offsets)
 add_subdirectory(params)
 add_subdirectory(machines)

@@ -59,7 +59,7 @@ constexpr GInfo kGCodes[] = {
     // known Fanuc codes not simulated (yet)
     {50, 0, false},  {51, 0, false},  {71, 0, false},  {101, 0, false}, {121, 0, false},
     {130, 0, false}, {150, 0, false}, {160, 0, false}, {220, 0, false}, {230, 0, false},
-    {270, 0, false}, {290, 0, false}, {300, 0, false}, {310, 0, false}, {330, 0, false},
+    {270, 0, false}, {290, 0, false}, {300, 0, false}, {310, 0, true}, {330, 0, false},
     {410, 7, false}, {420, 7, false}, {431, 8, false},
     {450, 0, false}, {460, 0, false}, {470, 0, false}, {480, 0, false}, {500, 0, false},
     {510, 0, false}, {511, 0, false},
@@ -121,6 +121,8 @@ struct BlockPlan {
   bool end_program = false;  // M02 / M30
   bool m30 = false;
   double dwell_s = 0.0;
+  bool skip_set = false;     // G31: skip position to store
+  kin::Joints skip_work;     // in program coordinates (#5061-)
 };
 
 }  // namespace
@@ -144,8 +146,14 @@ struct Controller::Impl {
   std::vector<std::array<Value, 33>> locals;
   int level = 0;
 
-  // skip position (G31, later issues)
-  kin::Joints skip_q;
+  // G31: the skip position in program coordinates (#5061-), the skip
+  // signal source and the DPRNT device
+  kin::Joints skip_work;
+  SkipSensor* skip_sensor = nullptr;
+  PrintDevice* printer = nullptr;
+  bool print_open = false;
+  bool finish_skip(BlockPlan& p, int saved_motion, int column);
+  bool dprnt(const Block& b);
 
   // ---- five-axis state (README "Programming modes") ----
   ParameterAccess* params = nullptr;
@@ -498,7 +506,7 @@ Value Controller::Impl::read_var(int n, int column, bool& ok) {
   if (auto v = axis_var(5000, [&](int a) { return in_units(a, wp(a)); })) return *v;
   if (auto v = axis_var(5020, [&](int a) { return in_units(a, c.q_(a)); })) return *v;
   if (auto v = axis_var(5040, [&](int a) { return in_units(a, wp(a)); })) return *v;
-  if (auto v = axis_var(5060, [&](int a) { return in_units(a, skip_q(a)); })) return *v;
+  if (auto v = axis_var(5060, [&](int a) { return in_units(a, skip_work(a)); })) return *v;
   if (auto v = axis_var(5080, [&](int a) { return in_units(a, tool_offset(a, m)); })) return *v;
   if (auto v = axis_var(5100, [&](int) { return 0.0; })) return *v;
   auto work_var = [&](int first, int index0, int count) -> std::optional<Value> {
@@ -715,7 +723,13 @@ bool Controller::Impl::plan_motion(BlockPlan& p, int kind, const kin::Joints& ta
   if (!check_limits(target, column)) return false;
   Motion& mo = p.motions[static_cast<size_t>(p.motion_count)];
   const kin::Joints from = p.q;
-  if (!used_g54_mode && has_table_rotaries())
+  // a DPP five-axis move: the linear axes position the tool with the table
+  // turned, so the G54 pivot is in use (a rotary-only indexing move is not)
+  bool linear_moves = false;
+  for (int i = 0; i < c.machine_.axis_count(); ++i)
+    if (c.machine_.axes[static_cast<size_t>(i)].type == kin::AxisType::Linear && std::abs(target(i) - from(i)) > 1e-9)
+      linear_moves = true;
+  if (!used_g54_mode && has_table_rotaries() && linear_moves && !p.modal.tw && !p.modal.tcp)
     for (int i : c.machine_.table_chain)
       if (c.machine_.axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary && std::abs(target(i)) > 1e-12) {
         used_g54_mode = true;  // a DPP five-axis move: the G54 pivot is in use
@@ -853,6 +867,7 @@ bool Controller::Impl::prepare(const Block& b, BlockPlan& p) {
   p.work_write_count = 0;
   p.has_tool_write = false;
   p.end_program = p.m30 = false;
+  p.skip_set = false;
   if (!resolve_words(b)) return false;
   load_origins(c.modal_, g52, g92);
   refresh_g54_model(c.modal_);
@@ -1268,6 +1283,29 @@ bool Controller::Impl::prepare(const Block& b, BlockPlan& p) {
     default: break;
   }
 
+  // G31: a linear move at F in the current mode that stops where the skip
+  // signal comes on; group 01 is not changed by it.
+  const bool skip_move = g0 == 310;
+  const int saved_motion = m.motion;
+  if (skip_move) {
+    for (int i = 0; i < c.machine_.axis_count(); ++i)
+      if (axis_word[i] && c.machine_.axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary)
+        return alarm(axis_word[i]->column, alarm::kSkipFormat,
+                     "G31 moves the linear axes only; " + c.machine_.axes[static_cast<size_t>(i)].name +
+                         " cannot move in a skip block");
+    for (char l : {'I', 'J', 'K', 'R'})
+      if (const ResolvedWord* w = word(l))
+        return alarm(w->column, alarm::kSkipFormat, std::string("G31 takes X Y Z and F only, not ") + l);
+    if (!any_axis) return alarm(g0_col, alarm::kSkipFormat, "G31 needs an end point (X, Y or Z)");
+    if (m.cutter != 400) return alarm(g0_col, alarm::kSkipFormat, "G31 is not allowed under cutter compensation");
+    m.motion = 10;
+  }
+  auto done = [&](bool ok) {
+    if (!skip_move) return ok;
+    m.motion = saved_motion;
+    return ok && finish_skip(p, saved_motion, g0_col);
+  };
+
   // ---- motion of group 01 in the five-axis modes ----
   if (m.tcp || m.tw || m.fixture) {
     const ResolvedWord* iw5 = word('I');
@@ -1277,9 +1315,9 @@ bool Controller::Impl::prepare(const Block& b, BlockPlan& p) {
                 (m.tcp == 435 && (iw5 || jw5 || kw5));
     if (!any5) return true;
     int col5 = words.empty() ? 1 : words.front().column;
-    if (m.tcp) return plan_tcp(p, axis_word, iw5, jw5, kw5, col5);
-    if (m.tw) return plan_tw(p, axis_word, iw5, jw5, kw5, word('R'), col5);
-    return plan_fixture(p, axis_word, col5);
+    if (m.tcp) return done(plan_tcp(p, axis_word, iw5, jw5, kw5, col5));
+    if (m.tw) return done(plan_tw(p, axis_word, iw5, jw5, kw5, word('R'), col5));
+    return done(plan_fixture(p, axis_word, col5));
   }
 
   // ---- motion of group 01 ----
@@ -1304,7 +1342,33 @@ bool Controller::Impl::prepare(const Block& b, BlockPlan& p) {
   int col = words.empty() ? 1 : words.front().column;
   if (arc && !iw && !jw && !kw && !rw)
     return alarm(group_col[1] > 0 ? group_col[1] : col, alarm::kNoCircleRadius, "G02/G03 needs I/J/K or R; none given");
-  return plan_motion(p, m.motion, target, iw, jw, kw, rw, col);
+  return done(plan_motion(p, m.motion, target, iw, jw, kw, rw, col));
+}
+
+bool Controller::Impl::finish_skip(BlockPlan& p, int saved_motion, int column) {
+  p.modal.motion = saved_motion;
+  if (p.motion_count != 1 || p.motions[0].kind != MotionKind::Linear)
+    return alarm(column, alarm::kSkipFormat, "G31 does not move: its end point is the current position");
+  Motion& mo = p.motions[0];
+  std::optional<double> u = skip_sensor ? skip_sensor->trigger(mo) : std::nullopt;
+  if (!u) {
+    if (c.options_.skip_alarm_without_signal)
+      return alarm(column, alarm::kNoSkipSignal,
+                   skip_sensor ? "G31 reached its end point without a skip signal (no contact)"
+                               : "G31 without a skip signal source (pivot run --setup with a probe and artefacts)");
+  } else {
+    const double t = std::clamp(*u, 0.0, 1.0);
+    const kin::Joints q0 = mo.start;
+    mo.end = q0 + t * (mo.end - q0);
+    mo.duration_s *= t;
+    mo.tip_end = mo.tip_start + t * (mo.tip_end - mo.tip_start);
+    mo.prog_end = mo.prog_start + t * (mo.prog_end - mo.prog_start);
+    p.q = mo.end;
+    p.modal.prog_tip = c.modal_.prog_tip + t * (p.modal.prog_tip - c.modal_.prog_tip);
+  }
+  p.skip_set = true;
+  p.skip_work = program_position(p.modal, p.q, p.g52, p.g92);
+  return true;
 }
 
 void Controller::Impl::commit(BlockPlan& p, MotionSink& sink) {
@@ -1319,6 +1383,10 @@ void Controller::Impl::commit(BlockPlan& p, MotionSink& sink) {
   }
   c.modal_ = p.modal;
   c.q_ = p.q;
+  if (p.skip_set) {
+    skip_work = p.skip_work;
+    ++c.summary_.skips;
+  }
   g52 = p.g52;
   g92 = p.g92;
   for (int k = 0; k < p.motion_count; ++k) {
@@ -1940,7 +2008,7 @@ Controller::Controller(const kin::MachineModel& machine, offsets::Store& store, 
                                 " axes, machine has " + std::to_string(machine.axis_count()));
   q_ = kin::Joints::Zero(machine.axis_count());
   for (int i = 0; i < machine.axis_count(); ++i) q_(i) = machine.axes[static_cast<size_t>(i)].home;
-  impl_->skip_q = q_;
+  impl_->skip_work = q_;
   impl_->ax = machine.find_axis("X");
   impl_->ay = machine.find_axis("Y");
   impl_->az = machine.find_axis("Z");
@@ -1954,6 +2022,43 @@ Controller::Controller(const kin::MachineModel& machine, offsets::Store& store, 
 }
 
 Controller::~Controller() = default;
+
+void Controller::attach_skip_sensor(SkipSensor* s) { impl_->skip_sensor = s; }
+void Controller::attach_print_device(PrintDevice* d) { impl_->printer = d; }
+
+// DPRNT formatting: sign only when negative, integer digits without leading
+// zeros (No. 6001#1 PRT = 0 style), then b decimals rounded half away from
+// zero; no decimal point when b = 0. A null variable prints as 0. A value
+// with more integer digits than a is alarm PV0012 rather than a silently
+// cut number.
+bool Controller::Impl::dprnt(const Block& b) {
+  if (!print_open) return alarm(b.statement_column, alarm::kDprnt, "DPRNT before POPEN: the output device is not open");
+  std::string line;
+  for (const PrintItem& it : b.print_items) {
+    if (!it.is_var) {
+      line.append(b.print_text, it.text_begin, it.text_len);
+      continue;
+    }
+    Value v;
+    if (!eval(b, it.expr, v)) return false;
+    double x = v.null ? 0.0 : v.v;
+    double scale = std::pow(10.0, it.dec_digits);
+    double r = round_half_away(std::abs(x) * scale) / scale;
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.*f", static_cast<int>(it.dec_digits), r);
+    const char* dot = std::strchr(buf, '.');
+    size_t int_len = dot ? static_cast<size_t>(dot - buf) : std::strlen(buf);
+    if (!std::isfinite(x) || int_len > it.int_digits)
+      return alarm(it.column, alarm::kDprnt,
+                   "DPRNT value " + std::string(buf) + " needs more than " + std::to_string(it.int_digits) +
+                       " integer digits");
+    if (x < 0 && r != 0.0) line += '-';
+    line += buf;
+  }
+  ++c.summary_.printed_lines;
+  if (printer) printer->print_line(line);
+  return true;
+}
 
 kin::Joints Controller::work_position() const {
   impl_->load_origins(modal_, impl_->g52, impl_->g92);
@@ -2118,6 +2223,17 @@ bool Controller::run_file(const std::string& path, MotionSink& sink, std::vector
         f.reader->seek(f.loops.back().start);
         continue;
       }
+      case StatementKind::Popen:
+        I.print_open = true;
+        if (I.printer) I.printer->open();
+        continue;
+      case StatementKind::Pclos:
+        if (I.print_open && I.printer) I.printer->close();
+        I.print_open = false;
+        continue;
+      case StatementKind::Dprnt:
+        if (!I.dprnt(block)) return false;
+        continue;
       case StatementKind::Nc: break;
     }
     // NC block: G65 / M98 / M99 are program flow, the rest is a transaction.

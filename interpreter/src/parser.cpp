@@ -67,6 +67,7 @@ class Lexer {
   bool integer(long& value, int max_digits);
   bool word(char letter, int column);
   bool statement();
+  bool dprnt();
   bool assignment(int32_t& lhs, int32_t& rhs);
   bool bracket_condition(int32_t& out);
 
@@ -419,6 +420,21 @@ bool Lexer::statement() {
     }
     return error(col(), alarm::kMacroFormat, "IF [..] must be followed by GOTO or THEN");
   }
+  if (keyword("POPEN")) {
+    i_ += 5;
+    b_.kind = StatementKind::Popen;
+    return true;
+  }
+  if (keyword("PCLOS")) {
+    i_ += 5;
+    b_.kind = StatementKind::Pclos;
+    return true;
+  }
+  if (keyword("DPRNT")) {
+    i_ += 5;
+    b_.kind = StatementKind::Dprnt;
+    return dprnt();
+  }
   if (keyword("WHILE")) {
     i_ += 5;
     if (!bracket_condition(b_.cond)) return false;
@@ -451,6 +467,60 @@ bool Lexer::statement() {
     return error(mc, alarm::kIllegalLoopNumber, "loop number " + std::to_string(m) + " is not 1, 2 or 3");
   b_.loop_id = static_cast<int>(m);
   return true;
+}
+
+// DPRNT[ ... ]: blanks are ignored and '*' prints a blank (Fanuc); text is
+// letters, digits and + - . , / : = ? ; a variable is #n or #[expr],
+// followed by [ab]: a integer digits (1-9), b decimal digits (0-9).
+bool Lexer::dprnt() {
+  skip_blanks();
+  if (peek() != '[') return error(col(), alarm::kMacroFormat, "DPRNT must be followed by [ ... ]");
+  ++i_;
+  auto flush_text = [&](uint32_t begin) {
+    if (b_.print_text.size() > begin)
+      b_.print_items.push_back(PrintItem{false, -1, 0, 0, begin, static_cast<uint32_t>(b_.print_text.size() - begin), 0});
+  };
+  uint32_t text_begin = 0;
+  for (;;) {
+    while (peek() == ' ' || peek() == '\t') ++i_;
+    if (at_end()) return error(col(), alarm::kTooManyBrackets, "DPRNT[ is not closed with ]");
+    char ch = peek();
+    if (ch == ']') {
+      flush_text(text_begin);
+      ++i_;
+      return true;
+    }
+    if (ch == '#') {
+      flush_text(text_begin);
+      int c = col();
+      int32_t var = -1;
+      if (!variable(var)) return false;
+      while (peek() == ' ' || peek() == '\t') ++i_;
+      if (peek() != '[')
+        return error(col(), alarm::kMacroFormat, "DPRNT variable needs its digits, e.g. #100[53] (3 integer, 3 decimal)");
+      ++i_;
+      int dc = col();
+      if (!is_digit(peek()) || !is_digit(peek(1)) || peek(2) != ']' || peek() == '0')
+        return error(dc, alarm::kMacroFormat, "DPRNT digits must be two digits [ab]: a = 1-9 integer, b = 0-9 decimal digits");
+      PrintItem it;
+      it.is_var = true;
+      it.expr = var;
+      it.int_digits = static_cast<uint8_t>(peek() - '0');
+      it.dec_digits = static_cast<uint8_t>(peek(1) - '0');
+      it.column = c;
+      i_ += 3;
+      b_.print_items.push_back(it);
+      text_begin = static_cast<uint32_t>(b_.print_text.size());
+      continue;
+    }
+    if (is_alpha(ch) || is_digit(ch) || std::strchr("+-.,/:=?*", ch)) {
+      if (b_.print_text.size() > 4096) return error(col(), alarm::kMacroFormat, "DPRNT text too long");
+      b_.print_text += ch == '*' ? ' ' : ch;
+      ++i_;
+      continue;
+    }
+    return error(col(), alarm::kMacroFormat, std::string("character '") + ch + "' cannot be printed by DPRNT");
+  }
 }
 
 bool Lexer::word(char letter, int column) {

@@ -40,6 +40,20 @@
 //       delta_um: [4, -6, 0]     # optional: dx0, dy0, dz0 of the axis average line
 //       epsilon_urad: [0, 0, 0]  # optional: ex0, ey0, ez0
 //
+//     error_motions:             # optional: effects beyond location errors
+//       EA0B_urad: 0             # (kinematics/error_motions.hpp defines each;
+//       EC0B_urad: 0             # the names are pivot calibrate's)
+//       EA0C_urad: 0
+//       EB0C_urad: 0
+//       EXX_um_per_m: 0          # also EYY_um_per_m, EZZ_um_per_m
+//       EC0Y_urad: 0             # also EB0Z_urad, EA0Z_urad
+//       EBB_urad: {cos: [0, 0], sin: [0, 0]}   # harmonics 1, 2 of the axis angle
+//       ECC_urad: {cos: [0, 0], sin: [0, 0]}
+//       EXC_um: {cos: [0, 0], sin: [0, 0]}     # harmonics 2, 3 of C (also EYC_um, EZC_um)
+//       reversal_B_urad: 0       # also reversal_C_urad
+//       thermal_drift_um_per_h: [0, 0, 0]
+//       load_sag_um: 0           # stand deflection at B = +-90 deg
+//
 // For a linear axis only epsilon_urad (squareness / parallelism) is modelled;
 // a delta_um given for a linear axis is ignored with a warning.
 //
@@ -53,11 +67,39 @@
 // are errors everywhere; a near miss of a known key ("diretion") gets a
 // "did you mean" hint and no second "missing key" error.
 //
+// Setup files (probing work cell / error-map experiment, machines/setup.hpp):
+//
+//   machine: ../../machines/bc-trunnion.yaml  # required: machine file, relative
+//                                # to the setup file
+//   true_pivots_mm:              # optional: the virtual machine's true rotary
+//     B: [-300, -200, -450]      # axis lines (a point on each, machine frame,
+//     C: [-299.996, -200.006, -450]  # all axes 0); replaces point + delta_um
+//   stored_before:               # optional: what the controller held
+//     p1970x_mm: {B: [..], C: [..]}  # per-axis pivots (P1970x page)
+//     g54_mm: [x, y, z]          # the G54 pivot
+//   test_change:                 # optional: what the experiment does to them
+//     inflate_mm: 0.250          # added to every stored pivot coordinate
+//     g54_extra_mm: [0, 0.057, 0]  # added to G54 only
+//   probe:                       # required
+//     tool: 1                    # optional, 1..400, default 1
+//     length_mm: 150             # required, > 0: gauge point -> ball centre
+//     ball_radius_mm: 3          # required, > 0
+//     pretravel_um: 10           # optional, >= 0, default 0
+//     repeatability_um: 0.5      # optional, >= 0 (1 sigma), default 0
+//     seed: 1                    # optional, integer >= 0, default 1
+//     feed_mm_per_min: 200       # optional, > 0, default 200
+//     calibrated_radius_mm: 2.99 # optional, default ball radius - pretravel
+//   spheres:                     # required, at least one
+//     - name: S1                 # required
+//       centre_mm: [-300, -200, -350]  # required, table frame (all axes 0)
+//       radius_mm: 12.7          # required, > 0
+//
 // Errors: every problem is a Diagnostic at the offending YAML node
 // (file:line:column, 1-based); all problems found are reported, sorted by
 // position. `config` is set only when there is no error (warnings allowed).
 
 #include "pivot/machines/config.hpp"
+#include "pivot/machines/setup.hpp"
 
 #include <fmt/format.h>
 #include <yaml-cpp/eventhandler.h>
@@ -106,6 +148,12 @@ constexpr std::array<std::string_view, 12> kAnyAxisKeys = {
     "sense", "point_mm", "limits_deg", "continuous", "rapid_deg_per_min", "home_deg"};
 constexpr std::array<std::string_view, 2> kChainKeys = {"tool", "table"};
 constexpr std::array<std::string_view, 2> kErrorKeys = {"delta_um", "epsilon_urad"};
+constexpr std::array<std::string_view, 19> kMotionKeys = {
+    "EA0B_urad",   "EC0B_urad",    "EA0C_urad",    "EB0C_urad",       "EXX_um_per_m",    "EYY_um_per_m",
+    "EZZ_um_per_m", "EC0Y_urad",   "EB0Z_urad",    "EA0Z_urad",       "EBB_urad",        "ECC_urad",
+    "EXC_um",      "EYC_um",       "EZC_um",       "reversal_B_urad", "reversal_C_urad", "thermal_drift_um_per_h",
+    "load_sag_um"};
+constexpr std::array<std::string_view, 2> kHarmonicKeys = {"cos", "sin"};
 constexpr std::array<std::string_view, 9> kAxisLetters = {"X", "Y", "Z", "U", "V",
                                                           "W", "A", "B", "C"};
 
@@ -523,6 +571,44 @@ class DocumentStarts : public YAML::EventHandler {
   std::vector<YAML::Mark> marks;
 };
 
+// The one YAML document of `text`, or nullopt after reporting why not.
+std::optional<YAML::Node> one_document(const std::string& text, Reporter& reporter_, const std::string& empty_message) {
+  try {
+    // YAML::LoadAll loops forever (allocating) on a stray top-level ','
+    // (yaml-cpp 0.7, jbeder/yaml-cpp#1040), so count documents with a
+    // bounded parser loop first and build the node with YAML::Load.
+    std::istringstream in(text);
+    YAML::Parser parser(in);
+    DocumentStarts starts;
+    int count = 0;
+    while (count < 2 && parser.HandleNextDocument(starts)) ++count;
+    if (count == 0) {
+      reporter_.error(YAML::Mark(), empty_message);
+      return std::nullopt;
+    }
+    if (count == 2) {
+      const YAML::Mark& second = starts.marks[1];
+      if (second.pos == starts.marks[0].pos) {
+        // The parser made no progress: a token no document can start with.
+        const std::size_t pos = static_cast<std::size_t>(std::max(second.pos, 0));
+        reporter_.error(
+            second, fmt::format("YAML syntax error: unexpected '{}'", echo(text.substr(pos, 1))));
+      } else {
+        reporter_.error(second,
+                        "expected a single YAML document, got more than one (a "
+                        "second one starts here)");
+      }
+      return std::nullopt;
+    }
+    return YAML::Load(text);
+  } catch (const YAML::ParserException& e) {
+    reporter_.error(e.mark, fmt::format("YAML syntax error: {}", e.msg));
+  } catch (const YAML::Exception& e) {
+    reporter_.error(e.mark, fmt::format("YAML error: {}", e.msg));
+  }
+  return std::nullopt;
+}
+
 class Loader {
  public:
   explicit Loader(std::string file) : reporter_(std::move(file)), read_(reporter_) {}
@@ -536,43 +622,9 @@ class Loader {
   }
 
  private:
-  /// The one YAML document of `text`, or nullopt after reporting why not.
   std::optional<YAML::Node> single_document(const std::string& text) {
-    try {
-      // YAML::LoadAll loops forever (allocating) on a stray top-level ','
-      // (yaml-cpp 0.7, jbeder/yaml-cpp#1040), so count documents with a
-      // bounded parser loop first and build the node with YAML::Load.
-      std::istringstream in(text);
-      YAML::Parser parser(in);
-      DocumentStarts starts;
-      int count = 0;
-      while (count < 2 && parser.HandleNextDocument(starts)) ++count;
-      if (count == 0) {
-        reporter_.error(YAML::Mark(), fmt::format("empty machine file: expected a map with keys {}",
-                                                  join(kTopKeys, ", ")));
-        return std::nullopt;
-      }
-      if (count == 2) {
-        const YAML::Mark& second = starts.marks[1];
-        if (second.pos == starts.marks[0].pos) {
-          // The parser made no progress: a token no document can start with.
-          const std::size_t pos = static_cast<std::size_t>(std::max(second.pos, 0));
-          reporter_.error(
-              second, fmt::format("YAML syntax error: unexpected '{}'", echo(text.substr(pos, 1))));
-        } else {
-          reporter_.error(second,
-                          "expected a single YAML document, got more than one (a "
-                          "second one starts here)");
-        }
-        return std::nullopt;
-      }
-      return YAML::Load(text);
-    } catch (const YAML::ParserException& e) {
-      reporter_.error(e.mark, fmt::format("YAML syntax error: {}", e.msg));
-    } catch (const YAML::Exception& e) {
-      reporter_.error(e.mark, fmt::format("YAML error: {}", e.msg));
-    }
-    return std::nullopt;
+    return one_document(text, reporter_,
+                        fmt::format("empty machine file: expected a map with keys {}", join(kTopKeys, ", ")));
   }
 
   void machine(const YAML::Node& root, LoadResult& result) {
@@ -657,6 +709,7 @@ class Loader {
     config.source = reporter_.file();
     config.actual = model;
     config.nominal = model.without_errors();
+    config.error_motions = error_motions_;
     result.config = std::move(config);
   }
 
@@ -897,6 +950,10 @@ class Loader {
     for (const ParsedAxis& p : axes)
       if (p.name_ok) defined.push_back(p.axis.name);
     for (const Entry& entry : f.entries()) {
+      if (entry.key == "error_motions") {
+        read_error_motions(entry);
+        continue;
+      }
       ParsedAxis* target = nullptr;
       for (ParsedAxis& p : axes)
         if (p.name_ok && p.axis.name == entry.key) target = &p;
@@ -936,6 +993,56 @@ class Loader {
         if (std::optional<Eigen::Vector3d> v = read_.vector3(*d, where))
           errors.epsilon_rad = *v * kRadPerUrad;
     }
+  }
+
+  void read_harmonics(const Entry& e, const std::string& where, double scale, kin::Harmonics& h) {
+    if (!e.value.IsMap()) {
+      reporter_.error(e.value_mark(), fmt::format("{}: expected {{cos: [a1, a2], sin: [b1, b2]}}, got {}",
+                                                  Reader::key_in(e, where), describe(e.value)));
+      return;
+    }
+    Fields g(e.value, reporter_);
+    const std::string w = where + "." + e.key;
+    g.check_keys(kHarmonicKeys, w);
+    if (const Entry* c = g.find("cos"))
+      if (std::optional<std::array<double, 2>> v = read_.numbers<2>(*c, w)) h.cos_coef = {(*v)[0] * scale, (*v)[1] * scale};
+    if (const Entry* c = g.find("sin"))
+      if (std::optional<std::array<double, 2>> v = read_.numbers<2>(*c, w)) h.sin_coef = {(*v)[0] * scale, (*v)[1] * scale};
+  }
+
+  void read_error_motions(const Entry& e) {
+    const std::string where = "true_geometry.error_motions";
+    if (!e.value.IsMap()) {
+      reporter_.error(e.value_mark(), fmt::format("{}: expected a map of effects, got {}", where, describe(e.value)));
+      return;
+    }
+    Fields g(e.value, reporter_);
+    g.check_keys(kMotionKeys, where);
+    kin::ErrorMotions& m = error_motions_;
+    auto scalar = [&](const char* key, double scale, double& dst) {
+      if (const Entry* x = g.find(key))
+        if (std::optional<double> v = read_.number(*x, where)) dst = *v * scale;
+    };
+    scalar("EA0B_urad", kRadPerUrad, m.ea0b_rad);
+    scalar("EC0B_urad", kRadPerUrad, m.ec0b_rad);
+    scalar("EA0C_urad", kRadPerUrad, m.ea0c_rad);
+    scalar("EB0C_urad", kRadPerUrad, m.eb0c_rad);
+    scalar("EXX_um_per_m", 1e-6, m.exx);
+    scalar("EYY_um_per_m", 1e-6, m.eyy);
+    scalar("EZZ_um_per_m", 1e-6, m.ezz);
+    scalar("EC0Y_urad", kRadPerUrad, m.ec0y_rad);
+    scalar("EB0Z_urad", kRadPerUrad, m.eb0z_rad);
+    scalar("EA0Z_urad", kRadPerUrad, m.ea0z_rad);
+    scalar("reversal_B_urad", kRadPerUrad, m.reversal_b_rad);
+    scalar("reversal_C_urad", kRadPerUrad, m.reversal_c_rad);
+    scalar("load_sag_um", kMmPerUm, m.sag_mm);
+    if (const Entry* x = g.find("EBB_urad")) read_harmonics(*x, where, kRadPerUrad, m.ebb_rad);
+    if (const Entry* x = g.find("ECC_urad")) read_harmonics(*x, where, kRadPerUrad, m.ecc_rad);
+    if (const Entry* x = g.find("EXC_um")) read_harmonics(*x, where, kMmPerUm, m.exc_mm);
+    if (const Entry* x = g.find("EYC_um")) read_harmonics(*x, where, kMmPerUm, m.eyc_mm);
+    if (const Entry* x = g.find("EZC_um")) read_harmonics(*x, where, kMmPerUm, m.ezc_mm);
+    if (const Entry* x = g.find("thermal_drift_um_per_h"))
+      if (std::optional<Eigen::Vector3d> v = read_.vector3(*x, where)) m.drift_mm_per_s = *v * kMmPerUm / 3600.0;
   }
 
   void check_kind(MachineKind kind, const YAML::Mark& at, const std::vector<ParsedAxis>& axes,
@@ -983,6 +1090,216 @@ class Loader {
 
   Reporter reporter_;
   Reader read_;
+  kin::ErrorMotions error_motions_;
+};
+
+
+constexpr std::array<std::string_view, 7> kSetupKeys = {"machine", "true_pivots_mm", "stored_before", "test_change",
+                                                        "probe", "spheres", "format"};
+constexpr std::array<std::string_view, 2> kStoredKeys = {"p1970x_mm", "g54_mm"};
+constexpr std::array<std::string_view, 2> kChangeKeys = {"inflate_mm", "g54_extra_mm"};
+constexpr std::array<std::string_view, 8> kProbeKeys = {"tool", "length_mm", "ball_radius_mm", "pretravel_um",
+                                                        "repeatability_um", "seed", "feed_mm_per_min",
+                                                        "calibrated_radius_mm"};
+constexpr std::array<std::string_view, 3> kSphereKeys = {"name", "centre_mm", "radius_mm"};
+
+class SetupLoader {
+ public:
+  SetupLoader(std::string file, std::filesystem::path path)
+      : reporter_(std::move(file)), read_(reporter_), path_(std::move(path)) {}
+
+  SetupLoadResult run(const std::string& text) {
+    SetupLoadResult result;
+    if (std::optional<YAML::Node> root = one_document(text, reporter_, "empty setup file: expected a map with keys machine, probe, spheres, ..."))
+      setup(*root, result);
+    result.diagnostics = reporter_.take();
+    std::vector<Diagnostic> extra = std::move(machine_diags_);
+    result.diagnostics.insert(result.diagnostics.end(), extra.begin(), extra.end());
+    if (has_error(result.diagnostics)) result.setup.reset();
+    return result;
+  }
+
+ private:
+  std::optional<double> non_negative(const Entry& e, std::string_view where) {
+    std::optional<double> v = read_.number(e, where);
+    if (v && *v < 0) {
+      reporter_.error(e.value_mark(), fmt::format("{}: expected a number >= 0, got {}", Reader::key_in(e, where), describe(e.value)));
+      return std::nullopt;
+    }
+    return v;
+  }
+  // axis name -> point, for rotary axes of the machine
+  bool pivots(const Entry& e, std::string_view where, const MachineModel* m,
+              std::vector<std::pair<std::string, Eigen::Vector3d>>& out) {
+    const std::string what = Reader::key_in(e, where);
+    if (!e.value.IsMap()) {
+      reporter_.error(e.value_mark(), fmt::format("{}: expected a map from rotary axis name to [x, y, z], got {}", what, describe(e.value)));
+      return false;
+    }
+    Fields f(e.value, reporter_);
+    f.check_duplicates(what);
+    bool ok = true;
+    for (const Entry& a : f.entries()) {
+      if (m) {
+        int i = m->find_axis(a.key);
+        if (i < 0 || m->axes[static_cast<std::size_t>(i)].type != AxisType::Rotary) {
+          reporter_.error(a.key_node.Mark(), fmt::format("{}: '{}' is not a rotary axis of machine '{}'", what, echo(a.key), m->name));
+          ok = false;
+          continue;
+        }
+      }
+      if (std::optional<Eigen::Vector3d> v = read_.vector3(a, what))
+        out.emplace_back(a.key, *v);
+      else
+        ok = false;
+    }
+    return ok;
+  }
+
+  void setup(const YAML::Node& root, SetupLoadResult& result) {
+    const YAML::Mark origin;
+    if (!root.IsMap()) {
+      reporter_.error(mark_or(root, origin), fmt::format("expected a map with keys {} at the top level, got {}", join(kSetupKeys, ", "), describe(root)));
+      return;
+    }
+    Fields top(root, reporter_);
+    top.check_keys(kSetupKeys, "the setup file");
+    Setup st;
+    st.source = path_;
+    const MachineModel* model = nullptr;
+    if (const Entry* e = top.require("machine", "the setup file")) {
+      if (std::optional<std::string> name = read_.text(*e, "the setup file")) {
+        std::filesystem::path mp = *name;
+        if (mp.is_relative()) mp = path_.parent_path() / mp;
+        LoadResult lr = load(mp);
+        if (!lr.config) {
+          reporter_.error(e->value_mark(), fmt::format("machine file '{}' does not load (errors follow)", mp.string()));
+          machine_diags_ = std::move(lr.diagnostics);
+        } else {
+          st.machine_file = mp;
+          st.machine = std::move(*lr.config);
+          model = &st.machine.actual;
+        }
+      }
+    }
+    if (const Entry* e = top.find("true_pivots_mm")) {
+      if (pivots(*e, "the setup file", model, st.true_pivots_mm) && model) {
+        for (const auto& [name, point] : st.true_pivots_mm) {
+          kin::Axis& a = st.machine.actual.axes[static_cast<std::size_t>(st.machine.actual.find_axis(name))];
+          a.point = point;
+          a.errors.delta_mm.setZero();
+        }
+      }
+    }
+    if (const Entry* e = top.find("stored_before")) {
+      if (!e->value.IsMap()) {
+        reporter_.error(e->value_mark(), fmt::format("key 'stored_before': expected a map with keys p1970x_mm, g54_mm, got {}", describe(e->value)));
+      } else {
+        Fields f(e->value, reporter_);
+        f.check_keys(kStoredKeys, "stored_before");
+        StoredPivots sp;
+        bool ok = true;
+        if (const Entry* p = f.require("p1970x_mm", "stored_before")) ok = pivots(*p, "stored_before", model, sp.p1970x_mm) && ok;
+        else ok = false;
+        if (const Entry* g = f.require("g54_mm", "stored_before")) {
+          if (std::optional<Eigen::Vector3d> v = read_.vector3(*g, "stored_before")) sp.g54_mm = *v;
+          else ok = false;
+        } else {
+          ok = false;
+        }
+        if (ok) st.stored_before = sp;
+      }
+    }
+    if (const Entry* e = top.find("test_change")) {
+      if (!e->value.IsMap()) {
+        reporter_.error(e->value_mark(), fmt::format("key 'test_change': expected a map with keys inflate_mm, g54_extra_mm, got {}", describe(e->value)));
+      } else {
+        Fields f(e->value, reporter_);
+        f.check_keys(kChangeKeys, "test_change");
+        if (const Entry* p = f.find("inflate_mm"))
+          if (std::optional<double> v = read_.number(*p, "test_change")) st.inflate_mm = *v;
+        if (const Entry* p = f.find("g54_extra_mm"))
+          if (std::optional<Eigen::Vector3d> v = read_.vector3(*p, "test_change")) st.g54_extra_mm = *v;
+        if (!st.stored_before)
+          reporter_.error(e->key_node.Mark(), "key 'test_change' needs stored_before (the values it changes)");
+      }
+    }
+    if (const Entry* e = top.require("probe", "the setup file")) {
+      if (!e->value.IsMap()) {
+        reporter_.error(e->value_mark(), fmt::format("key 'probe': expected a map with keys {}, got {}", join(kProbeKeys, ", "), describe(e->value)));
+      } else {
+        Fields f(e->value, reporter_);
+        f.check_keys(kProbeKeys, "probe");
+        ProbeSpec& p = st.probe;
+        if (const Entry* x = f.find("tool")) {
+          if (std::optional<double> v = read_.number(*x, "probe")) {
+            if (*v != std::floor(*v) || *v < 1 || *v > 400)
+              reporter_.error(x->value_mark(), fmt::format("key 'tool' in probe: expected a tool number 1..400, got {}", describe(x->value)));
+            else
+              p.tool = static_cast<int>(*v);
+          }
+        }
+        if (const Entry* x = f.require("length_mm", "probe"))
+          if (std::optional<double> v = read_.positive(*x, "probe")) p.length_mm = *v;
+        if (const Entry* x = f.require("ball_radius_mm", "probe"))
+          if (std::optional<double> v = read_.positive(*x, "probe")) p.ball_radius_mm = *v;
+        if (const Entry* x = f.find("pretravel_um"))
+          if (std::optional<double> v = non_negative(*x, "probe")) p.pretravel_mm = *v * kMmPerUm;
+        if (const Entry* x = f.find("repeatability_um"))
+          if (std::optional<double> v = non_negative(*x, "probe")) p.sigma_mm = *v * kMmPerUm;
+        if (const Entry* x = f.find("seed")) {
+          if (std::optional<double> v = non_negative(*x, "probe")) {
+            if (*v != std::floor(*v) || *v > 9.0e15)
+              reporter_.error(x->value_mark(), fmt::format("key 'seed' in probe: expected an integer >= 0, got {}", describe(x->value)));
+            else
+              p.seed = static_cast<std::uint64_t>(*v);
+          }
+        }
+        if (const Entry* x = f.find("feed_mm_per_min"))
+          if (std::optional<double> v = read_.positive(*x, "probe")) p.feed_mm_per_min = *v;
+        p.calibrated_radius_mm = p.ball_radius_mm - p.pretravel_mm;
+        if (const Entry* x = f.find("calibrated_radius_mm"))
+          if (std::optional<double> v = read_.positive(*x, "probe")) p.calibrated_radius_mm = *v;
+        if (p.pretravel_mm >= p.ball_radius_mm)
+          reporter_.error(e->value_mark(), "probe: pretravel must be smaller than the ball radius");
+      }
+    }
+    if (const Entry* e = top.require("spheres", "the setup file")) {
+      if (!e->value.IsSequence() || e->value.size() == 0) {
+        reporter_.error(e->value_mark(), fmt::format("key 'spheres': expected a list of at least one sphere (name, centre_mm, radius_mm), got {}", describe(e->value)));
+      } else {
+        for (std::size_t i = 0; i < e->value.size(); ++i) {
+          const YAML::Node n = e->value[i];
+          const std::string where = fmt::format("spheres, item {}", i + 1);
+          if (!n.IsMap()) {
+            reporter_.error(mark_or(n, e->value_mark()), fmt::format("{}: expected a map with keys name, centre_mm, radius_mm, got {}", where, describe(n)));
+            continue;
+          }
+          Fields f(n, reporter_);
+          f.check_keys(kSphereKeys, where);
+          SphereSpec sp;
+          bool ok = true;
+          if (const Entry* x = f.require("name", where)) {
+            if (std::optional<std::string> v = read_.text(*x, where)) sp.name = *v; else ok = false;
+          } else ok = false;
+          if (const Entry* x = f.require("centre_mm", where)) {
+            if (std::optional<Eigen::Vector3d> v = read_.vector3(*x, where)) sp.centre_mm = *v; else ok = false;
+          } else ok = false;
+          if (const Entry* x = f.require("radius_mm", where)) {
+            if (std::optional<double> v = read_.positive(*x, where)) sp.radius_mm = *v; else ok = false;
+          } else ok = false;
+          if (ok) st.spheres.push_back(sp);
+        }
+      }
+    }
+    if (reporter_.error_count() != 0 || !model) return;
+    result.setup = std::move(st);
+  }
+
+  Reporter reporter_;
+  Reader read_;
+  std::filesystem::path path_;
+  std::vector<Diagnostic> machine_diags_;
 };
 
 LoadResult single_error(const std::string& file, std::string message) {
@@ -1035,6 +1352,42 @@ LoadResult load(const std::filesystem::path& yaml) {
   } catch (...) {
     return single_error(file, "cannot read machine file");
   }
+}
+
+}  // namespace pivot::machines
+
+namespace pivot::machines {
+
+std::optional<StoredPivots> Setup::stored_for_test() const {
+  if (!stored_before) return std::nullopt;
+  StoredPivots s = *stored_before;
+  const Eigen::Vector3d inflate = Eigen::Vector3d::Constant(inflate_mm);
+  for (auto& [name, p] : s.p1970x_mm) p += inflate;
+  s.g54_mm += inflate + g54_extra_mm;
+  return s;
+}
+
+SetupLoadResult load_setup(const std::filesystem::path& yaml) {
+  SetupLoadResult r;
+  const std::string file = yaml.string();
+  try {
+    std::ifstream in(yaml, std::ios::binary);
+    std::error_code ec;
+    if (!in || std::filesystem::is_directory(yaml, ec)) {
+      r.diagnostics.push_back(Diagnostic{SourceLocation{file, 0, 0}, "cannot open setup file", "", Severity::Error});
+      return r;
+    }
+    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    if (text.size() > kMaxFileBytes) {
+      r.diagnostics.push_back(Diagnostic{SourceLocation{file, 0, 0}, "setup file too large", "", Severity::Error});
+      return r;
+    }
+    return SetupLoader(file, yaml).run(text);
+  } catch (const std::exception& e) {
+    r.setup.reset();
+    r.diagnostics.push_back(Diagnostic{SourceLocation{file, 0, 0}, fmt::format("internal error while reading the setup file: {}", e.what()), "", Severity::Error});
+  }
+  return r;
 }
 
 }  // namespace pivot::machines

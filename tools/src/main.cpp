@@ -12,11 +12,13 @@
 
 #include <fmt/format.h>
 
+#include "pivot/app/calibrate.hpp"
 #include "pivot/app/check.hpp"
 #include "pivot/app/diff.hpp"
 #include "pivot/app/output.hpp"
 #include "pivot/app/params_cli.hpp"
 #include "pivot/app/post.hpp"
+#include "pivot/app/errormap.hpp"
 #include "pivot/app/run.hpp"
 #include "pivot/machines/config.hpp"
 #include "pivot/offsets/store.hpp"
@@ -111,7 +113,7 @@ int main(int argc, char** argv) {
   // ---- run ----
   pivot::app::RunRequest rq;
   std::string params_file;
-  std::string program, offsets_file, trace_file, state_file, skip_list, program_path;
+  std::string program, offsets_file, trace_file, state_file, skip_list, program_path, setup_file, dprnt_file;
   bool endpoints = false, no_save = false, pocket = false, progress = false, quiet = false;
   CLI::App* run = app.add_subcommand("run", "execute an NC program on a virtual machine and write its tool-tip trace");
   run->add_option("program", program, "NC file")->required();
@@ -121,6 +123,8 @@ int main(int argc, char** argv) {
   run->add_flag("--no-save", no_save, "do not write the offsets or parameter file back");
   run->add_option("--trace,-t", trace_file, "write the tool-tip trace (CSV) here");
   run->add_option("--state-json", state_file, "write the controller's final state (JSON) here");
+  run->add_option("--setup", setup_file, "probing work cell (YAML): machine with true pivots, touch probe (G31), artefacts; replaces --machine");
+  run->add_option("--dprnt", dprnt_file, "write POPEN/DPRNT output here (default: discarded)");
   run->add_flag("--endpoints", endpoints, "trace block end points only (default: interpolated samples)");
   run->add_option("--step-mm", rq.trace_options.step_mm, "largest linear step between samples (mm)")->check(kPositive)->capture_default_str();
   run->add_option("--step-deg", rq.trace_options.step_deg, "largest rotary step between samples (deg)")->check(kPositive)->capture_default_str();
@@ -164,6 +168,8 @@ int main(int argc, char** argv) {
 
   pivot::app::add_params_commands(app);
   pivot::app::add_post_command(app);
+  pivot::app::add_calibrate_commands(app);
+  pivot::app::add_errormap_command(app);
   if (argc > 1 && argv[1][0] != '-') {
     bool known = false;
     for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; }))
@@ -189,6 +195,8 @@ int main(int argc, char** argv) {
     if (!params_file.empty()) rq.params = params_file;
     if (!trace_file.empty()) rq.trace = trace_file;
     if (!state_file.empty()) rq.state_json = state_file;
+    if (!setup_file.empty()) rq.setup = setup_file;
+    if (!dprnt_file.empty()) rq.dprnt = dprnt_file;
     rq.save_offsets = !no_save;
     rq.trace_options.endpoints_only = endpoints;
     rq.controller.pocket_calculator = pocket;
@@ -255,6 +263,8 @@ int main(int argc, char** argv) {
     std::cout << "SAME within " << tol << " mm\n";
     return 0;
   }
+  if (pivot::app::errormap_command_parsed()) return pivot::app::run_errormap_command(std::cout, std::cerr);
+  if (pivot::app::calibrate_command_parsed()) return pivot::app::run_calibrate_command(std::cout, std::cerr);
   if (app.got_subcommand("post"))
     return pivot::app::run_post_command(std::cout, std::cerr);
   if (pivot::app::params_command_parsed()) return pivot::app::run_params_command(std::cout, std::cerr);

@@ -140,6 +140,7 @@ bool parse_cl(std::string_view text, const std::string& file, ClData& out, std::
   };
 
   std::array<int, 6> index{-1, -1, -1, -1, -1, -1};
+  std::array<int, 3> angle_index{-1, -1, -1};  // a_deg b_deg c_deg
   size_t header_fields = 0;
   bool have_header = false;
   int line_no = 0;
@@ -170,6 +171,8 @@ bool parse_cl(std::string_view text, const std::string& file, ClData& out, std::
         std::string name = trim_copy(fields[f].text);
         std::transform(name.begin(), name.end(), name.begin(),
                        [](unsigned char ch) { return static_cast<char>(std::tolower(ch)); });
+        for (size_t c = 0; c < 3; ++c)
+          if (name == std::string(1, static_cast<char>('a' + c)) + "_deg") angle_index[c] = static_cast<int>(f);
         for (size_t c = 0; c < kClColumns.size(); ++c)
           if (name == kClColumns[c]) {
             if (index[c] >= 0)
@@ -229,7 +232,20 @@ bool parse_cl(std::string_view text, const std::string& file, ClData& out, std::
                         n, kClAxisUnitTolerance));
       continue;
     }
-    out.points.push_back(ClPoint{Eigen::Vector3d(v[0], v[1], v[2]), axis / n, line_no});
+    ClPoint point{Eigen::Vector3d(v[0], v[1], v[2]), axis / n, line_no};
+    for (size_t c = 0; c < 3 && ok; ++c) {
+      const int f = angle_index[c];
+      if (f < 0 || static_cast<size_t>(f) >= fields.size() || trim_copy(fields[static_cast<size_t>(f)].text).empty())
+        continue;
+      if (!parse_double(fields[static_cast<size_t>(f)].text, point.rotary_deg[c])) {
+        error(line_no, fields[static_cast<size_t>(f)].column,
+              fmt::format("'{}' is not a finite number (column '{}_deg')", fields[static_cast<size_t>(f)].text,
+                          static_cast<char>('a' + c)));
+        ok = false;
+      }
+    }
+    if (!ok) continue;
+    out.points.push_back(point);
   }
   if (errors) return false;
   if (!have_header) {
@@ -437,6 +453,131 @@ class Writer {
 
 }  // namespace
 
+// The probing variant of postprocess (PostOptions::probe_macro): one
+// indexation and one probing-cycle call per CL point. Linking per point:
+// dpp / rtdfo / tw: up to the clearance height, index, over the approach
+// point, down to it; rtcp: the same points in the table-fixed frame.
+template <class RotaryWords, class XyzWords>
+bool probe_program(const machines::MachineConfig& mc, const ClData& cl, const PostOptions& o, const Layout& L,
+                   const Eigen::Vector3d& pivot, double safe, PostResult& r, const std::vector<Eigen::Matrix3d>& rot,
+                   const std::vector<Eigen::Matrix3d>& frames, const RotaryWords& rotary_words,
+                   const XyzWords& xyz_words) {
+  (void)L;
+  const size_t n = cl.points.size();
+  double rmax = 0.0;
+  for (const ClPoint& p : cl.points) rmax = std::max(rmax, p.tip.norm());
+  if (!o.safe_z_mm) safe = std::max(safe, rmax + o.probe_radius_mm + o.probe_clearance_mm + o.clearance_mm);
+  const char* mode = post_mode_name(o.mode);
+  Writer w;
+  std::string title = o.title.empty()
+                          ? fmt::format("{} PROBED IN {}", std::filesystem::path(cl.file).filename().string(), mode)
+                          : o.title;
+  w.line("%");
+  w.line(fmt::format("O{:04d} ({})", o.program_number, comment_text(title)));
+  w.line(fmt::format("(MACHINE {})", mc.name));
+  w.line("(" + comment_text(fmt::format("CL {}, {} probing targets, posted by pivot post --mode {} --probe {}",
+                                        std::filesystem::path(cl.file).filename().string(), n, mode, o.probe_macro)) +
+         ")");
+  w.line("(RUNS AGAINST THE STORED G54, TOOL 1 / H1 AND - FOR RTCP AND TW - THE P1970X PAGE: NO G10 HERE)");
+  const std::string call_tail = fmt::format(" R{} Q{} F{}", num(o.probe_radius_mm), num(o.probe_clearance_mm),
+                                            num(o.probe_feed_mm_per_min));
+  // U V W: the touch pattern's reference direction, the table's X normal to
+  // the probe axis, in the program frame: the nine touches land on the same
+  // table points in every mode.
+  auto call = [&](const Eigen::Vector3d& c, const Eigen::Vector3d& k, const Eigen::Vector3d& u) {
+    return fmt::format("G65 P{} {} I{} J{} K{} U{} V{} W{}{}", o.probe_macro, xyz_words(c), num(k.x()), num(k.y()),
+                       num(k.z()), num(u.x()), num(u.y()), num(u.z()), call_tail);
+  };
+  auto table_u = [&](size_t k) {  // table frame
+    const Eigen::Vector3d& a = cl.points[k].axis;
+    Eigen::Vector3d u = Eigen::Vector3d::UnitX() - a.x() * a;
+    if (u.norm() < 1e-6) u = Eigen::Vector3d::UnitY() - a.y() * a;
+    return Eigen::Vector3d(u.normalized());
+  };
+  w.line("G21 G90 G17 G40 G49 G80");
+  w.line("G54");
+  w.line("T1 M6");
+  w.line("POPEN");
+  const double up = o.probe_radius_mm + o.probe_clearance_mm;  // approach distance from the centre
+  kin::Joints home = r.joints.back();
+  for (int i = 0; i < home.size(); ++i)
+    if (mc.nominal.axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary) {
+      const kin::Axis& a = mc.nominal.axes[static_cast<size_t>(i)];
+      home(i) = a.continuous ? kin::nearest_equivalent(0.0, home(i)) : 0.0;
+    }
+  switch (o.mode) {
+    case PostMode::Dpp:
+    case PostMode::Rtdfo: {
+      if (o.mode == PostMode::Rtdfo) w.line("G54.2 P1");
+      w.line(fmt::format("G0 G43 H1 X0. Y0. Z{}", num(safe)));
+      for (size_t k = 0; k < n; ++k) {
+        const Eigen::Vector3d c = r.xyz[k];  // centre, machine-parallel frame, origin the pivot
+        w.line(fmt::format("G0 {}", rotary_words(r.joints[k])));
+        w.line(fmt::format("G0 X{} Y{}", num(c.x()), num(c.y())));
+        w.line(fmt::format("G0 Z{}", num(c.z() + up)));
+        w.line(call(c, Eigen::Vector3d::UnitZ(), rot[k] * table_u(k)));
+        w.line(fmt::format("G0 X{} Y{} Z{}", num(c.x()), num(c.y()), num(safe)));
+        w.line("G0 X0. Y0.");
+      }
+      w.line(fmt::format("G0 Z{}", num(safe)));
+      w.line(fmt::format("G0 {}", rotary_words(home)));
+      w.line("G49");
+      if (o.mode == PostMode::Rtdfo) w.line("G54.2 P0");
+      break;
+    }
+    case PostMode::Rtcp: {
+      // as many motions per point as dpp / rtdfo, so that --endpoints traces
+      // of the modes compare sample by sample with pivot diff
+      w.line("G43.4 H1");
+      w.line(fmt::format("G0 X0. Y0. Z{}", num(safe)));
+      for (size_t k = 0; k < n; ++k) {
+        const ClPoint& p = cl.points[k];
+        const Eigen::Matrix3d& R = rot[k];
+        const Eigen::Vector3d top = R.transpose() * Eigen::Vector3d(0, 0, safe);  // over the pivot
+        const Eigen::Vector3d c = p.tip;
+        const Eigen::Vector3d over = R.transpose() * Eigen::Vector3d((R * c).x(), (R * c).y(), safe);
+        w.line(fmt::format("G0 {} {}", xyz_words(top), rotary_words(r.joints[k])));
+        w.line(fmt::format("G0 {}", xyz_words(over)));
+        w.line(fmt::format("G0 {}", xyz_words(c + up * p.axis)));
+        w.line(call(c, p.axis, table_u(k)));
+        w.line(fmt::format("G0 {}", xyz_words(over)));
+        w.line(fmt::format("G0 {}", xyz_words(top)));
+      }
+      w.line(fmt::format("G0 {}", xyz_words(rot.back().transpose() * Eigen::Vector3d(0, 0, safe))));
+      w.line(fmt::format("G0 X0. Y0. Z{} {}", num(safe), rotary_words(home)));
+      w.line("G49");
+      break;
+    }
+    case PostMode::Tw: {
+      w.line(fmt::format("G0 G43 H1 X0. Y0. Z{}", num(safe)));
+      for (size_t k = 0; k < n; ++k) {
+        const Eigen::Vector3d f = frames[k].transpose() * cl.points[k].tip;  // centre, feature frame
+        const Eigen::Vector3d& e = r.euler[k];
+        // Index first, so that G53.1 (which then moves nothing) cannot pick
+        // the other solution of the same tool axis.
+        w.line(fmt::format("G0 {}", rotary_words(r.joints[k])));
+        w.line(fmt::format("G68.2 X0. Y0. Z0. I{} J{} K{}", deg(e(0)), deg(e(1)), deg(e(2))));
+        w.line("G53.1");
+        w.line(fmt::format("G0 X{} Y{}", num(f.x()), num(f.y())));
+        w.line(fmt::format("G0 Z{}", num(f.z() + up)));
+        w.line(call(f, Eigen::Vector3d::UnitZ(), frames[k].transpose() * table_u(k)));
+        w.line(fmt::format("G0 Z{}", num(safe)));
+        w.line("G69");
+      }
+      w.line(fmt::format("G0 {}", rotary_words(home)));
+      w.line("G49");
+      break;
+    }
+  }
+  (void)pivot;
+  w.line("PCLOS");
+  w.line("M30");
+  w.line("%");
+  r.lines = w.lines();
+  r.program = std::move(w.text());
+  return true;
+}
+
 bool postprocess(const machines::MachineConfig& mc, const ClData& cl, const PostOptions& o, PostResult& r,
                  std::vector<Diagnostic>& diags) {
   r = PostResult{};
@@ -519,7 +660,42 @@ bool postprocess(const machines::MachineConfig& mc, const ClData& cl, const Post
   kin::Joints seed = kin::Joints::Zero(n_axes);
   std::vector<Eigen::Matrix3d> rot;  // R_machine_table per point (rotation part)
   for (const ClPoint& p : cl.points) {
-    const kin::IkResult ik = kin::inverse(ik_model, pivot + p.tip, p.axis, H, seed);
+    kin::IkResult ik;
+    bool given = false;
+    for (const int ri : {L.first, L.second}) {
+      const std::string& an = nominal.axes[static_cast<size_t>(ri)].name;
+      if (an.size() == 1 && an[0] >= 'A' && an[0] <= 'C' && std::isfinite(p.rotary_deg[static_cast<size_t>(an[0] - 'A')]))
+        given = true;
+    }
+    if (given) {
+      // Angles from the CL: the linear axes are solved for them and the tool
+      // axis they give must be the CL's.
+      kin::Joints q = seed;
+      for (const int ri : {L.first, L.second}) {
+        const std::string& an = nominal.axes[static_cast<size_t>(ri)].name;
+        const double d = an.size() == 1 && an[0] >= 'A' && an[0] <= 'C' ? p.rotary_deg[static_cast<size_t>(an[0] - 'A')]
+                                                                         : std::numeric_limits<double>::quiet_NaN();
+        if (!std::isfinite(d))
+          return fail(p.line, 1, fmt::format("rotary angle of {} missing: give all or none of the rotary angle columns", an));
+        q(ri) = d / kRadToDeg;
+      }
+      const double miss = kin::place_tip(ik_model, pivot + p.tip, H, q);
+      const kin::ToolPose tp = kin::tool_pose(ik_model, q, H);
+      if (miss > 1e-6 || (tp.axis - p.axis).norm() > 1e-6)
+        return fail(p.line, 1,
+                    fmt::format("the given rotary angles put the tool axis along ({:.9g}, {:.9g}, {:.9g}), not the "
+                                "CL's ({:.9g}, {:.9g}, {:.9g})",
+                                tp.axis.x(), tp.axis.y(), tp.axis.z(), p.axis.x(), p.axis.y(), p.axis.z()));
+      ik.q = q;
+      ik.status = kin::IkStatus::Ok;
+      for (int i = 0; i < ik_model.axis_count(); ++i) {
+        const kin::Axis& a = ik_model.axes[static_cast<size_t>(i)];
+        if (!(a.type == kin::AxisType::Rotary && a.continuous) && (q(i) < a.min - 1e-9 || q(i) > a.max + 1e-9))
+          ik.status = kin::IkStatus::OutOfLimits;
+      }
+    } else {
+      ik = kin::inverse(ik_model, pivot + p.tip, p.axis, H, seed);
+    }
     if (ik.status == kin::IkStatus::Unreachable)
       return fail(p.line, 1,
                   fmt::format("cutter location cannot be reached on machine '{}': no {} {} puts the tool axis "
@@ -556,6 +732,8 @@ bool postprocess(const machines::MachineConfig& mc, const ClData& cl, const Post
       }
     }
   }
+
+  if (o.probe_macro > 0) return probe_program(mc, cl, o, L, pivot, safe, r, rot, frames, rotary_words, xyz_words);
 
   // ---- the program ----
   Writer w;
@@ -775,6 +953,8 @@ struct PostCli {
   std::string cl, machine, mode, output, offsets, title;
   double tool_length = 100.0, feed = 1000.0, safe_z = 0.0, clearance = 10.0;
   int program_number = 1;
+  int probe = 0;
+  double probe_radius = 0.0, probe_clearance = 3.0, probe_feed = 200.0;
   CLI::Option* safe_z_option = nullptr;
 };
 
@@ -831,6 +1011,16 @@ void add_post_command(CLI::App& app) {
       ->capture_default_str();
   post->add_option("--program-number", s.program_number, "O number")->check(CLI::Range(1, 9999))->capture_default_str();
   post->add_option("--title", s.title, "comment of the O line");
+  post->add_option("--probe", s.probe,
+                   "probing program: per CL point (artefact centre, probe axis) index and call G65 P<n> X Y Z I J K R Q F; "
+                   "no G10 (runs against the stored offsets)")
+      ->check(CLI::Range(1, 9999));
+  post->add_option("--probe-radius", s.probe_radius, "R of the probing call: artefact radius + calibrated stylus radius (mm)")
+      ->check(number_check(false));
+  post->add_option("--probe-clearance", s.probe_clearance, "Q of the probing call: touch start distance off the surface (mm)")
+      ->check(number_check(false))
+      ->capture_default_str();
+  post->add_option("--probe-feed", s.probe_feed, "F of the probing call (mm/min)")->check(number_check(false))->capture_default_str();
 }
 
 int run_post_command(std::ostream& out, std::ostream& err) {
@@ -852,6 +1042,14 @@ int run_post_command(std::ostream& out, std::ostream& err) {
   rq.options.clearance_mm = s.clearance;
   rq.options.program_number = s.program_number;
   rq.options.title = s.title;
+  rq.options.probe_macro = s.probe;
+  rq.options.probe_radius_mm = s.probe_radius;
+  rq.options.probe_clearance_mm = s.probe_clearance;
+  rq.options.probe_feed_mm_per_min = s.probe_feed;
+  if (s.probe > 0 && !(s.probe_radius > 0)) {
+    err << "error: --probe needs --probe-radius (artefact radius + calibrated stylus radius, mm)\n";
+    return 2;
+  }
   return post_command(rq, out, err);
 }
 

@@ -12,6 +12,10 @@
 #include "pivot/app/parameters.hpp"
 #include "pivot/app/params_cli.hpp"
 #include "pivot/machines/config.hpp"
+#include "pivot/machines/setup.hpp"
+#include "pivot/kinematics/error_motions.hpp"
+#include "pivot/kinematics/kinematics.hpp"
+#include "pivot/probing/probe.hpp"
 #include "pivot/offsets/store.hpp"
 
 #ifndef PIVOT_SOURCE_DIR
@@ -22,6 +26,65 @@ namespace pivot::app {
 namespace {
 
 constexpr double kRadToDeg = 180.0 / std::numbers::pi;
+
+// G31's skip signal from the virtual touch probe against the setup's
+// artefacts, on the true machine. The stylus ball centre is the probe's
+// physical length from the gauge point (the setup's, not the H value).
+// The machine's error motions (true_geometry.error_motions) move each sphere
+// where table_point_in_machine says it appears; time is the program's
+// simulated time, the approach direction of B and C the sign of their last
+// change between probing moves.
+class VirtualProbe : public interp::SkipSensor {
+ public:
+  VirtualProbe(const machines::MachineConfig& mc, const machines::Setup& st)
+      : length_mm_(st.probe.length_mm), mc_(mc), spheres_(spheres(st)), sim_(mc.actual, spheres_, tool(st)),
+        ib_(mc.actual.find_axis("B")), ic_(mc.actual.find_axis("C")) {}
+  std::optional<double> trigger(const interp::Motion& m) override {
+    if (!mc_.error_motions.is_zero()) {
+      track(ib_, m.start, ctx_.approach_b);
+      track(ic_, m.start, ctx_.approach_c);
+      last_ = m.start;
+      ctx_.time_s = m.start_time_s;
+      const Eigen::Isometry3d T = kin::machine_table<double>(mc_.actual, m.start);
+      for (size_t k = 0; k < spheres_.size(); ++k) {
+        const Eigen::Vector3d seen =
+            kin::table_point_in_machine(mc_.actual, mc_.error_motions, m.start, spheres_[k].centre_table_mm, ctx_);
+        sim_.set_shift(k, T.inverse() * seen - spheres_[k].centre_table_mm);
+      }
+    }
+    return sim_.trigger(m.start, m.end, length_mm_);
+  }
+
+ private:
+  static std::vector<probe::SphereArtefact> spheres(const machines::Setup& st) {
+    std::vector<probe::SphereArtefact> out;
+    for (const machines::SphereSpec& s : st.spheres) out.push_back({s.name, s.centre_mm, s.radius_mm});
+    return out;
+  }
+  static probe::ProbeTool tool(const machines::Setup& st) {
+    return probe::ProbeTool{st.probe.ball_radius_mm, st.probe.pretravel_mm, st.probe.sigma_mm, st.probe.seed};
+  }
+  void track(int axis, const kin::Joints& q, int& dir) {
+    if (axis < 0 || last_.size() != q.size()) return;
+    const double d = q(axis) - last_(axis);
+    if (std::abs(d) > 1e-12) dir = d > 0 ? 1 : -1;
+  }
+  double length_mm_;
+  const machines::MachineConfig& mc_;
+  std::vector<probe::SphereArtefact> spheres_;
+  probe::ProbeSimulator sim_;
+  int ib_, ic_;
+  kin::MotionContext ctx_;
+  kin::Joints last_;
+};
+
+class LinePrinter : public interp::PrintDevice {
+ public:
+  void open() override {}
+  void print_line(std::string_view s) override { lines.emplace_back(s); }
+  void close() override {}
+  std::vector<std::string> lines;
+};
 
 void print(std::ostream& err, const std::vector<Diagnostic>& ds) {
   for (const Diagnostic& d : ds) err << format(d) << '\n';
@@ -125,16 +188,27 @@ int run_program(const RunRequest& rq, std::ostream& out, std::ostream& err) {
   }
   std::string machine_arg = rq.machine;
   if (machine_arg.empty()) machine_arg = interp::Controller::machine_hint(rq.program.string());
-  if (machine_arg.empty()) {
+  if (machine_arg.empty() && !rq.setup) {
     err << "error: no machine: give --machine M.yaml or put a (MACHINE name) comment in the program header\n";
     return 2;
   }
-  fs::path machine_path = resolve_machine(machine_arg, rq.program);
-  if (machine_path.empty()) {
+  fs::path machine_path = rq.setup ? fs::path() : resolve_machine(machine_arg, rq.program);
+  if (machine_path.empty() && !rq.setup) {
     err << "error: machine '" << machine_arg << "' not found (a path, or a name in machines/)\n";
     return rq.machine.empty() ? 1 : 2;
   }
-  machines::LoadResult lr = machines::load(machine_path);
+  std::optional<machines::Setup> setup;
+  machines::LoadResult lr;
+  if (rq.setup) {
+    machines::SetupLoadResult sr = machines::load_setup(*rq.setup);
+    print(err, sr.diagnostics);
+    if (!sr.setup) return 1;
+    setup = std::move(sr.setup);
+    lr.config = setup->machine;
+    machine_path = setup->machine_file;
+  } else {
+    lr = machines::load(machine_path);
+  }
   if (!lr.config) {
     print(err, lr.diagnostics);
     return 1;
@@ -192,7 +266,25 @@ int run_program(const RunRequest& rq, std::ostream& out, std::ostream& err) {
   }
   interp::MotionSink& sink = writer ? static_cast<interp::MotionSink&>(*writer) : summary;
   interp::Controller controller(mc.nominal, store, options, param_access.get());
+  std::unique_ptr<VirtualProbe> probe;
+  if (setup) {
+    probe = std::make_unique<VirtualProbe>(mc, *setup);
+    controller.attach_skip_sensor(probe.get());
+  }
+  LinePrinter printer;
+  controller.attach_print_device(&printer);
   bool ok = controller.run_file(rq.program.string(), sink, diags);
+  if (rq.dprnt_lines)
+    rq.dprnt_lines->insert(rq.dprnt_lines->end(), printer.lines.begin(), printer.lines.end());
+  if (rq.dprnt) {
+    std::string text;
+    for (const std::string& l : printer.lines) text += l + "\n";
+    std::vector<Diagnostic> wd;
+    if (!offsets::atomic_write(*rq.dprnt, text, wd)) {
+      print(err, wd);
+      ok = false;
+    }
+  }
   if (writer) writer->flush();
   print(err, diags);
   int code = ok ? 0 : 1;
@@ -230,6 +322,9 @@ int run_program(const RunRequest& rq, std::ostream& out, std::ostream& err) {
     out << fmt::format("program  {}\nmachine  {} ({})\n", rq.program.string(), mc.name, machine_path.string());
     out << fmt::format("blocks   {}   motions {}   time {:.3f} s at programmed feed{}\n", r.blocks, r.motions,
                        r.time_s, r.ended_by_m30 ? "" : "   (no M02/M30)");
+    if (r.skips > 0 || r.printed_lines > 0)
+      out << fmt::format("probing  {} G31 skips, {} DPRNT lines{}\n", r.skips, r.printed_lines,
+                         rq.dprnt ? " -> " + rq.dprnt->string() : rq.dprnt_lines ? "" : " (discarded; --dprnt FILE)");
     if (summary.motions > 0) {
       out << fmt::format("tool tip (commanded, workpiece frame) x {:.4f}..{:.4f}  y {:.4f}..{:.4f}  z {:.4f}..{:.4f} mm\n",
                          summary.min_tip.x(), summary.max_tip.x(), summary.min_tip.y(), summary.max_tip.y(),

@@ -43,5 +43,8 @@ inline constexpr const char* kLoopLimit = "PV0002";          // loop-iteration g
 inline constexpr const char* kBlockTooLong = "PV0003";       // line longer than the reader buffer
 inline constexpr const char* kDuplicateAddress = "PV0004";   // same address twice in a block
 inline constexpr const char* kUnclosedComment = "PV0005";    // '(' without ')'
+inline constexpr const char* kNoSkipSignal = "PV0010";       // G31 ended without a skip signal
+inline constexpr const char* kSkipFormat = "PV0011";         // G31 with rotary words, under G41/42, arcs
+inline constexpr const char* kDprnt = "PV0012";              // DPRNT before POPEN, value too long
 
 }  // namespace pivot::interp::alarm

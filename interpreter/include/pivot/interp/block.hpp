@@ -46,7 +46,22 @@ enum class StatementKind : uint8_t {
   IfThen,   // IF [cond] THEN #i = expr
   While,    // WHILE [cond] DOm  (cond = -1 for a bare DOm)
   End,      // ENDm
-  Goto      // GOTO target
+  Goto,     // GOTO target
+  Popen,    // POPEN: open the external output device
+  Pclos,    // PCLOS: close it
+  Dprnt     // DPRNT[text #var[ab] ...]: print one line to it (print_items)
+};
+
+/// One item of a DPRNT statement: literal text (Block::print_text from
+/// `text_begin`, `text_len` characters; '*' already turned into a blank) or
+/// a variable printed with `int_digits` integer and `dec_digits` decimal
+/// digits (`[ab]` after the variable).
+struct PrintItem {
+  bool is_var = false;
+  int32_t expr = -1;  // is_var: the Var node
+  uint8_t int_digits = 0, dec_digits = 0;
+  uint32_t text_begin = 0, text_len = 0;
+  int32_t column = 0;
 };
 
 struct Block {
@@ -68,12 +83,15 @@ struct Block {
   std::vector<Word> words;
   std::vector<ExprNode> nodes;  // expression arena
   std::string first_comment;    // text inside the first ( ) on the line
+  std::vector<PrintItem> print_items;  // Dprnt
+  std::string print_text;              // Dprnt literal text
 
   void clear() {
     line = 0; skip_level = 0; skip_column = 0; tape_mark = false; empty = true;
     program_number = -1; n_number = -1; n_column = 0; kind = StatementKind::Nc;
     lhs = rhs = cond = target = -1; loop_id = 0; statement_column = 0;
     words.clear(); nodes.clear(); first_comment.clear();
+    print_items.clear(); print_text.clear();
   }
 };
 

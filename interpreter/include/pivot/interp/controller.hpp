@@ -14,6 +14,7 @@
 
 #include "pivot/diag/diagnostic.hpp"
 #include "pivot/interp/block.hpp"
+#include "pivot/interp/devices.hpp"
 #include "pivot/interp/motion.hpp"
 #include "pivot/interp/parameters.hpp"
 #include "pivot/interp/source.hpp"
@@ -47,6 +48,11 @@ struct Options {
   /// No. 6004#0 NAT: 0 -> ATAN in 0..360 and ASIN in 270..90 (Fanuc
   /// default), 1 -> ATAN in -180..180 and ASIN in -90..90.
   bool nat = false;
+  /// G31 that reaches its end point without a skip signal: true -> alarm
+  /// PV0010 (a probing cycle must not go on with a stale #5061); false ->
+  /// Fanuc's plain behaviour, the move ends at its end point and #5061-
+  /// hold that point.
+  bool skip_alarm_without_signal = true;
   /// Directories searched for M98/G65 programs not found in the same file:
   /// files O<n>.nc, O<n>.NC, O<n>, <n>.nc (after the program's own folder).
   std::vector<std::string> program_path;
@@ -100,6 +106,8 @@ struct RunSummary {
   long motions = 0;
   double time_s = 0.0;      // at programmed feed / rapid rates
   bool ended_by_m30 = false;
+  long skips = 0;           // G31 blocks executed
+  long printed_lines = 0;   // DPRNT lines
 };
 
 class Controller {
@@ -129,6 +137,11 @@ class Controller {
   double tool_length_mm() const;
   const RunSummary& summary() const { return summary_; }
   const kin::MachineModel& machine() const { return machine_; }
+  /// The skip signal source for G31 (none: G31 never triggers) and the
+  /// POPEN/DPRNT device (none: DPRNT output is discarded, counted in the
+  /// summary). Both must outlive the run.
+  void attach_skip_sensor(SkipSensor* s);
+  void attach_print_device(PrintDevice* d);
   /// Machine header comment of the last program, e.g. "(MACHINE bc-trunnion)".
   static std::string machine_hint(const std::string& program_path);
 

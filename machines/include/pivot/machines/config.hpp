@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "pivot/diag/diagnostic.hpp"
+#include "pivot/kinematics/error_motions.hpp"
 #include "pivot/kinematics/model.hpp"
 
 namespace pivot::machines {
@@ -21,6 +22,9 @@ struct MachineConfig {
   kin::MachineModel nominal;
   /// What the virtual machine is: nominal geometry plus location errors.
   kin::MachineModel actual;
+  /// Effects of the true machine beyond location errors (true_geometry.
+  /// error_motions): the virtual probe sees them, the controller does not.
+  kin::ErrorMotions error_motions;
 };
 
 struct LoadResult {

@@ -6,7 +6,8 @@
 // CL format (CSV, one cutter location per line):
 //   # comment lines start with '#'; blank lines are skipped
 //   x,y,z,i,j,k            header: column names, any order, any case; extra
-//   10.5,0,25,0,0,1        columns are allowed and ignored
+//   10.5,0,25,0,0,1        columns are allowed and ignored, except the
+//                          optional a_deg, b_deg, c_deg: rotary angles
 // x y z: tool tip (mm); i j k: tool axis (unit vector, tip -> spindle, to
 // 1e-6; a longer or shorter vector is refused, not normalised); both in the
 // workpiece frame = the table frame shifted by G54 (README, Frames). Bad
@@ -16,6 +17,8 @@
 // share one workpiece frame and their traces can be compared.
 
 #include <Eigen/Core>
+#include <array>
+#include <limits>
 #include <filesystem>
 #include <iosfwd>
 #include <optional>
@@ -39,6 +42,11 @@ struct ClPoint {
   Eigen::Vector3d tip = Eigen::Vector3d::Zero();   // workpiece frame, mm
   Eigen::Vector3d axis = Eigen::Vector3d::UnitZ(); // unit, tip -> spindle
   int line = 0;                                    // 1-based line in the CL file
+  /// Optional columns a_deg, b_deg, c_deg: the rotary angles for this point
+  /// (NaN when not given). They decide what the tool axis cannot, e.g. C at
+  /// B = 0 on a BC table (probing indexations); the tool axis must agree.
+  std::array<double, 3> rotary_deg{kNoAngle, kNoAngle, kNoAngle};
+  static constexpr double kNoAngle = std::numeric_limits<double>::quiet_NaN();
 };
 
 struct ClData {
@@ -77,6 +85,20 @@ struct PostOptions {
   /// Approach and retract distance along the tool axis (mm).
   double clearance_mm = 10.0;
   int program_number = 1;          // O number
+  /// Probing program instead of a cut: each CL point is a probing target
+  /// (x y z = the artefact's nominal centre, i j k = the probe axis). Per
+  /// point the rotaries index, the probe goes `probe_clearance_mm` + the
+  /// probe radius above the centre along its axis and the program calls
+  /// `G65 P<probe_macro> X Y Z I J K U V W R Q F` (centre, probe axis and
+  /// the touch pattern's reference direction U V W - the table's X normal to
+  /// the probe axis - in the mode's program frame, R = probe_radius_mm, Q = probe_clearance_mm,
+  /// F = probe_feed). The program writes no G10 (it runs against the stored
+  /// G54 and tool offsets, so that stored values can be tested) and opens
+  /// the DPRNT device around the whole run. 0: off.
+  int probe_macro = 0;
+  double probe_radius_mm = 0.0;     // artefact radius + calibrated stylus radius
+  double probe_clearance_mm = 3.0;  // touch start distance off the surface
+  double probe_feed_mm_per_min = 200.0;
   std::string title;               // comment of the O line (default: CL file name)
 };
 

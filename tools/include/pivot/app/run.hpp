@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <iosfwd>
 #include <optional>
+#include <vector>
 #include <string>
 
 #include "pivot/app/trace.hpp"
@@ -26,6 +27,15 @@ struct RunRequest {
   TraceOptions trace_options;
   interp::Options controller;
   bool quiet = false;                     // no summary on `out`
+  /// Probing work cell (machines/setup.hpp): the machine with its true
+  /// pivots, the touch probe that gives G31 its skip signal, the artefacts.
+  /// Replaces `machine`.
+  std::optional<std::filesystem::path> setup;
+  /// Where POPEN/DPRNT/PCLOS output goes (written atomically at the end of
+  /// the run, also after an alarm, like a punched tape); empty: discarded.
+  std::optional<std::filesystem::path> dprnt;
+  /// In-memory DPRNT capture (for errormap); lines are appended.
+  std::vector<std::string>* dprnt_lines = nullptr;
 };
 
 /// Exit codes: 0 ok, 1 input diagnostics (NC, YAML, offsets), 2 usage.

@@ -1,0 +1,115 @@
+// `pivot probe-synth` and `pivot calibrate` end to end through the built
+// binary: a shipped spec -> data -> report JSON + plots -> --apply, after
+// which `pivot params check-pivots` finds G54 and P1970x in agreement; bad
+// data gives file:line and exit 1.
+
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+namespace {
+
+namespace fs = std::filesystem;
+const std::string kPivot = PIVOT_BINARY_DIR "/tools/pivot";
+
+struct Result {
+  int code = -1;
+  std::string out, err;
+};
+
+std::string read_file(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+class CalibrateCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("pivot_calibrate_cli_" + std::to_string(::getpid()) + "_" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  Result pivot(const std::string& args) {
+    const std::string cmd = "cd '" PIVOT_SOURCE_DIR "' && '" + kPivot + "' " + args + " >'" + (dir_ / "o").string() +
+                            "' 2>'" + (dir_ / "e").string() + "' </dev/null";
+    const int st = std::system(cmd.c_str());
+    Result r;
+    r.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+    r.out = read_file(dir_ / "o");
+    r.err = read_file(dir_ / "e");
+    return r;
+  }
+  std::string at(const std::string& name) const { return (dir_ / name).string(); }
+  fs::path dir_;
+};
+
+TEST_F(CalibrateCli, SynthCalibrateApplyAgree) {
+  Result g = pivot("probe-synth programs/calibration/02_sag_drift_play.yaml -o " + at("d.csv"));
+  ASSERT_EQ(g.code, 0) << g.err;
+  Result c = pivot("calibrate " + at("d.csv") + " --machine bc-trunnion --json " + at("r.json") + " --plots " +
+                   at("plots") + " --apply --params " + at("p.params") + " --offsets " + at("o.offsets") +
+                   " --time 2026-01-01T00:00:00Z");
+  ASSERT_EQ(c.code, 0) << c.out << c.err;
+  EXPECT_NE(c.out.find("added load.sag"), std::string::npos) << c.out;
+  EXPECT_NE(c.out.find("applied: G54"), std::string::npos) << c.out;
+  const std::string json = read_file(at("r.json"));
+  for (const char* key : {"\"effects_added\"", "\"rms_before_um\"", "\"max_before_um\"", "\"rms_after_um\"",
+                          "\"max_after_um\"", "\"unexplained\": false", "\"not_identifiable\"", "\"parameters\"",
+                          "\"name\": \"thermal.drift\"", "\"name\": \"reversal.C\""})
+    EXPECT_NE(json.find(key), std::string::npos) << key;
+  const std::string svg = read_file(at("plots/residuals.svg"));
+  EXPECT_NE(svg.find("<svg"), std::string::npos);
+  // Both storage locations hold the same pivot afterwards.
+  Result k = pivot("params check-pivots --params " + at("p.params") + " --machine bc-trunnion --offsets " +
+                   at("o.offsets") + " --tol 0.000001");
+  EXPECT_EQ(k.code, 0) << k.out << k.err;
+  const std::string log = read_file(at("p.params.log"));
+  EXPECT_NE(log.find("pivot calibrate " + at("d.csv") + " No.19700"), std::string::npos) << log;
+  EXPECT_NE(log.find("PWE 0 -> 1"), std::string::npos) << log;
+  EXPECT_NE(log.find("PWE 1 -> 0"), std::string::npos) << log;
+  // The identified C line is the machine file's true one (-299.996, -200.006) within 0.3 um.
+  const std::string off = read_file(at("o.offsets"));
+  EXPECT_NE(off.find("work G54 X=-299.99"), std::string::npos) << off;
+}
+
+TEST_F(CalibrateCli, BadDataIsFileLine) {
+  std::ofstream(at("bad.csv")) << "seq,t_s,b_deg,c_deg,x_mm,y_mm,z_mm\n1,0,0,0,1,2,3\n2,1,0,15,1,inf,3\n";
+  Result c = pivot("calibrate " + at("bad.csv") + " --machine bc-trunnion --json " + at("r.json"));
+  EXPECT_EQ(c.code, 1);
+  EXPECT_NE(c.err.find(at("bad.csv") + ":3:12: error: y_mm: 'inf' is not a finite number"), std::string::npos) << c.err;
+  EXPECT_FALSE(fs::exists(at("r.json")));
+}
+
+TEST_F(CalibrateCli, ApplyNeedsBothFiles) {
+  Result c = pivot("calibrate programs/calibration/01_pivots_only.csv --apply --params " + at("p.params"));
+  EXPECT_EQ(c.code, 2);
+  EXPECT_NE(c.err.find("--apply needs --params F and --offsets O"), std::string::npos) << c.err;
+}
+
+TEST_F(CalibrateCli, BadSpecIsFileLineColumn) {
+  std::ofstream(at("s.yaml")) << "machine: bc-trunnion\nerror_motions:\n  EQQ: 3\n";
+  Result g = pivot("probe-synth " + at("s.yaml") + " -o " + at("d.csv"));
+  EXPECT_EQ(g.code, 1);
+  EXPECT_NE(g.err.find(at("s.yaml") + ":3:3: error: error_motions: unknown effect 'EQQ'"), std::string::npos) << g.err;
+}
+
+TEST_F(CalibrateCli, ShippedCasesRun) {
+  for (const char* c : {"01_pivots_only", "03_tilts_and_ecc", "04_unexplained"}) {
+    Result r = pivot(std::string("calibrate programs/calibration/") + c + ".csv --json " + at("r.json"));
+    EXPECT_EQ(r.code, 0) << c << r.err;
+    const std::string json = read_file(at("r.json"));
+    EXPECT_NE(json.find(std::string("\"unexplained\": ") + (std::string(c) == "04_unexplained" ? "true" : "false")),
+              std::string::npos)
+        << c;
+  }
+}
+
+}  // namespace

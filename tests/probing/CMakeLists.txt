@@ -1,0 +1,2 @@
+# tests for probing
+pivot_add_test(probing_test SOURCES probing_test.cpp LIBS pivot_probing)

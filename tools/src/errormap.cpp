@@ -1,0 +1,585 @@
+// `pivot errormap` (see errormap.hpp).
+//
+// JSON report, schema "pivot errormap v1" (µm, deg; vectors in the machine
+// frame, i.e. m_true - m_belief of the sphere centre, SCIENCE.md §1):
+//   { "schema": "pivot errormap v1", "setup": path, "machine": name,
+//     "stored": { "g54_mm": [x,y,z], "p1970x_mm": {"B": [..], "C": [..]},
+//                 "g54_minus_p1970x_um": [dx, dy, dz] },   // vs the single point the page implies
+//     "modes": { "<mode>": { "pivot_source": "G54" | "P1970x",
+//       "maps": { "<n>": {
+//         "moving_axis": "C" | "B", "points": n,
+//         "b_deg": [...], "c_deg": [...],
+//         "error_um": [[x,y,z], ...],              // each indexation's error vector
+//         "dist_from_mean_um": [...],              // the seed's Figure 4 metric
+//         "radius_um": r, "circle_rms_um": s,      // LSE eccentric circle, plane normal to the moving axis
+//         "closed_form_radius_um": r0,             // the same fit of e = (I-Ry)dB + Ry(I-Rz)dC
+//         "estimates": { "dx0b_um": v|null, "dz0b_um": .., "dx0c_um": .., "dy0c_um": ..,
+//                        "sigma_um": {...}, "rank": k } } } } },
+//     "comparison": { "<n>": { "g54_group_radius_um", "p1970x_group_radius_um",
+//                              "difference_um", "closed_form_difference_um" } },
+//     "explanation": [ text, ... ] }
+
+#include "pivot/app/errormap.hpp"
+
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <array>
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <numeric>
+#include <ostream>
+#include <sstream>
+
+#include "pivot/app/output.hpp"
+#include "pivot/app/params_cli.hpp"
+#include "pivot/app/post.hpp"
+#include "pivot/app/run.hpp"
+#include "pivot/app/svg_plot.hpp"
+#include "pivot/kinematics/kinematics.hpp"
+#include "pivot/machines/setup.hpp"
+#include "pivot/offsets/store.hpp"
+#include "pivot/params/store.hpp"
+#include "pivot/probing/fit.hpp"
+
+namespace pivot::app {
+namespace {
+
+namespace fs = std::filesystem;
+constexpr double kUm = 1000.0;
+constexpr double kDeg = 3.14159265358979323846 / 180.0;
+
+struct Cycle {
+  double b_deg = 0, c_deg = 0;
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();  // program frame, mm
+  double radius_mm = 0;
+  double t_s = 0;  // time at the end of the cycle (optional 7th field)
+};
+
+struct MapResult {
+  int map = 0;
+  std::string moving;
+  std::vector<double> b_deg, c_deg;
+  std::vector<Eigen::Vector3d> e_mm;  // machine frame
+  std::vector<Eigen::Vector3d> centre_machine_mm;
+  std::vector<double> t_s;
+  std::vector<double> dist_um;
+  probe::CircleFit circle, closed;
+  probe::LocationEstimate est;
+};
+
+struct ModeResult {
+  std::string mode;
+  bool g54 = true;
+  std::vector<MapResult> maps;
+};
+
+std::string jnum(double v, int decimals = 4) {
+  if (!std::isfinite(v)) return "null";
+  std::string s = fmt::format("{:.{}f}", v, decimals);
+  if (s.find_first_not_of("-0.") == std::string::npos) s = fmt::format("{:.{}f}", 0.0, decimals);
+  return s;
+}
+std::string jvec(const Eigen::Vector3d& v, double scale = 1.0) {
+  return fmt::format("[{}, {}, {}]", jnum(v.x() * scale), jnum(v.y() * scale), jnum(v.z() * scale));
+}
+std::string jstr(const std::string& s) {
+  std::string o = "\"";
+  for (char ch : s) {
+    if (ch == '"' || ch == '\\') o += '\\';
+    if (static_cast<unsigned char>(ch) < 0x20) { o += fmt::format("\\u{:04x}", static_cast<int>(ch)); continue; }
+    o += ch;
+  }
+  return o + "\"";
+}
+
+bool parse_log(const std::vector<std::string>& lines, const std::string& file, std::vector<Cycle>& out,
+               std::ostream& err) {
+  out.clear();
+  for (size_t i = 0; i < lines.size(); ++i) {
+    std::string l = lines[i];
+    if (!l.empty() && l.back() == '\r') l.pop_back();
+    if (l.empty() || l[0] == '#') continue;
+    std::vector<std::pair<std::string, size_t>> fields;  // text, 1-based column
+    size_t pos = 0;
+    for (;;) {
+      size_t end = l.find(',', pos);
+      fields.emplace_back(l.substr(pos, (end == std::string::npos ? l.size() : end) - pos), pos + 1);
+      if (end == std::string::npos) break;
+      pos = end + 1;
+    }
+    if (fields.size() != 6 && fields.size() != 7) {
+      err << fmt::format("{}:{}:1: error: {} fields, expected 6 or 7 (b_deg,c_deg,x_mm,y_mm,z_mm,radius_mm[,t_s])\n",
+                         file, i + 1, fields.size());
+      return false;
+    }
+    std::array<double, 7> v{};
+    for (size_t k = 0; k < fields.size(); ++k) {
+      std::string f = fields[k].first;
+      size_t col = fields[k].second;
+      while (!f.empty() && f.front() == ' ') {
+        f.erase(f.begin());
+        ++col;
+      }
+      while (!f.empty() && f.back() == ' ') f.pop_back();
+      const char* b = f.data();
+      auto r = std::from_chars(b, b + f.size(), v[k]);
+      if (f.empty() || r.ec != std::errc() || r.ptr != b + f.size() || !std::isfinite(v[k])) {
+        err << fmt::format("{}:{}:{}: error: field {} '{}' is not a number (probe log: b_deg,c_deg,x_mm,y_mm,z_mm,radius_mm[,t_s])\n",
+                           file, i + 1, col, k + 1, f);
+        return false;
+      }
+    }
+    out.push_back(Cycle{v[0], v[1], Eigen::Vector3d(v[2], v[3], v[4]), v[5], v[6]});
+  }
+  if (out.size() < 4) {
+    err << fmt::format("{}: error: {} probing cycles; a map needs the reference and at least 3 indexations\n", file,
+                       out.size());
+    return false;
+  }
+  return true;
+}
+
+fs::path make_work_dir() {
+  static int counter = 0;
+  fs::path d = fs::temp_directory_path() / fmt::format("pivot-errormap-{}-{}", ::getpid(), counter++);
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+// The P1970x page (19700-19705) for per-axis pivots, written through the
+// parameter-write-enable path with `src` in the audit log.
+bool write_p1970x(params::Store& ps, const kin::MachineModel& nominal,
+                  const std::vector<std::pair<std::string, Eigen::Vector3d>>& pivots, const params::Source& src,
+                  std::string& error) {
+  kin::MachineModel m = nominal;
+  for (const auto& [name, p] : pivots) m.axes[static_cast<size_t>(m.find_axis(name))].point = p;
+  const params::Store target = params::Store::from_machine(m);
+  ps.set_pwe(true, src);
+  for (int n = 19700; n <= 19705; ++n)
+    if (ps.set(n, target.value(n), src) != params::WriteStatus::Ok) {
+      error = params::Store::explain(ps.set(n, target.value(n), src), n);
+      ps.set_pwe(false, src);
+      return false;
+    }
+  ps.set_pwe(false, src);
+  return true;
+}
+
+Eigen::Vector3d pivot_of(const std::vector<std::pair<std::string, Eigen::Vector3d>>& v, const std::string& name) {
+  for (const auto& [n, p] : v)
+    if (n == name) return p;
+  return Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+}
+
+}  // namespace
+
+int errormap_command(const ErrormapRequest& rq, std::ostream& out, std::ostream& err) {
+  machines::SetupLoadResult sr = machines::load_setup(rq.setup);
+  for (const Diagnostic& d : sr.diagnostics) err << format(d) << '\n';
+  if (!sr.setup) return 1;
+  const machines::Setup& st = *sr.setup;
+  const kin::MachineModel& nominal = st.machine.nominal;
+  const int ib = nominal.find_axis("B"), ic = nominal.find_axis("C");
+  if (nominal.kind != kin::MachineKind::TableTable || ib < 0 || ic < 0) {
+    err << rq.setup.string() << ": error: pivot errormap needs a BC table-table machine (SCIENCE.md §1)\n";
+    return 1;
+  }
+  const std::optional<machines::StoredPivots> stored = st.stored_for_test();
+  if (!stored) {
+    err << rq.setup.string() << ": error: the setup has no stored_before (the controller's pivots to test)\n";
+    return 1;
+  }
+  const Eigen::Vector3d tB = pivot_of(st.true_pivots_mm, "B").allFinite() ? pivot_of(st.true_pivots_mm, "B")
+                                                                           : Eigen::Vector3d(st.machine.actual.axes[static_cast<size_t>(ib)].point + st.machine.actual.axes[static_cast<size_t>(ib)].errors.delta_mm);
+  const Eigen::Vector3d tC = pivot_of(st.true_pivots_mm, "C").allFinite() ? pivot_of(st.true_pivots_mm, "C")
+                                                                           : Eigen::Vector3d(st.machine.actual.axes[static_cast<size_t>(ic)].point + st.machine.actual.axes[static_cast<size_t>(ic)].errors.delta_mm);
+  const Eigen::Vector3d pB = pivot_of(stored->p1970x_mm, "B"), pC = pivot_of(stored->p1970x_mm, "C");
+  if (!pB.allFinite() || !pC.allFinite()) {
+    err << rq.setup.string() << ": error: stored_before.p1970x_mm needs B and C\n";
+    return 1;
+  }
+  const Eigen::Vector3d g54 = stored->g54_mm;
+  const Eigen::Vector3d p_single(pC.x(), pC.y(), pB.z());  // the one point the page implies (eq. 10)
+
+  // ---- the controller's files for the test (offsets: G54 + H; params: P1970x) ----
+  fs::path work;
+  std::optional<fs::path> offsets_file, params_file;
+  if (!rq.logs_in) {
+    work = rq.work_dir ? *rq.work_dir : make_work_dir();
+    if (rq.work_dir) fs::create_directories(work);
+    std::vector<std::string> names;
+    std::vector<bool> rotary;
+    for (const kin::Axis& a : nominal.axes) {
+      names.push_back(a.name);
+      rotary.push_back(a.type == kin::AxisType::Rotary);
+    }
+    offsets::Store store(names, rotary);
+    for (int k = 0; k < 3; ++k)
+      store.set_work(offsets::kG54, nominal.find_axis(std::string(1, static_cast<char>('X' + k))), g54(k));
+    store.tool(st.probe.tool).h_geometry_mm = st.probe.length_mm;
+    std::vector<Diagnostic> wd;
+    offsets_file = work / "offsets";
+    params_file = work / "params";
+    const params::Source src{rq.setup.string() + " (stored before + test change)", utc_timestamp()};
+    params::Store ps = params::Store::from_machine(nominal, params::Source{"machine file", utc_timestamp()});
+    std::string error;
+    if (!write_p1970x(ps, nominal, stored->p1970x_mm, src, error)) {
+      err << "error: " << error << '\n';
+      return 1;
+    }
+    if (!store.save(*offsets_file, wd) || !ps.save(*params_file, wd)) {
+      for (const Diagnostic& d : wd) err << format(d) << '\n';
+      return 1;
+    }
+  }
+  struct Cleanup {
+    fs::path p;
+    ~Cleanup() {
+      std::error_code ec;
+      if (!p.empty()) fs::remove_all(p, ec);
+    }
+  } cleanup{rq.work_dir ? fs::path() : work};
+
+  // ---- run / read, reduce ----
+  std::vector<ModeResult> results;
+  for (const std::string& mode : rq.modes) {
+    ModeResult mr;
+    mr.mode = mode;
+    mr.g54 = mode == "dpp" || mode == "rtdfo";
+    const Eigen::Vector3d bB = mr.g54 ? g54 : pB, bC = mr.g54 ? g54 : pC;  // believed pivots
+    const Eigen::Vector3d dB = tB - bB, dC = tC - bC;
+    kin::MachineModel belief = nominal;  // what the mode computes with
+    belief.axes[static_cast<size_t>(ib)].point = bB;
+    belief.axes[static_cast<size_t>(ic)].point = bC;
+    double t_offset = 0;
+    for (int map : rq.maps) {
+      const std::string stem = fmt::format("map{}_{}", map, mode);
+      std::vector<std::string> lines;
+      std::string log_name;
+      if (rq.logs_in) {
+        const fs::path lp = *rq.logs_in / (stem + ".log");
+        log_name = lp.string();
+        std::ifstream in(lp);
+        if (!in) {
+          err << lp.string() << ": error: cannot open probe log\n";
+          return 1;
+        }
+        for (std::string l; std::getline(in, l);) lines.push_back(l);
+      } else {
+        RunRequest run;
+        run.program = rq.setup.parent_path() / (stem + ".nc");
+        run.setup = rq.setup;
+        run.offsets = offsets_file;
+        run.params = params_file;
+        run.save_offsets = false;
+        run.quiet = true;
+        run.dprnt_lines = &lines;
+        log_name = run.program.string() + " (DPRNT)";
+        std::ostringstream run_out;
+        const int code = run_program(run, run_out, err);
+        if (code != 0) return code;
+        if (rq.logs_out) {
+          std::string text;
+          for (const std::string& l : lines) text += l + "\n";
+          std::vector<Diagnostic> wd;
+          fs::create_directories(*rq.logs_out);
+          if (!offsets::atomic_write(*rq.logs_out / (stem + ".log"), text, wd)) {
+            for (const Diagnostic& d : wd) err << format(d) << '\n';
+            return 1;
+          }
+        }
+      }
+      std::vector<Cycle> cycles;
+      if (!parse_log(lines, log_name, cycles, err)) return 1;
+      const Eigen::Vector3d S0 = cycles.front().centre;  // reference at B = C = 0, all frames agree there
+      MapResult m;
+      m.map = map;
+      bool c_moves = false, b_moves = false;
+      for (size_t i = 2; i < cycles.size(); ++i) {
+        c_moves = c_moves || std::abs(cycles[i].c_deg - cycles[1].c_deg) > 1e-6;
+        b_moves = b_moves || std::abs(cycles[i].b_deg - cycles[1].b_deg) > 1e-6;
+      }
+      if (c_moves == b_moves) {
+        err << log_name << ": error: a map moves exactly one rotary axis (here " << (c_moves ? "both B and C" : "neither")
+            << ")\n";
+        return 1;
+      }
+      m.moving = c_moves ? "C" : "B";
+      std::vector<double> b_rad, c_rad;
+      std::vector<Eigen::Vector3d> closed;
+      for (size_t i = 1; i < cycles.size(); ++i) {
+        const Cycle& cy = cycles[i];
+        kin::Joints q = kin::Joints::Zero(nominal.axis_count());
+        q(ib) = cy.b_deg * kDeg;
+        q(ic) = cy.c_deg * kDeg;
+        const Eigen::Matrix3d R = kin::machine_table<double>(nominal, q).linear();
+        Eigen::Matrix3d M = Eigen::Matrix3d::Identity();
+        Eigen::Vector3d expected = R * S0;
+        if (mode == "rtcp") {
+          M = R;
+          expected = S0;
+        } else if (mode == "tw") {
+          const Eigen::Matrix3d F = tw_frame(R.transpose() * Eigen::Vector3d::UnitZ());
+          M = R * F;
+          expected = F.transpose() * S0;
+        }
+        const Eigen::Vector3d e = M * (cy.centre - expected);
+        m.b_deg.push_back(cy.b_deg);
+        m.c_deg.push_back(cy.c_deg);
+        m.e_mm.push_back(e);
+        b_rad.push_back(q(ib));
+        c_rad.push_back(q(ic));
+        const Eigen::Matrix3d Ry = probe::rot_y(q(ib)), Rz = probe::rot_z(q(ic));
+        const Eigen::Vector3d dBxz(dB.x(), 0, dB.z()), dCxy(dC.x(), dC.y(), 0);
+        closed.push_back((Eigen::Matrix3d::Identity() - Ry) * dBxz + Ry * (Eigen::Matrix3d::Identity() - Rz) * dCxy);
+        // where the belief puts the reference centre + the error = the measured centre, machine coordinates
+        m.centre_machine_mm.push_back(kin::machine_table<double>(belief, q) * Eigen::Vector3d(g54 + S0) + e);
+        m.t_s.push_back(t_offset + cy.t_s);
+      }
+      std::vector<double> d = probe::distance_from_mean(m.e_mm);
+      for (double x : d) m.dist_um.push_back(x * kUm);
+      const Eigen::Vector3d normal =
+          c_moves ? Eigen::Vector3d(probe::rot_y(b_rad.front()) * Eigen::Vector3d::UnitZ()) : Eigen::Vector3d::UnitY();
+      m.circle = probe::fit_circle(m.e_mm, normal);
+      m.closed = probe::fit_circle(closed, normal);
+      m.est = probe::estimate_bc_location(b_rad, c_rad, m.e_mm);
+      t_offset += cycles.back().t_s + 60.0;  // maps run one after the other, a minute apart
+      mr.maps.push_back(std::move(m));
+    }
+    results.push_back(std::move(mr));
+  }
+
+  // ---- comparison ----
+  std::map<int, std::array<double, 4>> cmp;  // g54 radius, p1970x radius, their closed forms (mean per group)
+  for (int map : rq.maps) {
+    double sums[4] = {0, 0, 0, 0};
+    int n[2] = {0, 0};
+    for (const ModeResult& mr : results)
+      for (const MapResult& m : mr.maps)
+        if (m.map == map) {
+          const int g = mr.g54 ? 0 : 1;
+          sums[g] += m.circle.radius_mm * kUm;
+          sums[2 + g] += m.closed.radius_mm * kUm;
+          ++n[g];
+        }
+    cmp[map] = {n[0] ? sums[0] / n[0] : NAN, n[1] ? sums[1] / n[1] : NAN, n[0] ? sums[2] / n[0] : NAN,
+                n[1] ? sums[3] / n[1] : NAN};
+  }
+  const Eigen::Vector3d diff_um = (g54 - p_single) * kUm;
+  std::vector<std::string> explanation;
+  explanation.push_back(fmt::format(
+      "G54 - P1970x single point = ({:.1f}, {:.1f}, {:.1f}) um: the G54 modes put both rotary lines through G54, the "
+      "P1970x modes use one line per axis",
+      diff_um.x(), diff_um.y(), diff_um.z()));
+  explanation.push_back(fmt::format(
+      "C sweeps (maps 1-3) see the C line in x, y: |dC_xy| = {:.1f} um with G54, {:.1f} um with P1970x",
+      Eigen::Vector2d(tC.x() - g54.x(), tC.y() - g54.y()).norm() * kUm,
+      Eigen::Vector2d(tC.x() - pC.x(), tC.y() - pC.y()).norm() * kUm));
+  explanation.push_back(fmt::format(
+      "B sweeps (map 4) see the B line in x, z: |dB_xz| = {:.1f} um with G54, {:.1f} um with P1970x (G54 y does not show)",
+      Eigen::Vector2d(tB.x() - g54.x(), tB.z() - g54.z()).norm() * kUm,
+      Eigen::Vector2d(tB.x() - pB.x(), tB.z() - pB.z()).norm() * kUm));
+
+  // ---- JSON ----
+  std::string j = "{\n  \"schema\": \"pivot errormap v1\",\n";
+  j += fmt::format("  \"setup\": {},\n  \"machine\": {},\n", jstr(rq.setup.string()), jstr(st.machine.name));
+  j += fmt::format("  \"stored\": {{\"g54_mm\": {}, \"p1970x_mm\": {{\"B\": {}, \"C\": {}}}, \"g54_minus_p1970x_um\": {}}},\n",
+                   jvec(g54), jvec(pB), jvec(pC), jvec(diff_um));
+  j += "  \"modes\": {\n";
+  for (size_t k = 0; k < results.size(); ++k) {
+    const ModeResult& mr = results[k];
+    j += fmt::format("    {}: {{\n      \"pivot_source\": \"{}\",\n      \"maps\": {{\n", jstr(mr.mode), mr.g54 ? "G54" : "P1970x");
+    for (size_t i = 0; i < mr.maps.size(); ++i) {
+      const MapResult& m = mr.maps[i];
+      auto list = [](const std::vector<double>& v, int dec) {
+        std::string s = "[";
+        for (size_t t = 0; t < v.size(); ++t) s += (t ? ", " : "") + jnum(v[t], dec);
+        return s + "]";
+      };
+      std::string ev = "[";
+      for (size_t t = 0; t < m.e_mm.size(); ++t) ev += (t ? ", " : "") + jvec(m.e_mm[t], kUm);
+      ev += "]";
+      auto est = [&](const std::optional<probe::Estimated>& x) { return x ? jnum(x->value_mm * kUm) : std::string("null"); };
+      auto sig = [&](const std::optional<probe::Estimated>& x) {
+        return x && x->std_uncertainty_mm ? jnum(*x->std_uncertainty_mm * kUm) : std::string("null");
+      };
+      j += fmt::format("        \"{}\": {{\n", m.map);
+      j += fmt::format("          \"moving_axis\": \"{}\", \"points\": {},\n", m.moving, m.e_mm.size());
+      j += fmt::format("          \"b_deg\": {},\n          \"c_deg\": {},\n", list(m.b_deg, 3), list(m.c_deg, 3));
+      j += fmt::format("          \"error_um\": {},\n", ev);
+      j += fmt::format("          \"dist_from_mean_um\": {},\n", list(m.dist_um, 4));
+      j += fmt::format("          \"radius_um\": {}, \"circle_rms_um\": {}, \"closed_form_radius_um\": {},\n",
+                       jnum(m.circle.radius_mm * kUm), jnum(m.circle.rms_mm * kUm), jnum(m.closed.radius_mm * kUm));
+      j += fmt::format(
+          "          \"estimates\": {{\"dx0b_um\": {}, \"dz0b_um\": {}, \"dx0c_um\": {}, \"dy0c_um\": {}, \"sigma_um\": "
+          "{{\"dx0b\": {}, \"dz0b\": {}, \"dx0c\": {}, \"dy0c\": {}}}, \"rank\": {}}}\n",
+          est(m.est.dx0b), est(m.est.dz0b), est(m.est.dx0c), est(m.est.dy0c), sig(m.est.dx0b), sig(m.est.dz0b),
+          sig(m.est.dx0c), sig(m.est.dy0c), m.est.rank);
+      j += fmt::format("        }}{}\n", i + 1 < mr.maps.size() ? "," : "");
+    }
+    j += fmt::format("      }}\n    }}{}\n", k + 1 < results.size() ? "," : "");
+  }
+  j += "  },\n  \"comparison\": {\n";
+  size_t ci = 0;
+  for (const auto& [map, v] : cmp) {
+    j += fmt::format(
+        "    \"{}\": {{\"g54_group_radius_um\": {}, \"p1970x_group_radius_um\": {}, \"difference_um\": {}, "
+        "\"closed_form_difference_um\": {}}}{}\n",
+        map, jnum(v[0]), jnum(v[1]), jnum(v[0] - v[1]), jnum(v[2] - v[3]), ++ci < cmp.size() ? "," : "");
+  }
+  j += "  },\n  \"explanation\": [";
+  for (size_t i = 0; i < explanation.size(); ++i) j += (i ? ", " : "") + jstr(explanation[i]);
+  j += "]\n}\n";
+  if (rq.json) {
+    std::vector<Diagnostic> wd;
+    if (!offsets::atomic_write(*rq.json, j, wd)) {
+      for (const Diagnostic& d : wd) err << format(d) << '\n';
+      return 1;
+    }
+  }
+
+  // ---- probe-sphere v1 for pivot calibrate ----
+  if (rq.probe_sphere_out) {
+    fs::create_directories(*rq.probe_sphere_out);
+    for (const ModeResult& mr : results) {
+      std::string t = "# format: probe-sphere v1\n";
+      t += fmt::format("# machine: {} (pivot errormap {}, mode {})\n", st.machine.name, rq.setup.filename().string(), mr.mode);
+      t += fmt::format("# nominal_b_pivot_mm: {:.6f}, {:.6f}, {:.6f}\n", (mr.g54 ? g54 : pB).x(), (mr.g54 ? g54 : pB).y(), (mr.g54 ? g54 : pB).z());
+      t += fmt::format("# nominal_c_pivot_mm: {:.6f}, {:.6f}, {:.6f}\n", (mr.g54 ? g54 : pC).x(), (mr.g54 ? g54 : pC).y(), (mr.g54 ? g54 : pC).z());
+      t += fmt::format("# probe_sigma_um: {:.4f}\n", st.probe.sigma_mm * kUm);
+      t += "seq,t_s,b_deg,c_deg,x_mm,y_mm,z_mm\n";
+      int seq = 0;
+      for (const MapResult& m : mr.maps)
+        for (size_t i = 0; i < m.e_mm.size(); ++i) {
+          const Eigen::Vector3d& c = m.centre_machine_mm[i];
+          t += fmt::format("{},{:.3f},{:.4f},{:.4f},{:.6f},{:.6f},{:.6f}\n", seq, m.t_s[i], m.b_deg[i], m.c_deg[i], c.x(),
+                           c.y(), c.z());
+          ++seq;
+        }
+      std::vector<Diagnostic> wd;
+      if (!offsets::atomic_write(*rq.probe_sphere_out / ("probe_sphere_" + mr.mode + ".csv"), t, wd)) {
+        for (const Diagnostic& d : wd) err << format(d) << '\n';
+        return 1;
+      }
+    }
+  }
+
+  // ---- plots ----
+  if (rq.plots_dir) {
+    fs::create_directories(*rq.plots_dir);
+    std::vector<plot::Chart> fig4, fig5;
+    for (int map : rq.maps) {
+      plot::Chart c4{fmt::format("Error map {}: distance from the map average", map), "indexation",
+                     "distance from average (um)", {}, false};
+      plot::Chart c5{fmt::format("Error map {}: LSE circle (plane normal to the moving axis)", map), "in-plane u (um)",
+                     "in-plane v (um)", {}, true};
+      for (const ModeResult& mr : results)
+        for (const MapResult& m : mr.maps) {
+          if (m.map != map) continue;
+          plot::Series s4{mr.mode, {}, m.dist_um, true, true};
+          for (size_t i = 0; i < m.dist_um.size(); ++i) s4.x.push_back(static_cast<double>(i + 1));
+          c4.series.push_back(s4);
+          const Eigen::Vector3d nrm = m.circle.normal;
+          Eigen::Vector3d u = (std::abs(nrm.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitZ());
+          u = (u - u.dot(nrm) * nrm).normalized();
+          const Eigen::Vector3d v = nrm.cross(u);
+          plot::Series pts{mr.mode, {}, {}, false, true};
+          for (const Eigen::Vector3d& e : m.e_mm) {
+            pts.x.push_back((e - m.circle.centre).dot(u) * kUm);
+            pts.y.push_back((e - m.circle.centre).dot(v) * kUm);
+          }
+          plot::Series circ{fmt::format("{} r = {:.1f} um", mr.mode, m.circle.radius_mm * kUm), {}, {}, true, false};
+          for (int t = 0; t <= 72; ++t) {
+            circ.x.push_back(m.circle.radius_mm * kUm * std::cos(t * 5 * kDeg));
+            circ.y.push_back(m.circle.radius_mm * kUm * std::sin(t * 5 * kDeg));
+          }
+          c5.series.push_back(pts);
+          c5.series.push_back(circ);
+        }
+      fig4.push_back(c4);
+      fig5.push_back(c5);
+    }
+    for (const auto& [name, charts] : {std::pair<std::string, const std::vector<plot::Chart>*>{"figure4_distance_from_mean.svg", &fig4},
+                                       {"figure5_lse_circles.svg", &fig5}}) {
+      std::vector<Diagnostic> wd;
+      if (!offsets::atomic_write(*rq.plots_dir / name, plot::render_svg(*charts, 2, 520, 380), wd)) {
+        for (const Diagnostic& d : wd) err << format(d) << '\n';
+        return 1;
+      }
+    }
+  }
+
+  // ---- summary ----
+  if (!rq.quiet) {
+    out << fmt::format("error maps of {} ({} modes x {} maps), LSE eccentric-circle radius um (closed form):\n",
+                       rq.setup.string(), results.size(), rq.maps.size());
+    out << fmt::format("{:>6}", "map");
+    for (const ModeResult& mr : results) out << fmt::format("  {:>22}", mr.mode + (mr.g54 ? " (G54)" : " (P1970x)"));
+    out << fmt::format("  {:>12}\n", "G54-P1970x");
+    for (int map : rq.maps) {
+      out << fmt::format("{:>6}", map);
+      for (const ModeResult& mr : results)
+        for (const MapResult& m : mr.maps)
+          if (m.map == map)
+            out << fmt::format("  {:>10.3f} ({:>9.3f})", m.circle.radius_mm * kUm, m.closed.radius_mm * kUm);
+      out << fmt::format("  {:>12.3f}\n", cmp[map][0] - cmp[map][1]);
+    }
+    for (const std::string& e : explanation) out << e << '\n';
+    if (rq.json) out << "json     " << rq.json->string() << '\n';
+    if (rq.plots_dir) out << "plots    " << rq.plots_dir->string() << "/figure4_distance_from_mean.svg, figure5_lse_circles.svg\n";
+  }
+  return 0;
+}
+
+namespace {
+struct ErrormapCli {
+  ErrormapRequest rq;
+  std::string mode = "all", json, plots, logs_in, logs_out, probe_sphere, work;
+  CLI::App* cmd = nullptr;
+};
+ErrormapCli& cli() {
+  static ErrormapCli c;
+  return c;
+}
+}  // namespace
+
+void add_errormap_command(CLI::App& app) {
+  ErrormapCli& c = cli();
+  c.cmd = app.add_subcommand("errormap",
+                             "run the rotary-axis error-map experiment (SCIENCE.md §1) of a setup in the four modes and "
+                             "report radii, distances from the map average and location errors");
+  c.cmd->add_option("setup", c.rq.setup, "setup YAML (programs/errormap/setup.yaml); its map<N>_<mode>.nc run")->required();
+  c.cmd->add_option("--mode", c.mode, "all | dpp | rtdfo | rtcp | tw")
+      ->check(CLI::IsMember({"all", "dpp", "rtdfo", "rtcp", "tw"}))
+      ->capture_default_str();
+  c.cmd->add_option("--json", c.json, "write the report (schema pivot errormap v1) here");
+  c.cmd->add_option("--plots", c.plots, "write Figure 4 / Figure 5 style SVG plots into this folder");
+  c.cmd->add_option("--logs", c.logs_in, "read probe logs map<N>_<mode>.log from this folder instead of running");
+  c.cmd->add_option("--write-logs", c.logs_out, "write the probe logs of the runs into this folder");
+  c.cmd->add_option("--probe-sphere", c.probe_sphere,
+                    "write probe_sphere_<mode>.csv (probe-sphere v1, machine coordinates) for pivot calibrate");
+  c.cmd->add_option("--work", c.work, "keep the controller's files of the test (offsets, params + log) in this folder");
+  c.cmd->add_flag("--quiet,-q", c.rq.quiet, "no summary");
+}
+
+bool errormap_command_parsed() { return cli().cmd && cli().cmd->parsed(); }
+
+int run_errormap_command(std::ostream& out, std::ostream& err) {
+  ErrormapCli& c = cli();
+  ErrormapRequest rq = c.rq;
+  if (c.mode != "all") rq.modes = {c.mode};
+  if (!c.json.empty()) rq.json = c.json;
+  if (!c.plots.empty()) rq.plots_dir = c.plots;
+  if (!c.logs_in.empty()) rq.logs_in = c.logs_in;
+  if (!c.logs_out.empty()) rq.logs_out = c.logs_out;
+  if (!c.probe_sphere.empty()) rq.probe_sphere_out = c.probe_sphere;
+  if (!c.work.empty()) rq.work_dir = c.work;
+  return errormap_command(rq, out, err);
+}
+
+}  // namespace pivot::app
