@@ -71,6 +71,8 @@
 //
 //   machine: ../../machines/bc-trunnion.yaml  # required: machine file, relative
 //                                # to the setup file
+//   programs: ../errormap        # optional: folder of the error-map programs
+//                                # map<N>_<mode>.nc (default: this file's folder)
 //   true_pivots_mm:              # optional: the virtual machine's true rotary
 //     B: [-300, -200, -450]      # axis lines (a point on each, machine frame,
 //     C: [-299.996, -200.006, -450]  # all axes 0); replaces point + delta_um
@@ -1095,7 +1097,7 @@ class Loader {
 
 
 constexpr std::array<std::string_view, 7> kSetupKeys = {"machine", "true_pivots_mm", "stored_before", "test_change",
-                                                        "probe", "spheres", "format"};
+                                                        "probe", "spheres", "programs"};
 constexpr std::array<std::string_view, 2> kStoredKeys = {"p1970x_mm", "g54_mm"};
 constexpr std::array<std::string_view, 2> kChangeKeys = {"inflate_mm", "g54_extra_mm"};
 constexpr std::array<std::string_view, 8> kProbeKeys = {"tool", "length_mm", "ball_radius_mm", "pretravel_um",
@@ -1166,6 +1168,12 @@ class SetupLoader {
     top.check_keys(kSetupKeys, "the setup file");
     Setup st;
     st.source = path_;
+    st.programs_dir = path_.parent_path();
+    if (const Entry* e = top.find("programs"))
+      if (std::optional<std::string> d = read_.text(*e, "the setup file")) {
+        std::filesystem::path pd = *d;
+        st.programs_dir = pd.is_relative() ? path_.parent_path() / pd : pd;
+      }
     const MachineModel* model = nullptr;
     if (const Entry* e = top.require("machine", "the setup file")) {
       if (std::optional<std::string> name = read_.text(*e, "the setup file")) {

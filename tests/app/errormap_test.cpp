@@ -20,6 +20,7 @@
 #include <string>
 
 #include "../common/trace_csv.hpp"
+#include "pivot/app/calibrate.hpp"
 #include "pivot/app/diff.hpp"
 #include "pivot/app/errormap.hpp"
 #include "pivot/app/post.hpp"
@@ -297,6 +298,49 @@ TEST(Errormap, GoldenReportOfTheShippedExperiment) {
     std::ofstream(golden) << j;
   }
   EXPECT_EQ(j, slurp(golden)) << "review, then PIVOT_UPDATE_GOLDEN=1";
+}
+
+// pivot errormap -> pivot calibrate: the virtual machine carries an effect
+// the controller's model lacks (an 8 um stand sag at B = +-90, machine.yaml of
+// programs/calibration/errormap_sag); the probing programs measure it, the
+// calibration loop must add load.sag with the right value and find the true
+// pivots, with the residual at the noise floor.
+TEST(Errormap, ProbeDataFeedsCalibrateEndToEnd) {
+  const fs::path src = fs::path(PIVOT_SOURCE_DIR) / "programs" / "calibration" / "errormap_sag";
+  const fs::path d = tmp("e2e");
+  pivot::app::ErrormapRequest rq;
+  rq.setup = src / "setup.yaml";
+  rq.modes = {"rtcp"};
+  rq.probe_sphere_out = d;
+  rq.quiet = true;
+  std::ostringstream out, err;
+  ASSERT_EQ(pivot::app::errormap_command(rq, out, err), 0) << err.str();
+  pivot::app::CalibrateRequest cq;
+  cq.data = (d / "probe_sphere_rtcp.csv").string();
+  cq.machine = (src / "machine.yaml").string();
+  cq.json = d / "cal.json";
+  std::ostringstream cout_, cerr_;
+  ASSERT_EQ(pivot::app::calibrate_command(cq, cout_, cerr_), 0) << cerr_.str();
+  const std::string j = slurp(d / "cal.json");
+  // exactly one effect: load.sag
+  const size_t ea = j.find("\"effects_added\"");
+  ASSERT_NE(ea, std::string::npos);
+  const std::string effects = j.substr(ea, j.find("\n  ]", ea) - ea);
+  EXPECT_NE(effects.find("{\"name\": \"load.sag\""), std::string::npos) << effects;
+  size_t added = 0;  // one delta_bic per added effect
+  for (size_t p = effects.find("\"delta_bic\""); p != std::string::npos; p = effects.find("\"delta_bic\"", p + 1)) ++added;
+  EXPECT_EQ(added, 1u) << effects;
+  auto field = [&](const std::string& text, const std::string& key) {
+    const size_t k = text.find("\"" + key + "\": ");
+    EXPECT_NE(k, std::string::npos) << key;
+    return std::stod(text.substr(k + key.size() + 4));
+  };
+  const double sag = field(effects, "value"), sigma = field(effects, "sigma");
+  EXPECT_NEAR(sag, 8.0, 4 * sigma + 0.05);
+  EXPECT_LT(sigma, 0.5);
+  EXPECT_EQ(j.find("\"unexplained\": true"), std::string::npos);
+  EXPECT_LT(field(j, "rms_after_um"), 0.5 * std::sqrt(3.0) * 1.3);  // noise floor 0.5 um per coordinate
+  EXPECT_GT(field(j, "rms_before_um"), 2.0);                       // the sag showed before
 }
 
 TEST(Errormap, ProbeLogsRoundTripAndBadLogsGiveFileLine) {

@@ -1,6 +1,7 @@
 // `pivot calibrate` and `pivot probe-synth` (see calibrate.hpp).
 
 #include "pivot/app/calibrate.hpp"
+#include "pivot/app/axis_track_cli.hpp"
 
 #include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
@@ -599,6 +600,7 @@ struct CalibrateCli {
   bool apply = false;
   std::string spec, output;
   long long seed = -1;
+  bool axis_track = false;
   CLI::App* calibrate = nullptr;
   CLI::App* synth = nullptr;
 };
@@ -631,6 +633,10 @@ void add_calibrate_commands(CLI::App& app) {
   c->add_option("--params", s.params, "parameter file for --apply (created from the machine if missing)");
   c->add_option("--offsets", s.offsets, "offsets file for --apply (created if missing)");
   c->add_option("--time", s.time, "time stamp of the audit entries (ISO 8601 UTC; default: now)");
+  c->add_flag("--axis-track", s.axis_track,
+              "DATA is circle-point tracking of reflectors while one joint turns at a time (laser tracker, 21 "
+              "columns: 3 points x y z, 6 unused, 6 joints deg; ../shared/data/fanuc-lt-cpa): fit each joint's "
+              "axis line, trace the residual, leave-one-pose-out validation");
   s.calibrate = c;
 
   CLI::App* g = app.add_subcommand(
@@ -659,6 +665,17 @@ int run_calibrate_command(std::ostream& out, std::ostream& err) {
     rq.output = s.output;
     if (s.seed >= 0) rq.seed = static_cast<std::uint64_t>(s.seed);
     return probe_synth_command(rq, out, err);
+  }
+  if (s.axis_track) {
+    if (s.apply || !s.machine.empty() || !s.candidates.empty()) {
+      err << "error: --axis-track takes DATA, --json and --plots only\n";
+      return 2;
+    }
+    AxisTrackRequest at;
+    at.data = s.data;
+    at.json = s.json;
+    at.plots_dir = s.plots;
+    return run_axis_track(at, out, err);
   }
   CalibrateRequest rq;
   rq.data = s.data;

@@ -272,7 +272,7 @@ int errormap_command(const ErrormapRequest& rq, std::ostream& out, std::ostream&
         for (std::string l; std::getline(in, l);) lines.push_back(l);
       } else {
         RunRequest run;
-        run.program = rq.setup.parent_path() / (stem + ".nc");
+        run.program = st.programs_dir / (stem + ".nc");
         run.setup = rq.setup;
         run.offsets = offsets_file;
         run.params = params_file;

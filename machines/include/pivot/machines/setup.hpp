@@ -45,6 +45,9 @@ struct StoredPivots {
 struct Setup {
   std::filesystem::path source;
   std::filesystem::path machine_file;
+  /// Folder of the error-map programs map<N>_<mode>.nc (key `programs`,
+  /// relative to the setup file; default: the setup file's folder).
+  std::filesystem::path programs_dir;
   /// The machine; `actual` has the setup's true pivots when they are given.
   MachineConfig machine;
   std::vector<std::pair<std::string, Eigen::Vector3d>> true_pivots_mm;

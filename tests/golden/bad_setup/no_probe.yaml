@@ -1,0 +1,2 @@
+# expect 2:1: error: missing required key 'probe' in the setup file
+machine: ../../../machines/bc-trunnion.yaml
