@@ -57,3 +57,41 @@ TEST(Setup, BadFilesFailWithTheExpectedFirstError) {
   fs::current_path(cwd);
   EXPECT_GE(n, 8);
 }
+
+// true_geometry.error_motions: units converted once, on load (um -> mm,
+// urad -> rad, um/m -> ratio, um/h -> mm/s); the controller's model has none.
+TEST(ErrorMotionsYaml, LoadWithTheirUnits) {
+  const std::string text = R"(name: em
+kind: table-table
+axes:
+  - {name: X, type: linear, direction: [1, 0, 0]}
+  - {name: Y, type: linear, direction: [0, 1, 0]}
+  - {name: Z, type: linear, direction: [0, 0, 1]}
+  - {name: B, type: rotary, direction: [0, 1, 0], point_mm: [0, 0, 0]}
+  - {name: C, type: rotary, direction: [0, 0, 1], point_mm: [0, 0, 0], continuous: true}
+chains: {tool: [X, Y, Z], table: [B, C]}
+true_geometry:
+  error_motions:
+    EA0C_urad: 20
+    EXX_um_per_m: 5
+    ECC_urad: {cos: [10, 0], sin: [0, -4]}
+    EXC_um: {cos: [0, 2], sin: [1, 0]}
+    reversal_C_urad: 30
+    thermal_drift_um_per_h: [3.6, 0, -7.2]
+    load_sag_um: 8
+)";
+  const machines::LoadResult r = machines::load_text(text, "em.yaml");
+  ASSERT_TRUE(r.config) << (r.diagnostics.empty() ? "" : format(r.diagnostics[0]));
+  const kin::ErrorMotions& e = r.config->error_motions;
+  EXPECT_DOUBLE_EQ(e.ea0c_rad, 20e-6);
+  EXPECT_DOUBLE_EQ(e.exx, 5e-6);
+  EXPECT_DOUBLE_EQ(e.ecc_rad.cos_coef[0], 10e-6);
+  EXPECT_DOUBLE_EQ(e.ecc_rad.sin_coef[1], -4e-6);
+  EXPECT_DOUBLE_EQ(e.exc_mm.cos_coef[1], 2e-3);
+  EXPECT_DOUBLE_EQ(e.exc_mm.sin_coef[0], 1e-3);
+  EXPECT_DOUBLE_EQ(e.reversal_c_rad, 30e-6);
+  EXPECT_NEAR(e.drift_mm_per_s.x(), 1e-6, 1e-18);
+  EXPECT_NEAR(e.drift_mm_per_s.z(), -2e-6, 1e-18);
+  EXPECT_DOUBLE_EQ(e.sag_mm, 8e-3);
+  EXPECT_FALSE(e.is_zero());
+}

@@ -524,3 +524,51 @@ TEST(cli, OffsetsFileThatIsBrokenReportsFileLineColumn) {
 }
 
 }  // namespace
+
+// ---- probing, error maps, calibration from the command line ----------------
+
+TEST(cli, ErrormapWritesJsonPlotsAndProbeSphereData) {
+  TempDir t;
+  Result r = pivot("errormap programs/errormap/setup.yaml --mode rtcp --json " + quote((t.path / "r.json").string()) +
+                   " --plots " + quote((t.path / "plots").string()) + " --probe-sphere " +
+                   quote((t.path / "ps").string()));
+  ASSERT_EQ(r.code, 0) << r;
+  EXPECT_TRUE(contains(r.out, "354.267")) << r;  // map 1 radius of the P1970x modes, um
+  EXPECT_TRUE(contains(read_file(t.path / "r.json"), "\"schema\": \"pivot errormap v1\""));
+  EXPECT_TRUE(contains(read_file(t.path / "plots" / "figure4_distance_from_mean.svg"), "<svg"));
+  EXPECT_TRUE(contains(read_file(t.path / "plots" / "figure5_lse_circles.svg"), "<svg"));
+  EXPECT_TRUE(contains(read_file(t.path / "ps" / "probe_sphere_rtcp.csv"), "seq,t_s,b_deg,c_deg,x_mm,y_mm,z_mm"));
+}
+
+TEST(cli, ErrormapOfAMissingSetupIsAnInputError) {
+  Result r = pivot("errormap programs/errormap/nothere.yaml");
+  EXPECT_EQ(r.code, 1) << r;
+  EXPECT_TRUE(contains(r.err, "nothere.yaml: error: cannot open setup file")) << r;
+}
+
+TEST(cli, RunWithASetupProbesAndPrints) {
+  TempDir t;
+  // the stored pivots come from the machine file here (no offsets: G54 = 0),
+  // so probe map 4 in RTCP with H1 from an offsets file
+  Result s = pivot("offsets set --machine bc-trunnion --offsets " + quote((t.path / "o").string()) +
+                   " 'work G54 X=-300 Y=-200 Z=-450' 'tool 1 hg=150'");
+  ASSERT_EQ(s.code, 0) << s;
+  Result r = pivot("run programs/errormap/map4_rtcp.nc --setup programs/errormap/setup.yaml --offsets " +
+                   quote((t.path / "o").string()) + " --no-save --dprnt " + quote((t.path / "log").string()));
+  ASSERT_EQ(r.code, 0) << r;
+  EXPECT_TRUE(contains(r.out, "126 G31 skips, 14 DPRNT lines")) << r;
+  const std::string log = read_file(t.path / "log");
+  EXPECT_EQ(std::count(log.begin(), log.end(), '\n'), 14) << log;
+}
+
+TEST(cli, CalibrateAxisTrackOnTheRealTrackerData) {
+  const fs::path data = fs::path(PIVOT_SHARED_DIR) / "data" / "fanuc-lt-cpa" / "N1N2N3Jval.csv";
+  if (!fs::exists(data)) GTEST_SKIP() << "shared data not found: " << data;
+  TempDir t;
+  Result r = pivot("calibrate --axis-track " + quote(data.string()) + " --json " + quote((t.path / "at.json").string()) +
+                   " --plots " + quote((t.path / "at").string()));
+  ASSERT_EQ(r.code, 0) << r;
+  EXPECT_TRUE(contains(r.out, "J6")) << r;
+  EXPECT_TRUE(fs::exists(t.path / "at" / "axis_track_J5.svg"));
+  EXPECT_TRUE(contains(read_file(t.path / "at.json"), "\"joint\": 5"));
+}
