@@ -18,6 +18,12 @@ find_package(fmt REQUIRED)
 find_package(CLI11 REQUIRED)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
+# GCC 12 at -O2 reports -Wrestrict inside libstdc++'s basic_string::_M_replace
+# for `"literal" + std::string` and similar (GCC bug 105329, a false
+# positive fixed in GCC 13); it names no line of ours, so it is off for GCC 12.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  add_compile_options(-Wno-restrict)
+endif()
 
 # Where `pivot run` looks for machines named in a program's (MACHINE name) comment.
 set(PIVOT_SOURCE_DIR "${CMAKE_CURRENT_SOURCE_DIR}")
