@@ -685,6 +685,63 @@ bool calibrate(const ProbeData& data, const kin::MachineModel& machine_nominal, 
                                       cur_bic - before_bic});
     backward();
   }
+  // Step 3b: leave-one-sweep-out confirmation, linearised at the fit. BIC
+  // trusts the noise model; when structure no candidate has is present it
+  // can let a small effect absorb part of it. An effect stays only if every
+  // sweep is predicted better from the other sweeps with it than without it.
+  auto cv_rss = [&](const Eigen::VectorXd& theta, const std::vector<int>& cols) {
+    const Eigen::VectorXd r = pr.residual(theta);
+    const Eigen::MatrixXd J = pr.jacobian(theta, cols);
+    std::map<int, std::vector<Eigen::Index>> folds;  // sweep run -> rows
+    for (size_t i = 0; i < data.points.size(); ++i)
+      for (Eigen::Index k = 0; k < 3; ++k) folds[seg.run[i]].push_back(static_cast<Eigen::Index>(3 * i) + k);
+    double total = 0;
+    for (const auto& [id, rows] : folds) {
+      std::vector<char> held(static_cast<size_t>(r.size()), 0);
+      for (Eigen::Index row : rows) held[static_cast<size_t>(row)] = 1;
+      const Eigen::Index nt = r.size() - static_cast<Eigen::Index>(rows.size());
+      Eigen::MatrixXd Jt(nt, J.cols());
+      Eigen::VectorXd rt(nt);
+      for (Eigen::Index row = 0, t = 0; row < r.size(); ++row)
+        if (!held[static_cast<size_t>(row)]) {
+          Jt.row(t) = J.row(row);
+          rt(t++) = r(row);
+        }
+      Eigen::VectorXd D = Jt.colwise().norm().transpose();
+      for (Eigen::Index k = 0; k < D.size(); ++k)
+        if (D(k) < 1e-12) D(k) = 1.0;
+      Eigen::BDCSVD<Eigen::MatrixXd> svd(Jt * D.cwiseInverse().asDiagonal(), Eigen::ComputeThinU | Eigen::ComputeThinV);
+      svd.setThreshold(1e-10);
+      const Eigen::VectorXd delta = D.cwiseInverse().asDiagonal() * svd.solve(rt);
+      for (Eigen::Index row : rows) {
+        const double e = r(row) - J.row(row).dot(delta);
+        total += e * e;
+      }
+    }
+    return total;
+  };
+  for (bool changed = true; changed && !selected.empty();) {
+    changed = false;
+    const double with = cv_rss(cur.theta, cur.cols);
+    for (size_t e = 0; e < selected.size(); ++e) {
+      std::vector<int> without = selected;
+      without.erase(without.begin() + static_cast<long>(e));
+      Eigen::VectorXd t = cur.theta;
+      for (int j = 0; j < effect_size(selected[e]); ++j) t(effect_offset(selected[e]) + j) = 0.0;
+      const std::vector<int> cols = active_columns(base, without);
+      if (cv_rss(t, cols) > with) continue;
+      const Fit f = fit(pr, t, cols, options.max_iterations);
+      const double b = bic(f.rss, n, static_cast<double>(f.cols.size()));
+      rep.steps.push_back(SelectionStep{"cv-drop", effect_catalogue()[static_cast<size_t>(selected[e])].name, b,
+                                        std::sqrt(f.rss / static_cast<double>(data.points.size())), "", b - cur_bic});
+      selected = without;
+      cur = f;
+      cur_bic = b;
+      changed = true;
+      break;
+    }
+  }
+
   // Candidates found unidentifiable in the last round stay listed; ones that
   // became identifiable later were dropped from the list.
   for (const int k : candidates) {
