@@ -360,5 +360,40 @@ TEST(Calibrate, TooFewPointsIsAnError) {
   EXPECT_EQ(format(diags[0]), "few.csv: error: calibration needs at least 8 measurements, got 3");
 }
 
+// A disturbance in one pass of one sweep only (the first C sweep at B = 0,
+// going up: 4 um cos 2c in z, not repeated on the way down) is not a
+// property of the machine. BIC alone takes it for an axial error motion of C;
+// the leave-one-sweep-out check sees that EZC fitted on the other sweeps does
+// not predict it (and spoils them), drops it, and the structure is reported.
+TEST(Calibrate, ASinglePassDisturbanceIsDroppedByCrossValidation) {
+  SynthSpec spec;
+  spec.noise_um = kNoiseUm;
+  spec.seed = 1;
+  ProbeData data = synthesize(spec, machine().nominal, machine().actual);
+  int bumped = 0;
+  for (ProbePoint& p : data.points)
+    if (std::abs(p.b_rad) < 1e-12 && p.seq > 1 && p.seq < 26) {
+      p.measured_mm.z() += 0.004 * std::cos(2.0 * p.c_rad);
+      ++bumped;
+    }
+  ASSERT_GE(bumped, 20);
+  CalibrationReport r;
+  std::vector<Diagnostic> diags;
+  ASSERT_TRUE(calibrate(data, machine().nominal, CalibrationOptions{}, r, diags));
+  bool bic_took_it = false, cv_dropped_it = false;
+  for (const SelectionStep& s : r.steps) {
+    if (s.action == "add" && s.effect == "EZC") bic_took_it = true;
+    if (s.action == "cv-drop" && s.effect == "EZC") cv_dropped_it = true;
+  }
+  EXPECT_TRUE(bic_took_it) << describe(r);
+  EXPECT_TRUE(cv_dropped_it) << describe(r);
+  EXPECT_TRUE(r.effects_added.empty()) << describe(r);
+  EXPECT_TRUE(r.unexplained) << describe(r);
+  bool names_it = false;
+  for (const std::string& w : r.where)
+    if (w.rfind("C sweep at B=0 (c+)", 0) == 0) names_it = true;
+  EXPECT_TRUE(names_it) << describe(r);
+}
+
 }  // namespace
 }  // namespace pivot::calib
