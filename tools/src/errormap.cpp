@@ -30,6 +30,7 @@
 #include <cmath>
 #include <fstream>
 #include <map>
+#include <numbers>
 #include <numeric>
 #include <ostream>
 #include <sstream>
@@ -43,6 +44,7 @@
 #include "pivot/machines/setup.hpp"
 #include "pivot/offsets/store.hpp"
 #include "pivot/params/store.hpp"
+#include "pivot/probing/errormap.hpp"
 #include "pivot/probing/fit.hpp"
 
 namespace pivot::app {
@@ -50,25 +52,11 @@ namespace {
 
 namespace fs = std::filesystem;
 constexpr double kUm = 1000.0;
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
-
-struct Cycle {
-  double b_deg = 0, c_deg = 0;
-  Eigen::Vector3d centre = Eigen::Vector3d::Zero();  // program frame, mm
-  double radius_mm = 0;
-  double t_s = 0;  // time at the end of the cycle (optional 7th field)
-};
+constexpr double kDeg = std::numbers::pi / 180.0;
 
 struct MapResult {
   int map = 0;
-  std::string moving;
-  std::vector<double> b_deg, c_deg;
-  std::vector<Eigen::Vector3d> e_mm;  // machine frame
-  std::vector<Eigen::Vector3d> centre_machine_mm;
-  std::vector<double> t_s;
-  std::vector<double> dist_um;
-  probe::CircleFit circle, closed;
-  probe::LocationEstimate est;
+  probe::MapReduction r;
 };
 
 struct ModeResult {
@@ -94,53 +82,6 @@ std::string jstr(const std::string& s) {
     o += ch;
   }
   return o + "\"";
-}
-
-bool parse_log(const std::vector<std::string>& lines, const std::string& file, std::vector<Cycle>& out,
-               std::ostream& err) {
-  out.clear();
-  for (size_t i = 0; i < lines.size(); ++i) {
-    std::string l = lines[i];
-    if (!l.empty() && l.back() == '\r') l.pop_back();
-    if (l.empty() || l[0] == '#') continue;
-    std::vector<std::pair<std::string, size_t>> fields;  // text, 1-based column
-    size_t pos = 0;
-    for (;;) {
-      size_t end = l.find(',', pos);
-      fields.emplace_back(l.substr(pos, (end == std::string::npos ? l.size() : end) - pos), pos + 1);
-      if (end == std::string::npos) break;
-      pos = end + 1;
-    }
-    if (fields.size() != 6 && fields.size() != 7) {
-      err << fmt::format("{}:{}:1: error: {} fields, expected 6 or 7 (b_deg,c_deg,x_mm,y_mm,z_mm,radius_mm[,t_s])\n",
-                         file, i + 1, fields.size());
-      return false;
-    }
-    std::array<double, 7> v{};
-    for (size_t k = 0; k < fields.size(); ++k) {
-      std::string f = fields[k].first;
-      size_t col = fields[k].second;
-      while (!f.empty() && f.front() == ' ') {
-        f.erase(f.begin());
-        ++col;
-      }
-      while (!f.empty() && f.back() == ' ') f.pop_back();
-      const char* b = f.data();
-      auto r = std::from_chars(b, b + f.size(), v[k]);
-      if (f.empty() || r.ec != std::errc() || r.ptr != b + f.size() || !std::isfinite(v[k])) {
-        err << fmt::format("{}:{}:{}: error: field {} '{}' is not a number (probe log: b_deg,c_deg,x_mm,y_mm,z_mm,radius_mm[,t_s])\n",
-                           file, i + 1, col, k + 1, f);
-        return false;
-      }
-    }
-    out.push_back(Cycle{v[0], v[1], Eigen::Vector3d(v[2], v[3], v[4]), v[5], v[6]});
-  }
-  if (out.size() < 4) {
-    err << fmt::format("{}: error: {} probing cycles; a map needs the reference and at least 3 indexations\n", file,
-                       out.size());
-    return false;
-  }
-  return true;
 }
 
 fs::path make_work_dir() {
@@ -294,60 +235,23 @@ int errormap_command(const ErrormapRequest& rq, std::ostream& out, std::ostream&
           }
         }
       }
-      std::vector<Cycle> cycles;
-      if (!parse_log(lines, log_name, cycles, err)) return 1;
-      const Eigen::Vector3d S0 = cycles.front().centre;  // reference at B = C = 0, all frames agree there
-      MapResult m;
-      m.map = map;
-      bool c_moves = false, b_moves = false;
-      for (size_t i = 2; i < cycles.size(); ++i) {
-        c_moves = c_moves || std::abs(cycles[i].c_deg - cycles[1].c_deg) > 1e-6;
-        b_moves = b_moves || std::abs(cycles[i].b_deg - cycles[1].b_deg) > 1e-6;
-      }
-      if (c_moves == b_moves) {
-        err << log_name << ": error: a map moves exactly one rotary axis (here " << (c_moves ? "both B and C" : "neither")
-            << ")\n";
+      std::vector<probe::ProbeCycle> cycles;
+      std::vector<Diagnostic> ld;
+      if (!probe::parse_probe_log(lines, log_name, cycles, ld)) {
+        for (const Diagnostic& d : ld) err << format(d) << '\n';
         return 1;
       }
-      m.moving = c_moves ? "C" : "B";
-      std::vector<double> b_rad, c_rad;
-      std::vector<Eigen::Vector3d> closed;
-      for (size_t i = 1; i < cycles.size(); ++i) {
-        const Cycle& cy = cycles[i];
-        kin::Joints q = kin::Joints::Zero(nominal.axis_count());
-        q(ib) = cy.b_deg * kDeg;
-        q(ic) = cy.c_deg * kDeg;
-        const Eigen::Matrix3d R = kin::machine_table<double>(nominal, q).linear();
-        Eigen::Matrix3d M = Eigen::Matrix3d::Identity();
-        Eigen::Vector3d expected = R * S0;
-        if (mode == "rtcp") {
-          M = R;
-          expected = S0;
-        } else if (mode == "tw") {
-          const Eigen::Matrix3d F = tw_frame(R.transpose() * Eigen::Vector3d::UnitZ());
-          M = R * F;
-          expected = F.transpose() * S0;
-        }
-        const Eigen::Vector3d e = M * (cy.centre - expected);
-        m.b_deg.push_back(cy.b_deg);
-        m.c_deg.push_back(cy.c_deg);
-        m.e_mm.push_back(e);
-        b_rad.push_back(q(ib));
-        c_rad.push_back(q(ic));
-        const Eigen::Matrix3d Ry = probe::rot_y(q(ib)), Rz = probe::rot_z(q(ic));
-        const Eigen::Vector3d dBxz(dB.x(), 0, dB.z()), dCxy(dC.x(), dC.y(), 0);
-        closed.push_back((Eigen::Matrix3d::Identity() - Ry) * dBxz + Ry * (Eigen::Matrix3d::Identity() - Rz) * dCxy);
-        // where the belief puts the reference centre + the error = the measured centre, machine coordinates
-        m.centre_machine_mm.push_back(kin::machine_table<double>(belief, q) * Eigen::Vector3d(g54 + S0) + e);
-        m.t_s.push_back(t_offset + cy.t_s);
+      MapResult m;
+      m.map = map;
+      const probe::ReportFrame frame = mode == "rtcp" ? probe::ReportFrame::Table
+                                       : mode == "tw" ? probe::ReportFrame::Feature
+                                                      : probe::ReportFrame::MachineParallel;
+      std::string error;
+      if (!probe::reduce_map(cycles, frame, nominal, belief, g54, dB, dC, m.r, error)) {
+        err << log_name << ": error: " << error << '\n';
+        return 1;
       }
-      std::vector<double> d = probe::distance_from_mean(m.e_mm);
-      for (double x : d) m.dist_um.push_back(x * kUm);
-      const Eigen::Vector3d normal =
-          c_moves ? Eigen::Vector3d(probe::rot_y(b_rad.front()) * Eigen::Vector3d::UnitZ()) : Eigen::Vector3d::UnitY();
-      m.circle = probe::fit_circle(m.e_mm, normal);
-      m.closed = probe::fit_circle(closed, normal);
-      m.est = probe::estimate_bc_location(b_rad, c_rad, m.e_mm);
+      for (double& t : m.r.t_s) t += t_offset;
       t_offset += cycles.back().t_s + 60.0;  // maps run one after the other, a minute apart
       mr.maps.push_back(std::move(m));
     }
@@ -363,8 +267,8 @@ int errormap_command(const ErrormapRequest& rq, std::ostream& out, std::ostream&
       for (const MapResult& m : mr.maps)
         if (m.map == map) {
           const int g = mr.g54 ? 0 : 1;
-          sums[g] += m.circle.radius_mm * kUm;
-          sums[2 + g] += m.closed.radius_mm * kUm;
+          sums[g] += m.r.circle.radius_mm * kUm;
+          sums[2 + g] += m.r.closed_form.radius_mm * kUm;
           ++n[g];
         }
     cmp[map] = {n[0] ? sums[0] / n[0] : NAN, n[1] ? sums[1] / n[1] : NAN, n[0] ? sums[2] / n[0] : NAN,
@@ -402,24 +306,26 @@ int errormap_command(const ErrormapRequest& rq, std::ostream& out, std::ostream&
         return s + "]";
       };
       std::string ev = "[";
-      for (size_t t = 0; t < m.e_mm.size(); ++t) ev += (t ? ", " : "") + jvec(m.e_mm[t], kUm);
+      for (size_t t = 0; t < m.r.error_mm.size(); ++t) ev += (t ? ", " : "") + jvec(m.r.error_mm[t], kUm);
       ev += "]";
       auto est = [&](const std::optional<probe::Estimated>& x) { return x ? jnum(x->value_mm * kUm) : std::string("null"); };
       auto sig = [&](const std::optional<probe::Estimated>& x) {
         return x && x->std_uncertainty_mm ? jnum(*x->std_uncertainty_mm * kUm) : std::string("null");
       };
       j += fmt::format("        \"{}\": {{\n", m.map);
-      j += fmt::format("          \"moving_axis\": \"{}\", \"points\": {},\n", m.moving, m.e_mm.size());
-      j += fmt::format("          \"b_deg\": {},\n          \"c_deg\": {},\n", list(m.b_deg, 3), list(m.c_deg, 3));
+      j += fmt::format("          \"moving_axis\": \"{}\", \"points\": {},\n", std::string(1, m.r.moving_axis), m.r.error_mm.size());
+      j += fmt::format("          \"b_deg\": {},\n          \"c_deg\": {},\n", list(m.r.b_deg, 3), list(m.r.c_deg, 3));
       j += fmt::format("          \"error_um\": {},\n", ev);
-      j += fmt::format("          \"dist_from_mean_um\": {},\n", list(m.dist_um, 4));
+      std::vector<double> dist_um;
+      for (double x : m.r.dist_from_mean_mm) dist_um.push_back(x * kUm);
+      j += fmt::format("          \"dist_from_mean_um\": {},\n", list(dist_um, 4));
       j += fmt::format("          \"radius_um\": {}, \"circle_rms_um\": {}, \"closed_form_radius_um\": {},\n",
-                       jnum(m.circle.radius_mm * kUm), jnum(m.circle.rms_mm * kUm), jnum(m.closed.radius_mm * kUm));
+                       jnum(m.r.circle.radius_mm * kUm), jnum(m.r.circle.rms_mm * kUm), jnum(m.r.closed_form.radius_mm * kUm));
       j += fmt::format(
           "          \"estimates\": {{\"dx0b_um\": {}, \"dz0b_um\": {}, \"dx0c_um\": {}, \"dy0c_um\": {}, \"sigma_um\": "
           "{{\"dx0b\": {}, \"dz0b\": {}, \"dx0c\": {}, \"dy0c\": {}}}, \"rank\": {}}}\n",
-          est(m.est.dx0b), est(m.est.dz0b), est(m.est.dx0c), est(m.est.dy0c), sig(m.est.dx0b), sig(m.est.dz0b),
-          sig(m.est.dx0c), sig(m.est.dy0c), m.est.rank);
+          est(m.r.estimate.dx0b), est(m.r.estimate.dz0b), est(m.r.estimate.dx0c), est(m.r.estimate.dy0c), sig(m.r.estimate.dx0b), sig(m.r.estimate.dz0b),
+          sig(m.r.estimate.dx0c), sig(m.r.estimate.dy0c), m.r.estimate.rank);
       j += fmt::format("        }}{}\n", i + 1 < mr.maps.size() ? "," : "");
     }
     j += fmt::format("      }}\n    }}{}\n", k + 1 < results.size() ? "," : "");
@@ -455,9 +361,9 @@ int errormap_command(const ErrormapRequest& rq, std::ostream& out, std::ostream&
       t += "seq,t_s,b_deg,c_deg,x_mm,y_mm,z_mm\n";
       int seq = 0;
       for (const MapResult& m : mr.maps)
-        for (size_t i = 0; i < m.e_mm.size(); ++i) {
-          const Eigen::Vector3d& c = m.centre_machine_mm[i];
-          t += fmt::format("{},{:.3f},{:.4f},{:.4f},{:.6f},{:.6f},{:.6f}\n", seq, m.t_s[i], m.b_deg[i], m.c_deg[i], c.x(),
+        for (size_t i = 0; i < m.r.error_mm.size(); ++i) {
+          const Eigen::Vector3d& c = m.r.centre_machine_mm[i];
+          t += fmt::format("{},{:.3f},{:.4f},{:.4f},{:.6f},{:.6f},{:.6f}\n", seq, m.r.t_s[i], m.r.b_deg[i], m.r.c_deg[i], c.x(),
                            c.y(), c.z());
           ++seq;
         }
@@ -481,22 +387,24 @@ int errormap_command(const ErrormapRequest& rq, std::ostream& out, std::ostream&
       for (const ModeResult& mr : results)
         for (const MapResult& m : mr.maps) {
           if (m.map != map) continue;
-          plot::Series s4{mr.mode, {}, m.dist_um, true, true};
-          for (size_t i = 0; i < m.dist_um.size(); ++i) s4.x.push_back(static_cast<double>(i + 1));
+          std::vector<double> dist_um;
+          for (double x : m.r.dist_from_mean_mm) dist_um.push_back(x * kUm);
+          plot::Series s4{mr.mode, {}, dist_um, true, true};
+          for (size_t i = 0; i < dist_um.size(); ++i) s4.x.push_back(static_cast<double>(i + 1));
           c4.series.push_back(s4);
-          const Eigen::Vector3d nrm = m.circle.normal;
+          const Eigen::Vector3d nrm = m.r.circle.normal;
           Eigen::Vector3d u = (std::abs(nrm.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitZ());
           u = (u - u.dot(nrm) * nrm).normalized();
           const Eigen::Vector3d v = nrm.cross(u);
           plot::Series pts{mr.mode, {}, {}, false, true};
-          for (const Eigen::Vector3d& e : m.e_mm) {
-            pts.x.push_back((e - m.circle.centre).dot(u) * kUm);
-            pts.y.push_back((e - m.circle.centre).dot(v) * kUm);
+          for (const Eigen::Vector3d& e : m.r.error_mm) {
+            pts.x.push_back((e - m.r.circle.centre).dot(u) * kUm);
+            pts.y.push_back((e - m.r.circle.centre).dot(v) * kUm);
           }
-          plot::Series circ{fmt::format("{} r = {:.1f} um", mr.mode, m.circle.radius_mm * kUm), {}, {}, true, false};
+          plot::Series circ{fmt::format("{} r = {:.1f} um", mr.mode, m.r.circle.radius_mm * kUm), {}, {}, true, false};
           for (int t = 0; t <= 72; ++t) {
-            circ.x.push_back(m.circle.radius_mm * kUm * std::cos(t * 5 * kDeg));
-            circ.y.push_back(m.circle.radius_mm * kUm * std::sin(t * 5 * kDeg));
+            circ.x.push_back(m.r.circle.radius_mm * kUm * std::cos(t * 5 * kDeg));
+            circ.y.push_back(m.r.circle.radius_mm * kUm * std::sin(t * 5 * kDeg));
           }
           c5.series.push_back(pts);
           c5.series.push_back(circ);
@@ -526,7 +434,7 @@ int errormap_command(const ErrormapRequest& rq, std::ostream& out, std::ostream&
       for (const ModeResult& mr : results)
         for (const MapResult& m : mr.maps)
           if (m.map == map)
-            out << fmt::format("  {:>10.3f} ({:>9.3f})", m.circle.radius_mm * kUm, m.closed.radius_mm * kUm);
+            out << fmt::format("  {:>10.3f} ({:>9.3f})", m.r.circle.radius_mm * kUm, m.r.closed_form.radius_mm * kUm);
       out << fmt::format("  {:>12.3f}\n", cmp[map][0] - cmp[map][1]);
     }
     for (const std::string& e : explanation) out << e << '\n';

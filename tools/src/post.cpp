@@ -399,17 +399,7 @@ kin::MachineModel pivot_model(const kin::MachineModel& m, const Eigen::Vector3d&
   return p;
 }
 
-Eigen::Matrix3d tw_frame(const Eigen::Vector3d& axis) {
-  const Eigen::Vector3d z = axis.normalized();
-  Eigen::Vector3d x = Eigen::Vector3d::UnitX() - z * z.x();
-  if (x.norm() < 1e-6) x = Eigen::Vector3d::UnitY() - z * z.y();
-  x.normalize();
-  Eigen::Matrix3d R;
-  R.col(0) = x;
-  R.col(1) = z.cross(x);
-  R.col(2) = z;
-  return R;
-}
+Eigen::Matrix3d tw_frame(const Eigen::Vector3d& axis) { return kin::tool_axis_frame(axis); }
 
 Eigen::Vector3d euler_zxz_angles(const Eigen::Matrix3d& R) {
   const double czz = std::clamp(R(2, 2), -1.0, 1.0);

@@ -78,6 +78,11 @@ IkResult inverse_numeric(const MachineModel& m, const Eigen::Vector3d& tip_table
 /// axes. Returns the remaining distance (mm; ~0 when reachable).
 double place_tip(const MachineModel& m, const Eigen::Vector3d& tip_table, double tool_length_mm, Joints& q);
 
+/// A right-handed frame whose Z is `axis` (any non-zero vector, normalised):
+/// X = the frame's own X projected normal to Z (its Y when Z is within 1e-6
+/// of X), Y = Z x X. Columns X Y Z. pivot post's G68.2 feature frames.
+Eigen::Matrix3d tool_axis_frame(const Eigen::Vector3d& axis);
+
 /// Angle equivalent to `angle` (mod 2π) nearest to `reference` (rad).
 double nearest_equivalent(double angle, double reference);
 

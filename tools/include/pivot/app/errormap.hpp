@@ -13,7 +13,9 @@
 // cycle, seconds from the program start, optional); the first line is
 // the reference measurement at B = C = 0. Program frames: dpp and rtdfo
 // machine-parallel, rtcp the table-fixed workpiece frame, tw the G68.2
-// feature frame of pivot post (tw_frame of the probe axis).
+// feature frame of pivot post (kin::tool_axis_frame of the probe axis).
+// The reduction is probe::reduce_map (probing/errormap.hpp); this is the
+// orchestration: files, runs, JSON, plots.
 //
 // JSON (schema "pivot errormap v1"): see the top of tools/src/errormap.cpp.
 
