@@ -469,16 +469,6 @@ IkResult inverse_numeric(const MachineModel& m, const Eigen::Vector3d& tip_table
   return IkResult{IkStatus::Ok, q};
 }
 
-Eigen::Matrix3d tool_axis_frame(const Eigen::Vector3d& axis) {
-  const Eigen::Vector3d z = axis.normalized();
-  Eigen::Vector3d x = Eigen::Vector3d::UnitX() - z * z.x();
-  if (x.norm() < 1e-6) x = Eigen::Vector3d::UnitY() - z * z.y();
-  x.normalize();
-  Eigen::Matrix3d R;
-  R.col(0) = x;
-  R.col(1) = z.cross(x);
-  R.col(2) = z;
-  return R;
-}
+Eigen::Matrix3d tool_axis_frame(const Eigen::Vector3d& axis) { return spindle_tool_rotation(axis); }
 
 }  // namespace pivot::kin
