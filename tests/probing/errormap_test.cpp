@@ -33,6 +33,8 @@ kin::MachineModel bc() {
   return m;
 }
 
+probe::ProbeCycle cyc(double b, double c) { return {b, c, Eigen::Vector3d::Zero(), 0, 0, 0}; }
+
 }  // namespace
 
 TEST(ProbeLog, ParsesSixOrSevenFieldsAndSkipsComments) {
@@ -63,13 +65,13 @@ TEST(ProbeLog, BadLinesAreReportedAtFileLineColumn) {
 
 TEST(ReduceMap, RefusesAMapThatMovesBothOrNeitherAxis) {
   const kin::MachineModel m = bc();
-  std::vector<probe::ProbeCycle> both = {{0, 0, {}, 0, 0, 1}, {0, 0, {}, 0, 0, 2}, {15, 15, {}, 0, 0, 3}, {30, 30, {}, 0, 0, 4}};
+  std::vector<probe::ProbeCycle> both = {cyc(0, 0), cyc(0, 0), cyc(15, 15), cyc(30, 30)};
   probe::MapReduction r;
   std::string error;
   EXPECT_FALSE(probe::reduce_map(both, probe::ReportFrame::MachineParallel, m, m, Eigen::Vector3d::Zero(),
                                  Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), r, error));
   EXPECT_EQ(error, "a map moves exactly one rotary axis (here both B and C)");
-  std::vector<probe::ProbeCycle> neither = {{0, 0, {}, 0, 0, 1}, {0, 0, {}, 0, 0, 2}, {0, 0, {}, 0, 0, 3}, {0, 0, {}, 0, 0, 4}};
+  std::vector<probe::ProbeCycle> neither = {cyc(0, 0), cyc(0, 0), cyc(0, 0), cyc(0, 0)};
   EXPECT_FALSE(probe::reduce_map(neither, probe::ReportFrame::Table, m, m, Eigen::Vector3d::Zero(),
                                  Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), r, error));
   EXPECT_EQ(error, "a map moves exactly one rotary axis (here neither)");
