@@ -88,6 +88,8 @@
 //     ball_radius_mm: 3          # required, > 0
 //     pretravel_um: 10           # optional, >= 0, default 0
 //     repeatability_um: 0.5      # optional, >= 0 (1 sigma), default 0
+//     lobing_um: 2               # optional, >= 0: extra lateral pretravel, three-lobed
+//                                # about the stylus (probing/probe.hpp), default 0
 //     seed: 1                    # optional, integer >= 0, default 1
 //     feed_mm_per_min: 200       # optional, > 0, default 200
 //     calibrated_radius_mm: 2.99 # optional, default ball radius - pretravel
@@ -1100,9 +1102,9 @@ constexpr std::array<std::string_view, 7> kSetupKeys = {"machine", "true_pivots_
                                                         "probe", "spheres", "programs"};
 constexpr std::array<std::string_view, 2> kStoredKeys = {"p1970x_mm", "g54_mm"};
 constexpr std::array<std::string_view, 2> kChangeKeys = {"inflate_mm", "g54_extra_mm"};
-constexpr std::array<std::string_view, 8> kProbeKeys = {"tool", "length_mm", "ball_radius_mm", "pretravel_um",
+constexpr std::array<std::string_view, 9> kProbeKeys = {"tool", "length_mm", "ball_radius_mm", "pretravel_um",
                                                         "repeatability_um", "seed", "feed_mm_per_min",
-                                                        "calibrated_radius_mm"};
+                                                        "calibrated_radius_mm", "lobing_um"};
 constexpr std::array<std::string_view, 3> kSphereKeys = {"name", "centre_mm", "radius_mm"};
 
 class SetupLoader {
@@ -1255,6 +1257,8 @@ class SetupLoader {
           if (std::optional<double> v = non_negative(*x, "probe")) p.pretravel_mm = *v * kMmPerUm;
         if (const Entry* x = f.find("repeatability_um"))
           if (std::optional<double> v = non_negative(*x, "probe")) p.sigma_mm = *v * kMmPerUm;
+        if (const Entry* x = f.find("lobing_um"))
+          if (std::optional<double> v = non_negative(*x, "probe")) p.lobing_mm = *v * kMmPerUm;
         if (const Entry* x = f.find("seed")) {
           if (std::optional<double> v = non_negative(*x, "probe")) {
             if (*v != std::floor(*v) || *v > 9.0e15)
@@ -1268,7 +1272,7 @@ class SetupLoader {
         p.calibrated_radius_mm = p.ball_radius_mm - p.pretravel_mm;
         if (const Entry* x = f.find("calibrated_radius_mm"))
           if (std::optional<double> v = read_.positive(*x, "probe")) p.calibrated_radius_mm = *v;
-        if (p.pretravel_mm >= p.ball_radius_mm)
+        if (p.pretravel_mm + p.lobing_mm >= p.ball_radius_mm)
           reporter_.error(e->value_mark(), "probe: pretravel must be smaller than the ball radius");
       }
     }

@@ -79,8 +79,17 @@ std::optional<TriggerHit> ProbeSimulator::trigger_hit(const kin::Joints& q0,
   if (q0.size() != n || q1.size() != n)
     throw std::invalid_argument("probe: joints: expected " + std::to_string(n) + ", got " +
                                 std::to_string(q0.size()) + " and " + std::to_string(q1.size()));
-  const Eigen::Vector3d p0 = kin::forward(actual_, q0, tool_length_mm).translation();
+  const Eigen::Isometry3d T0 = kin::forward(actual_, q0, tool_length_mm);
+  const Eigen::Vector3d p0 = T0.translation();
   const Eigen::Vector3d p1 = kin::forward(actual_, q1, tool_length_mm).translation();
+  double pretravel = tool_.pretravel_mm;
+  if (tool_.lobing_mm > 0.0 && (p1 - p0).norm() > 0.0) {
+    // approach direction in the tool frame (z: tip -> spindle)
+    const Eigen::Vector3d d = T0.linear().transpose() * (p1 - p0).normalized();
+    const double sin2 = std::max(0.0, 1.0 - d.z() * d.z());
+    const double phi = std::atan2(d.y(), d.x());
+    pretravel += tool_.lobing_mm * sin2 * 0.5 * (1.0 + std::cos(3.0 * phi));
+  }
 
   // Locate the contact noise-free first, so the draw count depends on the
   // geometry only (one draw per touch).
@@ -88,7 +97,7 @@ std::optional<TriggerHit> ProbeSimulator::trigger_hit(const kin::Joints& q0,
   double best_u = 0.0;
   for (size_t k = 0; k < artefacts_.size(); ++k) {
     const SphereArtefact& s = artefacts_[k];
-    const double d = s.radius_mm + tool_.ball_radius_mm - tool_.pretravel_mm;
+    const double d = s.radius_mm + tool_.ball_radius_mm - pretravel;
     const std::optional<double> u = segment_sphere_entry(p0, p1, s.centre_table_mm + shift_[k], d);
     if (u && (best < 0 || *u < best_u)) {
       best = static_cast<int>(k);
@@ -99,7 +108,7 @@ std::optional<TriggerHit> ProbeSimulator::trigger_hit(const kin::Joints& q0,
 
   const SphereArtefact& s = artefacts_[static_cast<size_t>(best)];
   const double noise = tool_.sigma_mm > 0.0 ? tool_.sigma_mm * draw_normal() : 0.0;
-  const double d = s.radius_mm + tool_.ball_radius_mm - tool_.pretravel_mm + noise;
+  const double d = s.radius_mm + tool_.ball_radius_mm - pretravel + noise;
   const std::optional<double> u =
       noise == 0.0 ? std::optional<double>(best_u)
                    : segment_sphere_entry(p0, p1, s.centre_table_mm + shift_[static_cast<size_t>(best)], d);

@@ -161,6 +161,31 @@ TEST(Probe, PretravelAndBallRadiusEnterTheTriggerDistance) {
   EXPECT_NEAR(*u, (50.0 - 13.0) / 50.0, 1e-14);
 }
 
+// Lobing: extra pretravel lobing * sin^2(theta) * (1 + cos 3 phi) / 2 with
+// theta from the stylus axis and phi from the tool frame's X (three_axis():
+// tool along machine Z, tool X = machine X).
+TEST(Probe, LobingAddsDirectionDependentPretravel) {
+  ProbeTool t = tool(0.5);
+  t.lobing_mm = 0.2;
+  ProbeSimulator p(three_axis(), one_sphere(), t);
+  // along +X: theta = 90 deg, phi = 0 -> full lobe, trigger distance 12.5 - 0.2
+  std::optional<double> u = p.trigger(j3({-50, 0, 0}), j3({0, 0, 0}), kL);
+  ASSERT_TRUE(u);
+  EXPECT_NEAR(*u, (50.0 - 12.3) / 50.0, 1e-14);
+  // along +Y: phi = 90 deg, cos 270 = 0 -> half a lobe
+  u = p.trigger(j3({0, -50, 0}), j3({0, 0, 0}), kL);
+  ASSERT_TRUE(u);
+  EXPECT_NEAR(*u, (50.0 - 12.4) / 50.0, 1e-14);
+  // along -X: phi = 180 deg, cos 540 = -1 -> no lobe
+  u = p.trigger(j3({50, 0, 0}), j3({0, 0, 0}), kL);
+  ASSERT_TRUE(u);
+  EXPECT_NEAR(*u, (50.0 - 12.5) / 50.0, 1e-14);
+  // straight down the stylus: theta = 0 -> no lobe
+  u = p.trigger(j3({0, 0, 50}), j3({0, 0, -50}), kL);
+  ASSERT_TRUE(u);
+  EXPECT_NEAR(*u, 37.5 / 100.0, 1e-14);
+}
+
 TEST(Probe, EarliestOfSeveralArtefactsWins) {
   std::vector<SphereArtefact> a = {{"far", Vector3d(100, 0, 0), 10.0},
                                    {"near", Vector3d(40, 0, 0), 5.0}};

@@ -62,7 +62,13 @@ class VirtualProbe : public interp::SkipSensor {
     return out;
   }
   static probe::ProbeTool tool(const machines::Setup& st) {
-    return probe::ProbeTool{st.probe.ball_radius_mm, st.probe.pretravel_mm, st.probe.sigma_mm, st.probe.seed};
+    probe::ProbeTool t;
+    t.ball_radius_mm = st.probe.ball_radius_mm;
+    t.pretravel_mm = st.probe.pretravel_mm;
+    t.lobing_mm = st.probe.lobing_mm;
+    t.sigma_mm = st.probe.sigma_mm;
+    t.seed = st.probe.seed;
+    return t;
   }
   void track(int axis, const kin::Joints& q, int& dir) {
     if (axis < 0 || last_.size() != q.size()) return;

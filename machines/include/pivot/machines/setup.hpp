@@ -29,6 +29,7 @@ struct ProbeSpec {
   double ball_radius_mm = 3.0;
   double pretravel_mm = 0.0;       // ball travel past contact before the trigger
   double sigma_mm = 0.0;           // 1-sigma repeatability of the trigger
+  double lobing_mm = 0.0;          // trigger-direction effect (probing/probe.hpp)
   std::uint64_t seed = 1;
   double feed_mm_per_min = 200.0;  // G31 feed the programs use
   /// Stylus radius the probe calibration found (ball radius - pretravel when

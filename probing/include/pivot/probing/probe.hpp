@@ -36,6 +36,13 @@ struct ProbeTool {
   /// in practice). The trigger distance from a sphere centre is
   /// R_sphere + ball_radius_mm - pretravel_mm + noise.
   double pretravel_mm = 0.0;
+  /// Trigger-direction effect (lobing) of a kinematic touch-trigger probe:
+  /// extra pretravel for a lateral approach, three-lobed about the stylus
+  /// axis: pretravel_mm + lobing_mm * sin^2(theta) * (1 + cos(3 phi)) / 2,
+  /// theta = angle between the approach direction and the stylus (0 for a
+  /// move along the stylus towards its tip), phi = azimuth of the approach
+  /// about the stylus from the tool frame's X (mm, >= 0; 0 = off).
+  double lobing_mm = 0.0;
   /// 1-sigma repeatability of the trigger distance (mm); 0 = noise off.
   double sigma_mm = 0.0;
   /// Seed of the noise generator (std::mt19937_64 + own Box–Muller, so the
