@@ -51,6 +51,18 @@ Expect closed_form(double inflate, double extra_y) {
   return {xy(kTrueC - g), xy(kTrueC - pc), xz(kTrueB - g), xz(kTrueB - pb)};
 }
 
+// The folders of this run are removed when the tests end.
+struct RemoveTempFolders : ::testing::Environment {
+  void TearDown() override {
+    const std::string prefix = "pivot-errormap-test-" + std::to_string(::getpid()) + "-";
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(fs::temp_directory_path(), ec))
+      if (e.path().filename().string().rfind(prefix, 0) == 0) fs::remove_all(e.path(), ec);
+  }
+};
+[[maybe_unused]] ::testing::Environment* const kRemoveTempFolders =
+    ::testing::AddGlobalTestEnvironment(new RemoveTempFolders);
+
 fs::path tmp(const std::string& tag) {
   fs::path d = fs::temp_directory_path() / ("pivot-errormap-test-" + std::to_string(::getpid()) + "-" + tag);
   fs::remove_all(d);
