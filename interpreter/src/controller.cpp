@@ -152,7 +152,7 @@ struct Controller::Impl {
   SkipSensor* skip_sensor = nullptr;
   PrintDevice* printer = nullptr;
   bool print_open = false;
-  bool finish_skip(BlockPlan& p, int saved_motion, int column);
+  bool finish_skip(BlockPlan& p, int column);
   bool dprnt(const Block& b);
 
   // ---- five-axis state (README "Programming modes") ----
@@ -724,12 +724,15 @@ bool Controller::Impl::plan_motion(BlockPlan& p, int kind, const kin::Joints& ta
   Motion& mo = p.motions[static_cast<size_t>(p.motion_count)];
   const kin::Joints from = p.q;
   // a DPP five-axis move: the linear axes position the tool with the table
-  // turned, so the G54 pivot is in use (a rotary-only indexing move is not)
-  bool linear_moves = false;
-  for (int i = 0; i < c.machine_.axis_count(); ++i)
-    if (c.machine_.axes[static_cast<size_t>(i)].type == kin::AxisType::Linear && std::abs(target(i) - from(i)) > 1e-9)
-      linear_moves = true;
-  if (!used_g54_mode && has_table_rotaries() && linear_moves && !p.modal.tw && !p.modal.tcp)
+  // turned, so the G54 pivot is in use (a rotary-only indexing move is not);
+  // checked only until the first one is seen
+  auto linear_moves = [&] {
+    for (int i = 0; i < c.machine_.axis_count(); ++i)
+      if (c.machine_.axes[static_cast<size_t>(i)].type == kin::AxisType::Linear && std::abs(target(i) - from(i)) > 1e-9)
+        return true;
+    return false;
+  };
+  if (!used_g54_mode && !p.modal.tw && !p.modal.tcp && has_table_rotaries() && linear_moves())
     for (int i : c.machine_.table_chain)
       if (c.machine_.axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary && std::abs(target(i)) > 1e-12) {
         used_g54_mode = true;  // a DPP five-axis move: the G54 pivot is in use
@@ -1303,7 +1306,7 @@ bool Controller::Impl::prepare(const Block& b, BlockPlan& p) {
   auto done = [&](bool ok) {
     if (!skip_move) return ok;
     m.motion = saved_motion;
-    return ok && finish_skip(p, saved_motion, g0_col);
+    return ok && finish_skip(p, g0_col);
   };
 
   // ---- motion of group 01 in the five-axis modes ----
@@ -1345,8 +1348,7 @@ bool Controller::Impl::prepare(const Block& b, BlockPlan& p) {
   return done(plan_motion(p, m.motion, target, iw, jw, kw, rw, col));
 }
 
-bool Controller::Impl::finish_skip(BlockPlan& p, int saved_motion, int column) {
-  p.modal.motion = saved_motion;
+bool Controller::Impl::finish_skip(BlockPlan& p, int column) {
   if (p.motion_count != 1 || p.motions[0].kind != MotionKind::Linear)
     return alarm(column, alarm::kSkipFormat, "G31 does not move: its end point is the current position");
   Motion& mo = p.motions[0];

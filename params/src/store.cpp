@@ -1024,4 +1024,17 @@ std::optional<TablePivot> table_pivot(const Store& p, const kin::MachineModel& n
   return t;
 }
 
+WriteStatus write_table_pivots(Store& p, const kin::MachineModel& lines, const Source& source, int& failed_number) {
+  const Store target = Store::from_machine(lines);
+  const bool was_on = p.pwe();
+  if (!was_on) p.set_pwe(true, source);
+  WriteStatus status = WriteStatus::Ok;
+  for (int n = 19700; n <= 19705 && status == WriteStatus::Ok; ++n) {
+    status = p.set(n, target.value(n), source);
+    if (status != WriteStatus::Ok) failed_number = n;
+  }
+  if (!was_on) p.set_pwe(false, source);
+  return status;
+}
+
 }  // namespace pivot::params

@@ -1016,5 +1016,29 @@ TEST(ParamsAtomicSave, KilledSaveLeavesACompleteFile) {
   std::cout << "[ info     ] after 25 kills: " << saw_a << "x version A, " << saw_b << "x version B\n";
 }
 
+// write_table_pivots: the page follows the moved lines (the page of a
+// machine built with them), through PWE on / off, each change logged with
+// its source; an already-enabled PWE stays on.
+TEST(ParamsWrites, WriteTablePivotsGoesThroughTheWriteEnable) {
+  const kin::MachineModel nominal = bc_table();
+  kin::MachineModel moved = bc_table({-299.996, -200.006, 0});
+  moved.axes[3].point = {-300.002, -200, -449.997};
+  Store p = Store::from_machine(nominal);
+  int failed = 0;
+  const Source src{"test", "2026-12-14T00:00:00Z"};
+  ASSERT_EQ(write_table_pivots(p, moved, src, failed), WriteStatus::Ok);
+  const Store expect = Store::from_machine(moved);
+  for (int n = 19700; n <= 19705; ++n) EXPECT_DOUBLE_EQ(p.value(n), expect.value(n)) << n;
+  EXPECT_FALSE(p.pwe());
+  int logged = 0, toggles = 0;
+  for (const AuditEntry& e : p.audit())
+    if (e.source.where == "test") (e.number == 0 ? toggles : logged)++;
+  EXPECT_EQ(toggles, 2);
+  EXPECT_GE(logged, 3);  // 19700, 19702, 19703 and 19704 change here
+  p.set_pwe(true, src);
+  ASSERT_EQ(write_table_pivots(p, nominal, src, failed), WriteStatus::Ok);
+  EXPECT_TRUE(p.pwe());
+}
+
 }  // namespace
 }  // namespace pivot::params

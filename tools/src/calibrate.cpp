@@ -159,7 +159,6 @@ int apply_pivots(const CalibrateRequest& rq, const machines::MachineConfig& mc, 
     if (identified.axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary) (first < 0 ? first : second) = i;
   identified.axes[static_cast<size_t>(first)].point = r.b_pivot_mm;
   identified.axes[static_cast<size_t>(second)].point = r.c_pivot_mm;
-  const params::Store target = params::Store::from_machine(identified);
 
   params::Store store;
   if (fs::exists(*rq.params, ec)) {
@@ -170,29 +169,19 @@ int apply_pivots(const CalibrateRequest& rq, const machines::MachineConfig& mc, 
   } else {
     store = params::Store::from_machine(mc.nominal, params::Source{"machine file", time});
   }
-  const bool was_on = store.pwe();
-  if (!was_on) store.set_pwe(true, src);
-  for (int no = 19700; no <= 19705; ++no) {
-    const params::WriteStatus ws = store.set(no, target.value(no), src);
-    if (ws != params::WriteStatus::Ok) {
-      err << rq.params->string() << ": error: " << params::Store::explain(ws, no) << '\n';
-      return kInput;
-    }
+  int failed = 0;
+  if (const params::WriteStatus ws = params::write_table_pivots(store, identified, src, failed);
+      ws != params::WriteStatus::Ok) {
+    err << rq.params->string() << ": error: " << params::Store::explain(ws, failed) << '\n';
+    return kInput;
   }
-  if (!was_on) store.set_pwe(false, src);
   const std::optional<params::TablePivot> tp = params::table_pivot(store, mc.nominal);
   if (!tp) {
     err << "error: machine '" << mc.name << "' has no table pivot\n";
     return kInput;
   }
 
-  std::vector<std::string> names;
-  std::vector<bool> rotary;
-  for (const kin::Axis& a : mc.nominal.axes) {
-    names.push_back(a.name);
-    rotary.push_back(a.type == kin::AxisType::Rotary);
-  }
-  offsets::Store off(names, rotary);
+  offsets::Store off = offsets_for(mc.nominal);
   if (fs::exists(*rq.offsets, ec) && !off.load(*rq.offsets, diags)) {
     print(err, diags);
     return kInput;

@@ -92,25 +92,6 @@ fs::path make_work_dir() {
   return d;
 }
 
-// The P1970x page (19700-19705) for per-axis pivots, written through the
-// parameter-write-enable path with `src` in the audit log.
-bool write_p1970x(params::Store& ps, const kin::MachineModel& nominal,
-                  const std::vector<std::pair<std::string, Eigen::Vector3d>>& pivots, const params::Source& src,
-                  std::string& error) {
-  kin::MachineModel m = nominal;
-  for (const auto& [name, p] : pivots) m.axes[static_cast<size_t>(m.find_axis(name))].point = p;
-  const params::Store target = params::Store::from_machine(m);
-  ps.set_pwe(true, src);
-  for (int n = 19700; n <= 19705; ++n)
-    if (ps.set(n, target.value(n), src) != params::WriteStatus::Ok) {
-      error = params::Store::explain(ps.set(n, target.value(n), src), n);
-      ps.set_pwe(false, src);
-      return false;
-    }
-  ps.set_pwe(false, src);
-  return true;
-}
-
 Eigen::Vector3d pivot_of(const std::vector<std::pair<std::string, Eigen::Vector3d>>& v, const std::string& name) {
   for (const auto& [n, p] : v)
     if (n == name) return p;
@@ -153,13 +134,7 @@ int errormap_command(const ErrormapRequest& rq, std::ostream& out, std::ostream&
   if (!rq.logs_in) {
     work = rq.work_dir ? *rq.work_dir : make_work_dir();
     if (rq.work_dir) fs::create_directories(work);
-    std::vector<std::string> names;
-    std::vector<bool> rotary;
-    for (const kin::Axis& a : nominal.axes) {
-      names.push_back(a.name);
-      rotary.push_back(a.type == kin::AxisType::Rotary);
-    }
-    offsets::Store store(names, rotary);
+    offsets::Store store = offsets_for(nominal);
     for (int k = 0; k < 3; ++k)
       store.set_work(offsets::kG54, nominal.find_axis(std::string(1, static_cast<char>('X' + k))), g54(k));
     store.tool(st.probe.tool).h_geometry_mm = st.probe.length_mm;
@@ -168,9 +143,11 @@ int errormap_command(const ErrormapRequest& rq, std::ostream& out, std::ostream&
     params_file = work / "params";
     const params::Source src{rq.setup.string() + " (stored before + test change)", utc_timestamp()};
     params::Store ps = params::Store::from_machine(nominal, params::Source{"machine file", utc_timestamp()});
-    std::string error;
-    if (!write_p1970x(ps, nominal, stored->p1970x_mm, src, error)) {
-      err << "error: " << error << '\n';
+    kin::MachineModel lines = nominal;  // the stored per-axis pivots
+    for (const auto& [name, point] : stored->p1970x_mm) lines.axes[static_cast<size_t>(lines.find_axis(name))].point = point;
+    int failed = 0;
+    if (const params::WriteStatus w = params::write_table_pivots(ps, lines, src, failed); w != params::WriteStatus::Ok) {
+      err << "error: " << params::Store::explain(w, failed) << '\n';
       return 1;
     }
     if (!store.save(*offsets_file, wd) || !ps.save(*params_file, wd)) {

@@ -51,13 +51,7 @@ int offsets_command(const std::string& machine_arg, const std::string& file, con
     print(lr.diagnostics);
     return 1;
   }
-  std::vector<std::string> names;
-  std::vector<bool> rotary;
-  for (const kin::Axis& a : lr.config->nominal.axes) {
-    names.push_back(a.name);
-    rotary.push_back(a.type == kin::AxisType::Rotary);
-  }
-  offsets::Store store(names, rotary);
+  offsets::Store store = pivot::app::offsets_for(lr.config->nominal);
   std::vector<Diagnostic> diags;
   std::error_code ec;
   if (std::filesystem::exists(file, ec) && !store.load(file, diags)) {

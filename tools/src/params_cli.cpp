@@ -300,13 +300,7 @@ int check_pivots(const ParamsRequest& r, const std::string& time, std::ostream& 
       return kInput;
     }
   }
-  std::vector<std::string> names;
-  std::vector<bool> rotary;
-  for (const kin::Axis& a : m.axes) {
-    names.push_back(a.name);
-    rotary.push_back(a.type == kin::AxisType::Rotary);
-  }
-  offsets::Store off(names, rotary);
+  offsets::Store off = offsets_for(m);
   std::vector<Diagnostic> diags;
   const bool ok = off.load(r.offsets, diags);
   print(err, diags);

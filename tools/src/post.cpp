@@ -888,13 +888,7 @@ int post_command(const PostRequest& rq, std::ostream& out, std::ostream& err) {
   const machines::MachineConfig& mc = *lr.config;
   PostOptions options = rq.options;
   if (rq.offsets) {
-    std::vector<std::string> names;
-    std::vector<bool> rotary;
-    for (const kin::Axis& a : mc.nominal.axes) {
-      names.push_back(a.name);
-      rotary.push_back(a.type == kin::AxisType::Rotary);
-    }
-    offsets::Store store(names, rotary);
+    offsets::Store store = offsets_for(mc.nominal);
     std::error_code ec;
     if (!std::filesystem::is_regular_file(*rq.offsets, ec)) {
       err << rq.offsets->string() << ": error: cannot open offsets file (no such file)\n";

@@ -166,6 +166,16 @@ std::string state_json(const interp::Controller& c, const machines::MachineConfi
 
 }  // namespace
 
+offsets::Store offsets_for(const kin::MachineModel& m) {
+  std::vector<std::string> names;
+  std::vector<bool> rotary;
+  for (const kin::Axis& a : m.axes) {
+    names.push_back(a.name);
+    rotary.push_back(a.type == kin::AxisType::Rotary);
+  }
+  return offsets::Store(names, rotary);
+}
+
 std::filesystem::path resolve_machine(const std::string& arg, const std::filesystem::path& program) {
   namespace fs = std::filesystem;
   std::error_code ec;
@@ -220,13 +230,7 @@ int run_program(const RunRequest& rq, std::ostream& out, std::ostream& err) {
     return 1;
   }
   const machines::MachineConfig& mc = *lr.config;
-  std::vector<std::string> names;
-  std::vector<bool> rotary;
-  for (const kin::Axis& a : mc.nominal.axes) {
-    names.push_back(a.name);
-    rotary.push_back(a.type == kin::AxisType::Rotary);
-  }
-  offsets::Store store(names, rotary);
+  offsets::Store store = offsets_for(mc.nominal);
   std::vector<Diagnostic> diags;
   if (rq.offsets && fs::exists(*rq.offsets, ec)) {
     if (!store.load(*rq.offsets, diags)) {

@@ -150,4 +150,11 @@ struct TablePivot {
 /// nullopt unless `nominal` is a table-table machine with two table rotaries.
 std::optional<TablePivot> table_pivot(const Store& p, const kin::MachineModel& nominal);
 
+/// Write the table pivot page (19700-19705) for the rotary lines of `lines`
+/// (the nominal model with its table rotary axis points moved) the way a
+/// person does: parameter write enable on, set, back to off (unless it was
+/// already on); every change is logged with `source`. On a refusal returns
+/// its status with `failed_number` set (the page is then partly written).
+WriteStatus write_table_pivots(Store& p, const kin::MachineModel& lines, const Source& source, int& failed_number);
+
 }  // namespace pivot::params

@@ -5,6 +5,9 @@
 #include <iosfwd>
 #include <optional>
 #include <vector>
+
+#include "pivot/kinematics/model.hpp"
+#include "pivot/offsets/store.hpp"
 #include <string>
 
 #include "pivot/app/trace.hpp"
@@ -37,6 +40,9 @@ struct RunRequest {
   /// In-memory DPRNT capture (for errormap); lines are appended.
   std::vector<std::string>* dprnt_lines = nullptr;
 };
+
+/// An empty offsets store with the axes (names, rotary or not) of `m`.
+offsets::Store offsets_for(const kin::MachineModel& m);
 
 /// Exit codes: 0 ok, 1 input diagnostics (NC, YAML, offsets), 2 usage.
 int run_program(const RunRequest& request, std::ostream& out, std::ostream& err);
