@@ -838,8 +838,14 @@ bool calibrate(const ProbeData& data, const kin::MachineModel& machine_nominal, 
       const Eigen::VectorXd g = e.value > 0 ? Eigen::VectorXd(v / e.value) : Eigen::VectorXd::Zero(m);
       e.sigma = std::sqrt(std::max(0.0, g.dot(C * g)));
     }
-    for (const SelectionStep& s : rep.steps)
-      if (s.action == "add" && s.effect == e.name) e.delta_bic = s.best_rejected_delta_bic;
+    // the BIC change of the step that brought it in last (an add, or a swap "OLD -> NEW")
+    for (const SelectionStep& s : rep.steps) {
+      const std::string swap_in = " -> " + e.name;
+      if ((s.action == "add" && s.effect == e.name) ||
+          (s.action == "swap" && s.effect.size() > swap_in.size() &&
+           s.effect.compare(s.effect.size() - swap_in.size(), swap_in.size(), swap_in) == 0))
+        e.delta_bic = s.best_rejected_delta_bic;
+    }
     rep.effects_added.push_back(e);
   }
   // Strong correlations in the final fit.

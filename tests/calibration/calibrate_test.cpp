@@ -151,6 +151,8 @@ void expect_recovered(const Truth& truth, std::uint64_t seed) {
   const Outcome o = run(truth, seed);
   ASSERT_TRUE(o.ok);
   const CalibrationReport& r = o.report;
+  // every added effect carries the BIC change that let it in (added or swapped in)
+  for (const EffectResult& e : r.effects_added) EXPECT_LT(e.delta_bic, -10.0) << e.name;
   // A common scale of X, Y, Z cannot be told from a bigger sphere and
   // machine (a similarity): scales are compared as differences, and any two
   // of the three may carry them.

@@ -40,6 +40,7 @@
 #include "pivot/app/post.hpp"
 #include "pivot/app/run.hpp"
 #include "pivot/app/svg_plot.hpp"
+#include "pivot/calibration/probe_csv.hpp"
 #include "pivot/kinematics/kinematics.hpp"
 #include "pivot/machines/setup.hpp"
 #include "pivot/offsets/store.hpp"
@@ -330,20 +331,23 @@ int errormap_command(const ErrormapRequest& rq, std::ostream& out, std::ostream&
   if (rq.probe_sphere_out) {
     fs::create_directories(*rq.probe_sphere_out);
     for (const ModeResult& mr : results) {
-      std::string t = "# format: probe-sphere v1\n";
-      t += fmt::format("# machine: {} (pivot errormap {}, mode {})\n", st.machine.name, rq.setup.filename().string(), mr.mode);
-      t += fmt::format("# nominal_b_pivot_mm: {:.6f}, {:.6f}, {:.6f}\n", (mr.g54 ? g54 : pB).x(), (mr.g54 ? g54 : pB).y(), (mr.g54 ? g54 : pB).z());
-      t += fmt::format("# nominal_c_pivot_mm: {:.6f}, {:.6f}, {:.6f}\n", (mr.g54 ? g54 : pC).x(), (mr.g54 ? g54 : pC).y(), (mr.g54 ? g54 : pC).z());
-      t += fmt::format("# probe_sigma_um: {:.4f}\n", st.probe.sigma_mm * kUm);
-      t += "seq,t_s,b_deg,c_deg,x_mm,y_mm,z_mm\n";
-      int seq = 0;
+      calib::ProbeData d;
+      d.header.machine = fmt::format("{} (pivot errormap {}, mode {})", st.machine.name, rq.setup.filename().string(), mr.mode);
+      d.header.nominal_b_pivot_mm = mr.g54 ? g54 : pB;
+      d.header.nominal_c_pivot_mm = mr.g54 ? g54 : pC;
+      d.header.probe_sigma_um = st.probe.sigma_mm * kUm;
+      long seq = 0;
       for (const MapResult& m : mr.maps)
         for (size_t i = 0; i < m.r.error_mm.size(); ++i) {
-          const Eigen::Vector3d& c = m.r.centre_machine_mm[i];
-          t += fmt::format("{},{:.3f},{:.4f},{:.4f},{:.6f},{:.6f},{:.6f}\n", seq, m.r.t_s[i], m.r.b_deg[i], m.r.c_deg[i], c.x(),
-                           c.y(), c.z());
-          ++seq;
+          calib::ProbePoint pt;
+          pt.seq = seq++;
+          pt.t_s = m.r.t_s[i];
+          pt.b_rad = m.r.b_deg[i] * kDeg;
+          pt.c_rad = m.r.c_deg[i] * kDeg;
+          pt.measured_mm = m.r.centre_machine_mm[i];
+          d.points.push_back(pt);
         }
+      const std::string t = calib::write_probe_csv(d, 6);
       std::vector<Diagnostic> wd;
       if (!offsets::atomic_write(*rq.probe_sphere_out / ("probe_sphere_" + mr.mode + ".csv"), t, wd)) {
         for (const Diagnostic& d : wd) err << format(d) << '\n';

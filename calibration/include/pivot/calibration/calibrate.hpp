@@ -102,7 +102,7 @@ struct ResidualStudy {
 };
 
 struct SelectionStep {
-  std::string action;  // "base", "add", "drop", "cv-drop", "stop"
+  std::string action;  // "base", "add", "drop", "swap" ("OLD -> NEW"), "cv-drop", "stop"
   std::string effect;
   double bic = 0, rms_um = 0;
   std::string best_rejected;  // stop: the best candidate that did not pay
