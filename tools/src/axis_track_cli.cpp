@@ -28,20 +28,6 @@ std::string num(double v) {
   return fmt::format("{:.6g}", v + 0.0);
 }
 
-std::string str(const std::string& s) {
-  std::string o = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') {
-      o += '\\';
-      o += c;
-    } else if (static_cast<unsigned char>(c) < 0x20) {
-      o += fmt::format("\\u{:04x}", static_cast<unsigned>(c));
-    } else {
-      o += c;
-    }
-  }
-  return o + "\"";
-}
 
 std::string vec3(const Eigen::Vector3d& v) { return fmt::format("[{}, {}, {}]", num(v.x()), num(v.y()), num(v.z())); }
 
@@ -99,20 +85,20 @@ std::string joint_json(const calib::JointReport& r) {
   o += fmt::format("      \"after\": {{\"in_sample\": {}, \"lopo\": {}}},\n", stats_json(r.after.in_sample),
                    stats_json(r.after.lopo));
   o += "      \"effects_added\": " + array_of(r.after.effects, [](const calib::AddedEffect& e) {
-         return fmt::format("{{\"name\": {}, \"family\": {}, \"value\": {}, \"unit\": {}, \"sigma\": {}}}", str(e.name),
-                            str(e.family), num(e.value), str(e.unit), num(e.sigma));
+         return fmt::format("{{\"name\": {}, \"family\": {}, \"value\": {}, \"unit\": {}, \"sigma\": {}}}", json_string(e.name),
+                            json_string(e.family), num(e.value), json_string(e.unit), num(e.sigma));
        }) + ",\n";
   o += "      \"trials\": " + array_of(r.trials, [](const calib::CandidateTrial& t) {
          return fmt::format(
              "{{\"step\": {}, \"component\": {}, \"family\": {}, \"lopo_rms_3d_um\": {}, \"in_sample_rms_3d_um\": {}, "
              "\"accepted\": {}}}",
-             t.step, str(t.component), str(t.family), num(t.lopo_rms_3d_um), num(t.in_sample_rms_3d_um),
+             t.step, json_string(t.component), json_string(t.family), num(t.lopo_rms_3d_um), num(t.in_sample_rms_3d_um),
              t.accepted ? "true" : "false");
        }) + ",\n";
   o += fmt::format("      \"residuals\": {{\"before\": {}, \"after\": {}}},\n", residual_json(r.before),
                    residual_json(r.after));
   o += fmt::format("      \"unexplained\": {},\n      \"unexplained_where\": {}\n    }}", r.unexplained ? "true" : "false",
-                   str(r.unexplained_where));
+                   json_string(r.unexplained_where));
   return o;
 }
 
@@ -121,7 +107,7 @@ std::string report_json(const AxisTrackRequest& rq, const calib::AxisTrackOption
   bool any = false;
   for (const calib::JointReport& r : reports) any = any || r.unexplained;
   std::string o = "{\n  \"format\": \"pivot-axis-track-report v1\",\n";
-  o += fmt::format("  \"data\": {},\n  \"method\": {},\n", str(rq.data), str(kMethod));
+  o += fmt::format("  \"data\": {},\n  \"method\": {},\n", json_string(rq.data), json_string(kMethod));
   o += fmt::format(
       "  \"options\": {{\"max_extra_terms\": {}, \"lopo_gain\": {}, \"low_leverage_radius_mm\": {}, "
       "\"unexplained_factor\": {}, \"up\": {}}},\n",

@@ -34,23 +34,6 @@ void print(std::ostream& err, const std::vector<Diagnostic>& ds) {
 
 // ------------------------------------------------------------------ JSON
 
-std::string jstr(const std::string& s) {
-  std::string o = "\"";
-  for (const char c : s) {
-    switch (c) {
-      case '"': o += "\\\""; break;
-      case '\\': o += "\\\\"; break;
-      case '\n': o += "\\n"; break;
-      case '\t': o += "\\t"; break;
-      default:
-        if (static_cast<unsigned char>(c) < 0x20)
-          o += fmt::format("\\u{:04x}", static_cast<int>(c));
-        else
-          o += c;
-    }
-  }
-  return o + "\"";
-}
 
 std::string jnum(double v) {
   if (!std::isfinite(v)) return "null";
@@ -70,7 +53,7 @@ std::string groups_json(const std::vector<calib::GroupStat>& gs) {
   for (size_t i = 0; i < gs.size(); ++i) {
     const calib::GroupStat& g = gs[i];
     s += fmt::format("{}{{\"label\": {}, \"points\": {}, \"rms_um\": {}, \"max_um\": {}, \"z\": {}}}", i ? ", " : "",
-                     jstr(g.label), g.points, jnum(g.rms_um), jnum(g.max_um), jnum(g.z));
+                     json_string(g.label), g.points, jnum(g.rms_um), jnum(g.max_um), jnum(g.z));
   }
   return s + "]";
 }
@@ -213,58 +196,58 @@ std::string calibration_json(const calib::CalibrationReport& r, const std::strin
                              const std::string& machine) {
   std::string s = "{\n";
   s += "  \"format\": \"pivot calibrate report v1\",\n";
-  s += fmt::format("  \"data\": {},\n  \"machine\": {},\n  \"points\": {},\n  \"observations\": {},\n", jstr(data_file),
-                   jstr(machine), r.points, r.observations);
+  s += fmt::format("  \"data\": {},\n  \"machine\": {},\n  \"points\": {},\n  \"observations\": {},\n", json_string(data_file),
+                   json_string(machine), r.points, r.observations);
   s += fmt::format(
       "  \"noise\": {{\"probe_sigma_um\": {}, \"home_repeat_sigma_um\": {}, \"home_points\": {}, \"used_um\": {}, "
       "\"source\": {}}},\n",
-      jopt(r.sigma_header_um), jopt(r.sigma_home_um), r.home_points, jnum(r.sigma_used_um), jstr(r.sigma_source));
+      jopt(r.sigma_header_um), jopt(r.sigma_home_um), r.home_points, jnum(r.sigma_used_um), json_string(r.sigma_source));
   s += fmt::format("  \"rms_nominal_um\": {},\n", jnum(r.rms_nominal_um));
   s += fmt::format("  \"rms_before_um\": {},\n  \"max_before_um\": {},\n  \"rms_after_um\": {},\n  \"max_after_um\": {},\n",
                    jnum(r.rms_before_um), jnum(r.max_before_um), jnum(r.rms_after_um), jnum(r.max_after_um));
   s += fmt::format("  \"unexplained\": {},\n  \"where\": [", r.unexplained ? "true" : "false");
-  for (size_t i = 0; i < r.where.size(); ++i) s += (i ? ", " : "") + jstr(r.where[i]);
+  for (size_t i = 0; i < r.where.size(); ++i) s += (i ? ", " : "") + json_string(r.where[i]);
   s += "],\n  \"effects_added\": [";
   for (size_t i = 0; i < r.effects_added.size(); ++i) {
     const calib::EffectResult& e = r.effects_added[i];
     s += fmt::format("{}\n    {{\"name\": {}, \"value\": {}, \"unit\": {}, \"sigma\": {}, \"meaning\": {}, "
                      "\"delta_bic\": {}, \"coefficients\": [",
-                     i ? "," : "", jstr(e.name), jnum(e.value), jstr(e.unit), jnum(e.sigma), jstr(e.meaning),
+                     i ? "," : "", json_string(e.name), jnum(e.value), json_string(e.unit), jnum(e.sigma), json_string(e.meaning),
                      jnum(e.delta_bic));
     for (size_t k = 0; k < e.coefficients.size(); ++k)
       s += fmt::format("{}{{\"name\": {}, \"value\": {}, \"sigma\": {}}}", k ? ", " : "",
-                       jstr(e.coefficients[k].name.empty() ? e.name : e.coefficients[k].name),
+                       json_string(e.coefficients[k].name.empty() ? e.name : e.coefficients[k].name),
                        jnum(e.coefficients[k].value), jnum(e.coefficients[k].sigma));
     s += "]}";
   }
   s += r.effects_added.empty() ? "],\n" : "\n  ],\n";
   s += "  \"not_identifiable\": [";
   for (size_t i = 0; i < r.not_identifiable.size(); ++i)
-    s += fmt::format("{}\n    {{\"name\": {}, \"reason\": {}}}", i ? "," : "", jstr(r.not_identifiable[i].name),
-                     jstr(r.not_identifiable[i].reason));
+    s += fmt::format("{}\n    {{\"name\": {}, \"reason\": {}}}", i ? "," : "", json_string(r.not_identifiable[i].name),
+                     json_string(r.not_identifiable[i].reason));
   s += r.not_identifiable.empty() ? "],\n" : "\n  ],\n";
   s += "  \"parameters\": [";
   for (size_t i = 0; i < r.parameters.size(); ++i) {
     const calib::ParameterResult& p = r.parameters[i];
     const bool mm = p.unit == "mm";
     s += fmt::format("{}\n    {{\"name\": {}, \"value\": {}, \"unit\": {}, \"sigma\": {}, \"meaning\": {}}}",
-                     i ? "," : "", jstr(p.name), mm ? fmt::format("{:.6f}", p.value) : jnum(p.value), jstr(p.unit),
-                     jnum(p.sigma), jstr(p.meaning));
+                     i ? "," : "", json_string(p.name), mm ? fmt::format("{:.6f}", p.value) : jnum(p.value), json_string(p.unit),
+                     jnum(p.sigma), json_string(p.meaning));
   }
   s += "\n  ],\n";
   s += fmt::format("  \"pivots\": {{\"b_mm\": {}, \"c_mm\": {}, \"g54_mm\": {}}},\n", jvec(r.b_pivot_mm),
                    jvec(r.c_pivot_mm), jvec(r.g54_pivot_mm));
   s += "  \"strong_correlations\": [";
-  for (size_t i = 0; i < r.strong_correlations.size(); ++i) s += (i ? ", " : "") + jstr(r.strong_correlations[i]);
+  for (size_t i = 0; i < r.strong_correlations.size(); ++i) s += (i ? ", " : "") + json_string(r.strong_correlations[i]);
   s += "],\n";
   s += "  \"selection\": {\"criterion\": \"forward selection with backward and exchange checks; keep when "
        "BIC = n ln(RSS/n) + p ln n falls by more than 10\", \"steps\": [";
   for (size_t i = 0; i < r.steps.size(); ++i) {
     const calib::SelectionStep& st = r.steps[i];
     s += fmt::format("{}\n    {{\"action\": {}, \"effect\": {}, \"bic\": {}, \"rms_um\": {}, \"delta_bic\": {}",
-                     i ? "," : "", jstr(st.action), jstr(st.effect), jnum(st.bic), jnum(st.rms_um),
+                     i ? "," : "", json_string(st.action), json_string(st.effect), jnum(st.bic), jnum(st.rms_um),
                      jnum(st.best_rejected_delta_bic));
-    if (!st.best_rejected.empty()) s += ", \"best_rejected\": " + jstr(st.best_rejected);
+    if (!st.best_rejected.empty()) s += ", \"best_rejected\": " + json_string(st.best_rejected);
     s += "}";
   }
   s += "\n  ]},\n";
@@ -274,7 +257,7 @@ std::string calibration_json(const calib::CalibrationReport& r, const std::strin
   for (size_t i = 0; i < r.residual_before_um.size(); ++i)
     s += fmt::format("{}\n    {{\"index\": {}, \"b_deg\": {:.6f}, \"c_deg\": {:.6f}, \"t_s\": {:.3f}, \"sweep\": {}, "
                      "\"before_um\": {}, \"after_um\": {}}}",
-                     i ? "," : "", i + 1, r.b_deg[i], r.c_deg[i], r.t_s[i], jstr(r.sweep_of_point[i]),
+                     i ? "," : "", i + 1, r.b_deg[i], r.c_deg[i], r.t_s[i], json_string(r.sweep_of_point[i]),
                      jvec(r.residual_before_um[i], 4), jvec(r.residual_after_um[i], 4));
   s += "\n  ]\n}\n";
   return s;

@@ -75,15 +75,6 @@ std::string jnum(double v, int decimals = 4) {
 std::string jvec(const Eigen::Vector3d& v, double scale = 1.0) {
   return fmt::format("[{}, {}, {}]", jnum(v.x() * scale), jnum(v.y() * scale), jnum(v.z() * scale));
 }
-std::string jstr(const std::string& s) {
-  std::string o = "\"";
-  for (char ch : s) {
-    if (ch == '"' || ch == '\\') o += '\\';
-    if (static_cast<unsigned char>(ch) < 0x20) { o += fmt::format("\\u{:04x}", static_cast<int>(ch)); continue; }
-    o += ch;
-  }
-  return o + "\"";
-}
 
 fs::path make_work_dir() {
   static int counter = 0;
@@ -269,13 +260,13 @@ int errormap_command(const ErrormapRequest& rq, std::ostream& out, std::ostream&
 
   // ---- JSON ----
   std::string j = "{\n  \"schema\": \"pivot errormap v1\",\n";
-  j += fmt::format("  \"setup\": {},\n  \"machine\": {},\n", jstr(rq.setup.string()), jstr(st.machine.name));
+  j += fmt::format("  \"setup\": {},\n  \"machine\": {},\n", json_string(rq.setup.string()), json_string(st.machine.name));
   j += fmt::format("  \"stored\": {{\"g54_mm\": {}, \"p1970x_mm\": {{\"B\": {}, \"C\": {}}}, \"g54_minus_p1970x_um\": {}}},\n",
                    jvec(g54), jvec(pB), jvec(pC), jvec(diff_um));
   j += "  \"modes\": {\n";
   for (size_t k = 0; k < results.size(); ++k) {
     const ModeResult& mr = results[k];
-    j += fmt::format("    {}: {{\n      \"pivot_source\": \"{}\",\n      \"maps\": {{\n", jstr(mr.mode), mr.g54 ? "G54" : "P1970x");
+    j += fmt::format("    {}: {{\n      \"pivot_source\": \"{}\",\n      \"maps\": {{\n", json_string(mr.mode), mr.g54 ? "G54" : "P1970x");
     for (size_t i = 0; i < mr.maps.size(); ++i) {
       const MapResult& m = mr.maps[i];
       auto list = [](const std::vector<double>& v, int dec) {
@@ -317,7 +308,7 @@ int errormap_command(const ErrormapRequest& rq, std::ostream& out, std::ostream&
         map, jnum(v[0]), jnum(v[1]), jnum(v[0] - v[1]), jnum(v[2] - v[3]), ++ci < cmp.size() ? "," : "");
   }
   j += "  },\n  \"explanation\": [";
-  for (size_t i = 0; i < explanation.size(); ++i) j += (i ? ", " : "") + jstr(explanation[i]);
+  for (size_t i = 0; i < explanation.size(); ++i) j += (i ? ", " : "") + json_string(explanation[i]);
   j += "]\n}\n";
   if (rq.json) {
     std::vector<Diagnostic> wd;

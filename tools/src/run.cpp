@@ -101,15 +101,6 @@ std::string json_number(double v) {
   return fmt::format("{:.6f}", v + 0.0);
 }
 
-std::string json_string(const std::string& s) {
-  std::string o = "\"";
-  for (char ch : s) {
-    if (ch == '"' || ch == '\\') { o += '\\'; o += ch; }
-    else if (static_cast<unsigned char>(ch) < 0x20) o += fmt::format("\\u{:04x}", ch);
-    else o += ch;
-  }
-  return o + "\"";
-}
 
 std::string state_json(const interp::Controller& c, const machines::MachineConfig& mc,
                        const std::string& program, const offsets::Store&) {

@@ -14,6 +14,10 @@ namespace pivot::app {
 /// SIGTERM or SIGHUP (then die of the signal as usual). Call once from main.
 void install_interrupt_cleanup();
 
+/// `s` as a JSON string literal (quotes, backslashes and control characters
+/// escaped; \n and \t by name). Shared by every JSON report.
+std::string json_string(const std::string& s);
+
 class AtomicOutput {
  public:
   AtomicOutput() = default;
