@@ -12,6 +12,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 namespace {
 
@@ -77,7 +78,14 @@ TEST_F(CalibrateCli, SynthCalibrateApplyAgree) {
   EXPECT_NE(log.find("PWE 1 -> 0"), std::string::npos) << log;
   // The identified C line is the machine file's true one (-299.996, -200.006) within 0.3 um.
   const std::string off = read_file(at("o.offsets"));
-  EXPECT_NE(off.find("work G54 X=-299.99"), std::string::npos) << off;
+  auto field = [&](const std::string& key) {
+    const size_t w = off.find("work G54 ");
+    const size_t k = off.find(key, w);
+    EXPECT_NE(k, std::string::npos) << key << "\n" << off;
+    return k == std::string::npos ? 0.0 : std::stod(off.substr(k + key.size()));
+  };
+  EXPECT_NEAR(field("X="), -299.996, 3e-4) << off;
+  EXPECT_NEAR(field("Y="), -200.006, 3e-4) << off;
 }
 
 TEST_F(CalibrateCli, BadDataIsFileLine) {
@@ -101,14 +109,36 @@ TEST_F(CalibrateCli, BadSpecIsFileLineColumn) {
   EXPECT_NE(g.err.find(at("s.yaml") + ":3:3: error: error_motions: unknown effect 'EQQ'"), std::string::npos) << g.err;
 }
 
+// The shipped cases give what the README's table says (RMS after at its
+// rounding, the effects added, unexplained or not).
 TEST_F(CalibrateCli, ShippedCasesRun) {
-  for (const char* c : {"01_pivots_only", "03_tilts_and_ecc", "04_unexplained"}) {
-    Result r = pivot(std::string("calibrate programs/calibration/") + c + ".csv --json " + at("r.json"));
-    EXPECT_EQ(r.code, 0) << c << r.err;
+  struct Case {
+    const char* name;
+    double rms_after_um;
+    std::vector<std::string> effects;
+    bool unexplained;
+  };
+  const Case cases[] = {{"01_pivots_only", 0.896, {}, false},
+                        {"02_sag_drift_play", 0.869, {"load.sag", "thermal.drift", "reversal.C"}, false},
+                        {"03_tilts_and_ecc", 0.863, {"ECC", "EA0C", "EB0C"}, false},
+                        {"04_unexplained", 2.956, {"load.sag", "EZZ"}, true}};
+  for (const Case& c : cases) {
+    Result r = pivot(std::string("calibrate programs/calibration/") + c.name + ".csv --json " + at("r.json"));
+    ASSERT_EQ(r.code, 0) << c.name << r.err;
     const std::string json = read_file(at("r.json"));
-    EXPECT_NE(json.find(std::string("\"unexplained\": ") + (std::string(c) == "04_unexplained" ? "true" : "false")),
-              std::string::npos)
-        << c;
+    EXPECT_NE(json.find(std::string("\"unexplained\": ") + (c.unexplained ? "true" : "false")), std::string::npos)
+        << c.name;
+    const size_t k = json.find("\"rms_after_um\": ");
+    ASSERT_NE(k, std::string::npos);
+    EXPECT_NEAR(std::stod(json.substr(k + 16)), c.rms_after_um, 0.0005) << c.name;
+    const size_t a = json.find("\"effects_added\"");
+    const std::string effects = json.substr(a, json.find("\"not_identifiable\"", a) - a);
+    size_t added = 0;  // one delta_bic per added effect
+    for (size_t p = effects.find("\"delta_bic\""); p != std::string::npos; p = effects.find("\"delta_bic\"", p + 1))
+      ++added;
+    EXPECT_EQ(added, c.effects.size()) << c.name;
+    for (const std::string& e : c.effects)
+      EXPECT_NE(effects.find("{\"name\": \"" + e + "\""), std::string::npos) << c.name << " " << e;
   }
 }
 

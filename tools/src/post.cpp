@@ -448,11 +448,10 @@ class Writer {
 // dpp / rtdfo / tw: up to the clearance height, index, over the approach
 // point, down to it; rtcp: the same points in the table-fixed frame.
 template <class RotaryWords, class XyzWords>
-bool probe_program(const machines::MachineConfig& mc, const ClData& cl, const PostOptions& o, const Layout& L,
-                   const Eigen::Vector3d& pivot, double safe, PostResult& r, const std::vector<Eigen::Matrix3d>& rot,
+bool probe_program(const machines::MachineConfig& mc, const ClData& cl, const PostOptions& o, double safe,
+                   PostResult& r, const std::vector<Eigen::Matrix3d>& rot,
                    const std::vector<Eigen::Matrix3d>& frames, const RotaryWords& rotary_words,
                    const XyzWords& xyz_words) {
-  (void)L;
   const size_t n = cl.points.size();
   double rmax = 0.0;
   for (const ClPoint& p : cl.points) rmax = std::max(rmax, p.tip.norm());
@@ -559,7 +558,6 @@ bool probe_program(const machines::MachineConfig& mc, const ClData& cl, const Po
       break;
     }
   }
-  (void)pivot;
   w.line("PCLOS");
   w.line("M30");
   w.line("%");
@@ -723,7 +721,7 @@ bool postprocess(const machines::MachineConfig& mc, const ClData& cl, const Post
     }
   }
 
-  if (o.probe_macro > 0) return probe_program(mc, cl, o, L, pivot, safe, r, rot, frames, rotary_words, xyz_words);
+  if (o.probe_macro > 0) return probe_program(mc, cl, o, safe, r, rot, frames, rotary_words, xyz_words);
 
   // ---- the program ----
   Writer w;
