@@ -1,0 +1,250 @@
+#pragma once
+// One nonlinear least-squares solver for the whole project (numeric IK,
+// probing fits, calibration, axis tracks, distance calibration, robot
+// calibration): minimise 0.5 |r(x)|^2 by Levenberg-Marquardt, or by plain
+// iterated Gauss-Newton (the "iterated least squares" of the calibration
+// papers, E_P = (J^T J)^-1 J^T E_r). Shaped like Ceres: Options in, Summary
+// out. Header-only and templated on the sizes, so a fixed-size problem (IK:
+// 6 residuals, <= 8 unknowns) runs without heap allocation.
+//
+// A problem is any object with
+//   int num_residuals() const;
+//   bool residual(const Vector& x, ResidualVector& r) const;   // false: not evaluable at x
+// and optionally
+//   bool jacobian(const Vector& x, JacobianMatrix& J) const;    // analytic dr/dx
+// without jacobian(), the Jacobian is formed by forward or central
+// differences with step Options::difference_step * max(1, |x_j|).
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <type_traits>
+#include <utility>
+
+namespace pivot::kin::lsq {
+
+enum class Method {
+  LevenbergMarquardt,  ///< damped steps, damping raised until the cost drops
+  GaussNewton          ///< undamped full steps (the papers' iterated least squares)
+};
+
+enum class LinearSolver {
+  Cholesky,  ///< LDLT of the (scaled, damped) normal equations: fast, fixed-size friendly
+  Svd        ///< SVD of the scaled Jacobian, singular values below rank_tolerance dropped:
+             ///< for near rank-deficient problems (calibration candidate sets)
+};
+
+enum class Differences { Forward, Central };
+
+enum class Termination {
+  Converged,        ///< a tolerance was met
+  MaxIterations,    ///< stopped at Options::max_iterations
+  NoProgress,       ///< no damping made the cost drop (at a minimum, or stuck)
+  NotEvaluable      ///< the residual could not be evaluated at the start point
+};
+
+inline const char* termination_name(Termination t) {
+  switch (t) {
+    case Termination::Converged: return "converged";
+    case Termination::MaxIterations: return "max_iterations";
+    case Termination::NoProgress: return "no_progress";
+    case Termination::NotEvaluable: return "not_evaluable";
+  }
+  return "?";
+}
+
+/// One accepted iteration, for per-iteration tables (calibration reports).
+struct Iteration {
+  int iteration = 0;     ///< 1-based
+  double cost = 0.0;     ///< 0.5 |r|^2 after the step
+  double step_norm = 0.0;
+  double lambda = 0.0;   ///< damping used (relative; 0 for Gauss-Newton)
+};
+
+struct Options {
+  Method method = Method::LevenbergMarquardt;
+  LinearSolver linear_solver = LinearSolver::Cholesky;
+  Differences differences = Differences::Central;
+  int max_iterations = 50;
+  double initial_lambda = 1e-3;
+  double lambda_up = 8.0, lambda_down = 3.0;
+  double max_lambda = 1e12;
+  /// Converged when the cost drops by less than function_tolerance * cost,
+  /// or the step is below parameter_tolerance * (|x| + parameter_tolerance),
+  /// or the cost itself is below absolute_cost.
+  double function_tolerance = 1e-12;
+  double parameter_tolerance = 1e-12;
+  double absolute_cost = 0.0;
+  /// Extra accepted steps after a tolerance is first met (polish to rounding).
+  int polish_steps = 0;
+  double difference_step = 1e-6;
+  /// Svd: singular values below rank_tolerance * largest are dropped.
+  double rank_tolerance = 1e-12;
+  /// Marquardt scaling: columns scaled by their norms (parameters of very
+  /// different units); off -> unscaled Levenberg damping.
+  bool scale_columns = true;
+  /// Called after every accepted iteration (may be empty).
+  std::function<void(const Iteration&)> on_iteration;
+};
+
+struct Summary {
+  Termination termination = Termination::NotEvaluable;
+  int iterations = 0;          ///< accepted steps
+  int residual_evaluations = 0;
+  double initial_cost = 0.0;   ///< 0.5 |r(x0)|^2
+  double final_cost = 0.0;     ///< 0.5 |r(x)|^2
+  bool usable() const { return termination != Termination::NotEvaluable; }
+};
+
+namespace detail {
+template <class P, class X, class J>
+auto has_jacobian(int) -> decltype(std::declval<const P&>().jacobian(std::declval<const X&>(), std::declval<J&>()),
+                                    std::true_type{});
+template <class P, class X, class J>
+std::false_type has_jacobian(...);
+}  // namespace detail
+
+/// Residual and Jacobian types for a problem of NR residuals and NX unknowns
+/// (Eigen::Dynamic for runtime sizes; MaxNR / MaxNX bound dynamic sizes
+/// without heap, as kin::Joints does).
+template <int NR, int NX, int MaxNR = NR, int MaxNX = NX>
+struct Sizes {
+  using Vector = Eigen::Matrix<double, NX, 1, 0, MaxNX, 1>;
+  using Residual = Eigen::Matrix<double, NR, 1, 0, MaxNR, 1>;
+  using Jacobian = Eigen::Matrix<double, NR, NX, 0, MaxNR, MaxNX>;
+  using Square = Eigen::Matrix<double, NX, NX, 0, MaxNX, MaxNX>;
+};
+
+/// Minimise 0.5 |r(x)|^2 from x (updated in place).
+template <class S = Sizes<Eigen::Dynamic, Eigen::Dynamic>, class Problem>
+Summary solve(const Problem& problem, typename S::Vector& x, const Options& o = {}) {
+  using Vector = typename S::Vector;
+  using Residual = typename S::Residual;
+  using Jacobian = typename S::Jacobian;
+  using Square = typename S::Square;
+  constexpr bool kAnalytic = decltype(detail::has_jacobian<Problem, Vector, Jacobian>(0))::value;
+
+  Summary s;
+  const Eigen::Index n = x.size();
+  const Eigen::Index m = problem.num_residuals();
+  Residual r(m), r_try(m);
+  auto eval = [&](const Vector& at, Residual& out) {
+    ++s.residual_evaluations;
+    if (!problem.residual(at, out)) return false;
+    return out.allFinite();
+  };
+  if (!eval(x, r)) return s;
+  double cost = 0.5 * r.squaredNorm();
+  s.initial_cost = s.final_cost = cost;
+  s.termination = Termination::MaxIterations;
+  if (n == 0) {
+    s.termination = Termination::Converged;
+    return s;
+  }
+
+  Jacobian J(m, n);
+  Residual rp(m), rm(m);
+  auto jacobian = [&](const Vector& at) {
+    if constexpr (kAnalytic) {
+      if (problem.jacobian(at, J)) return J.allFinite();
+      return false;
+    } else {
+      for (Eigen::Index j = 0; j < n; ++j) {
+        const double h = o.difference_step * std::max(1.0, std::abs(at(j)));
+        Vector xp = at;
+        xp(j) += h;
+        if (!eval(xp, rp)) return false;
+        if (o.differences == Differences::Central) {
+          Vector xm = at;
+          xm(j) -= h;
+          if (!eval(xm, rm)) return false;
+          J.col(j) = (rp - rm) / (2.0 * h);
+        } else {
+          J.col(j) = (rp - r) / h;
+        }
+      }
+      return true;
+    }
+  };
+
+  const bool damped = o.method == Method::LevenbergMarquardt;
+  double lambda = damped ? o.initial_lambda : 0.0;
+  int polish = 0;
+  bool met = false;
+  Vector step(n), x_try(n), D(n);
+  for (int it = 0; it < o.max_iterations; ++it) {
+    if (!jacobian(x)) {
+      s.termination = Termination::NoProgress;
+      break;
+    }
+    for (Eigen::Index j = 0; j < n; ++j) {
+      const double c = J.col(j).norm();
+      D(j) = (o.scale_columns && c > 1e-300) ? c : 1.0;
+    }
+    // Scaled problem: J_s = J D^-1, z = D step.
+    const Jacobian Js = J * D.cwiseInverse().asDiagonal();
+    const Vector g = Js.transpose() * r;
+    bool accepted = false;
+    double step_norm = 0.0;
+    // Svd mode works on dynamic copies (it is for calibration-sized problems,
+    // where an allocation per iteration does not matter).
+    Eigen::JacobiSVD<Eigen::MatrixXd> svd;
+    Eigen::VectorXd Utr;
+    if (o.linear_solver == LinearSolver::Svd) {
+      svd.compute(Eigen::MatrixXd(Js), Eigen::ComputeThinU | Eigen::ComputeThinV);
+      Utr = svd.matrixU().transpose() * Eigen::VectorXd(r);
+    }
+    const Square JtJ = Js.transpose() * Js;
+    const double s0 = o.linear_solver == LinearSolver::Svd
+                          ? (svd.singularValues().size() > 0 ? svd.singularValues()(0) : 1.0)
+                          : std::sqrt(std::max(JtJ.diagonal().maxCoeff(), 1e-300));
+    while (true) {
+      Vector z(n);
+      if (o.linear_solver == LinearSolver::Svd) {
+        const Eigen::VectorXd& sv = svd.singularValues();
+        Eigen::VectorXd w = Eigen::VectorXd::Zero(sv.size());
+        for (Eigen::Index k = 0; k < sv.size(); ++k)
+          if (sv(k) > o.rank_tolerance * s0) w(k) = -sv(k) / (sv(k) * sv(k) + lambda * s0 * s0) * Utr(k);
+        z = svd.matrixV() * w;
+      } else {
+        Square A = JtJ;
+        A.diagonal().array() += lambda * s0 * s0;
+        z = A.ldlt().solve(-g);
+      }
+      step = D.cwiseInverse().asDiagonal() * z;
+      x_try = x + step;
+      const bool ok = step.allFinite() && eval(x_try, r_try);
+      const double cost_try = ok ? 0.5 * r_try.squaredNorm() : 0.0;
+      if (ok && (!damped || cost_try <= cost)) {
+        const double drop = cost - cost_try;
+        step_norm = step.norm();
+        x = x_try;
+        r = r_try;
+        cost = cost_try;
+        if (damped) lambda = std::max(lambda / o.lambda_down, 1e-15);
+        accepted = true;
+        met = met || drop <= o.function_tolerance * std::max(cost, 1e-300) ||
+              step_norm <= o.parameter_tolerance * (x.norm() + o.parameter_tolerance) || cost <= o.absolute_cost;
+        break;
+      }
+      if (!damped) break;
+      lambda = lambda == 0.0 ? 1e-9 : lambda * o.lambda_up;
+      if (lambda > o.max_lambda) break;
+    }
+    if (!accepted) {
+      s.termination = met || cost <= o.absolute_cost ? Termination::Converged : Termination::NoProgress;
+      break;
+    }
+    ++s.iterations;
+    if (o.on_iteration) o.on_iteration(Iteration{s.iterations, cost, step_norm, lambda});
+    if (met && polish++ >= o.polish_steps) {
+      s.termination = Termination::Converged;
+      break;
+    }
+  }
+  s.final_cost = cost;
+  return s;
+}
+
+}  // namespace pivot::kin::lsq
