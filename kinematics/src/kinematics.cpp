@@ -11,6 +11,7 @@
 #include <string>
 
 #include "chain_impl.hpp"
+#include "pivot/kinematics/pivot.hpp"
 
 namespace pivot::kin {
 
@@ -102,25 +103,6 @@ double reduce_rotary(const Axis& a, double theta, double reference) {
   if (k_lo > k_hi) return near;
   const double k_near = std::round((near - theta) / kTwoPi);
   return theta + std::clamp(k_near, k_lo, k_hi) * kTwoPi;
-}
-
-/// Indices (in chain order) of the two rotaries of a table-table machine:
-/// exactly two rotary axes in the model, both on the table chain, none on
-/// the tool chain. False for any other layout.
-bool table_table_rotaries(const MachineModel& m, int& first, int& second) {
-  int rotaries = 0;
-  for (const Axis& a : m.axes)
-    if (a.type == AxisType::Rotary) ++rotaries;
-  if (rotaries != 2) return false;
-  for (const int i : m.tool_chain)
-    if (m.axes[static_cast<size_t>(i)].type == AxisType::Rotary) return false;
-  int found = 0;
-  for (const int i : m.table_chain) {
-    if (m.axes[static_cast<size_t>(i)].type != AxisType::Rotary) continue;
-    (found == 0 ? first : second) = i;
-    ++found;
-  }
-  return found == 2;
 }
 
 /// Paden-Kahan subproblem 1: the angle θ with Rot(w, θ) u = v, for unit w.

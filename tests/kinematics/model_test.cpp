@@ -1,6 +1,7 @@
 // Tests of pivot/kinematics/model.hpp.
 
 #include "pivot/kinematics/model.hpp"
+#include "pivot/kinematics/pivot.hpp"
 
 #include <gtest/gtest.h>
 
@@ -43,3 +44,30 @@ TEST(KinematicsModel, WithoutErrorsClearsOnlyTheErrors) {
 
 }  // namespace
 }  // namespace pivot::kin
+
+// eq. 10 on a BC table whose nominal lines do not meet: the pivot is the C
+// line's x and y at the B line's height, whatever the offsets.
+TEST(SinglePointPivot, NonIntersectingLinesGiveCLineXYAndBLineZ) {
+  pivot::kin::MachineModel m;
+  m.name = "bc-skew";
+  pivot::kin::Axis b;
+  b.name = "B";
+  b.type = pivot::kin::AxisType::Rotary;
+  b.direction = Eigen::Vector3d::UnitY();
+  b.point = Eigen::Vector3d(10.0, 3.0, -200.0);
+  pivot::kin::Axis c = b;
+  c.name = "C";
+  c.direction = Eigen::Vector3d::UnitZ();
+  c.point = Eigen::Vector3d(10.25, 0.057, -150.0);
+  m.axes = {b, c};
+  m.table_chain = {0, 1};
+  const auto p = pivot::kin::single_point_pivot(m);
+  ASSERT_TRUE(p.has_value());
+  EXPECT_NEAR(p->point.x(), 10.25, 1e-12);
+  EXPECT_NEAR(p->point.y(), 0.057, 1e-12);
+  EXPECT_NEAR(p->point.z(), -200.0, 1e-12);
+  EXPECT_NEAR(p->gap_mm, 0.25, 1e-12);
+  const pivot::kin::MachineModel pm = pivot::kin::pivot_model(m, p->point);
+  EXPECT_EQ(pm.axes[0].point, p->point);
+  EXPECT_EQ(pm.axes[1].point, p->point);
+}
