@@ -52,19 +52,26 @@
 // file and keep their values across a load.
 //
 // Saving (atomic_write): <path>.tmp.<pid>.<n> is created next to the file
-// (O_EXCL, 0644), written, fsync'ed, closed and rename()d over <path>; then
-// the directory is fsync'ed. A failure before the rename removes the temp
-// file and leaves the old file as it was; a crash can only leave a stray
-// *.tmp.* file, never a partial <path>.
+// (O_EXCL, 0644, then the old file's mode and, as root, owner), written,
+// fsync'ed, closed and rename()d over <path>; then the directory is
+// fsync'ed. A symbolic link is followed: the file it names is replaced and
+// the link stays. A failure before the rename removes the temp file and
+// leaves the old file as it was; a crash can only leave a stray *.tmp.*
+// file, never a partial <path>, and the next save removes temp files whose
+// process is gone.
 // ---------------------------------------------------------------------------
 
 #include "pivot/offsets/store.hpp"
 
 #include <fcntl.h>
+#include <signal.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include <atomic>
+#include <fstream>
+#include <iterator>
+#include <filesystem>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
@@ -793,6 +800,16 @@ bool Store::apply_record(std::string_view record, const std::string& file, int l
 bool Store::save(const std::filesystem::path& path, std::vector<Diagnostic>& diagnostics) const {
   std::string out;
   if (!to_text(out, path.string(), diagnostics)) return false;
+  // A save that would write what the file already holds writes nothing: a
+  // run that changed nothing must not replace the file (and so cannot
+  // revert a change made meanwhile).
+  {
+    std::ifstream in(path, std::ios::binary);
+    if (in) {
+      std::string have((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+      if (have == out) return true;
+    }
+  }
   return atomic_write(path, out, diagnostics);
 }
 
@@ -851,14 +868,56 @@ bool Store::to_text(std::string& out, const std::string& file, std::vector<Diagn
 
 // ---- atomic_write ----------------------------------------------------------
 
-bool atomic_write(const std::filesystem::path& path, std::string_view contents,
+namespace {
+
+/// Temp files `<name>.tmp.<pid>.<n>` beside `target` whose process is gone
+/// (a save killed before its rename) are removed: they are never a user's
+/// data, only an abandoned copy.
+void remove_stale_temps(const std::filesystem::path& target) {
+  const std::string prefix = target.filename().string() + ".tmp.";
+  std::filesystem::path dir = target.parent_path();
+  if (dir.empty()) dir = ".";
+  std::error_code ec;
+  for (std::filesystem::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    if (name.rfind(prefix, 0) != 0) continue;
+    const std::string rest = name.substr(prefix.size());
+    const size_t dot = rest.find('.');
+    if (dot == std::string::npos || dot == 0) continue;
+    long pid = 0;
+    const auto [ptr, perr] = std::from_chars(rest.data(), rest.data() + dot, pid);
+    if (perr != std::errc() || ptr != rest.data() + dot || pid <= 0) continue;
+    if (pid == ::getpid()) continue;
+    if (::kill(static_cast<pid_t>(pid), 0) == 0 || errno != ESRCH) continue;  // still running (or not ours)
+    std::filesystem::remove(it->path(), ec);
+  }
+}
+
+}  // namespace
+
+bool atomic_write(const std::filesystem::path& requested, std::string_view contents,
                   std::vector<Diagnostic>& diagnostics) {
-  const std::string file = path.string();
-  auto fail = [&](const std::string& what, int err) {
-    diagnostics.push_back(make_diag(file, 0, 0, "cannot save: " + what + ": " + errno_text(err)));
+  auto fail_at = [&](const std::string& name, const std::string& what, int err) {
+    diagnostics.push_back(make_diag(name, 0, 0, "cannot save: " + what + ": " + errno_text(err)));
     return false;
   };
-  if (path.empty() || !path.has_filename()) return fail("bad file name", EINVAL);
+  if (requested.empty() || !requested.has_filename()) return fail_at(requested.string(), "bad file name", EINVAL);
+  // A symbolic link is written through: the file it names is replaced, the
+  // link stays a link (a save must not turn a user's link into a copy).
+  std::filesystem::path path = requested;
+  {
+    std::error_code ec;
+    for (int hops = 0; hops < 40 && std::filesystem::is_symlink(path, ec); ++hops) {
+      std::filesystem::path to = std::filesystem::read_symlink(path, ec);
+      if (ec) break;
+      path = to.is_absolute() ? to : path.parent_path() / to;
+    }
+  }
+  const std::string file = path.string();
+  auto fail = [&](const std::string& what, int err) { return fail_at(requested.string(), what, err); };
+  // The file keeps its permission bits (a 0600 file stays 0600).
+  struct stat old_st {};
+  const bool had_file = ::stat(file.c_str(), &old_st) == 0 && S_ISREG(old_st.st_mode);
 
   // Same directory as the target, so rename() never crosses a file system.
   // errno is copied right after each failing call: building the message
@@ -875,6 +934,10 @@ bool atomic_write(const std::filesystem::path& path, std::string_view contents,
     if (fd < 0 && err != EEXIST && err != EINTR) break;
   }
   if (fd < 0) return fail("cannot create temporary file " + tmp, err);
+  if (had_file) {
+    (void)::fchmod(fd, old_st.st_mode & 07777);
+    if (::geteuid() == 0) (void)::fchown(fd, old_st.st_uid, old_st.st_gid);
+  }
 
   auto abandon = [&](const std::string& what, int err) {
     if (fd >= 0) ::close(fd);
@@ -927,6 +990,7 @@ bool atomic_write(const std::filesystem::path& path, std::string_view contents,
                   "saved, but fsync of directory " + dir.string() + " failed: " + errno_text(derr),
                   Severity::Warning));
   }
+  remove_stale_temps(path);
   return true;
 }
 

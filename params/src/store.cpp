@@ -39,20 +39,35 @@
 // ---------------------------------------------------------------------------
 // Audit log `<path>.log`
 // ---------------------------------------------------------------------------
-// save() first appends the entries made since the last save (or load), one
-// line each, then replaces the parameter file:
+// save() appends the entries made since the last save (or load), one line
+// each:
 //   2026-12-13T21:40:00Z CLI No.19700 -300 -> -299.998
 //   2026-12-13T21:40:00Z CLI PWE 0 -> 1
 //   2026-12-13T21:39:58Z machine file No.19680 0 -> 12
+//   2026-12-16T10:00:00Z f.nc:3 PWE 0 -> 1 refused: parameter write enable is switched only by an operator ...
+//   2026-12-16T10:00:00Z CLI params set No.19700 -300 -> -299 refused: parameter write enable is off
+//   2026-12-16T10:05:00Z CLI params accept (seal 1a2b.. -> 3c4d..) ACCEPT protected page changed outside pivot
 // fields: time stamp (caller's; `-` when empty), source (may contain
 // spaces), `No.<n>` or `PWE`, old and new value in the file form (bits as 8
-// digits). Only real changes are entries: writing the value a parameter
-// already has, or switching PWE to the state it is in, logs nothing.
-// The log is opened O_APPEND, written, fsync'ed (a failed write is cut back
-// with ftruncate) and only then is the parameter file replaced; a log
-// failure fails save() and leaves the parameter file untouched. Once the
-// log is written the entries count as saved even if the file replace then
-// fails, so no entry is ever logged twice.
+// digits), and for an attempt against the lock (protected parameter with PWE
+// off; PWE from anyone but an operator) ` refused: <why>`. Only real changes
+// and refused attempts are entries: writing the value a parameter already
+// has, or switching PWE to the state it is in, logs nothing.
+//
+// Commit order (the log is always true): a save that changes the file first
+// writes the journal <path>.pending (`seal <hex>` + the log lines), then
+// replaces the file, then appends the lines to the log (O_APPEND, fsync; a
+// failed write is cut back with ftruncate), then writes the seal
+// <path>.seal and removes the journal. A save that changes nothing replaces
+// nothing and only appends refused attempts. A journal left by a killed save
+// is settled by the next load / save: its seal equals the file's -> the file
+// was replaced, the lines are logged now; otherwise it is dropped.
+//
+// Seal <path>.seal: FNV-1a 64 (hex) of `pwe <0|1>` and every protected
+// parameter in file form. load() refuses a file whose protected page or PWE
+// does not match its seal (a hand edit), unless LoadOptions accepts it
+// (`pivot params accept`), which logs an ACCEPT entry. A file without a seal
+// (never saved by this version) loads as Integrity::Unsealed.
 //
 // Replacing the file: <path>.tmp.<pid>.<n> is created next to it (O_EXCL,
 // 0644), written, fsync'ed, closed and rename()d over <path>; then the
@@ -831,18 +846,26 @@ WriteStatus Store::set(int number, double value, const Source& source, int bit) 
     if (!in_range(*d, value)) return WriteStatus::OutOfRange;
     next = value + 0.0;  // no -0 in the store
   }
-  if (d->is_protected && !pwe_) return WriteStatus::Locked;
+  if (d->is_protected && !pwe_) {
+    audit_.push_back({number, old, next, source, WriteStatus::Locked});
+    return WriteStatus::Locked;
+  }
   if (number == kPweNumber) {
     // Bit 0 is the PWE flag itself: the other bits are stored, bit 0 goes
-    // through set_pwe() (and is logged as a PWE entry).
+    // through set_pwe() (and is logged as a PWE entry). Checked first, so a
+    // refused PWE switch changes no other bit either (all or nothing).
+    const bool want_pwe = (static_cast<int>(next) & 1) != 0;
+    if (want_pwe != pwe_ && source.origin != Origin::Operator) {
+      audit_.push_back({0, pwe_ ? 1.0 : 0.0, want_pwe ? 1.0 : 0.0, source, WriteStatus::OperatorOnly});
+      return WriteStatus::OperatorOnly;
+    }
     const int rest = static_cast<int>(next) & ~1;
     const int stored = static_cast<int>(values_[index_of(d)]);
     if (rest != stored) {
       values_[index_of(d)] = rest;
       audit_.push_back({number, old, static_cast<double>(rest | (pwe_ ? 1 : 0)), source});
     }
-    set_pwe((static_cast<int>(next) & 1) != 0, source);
-    return WriteStatus::Ok;
+    return set_pwe(want_pwe, source);
   }
   if (next == old) return WriteStatus::Ok;
   values_[index_of(d)] = next;
@@ -850,10 +873,38 @@ WriteStatus Store::set(int number, double value, const Source& source, int bit) 
   return WriteStatus::Ok;
 }
 
-void Store::set_pwe(bool on, const Source& source) {
-  if (on == pwe_) return;
+WriteStatus Store::set_pwe(bool on, const Source& source) {
+  if (on == pwe_) return WriteStatus::Ok;
+  if (source.origin != Origin::Operator) {
+    audit_.push_back({0, pwe_ ? 1.0 : 0.0, on ? 1.0 : 0.0, source, WriteStatus::OperatorOnly});
+    return WriteStatus::OperatorOnly;
+  }
   audit_.push_back({0, pwe_ ? 1.0 : 0.0, on ? 1.0 : 0.0, source});
   pwe_ = on;
+  return WriteStatus::Ok;
+}
+
+std::string Store::seal() const {
+  // FNV-1a 64 over the protected values and PWE in their file form: a
+  // checksum that any change of the page shows, not a secret (README
+  // "Reliability": it detects edits made outside pivot, it does not stop
+  // someone who recomputes it).
+  uint64_t h = 1469598103934665603ull;
+  auto mix = [&](std::string_view t) {
+    for (const char ch : t) {
+      h ^= static_cast<unsigned char>(ch);
+      h *= 1099511628211ull;
+    }
+  };
+  mix(pwe_ ? "pwe 1\n" : "pwe 0\n");
+  const std::vector<Definition>& defs = definitions();
+  for (size_t i = 0; i < defs.size(); ++i) {
+    if (!defs[i].is_protected) continue;
+    mix("N" + std::to_string(defs[i].number) + " P" + format_value(defs[i], values_[i]) + "\n");
+  }
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  return buf;
 }
 
 std::string Store::to_text() const {
@@ -879,41 +930,148 @@ std::string Store::to_text() const {
 
 std::string Store::log_line(const AuditEntry& e) {
   std::string out = clean_field(e.source.time) + ' ' + clean_field(e.source.where) + ' ';
+  if (e.number == kAcceptEdit) {
+    out += "ACCEPT protected page changed outside pivot";
+    return out;
+  }
   if (e.number == 0) {
     out += "PWE ";
     out += e.old_value != 0 ? '1' : '0';
     out += " -> ";
     out += e.new_value != 0 ? '1' : '0';
-    return out;
-  }
-  out += "No." + std::to_string(e.number) + ' ';
-  if (const Definition* d = find(e.number)) {
-    out += format_value(*d, e.old_value) + " -> " + format_value(*d, e.new_value);
   } else {
-    out += format_double(e.old_value) + " -> " + format_double(e.new_value);
+    out += "No." + std::to_string(e.number) + ' ';
+    if (const Definition* d = find(e.number)) {
+      out += format_value(*d, e.old_value) + " -> " + format_value(*d, e.new_value);
+    } else {
+      out += format_double(e.old_value) + " -> " + format_double(e.new_value);
+    }
   }
+  if (e.status == WriteStatus::Locked) out += " refused: parameter write enable is off";
+  if (e.status == WriteStatus::OperatorOnly) out += " refused: parameter write enable is switched only by an operator (params unlock / lock)";
   return out;
 }
 
-bool Store::load(const std::filesystem::path& path, std::vector<Diagnostic>& diagnostics) {
+namespace {
+
+std::string seal_path(const std::filesystem::path& p) { return p.string() + ".seal"; }
+std::string pending_path(const std::filesystem::path& p) { return p.string() + ".pending"; }
+
+bool file_exists(const std::string& path) {
+  struct stat st {};
+  return ::lstat(path.c_str(), &st) == 0;
+}
+
+/// The journal of an interrupted save: its first line `seal <hex>`, then the
+/// log lines it was to append. False when absent or unreadable.
+bool read_pending(const std::filesystem::path& path, std::string& seal, std::string& lines) {
+  std::string text;
+  std::vector<Diagnostic> ignored;
+  if (!file_exists(pending_path(path)) || !read_file(pending_path(path), text, ignored)) return false;
+  const size_t nl = text.find('\n');
+  if (text.rfind("seal ", 0) != 0 || nl == std::string::npos) return false;
+  seal = text.substr(5, nl - 5);
+  lines = text.substr(nl + 1);
+  return true;
+}
+
+/// Finish or drop the journal of an interrupted save: when the file's seal
+/// is the journal's, the rename happened and the log lines are appended now;
+/// otherwise the save never reached the file and the journal goes.
+bool settle_pending(const std::filesystem::path& path, const std::string& file_seal,
+                    std::vector<Diagnostic>& diags) {
+  std::string seal, lines;
+  if (!read_pending(path, seal, lines)) return true;
+  if (seal == file_seal) {
+    if (!append_log(path.string() + ".log", lines, diags)) return false;
+    if (!atomic_write(seal_path(path), seal + "\n", diags)) return false;
+  }
+  ::unlink(pending_path(path).c_str());
+  return true;
+}
+
+}  // namespace
+
+bool Store::load(const std::filesystem::path& path, std::vector<Diagnostic>& diagnostics,
+                 const LoadOptions& options) {
   std::string text;
   if (!read_file(path, text, diagnostics)) return false;
   Store parsed;
   Parser parser(path.string(), parsed.values_, parsed.pwe_, diagnostics);
   if (!parser.run(text)) return false;
+  const std::string have = parsed.seal();
+  std::string sealed, pending_seal, pending_lines;
+  std::vector<Diagnostic> ignored;
+  const bool has_seal = file_exists(seal_path(path)) && read_file(seal_path(path), sealed, ignored);
+  while (!sealed.empty() && (sealed.back() == '\n' || sealed.back() == '\r')) sealed.pop_back();
+  const bool pending_matches = read_pending(path, pending_seal, pending_lines) && pending_seal == have;
+  parsed.integrity_ = has_seal ? Integrity::Sealed : Integrity::Unsealed;
+  if (has_seal && sealed != have && !pending_matches) {
+    if (!options.accept_outside_edit) {
+      diagnostics.push_back(make_diag(
+          path.string(), 0, 0,
+          "the protected page (No. 19700-19714, PWE and the other protected parameters) was changed outside "
+          "pivot: it does not match its seal " + seal_path(path) +
+              "; review it (pivot params show) and accept it with `pivot params accept --params " + path.string() +
+              "` (logged)"));
+      return false;
+    }
+    AuditEntry e{kAcceptEdit, 0, 0, options.accepted_by};
+    e.source.where = options.accepted_by.where + " (seal " + sealed + " -> " + have + ")";
+    parsed.audit_.push_back(e);
+    parsed.integrity_ = Integrity::Accepted;
+  }
+  parsed.loaded_text_ = parsed.to_text();
   *this = std::move(parsed);
   return true;
 }
 
 bool Store::save(const std::filesystem::path& path, std::vector<Diagnostic>& diagnostics) {
   const std::string text = to_text();
-  if (audit_saved_ < audit_.size()) {
-    std::string lines;
-    for (size_t i = audit_saved_; i < audit_.size(); ++i) lines += log_line(audit_[i]) + '\n';
-    if (!append_log(path.string() + ".log", lines, diagnostics)) return false;
-    audit_saved_ = audit_.size();
+  const std::string new_seal = seal();
+  std::string lines;
+  for (size_t i = audit_saved_; i < audit_.size(); ++i) lines += log_line(audit_[i]) + '\n';
+  const std::string log = path.string() + ".log";
+  // A journal of an earlier, interrupted save is settled first.
+  {
+    std::string on_disk, on_disk_seal;
+    std::vector<Diagnostic> ignored;
+    if (file_exists(pending_path(path))) {
+      Store current;
+      if (file_exists(path.string()) && read_file(path, on_disk, ignored)) {
+        std::vector<Diagnostic> pd;
+        Parser parser(path.string(), current.values_, current.pwe_, pd);
+        if (parser.run(on_disk)) on_disk_seal = current.seal();
+      }
+      if (!settle_pending(path, on_disk_seal, diagnostics)) return false;
+    }
   }
-  return atomic_write(path, text, diagnostics);
+  const bool changed = text != loaded_text_ || !file_exists(path.string()) || !file_exists(seal_path(path)) ||
+                       integrity_ == Integrity::Accepted;
+  if (!changed) {
+    // Nothing to replace: only refused attempts (if any) go to the log.
+    if (!lines.empty() && !append_log(log, lines, diagnostics)) return false;
+    audit_saved_ = audit_.size();
+    return true;
+  }
+  // Journal, file, log, seal: the log says a change happened only once the
+  // file holds it; a kill in between is settled by the next load or save.
+  if (!atomic_write(pending_path(path), "seal " + new_seal + "\n" + lines, diagnostics)) return false;
+  if (!atomic_write(path, text, diagnostics)) {
+    ::unlink(pending_path(path).c_str());
+    return false;
+  }
+  if (!lines.empty() && !append_log(log, lines, diagnostics)) {
+    diagnostics.back().message += " (the file is saved; the entries stay in " + pending_path(path) +
+                                  " and are logged by the next load or save)";
+    return false;
+  }
+  audit_saved_ = audit_.size();
+  if (!atomic_write(seal_path(path), new_seal + "\n", diagnostics)) return false;
+  ::unlink(pending_path(path).c_str());
+  loaded_text_ = text;
+  integrity_ = Integrity::Sealed;
+  return true;
 }
 
 std::vector<int> Store::differences(const Store& a, const Store& b) {
@@ -933,6 +1091,9 @@ std::string Store::explain(WriteStatus s, int number) {
     case WriteStatus::Ok: return no + " written";
     case WriteStatus::Locked:
       return no + " is protected: turn parameter write enable on (pivot params unlock) first";
+    case WriteStatus::OperatorOnly:
+      return "No. 8000#0 (parameter write enable) is switched only by an operator, as its own step: `pivot params "
+             "unlock` / `pivot params lock`; never by an NC program (G10 L52), `params set` or a pivot tool";
     case WriteStatus::UnknownNumber: return no + " is not a parameter pivot knows";
     case WriteStatus::OutOfRange:
       if (!d) return no + ": value out of range";
@@ -1026,14 +1187,11 @@ std::optional<TablePivot> table_pivot(const Store& p, const kin::MachineModel& n
 
 WriteStatus write_table_pivots(Store& p, const kin::MachineModel& lines, const Source& source, int& failed_number) {
   const Store target = Store::from_machine(lines);
-  const bool was_on = p.pwe();
-  if (!was_on) p.set_pwe(true, source);
   WriteStatus status = WriteStatus::Ok;
   for (int n = 19700; n <= 19705 && status == WriteStatus::Ok; ++n) {
     status = p.set(n, target.value(n), source);
     if (status != WriteStatus::Ok) failed_number = n;
   }
-  if (!was_on) p.set_pwe(false, source);
   return status;
 }
 

@@ -55,9 +55,27 @@ class CalibrateCli : public ::testing::Test {
 TEST_F(CalibrateCli, SynthCalibrateApplyAgree) {
   Result g = pivot("probe-synth programs/calibration/02_sag_drift_play.yaml -o " + at("d.csv"));
   ASSERT_EQ(g.code, 0) << g.err;
-  Result c = pivot("calibrate " + at("d.csv") + " --machine bc-trunnion --json " + at("r.json") + " --plots " +
-                   at("plots") + " --apply --params " + at("p.params") + " --offsets " + at("o.offsets") +
-                   " --time 2026-01-01T00:00:00Z");
+  // --apply goes through the P1970x lock: refused (and logged) while the
+  // page is locked, written after an operator's unlock.
+  ASSERT_EQ(pivot("params show --params " + at("p.params") + " --machine bc-trunnion").code, 0);
+  const std::string apply = "calibrate " + at("d.csv") + " --machine bc-trunnion --json " + at("r.json") +
+                            " --plots " + at("plots") + " --apply --params " + at("p.params") + " --offsets " +
+                            at("o.offsets") + " --time 2026-01-01T00:00:00Z";
+  const std::string page_before = read_file(at("p.params"));
+  Result refused = pivot(apply);
+  EXPECT_EQ(refused.code, 1) << refused.out << refused.err;
+  EXPECT_NE(refused.err.find("the P1970x page is locked (parameter write enable off): run `pivot params unlock --params " +
+                             at("p.params")),
+            std::string::npos)
+      << refused.err;
+  EXPECT_EQ(read_file(at("p.params")), page_before);
+  EXPECT_FALSE(fs::exists(at("o.offsets")));
+  EXPECT_NE(read_file(at("p.params.log")).find("No.19700 -300 -> "), std::string::npos);
+  EXPECT_NE(read_file(at("p.params.log")).find(" refused: parameter write enable is off"), std::string::npos)
+      << read_file(at("p.params.log"));
+  ASSERT_EQ(pivot("params unlock --params " + at("p.params")).code, 0);
+  Result c = pivot(apply);
+  ASSERT_EQ(pivot("params lock --params " + at("p.params")).code, 0);
   ASSERT_EQ(c.code, 0) << c.out << c.err;
   EXPECT_NE(c.out.find("added load.sag"), std::string::npos) << c.out;
   EXPECT_NE(c.out.find("applied: G54"), std::string::npos) << c.out;
@@ -73,9 +91,9 @@ TEST_F(CalibrateCli, SynthCalibrateApplyAgree) {
                    at("o.offsets") + " --tol 0.000001");
   EXPECT_EQ(k.code, 0) << k.out << k.err;
   const std::string log = read_file(at("p.params.log"));
-  EXPECT_NE(log.find("pivot calibrate " + at("d.csv") + " No.19700"), std::string::npos) << log;
-  EXPECT_NE(log.find("PWE 0 -> 1"), std::string::npos) << log;
-  EXPECT_NE(log.find("PWE 1 -> 0"), std::string::npos) << log;
+  EXPECT_NE(log.find("pivot calibrate --apply " + at("d.csv") + " No.19700"), std::string::npos) << log;
+  EXPECT_NE(log.find("CLI PWE 0 -> 1"), std::string::npos) << log;
+  EXPECT_NE(log.find("CLI PWE 1 -> 0"), std::string::npos) << log;
   // The identified C line is the machine file's true one (-299.996, -200.006) within 0.3 um.
   const std::string off = read_file(at("o.offsets"));
   auto field = [&](const std::string& key) {

@@ -133,7 +133,12 @@ TEST(ParamsCli, LockedWriteIsRefusedAndChangesNothing) {
   EXPECT_EQ(r.code, 1) << r;
   EXPECT_EQ(r.err, "error: No. 19700 is protected: turn parameter write enable on (pivot params unlock) first\n");
   EXPECT_EQ(read_text(f), file_before);
-  EXPECT_EQ(read_text(f + ".log"), log_before);
+  // The log gains the refused attempt, nothing else.
+  const std::string log_after = read_text(f + ".log");
+  ASSERT_EQ(log_after.rfind(log_before, 0), 0u);
+  EXPECT_TRUE(contains(log_after.substr(log_before.size()),
+                       " CLI params set No.19700 -300 -> -299.998 refused: parameter write enable is off\n"))
+      << log_after;
 
   // An unprotected parameter needs no PWE.
   r = params({"set", "--params", f, "3401#0=1"});
@@ -164,9 +169,9 @@ TEST(ParamsCli, UnlockSetLockIsLogged) {
   const size_t n = log.size();
   EXPECT_TRUE(contains(log[n - 5], " CLI PWE 0 -> 1")) << log[n - 5];
   // The log keeps the order of the writes; stdout lists them by number.
-  EXPECT_TRUE(contains(log[n - 4], " CLI No.19700 -300 -> -299.998")) << log[n - 4];
-  EXPECT_TRUE(contains(log[n - 3], " CLI No.19702 -450 -> -450.003")) << log[n - 3];
-  EXPECT_TRUE(contains(log[n - 2], " CLI No.19696 00000000 -> 00000100")) << log[n - 2];
+  EXPECT_TRUE(contains(log[n - 4], " CLI params set No.19700 -300 -> -299.998")) << log[n - 4];
+  EXPECT_TRUE(contains(log[n - 3], " CLI params set No.19702 -450 -> -450.003")) << log[n - 3];
+  EXPECT_TRUE(contains(log[n - 2], " CLI params set No.19696 00000000 -> 00000100")) << log[n - 2];
   EXPECT_TRUE(contains(log[n - 1], " CLI PWE 1 -> 0")) << log[n - 1];
   EXPECT_EQ(read_text(f + ".log"), r.out);
   EXPECT_TRUE(contains(read_text(f), "pwe 0\n"));
@@ -201,10 +206,12 @@ TEST(ParamsCli, SetIsAllOrNothing) {
   EXPECT_TRUE(contains(r.err, "expected N=VALUE or N#BIT=0|1")) << r;
   r = params({"set", "--params", f, "3401#x=1"});
   EXPECT_EQ(r.code, 2) << r;
+  // No. 8000#0 is PWE: switched by params unlock / lock only, never by set.
   r = params({"set", "--params", f, "8000#0=0"});
-  EXPECT_EQ(r.code, 0) << r;
-  EXPECT_EQ(r.out, "PWE: 1 -> 0\n") << "No. 8000#0 is PWE";
-  EXPECT_TRUE(contains(read_text(f), "pwe 0\n"));
+  EXPECT_EQ(r.code, 1) << r;
+  EXPECT_TRUE(contains(r.err, "is switched only by an operator, as its own step")) << r;
+  EXPECT_TRUE(contains(read_text(f), "pwe 1\n"));
+  ASSERT_EQ(params({"lock", "--params", f}).code, 0);
   r = params({"set", "--params", f, "3410=0.02"});
   EXPECT_EQ(r.code, 0) << r;
   EXPECT_EQ(r.out, "no change\n");

@@ -6,6 +6,8 @@
 #include "pivot/params/store.hpp"
 
 #include <gtest/gtest.h>
+
+#include <algorithm>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -329,20 +331,24 @@ TEST(ParamsWrites, ProtectedParametersAreLockedUntilPwe) {
   }
   EXPECT_EQ(s.set(19700, -300, src("CLI")), WriteStatus::Locked);
   EXPECT_EQ(s.set(19696, 1, src("CLI"), 5), WriteStatus::Locked) << "a bit of a protected parameter";
-  EXPECT_TRUE(s.audit().empty());
+  // Every refused attempt is in the audit, marked refused; nothing changed.
+  for (const AuditEntry& e : s.audit()) EXPECT_EQ(e.status, WriteStatus::Locked) << e.number;
+  const size_t refused = s.audit().size();
+  EXPECT_GT(refused, 0u);
 
-  s.set_pwe(true, src("CLI", "2026-12-13T21:40:00Z"));
-  ASSERT_EQ(s.audit().size(), 1u);
-  EXPECT_EQ(s.audit()[0].number, 0);
-  EXPECT_EQ(s.audit()[0].old_value, 0);
-  EXPECT_EQ(s.audit()[0].new_value, 1);
-  EXPECT_EQ(s.audit()[0].source.time, "2026-12-13T21:40:00Z");
+  ASSERT_EQ(s.set_pwe(true, src("CLI", "2026-12-13T21:40:00Z")), WriteStatus::Ok);
+  ASSERT_EQ(s.audit().size(), refused + 1);
+  EXPECT_EQ(s.audit()[refused].number, 0);
+  EXPECT_EQ(s.audit()[refused].old_value, 0);
+  EXPECT_EQ(s.audit()[refused].new_value, 1);
+  EXPECT_EQ(s.audit()[refused].status, WriteStatus::Ok);
+  EXPECT_EQ(s.audit()[refused].source.time, "2026-12-13T21:40:00Z");
   EXPECT_TRUE(s.bit(8000, 0)) << "No. 8000#0 shows PWE";
 
   EXPECT_EQ(s.set(19700, -299.998, src("O1000.nc:12")), WriteStatus::Ok);
   EXPECT_EQ(s.value(19700), -299.998);
-  ASSERT_EQ(s.audit().size(), 2u);
-  const AuditEntry& e = s.audit()[1];
+  ASSERT_EQ(s.audit().size(), refused + 2);
+  const AuditEntry& e = s.audit()[refused + 1];
   EXPECT_EQ(e.number, 19700);
   EXPECT_EQ(e.old_value, 0);
   EXPECT_EQ(e.new_value, -299.998);
@@ -352,7 +358,7 @@ TEST(ParamsWrites, ProtectedParametersAreLockedUntilPwe) {
   EXPECT_TRUE(s.bit(19696, 5));
 
   s.set_pwe(false, src("CLI"));
-  EXPECT_EQ(s.audit().size(), 4u);
+  EXPECT_EQ(s.audit().size(), refused + 4);
   EXPECT_FALSE(s.bit(8000, 0));
   EXPECT_EQ(s.set(19700, 1, src("CLI")), WriteStatus::Locked);
   EXPECT_EQ(s.value(19700), -299.998);
@@ -942,7 +948,8 @@ TEST(ParamsAuditLog, UnwritableDirectoryFailsBeforeTheFile) {
   std::vector<Diagnostic> diags;
   EXPECT_FALSE(s.save(dir / "no" / "such" / "dir.params", diags));
   ASSERT_EQ(diags.size(), 1u);
-  EXPECT_EQ(diags[0].message.rfind("cannot append to the audit log", 0), 0u) << diags[0].message;
+  // The journal cannot be written, so nothing is: neither file nor log.
+  EXPECT_EQ(diags[0].message.rfind("cannot save: cannot create temporary file", 0), 0u) << diags[0].message;
   // Nothing was logged, so a retry logs the entry.
   const fs::path p = dir / "ok.params";
   diags.clear();
@@ -966,7 +973,9 @@ TEST(ParamsAuditLog, FileReplaceFailureDoesNotLogTwice) {
   EXPECT_EQ(lines_of(read_text(dir / "d.params.log")).size(), 1u);
   std::vector<std::string> stray;
   for (const auto& e : fs::directory_iterator(dir.path())) stray.push_back(e.path().filename().string());
-  EXPECT_EQ(stray.size(), 2u) << "only the file and its log";
+  std::sort(stray.begin(), stray.end());
+  EXPECT_EQ(stray, (std::vector<std::string>{"d.params", "d.params.log", "d.params.seal"}))
+      << "only the file, its log and its seal";
 }
 
 // ---- crash safety ----------------------------------------------------------------
@@ -1010,34 +1019,46 @@ TEST(ParamsAtomicSave, KilledSaveLeavesACompleteFile) {
     saw_b += is_b;
     for (const auto& e : fs::directory_iterator(dir.path())) {
       const std::string f = e.path().filename().string();
-      EXPECT_TRUE(f == "k.params" || f == "k.params.log" || f.rfind("k.params.tmp.", 0) == 0) << f;
+      EXPECT_TRUE(f == "k.params" || f == "k.params.log" || f == "k.params.seal" || f == "k.params.pending" ||
+                  f.rfind("k.params.tmp.", 0) == 0 || f.rfind("k.params.pending.tmp.", 0) == 0 ||
+                  f.rfind("k.params.seal.tmp.", 0) == 0)
+          << f;
     }
   }
   std::cout << "[ info     ] after 25 kills: " << saw_a << "x version A, " << saw_b << "x version B\n";
 }
 
 // write_table_pivots: the page follows the moved lines (the page of a
-// machine built with them), through PWE on / off, each change logged with
-// its source; an already-enabled PWE stays on.
-TEST(ParamsWrites, WriteTablePivotsGoesThroughTheWriteEnable) {
+// machine built with them), only while an operator has PWE on; locked, it
+// writes nothing and the refused attempt is logged; it never switches PWE.
+TEST(ParamsWrites, WriteTablePivotsGoesThroughTheLock) {
   const kin::MachineModel nominal = bc_table();
   kin::MachineModel moved = bc_table({-299.996, -200.006, 0});
   moved.axes[3].point = {-300.002, -200, -449.997};
   Store p = Store::from_machine(nominal);
   int failed = 0;
-  const Source src{"test", "2026-12-14T00:00:00Z"};
-  ASSERT_EQ(write_table_pivots(p, moved, src, failed), WriteStatus::Ok);
+  const Source tool{"test", "2026-12-14T00:00:00Z", Origin::Tool};
+  const size_t before = p.audit().size();
+  EXPECT_EQ(write_table_pivots(p, moved, tool, failed), WriteStatus::Locked);
+  EXPECT_EQ(failed, 19700);
+  EXPECT_EQ(p.value(19700), Store::from_machine(nominal).value(19700));
+  ASSERT_EQ(p.audit().size(), before + 1);
+  EXPECT_EQ(p.audit().back().status, WriteStatus::Locked);
+  EXPECT_NE(Store::log_line(p.audit().back()).find(" refused: parameter write enable is off"), std::string::npos);
+  // A tool cannot unlock either.
+  EXPECT_EQ(p.set_pwe(true, tool), WriteStatus::OperatorOnly);
+  EXPECT_FALSE(p.pwe());
+
+  ASSERT_EQ(p.set_pwe(true, src("CLI")), WriteStatus::Ok);
+  ASSERT_EQ(write_table_pivots(p, moved, tool, failed), WriteStatus::Ok);
   const Store expect = Store::from_machine(moved);
   for (int n = 19700; n <= 19705; ++n) EXPECT_DOUBLE_EQ(p.value(n), expect.value(n)) << n;
-  EXPECT_FALSE(p.pwe());
+  EXPECT_TRUE(p.pwe());
   int logged = 0, toggles = 0;
   for (const AuditEntry& e : p.audit())
-    if (e.source.where == "test") (e.number == 0 ? toggles : logged)++;
-  EXPECT_EQ(toggles, 2);
+    if (e.source.where == "test" && e.status == WriteStatus::Ok) (e.number == 0 ? toggles : logged)++;
+  EXPECT_EQ(toggles, 0);
   EXPECT_GE(logged, 3);  // 19700, 19702, 19703 and 19704 change here
-  p.set_pwe(true, src);
-  ASSERT_EQ(write_table_pivots(p, nominal, src, failed), WriteStatus::Ok);
-  EXPECT_TRUE(p.pwe());
 }
 
 }  // namespace

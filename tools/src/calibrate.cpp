@@ -1,6 +1,7 @@
 // `pivot calibrate` and `pivot probe-synth` (see calibrate.hpp).
 
 #include "pivot/app/calibrate.hpp"
+#include "pivot/app/store_lock.hpp"
 #include "pivot/app/axis_track_cli.hpp"
 
 #include <fmt/format.h>
@@ -133,7 +134,7 @@ int apply_pivots(const CalibrateRequest& rq, const machines::MachineConfig& mc, 
   std::vector<Diagnostic> diags;
   std::error_code ec;
   const std::string time = rq.time.empty() ? utc_timestamp() : rq.time;
-  params::Source src{"pivot calibrate " + rq.data.string(), time};
+  params::Source src{"pivot calibrate --apply " + rq.data.string(), time, params::Origin::Tool};
   // The identified lines as a nominal model: its P1970x values are what the
   // parameter page must hold, and table_pivot() of that page is the G54.
   kin::MachineModel identified = mc.nominal.without_errors();
@@ -143,19 +144,32 @@ int apply_pivots(const CalibrateRequest& rq, const machines::MachineConfig& mc, 
   identified.axes[static_cast<size_t>(first)].point = r.b_pivot_mm;
   identified.axes[static_cast<size_t>(second)].point = r.c_pivot_mm;
 
+  // The page is written only through the lock: an operator unlocks it
+  // (pivot params unlock), --apply writes, the operator locks it again. A
+  // refused attempt is logged in the file's audit log.
+  const std::string unlock_hint = fmt::format(
+      "the P1970x page is locked (parameter write enable off): run `pivot params unlock --params {0}`, then --apply "
+      "again, then `pivot params lock --params {0}`",
+      rq.params->string());
+  std::vector<offsets::FileLock> locks;
+  if (!lock_stores({*rq.params, *rq.offsets}, locks, err)) return kInput;
   params::Store store;
-  if (fs::exists(*rq.params, ec)) {
-    if (!store.load(*rq.params, diags)) {
-      print(err, diags);
-      return kInput;
-    }
-  } else {
-    store = params::Store::from_machine(mc.nominal, params::Source{"machine file", time});
+  if (!fs::exists(*rq.params, ec)) {
+    err << rq.params->string() << ": error: no parameter file; create it with `pivot params show --params "
+        << rq.params->string() << " --machine " << mc.name << "`; " << unlock_hint << '\n';
+    return kInput;
+  }
+  if (!store.load(*rq.params, diags)) {
+    print(err, diags);
+    return kInput;
   }
   int failed = 0;
   if (const params::WriteStatus ws = params::write_table_pivots(store, identified, src, failed);
       ws != params::WriteStatus::Ok) {
-    err << rq.params->string() << ": error: " << params::Store::explain(ws, failed) << '\n';
+    std::vector<Diagnostic> log_diags;
+    if (!store.save(*rq.params, log_diags)) print(err, log_diags);  // logs the refused attempt only
+    err << rq.params->string() << ": error: "
+        << (ws == params::WriteStatus::Locked ? unlock_hint : params::Store::explain(ws, failed)) << '\n';
     return kInput;
   }
   const std::optional<params::TablePivot> tp = params::table_pivot(store, mc.nominal);
@@ -181,7 +195,7 @@ int apply_pivots(const CalibrateRequest& rq, const machines::MachineConfig& mc, 
     print(err, diags);
     return kInput;
   }
-  out << fmt::format("applied: P1970x 19700-19705 in {} (PWE on -> set -> off, logged as '{}')\n",
+  out << fmt::format("applied: P1970x 19700-19705 in {} (logged as '{}'; lock the page again with pivot params lock)\n",
                      rq.params->string(), src.where);
   out << fmt::format("applied: G54 = ({:.6f}, {:.6f}, {:.6f}) mm in {}\n", tp->pivot.x(), tp->pivot.y(),
                      tp->pivot.z(), rq.offsets->string());

@@ -137,8 +137,15 @@ int errormap_command(const ErrormapRequest& rq, std::ostream& out, std::ostream&
     params::Store ps = params::Store::from_machine(nominal, params::Source{"machine file", utc_timestamp()});
     kin::MachineModel lines = nominal;  // the stored per-axis pivots
     for (const auto& [name, point] : stored->p1970x_mm) lines.axes[static_cast<size_t>(lines.find_axis(name))].point = point;
+    // The work copy is commissioned from the setup the way an operator does
+    // it: PWE on, the page written, PWE off (all logged with the setup).
+    const params::Source operator_src{"pivot errormap: commissioning the work copy from " + rq.setup.string(),
+                                      src.time, params::Origin::Operator};
     int failed = 0;
-    if (const params::WriteStatus w = params::write_table_pivots(ps, lines, src, failed); w != params::WriteStatus::Ok) {
+    (void)ps.set_pwe(true, operator_src);
+    const params::WriteStatus w = params::write_table_pivots(ps, lines, src, failed);
+    (void)ps.set_pwe(false, operator_src);
+    if (w != params::WriteStatus::Ok) {
       err << "error: " << params::Store::explain(w, failed) << '\n';
       return 1;
     }

@@ -20,6 +20,7 @@
 #include "pivot/app/post.hpp"
 #include "pivot/app/errormap.hpp"
 #include "pivot/app/run.hpp"
+#include "pivot/app/store_lock.hpp"
 #include "pivot/machines/config.hpp"
 #include "pivot/offsets/store.hpp"
 
@@ -51,6 +52,8 @@ int offsets_command(const std::string& machine_arg, const std::string& file, con
     print(lr.diagnostics);
     return 1;
   }
+  std::vector<offsets::FileLock> locks;  // load -> set -> save is one step
+  if (!pivot::app::lock_stores({file}, locks, std::cerr)) return 1;
   offsets::Store store = pivot::app::offsets_for(lr.config->nominal);
   std::vector<Diagnostic> diags;
   std::error_code ec;

@@ -2,6 +2,7 @@
 // system clock for the parameter store, which itself does none of these.
 
 #include "pivot/app/params_cli.hpp"
+#include "pivot/app/store_lock.hpp"
 
 #include <fmt/format.h>
 
@@ -178,9 +179,14 @@ int set(const ParamsRequest& r, const std::string& time, std::ostream& out, std:
   if (int code = open_params(r, time, store, machine, err); code != kOk) return code;
   const params::Store before = store;
   params::Source src;
-  src.where = "CLI";
+  src.where = "CLI params set";
   src.time = time;
-  // All or nothing: the first refusal leaves the file as it was.
+  // `params set` edits values; switching PWE is its own step (params
+  // unlock / lock, the setting screen), so set writes as a tool: 8000#0 is
+  // refused and a protected value needs PWE on already.
+  src.origin = params::Origin::Tool;
+  // All or nothing: the first refusal leaves the values as they were; the
+  // refused attempt itself is logged.
   for (const Assignment& a : list) {
     const params::Definition* d = params::find(a.number);
     params::WriteStatus st = params::WriteStatus::UnknownNumber;
@@ -204,6 +210,15 @@ int set(const ParamsRequest& r, const std::string& time, std::ostream& out, std:
     }
     if (st != params::WriteStatus::Ok) {
       err << "error: " << params::Store::explain(st, a.number) << '\n';
+      if (st == params::WriteStatus::Locked || st == params::WriteStatus::OperatorOnly) {
+        // Log the refused attempt, nothing else: the values as loaded plus
+        // the one refused write (which changes nothing).
+        store = before;
+        (void)store.set(a.number, a.bit >= 0 ? (a.value == "1" ? 1.0 : 0.0) : *params::parse_value(*d, a.value), src,
+                        a.bit);
+        std::vector<Diagnostic> log_diags;
+        if (!store.save(r.params, log_diags)) print(err, log_diags);
+      }
       return kInput;
     }
   }
@@ -220,6 +235,29 @@ int set(const ParamsRequest& r, const std::string& time, std::ostream& out, std:
   return kOk;
 }
 
+// ---- accept ----------------------------------------------------------------
+
+// A protected page changed outside pivot (a text editor) fails every load
+// until an operator accepts it; the acceptance is logged and the file sealed.
+int accept(const ParamsRequest& r, const std::string& time, std::ostream& out, std::ostream& err) {
+  params::LoadOptions lo;
+  lo.accept_outside_edit = true;
+  lo.accepted_by = params::Source{"CLI params accept", time, params::Origin::Operator};
+  params::Store store;
+  std::vector<Diagnostic> diags;
+  if (!store.load(r.params, diags, lo)) {
+    print(err, diags);
+    return kInput;
+  }
+  if (store.integrity() != params::Integrity::Accepted) {
+    out << r.params << ": the protected page matches its seal; nothing to accept\n";
+    return kOk;
+  }
+  if (int code = save(store, r.params, err); code != kOk) return code;
+  out << r.params << ": outside change of the protected page accepted (logged) and sealed\n";
+  return kOk;
+}
+
 // ---- unlock / lock ---------------------------------------------------------
 
 int pwe(const ParamsRequest& r, const std::string& time, bool on, std::ostream& out, std::ostream& err) {
@@ -233,7 +271,8 @@ int pwe(const ParamsRequest& r, const std::string& time, bool on, std::ostream& 
   params::Source src;
   src.where = "CLI";
   src.time = time;
-  store.set_pwe(on, src);
+  src.origin = params::Origin::Operator;  // the setting screen's PWE switch
+  (void)store.set_pwe(on, src);
   if (int code = save(store, r.params, err); code != kOk) return code;
   out << (on ? "PWE on: protected parameters may be written; turn it off again with 'pivot params lock'\n"
              : "PWE off: protected parameters are locked\n");
@@ -371,6 +410,9 @@ std::string utc_timestamp() {
 
 int run_params(const ParamsRequest& r, std::ostream& out, std::ostream& err) {
   const std::string time = r.time.empty() ? utc_timestamp() : r.time;
+  std::vector<offsets::FileLock> locks;  // load -> change -> save is one step
+  if (r.action != ParamsAction::Diff && r.action != ParamsAction::Log && !lock_stores({r.params}, locks, err))
+    return kInput;
   switch (r.action) {
     case ParamsAction::Show: return show(r, time, out, err);
     case ParamsAction::Set: return set(r, time, out, err);
@@ -379,6 +421,7 @@ int run_params(const ParamsRequest& r, std::ostream& out, std::ostream& err) {
     case ParamsAction::Diff: return diff(r, out, err);
     case ParamsAction::Log: return print_log(r, out, err);
     case ParamsAction::CheckPivots: return check_pivots(r, time, out, err);
+    case ParamsAction::Accept: return accept(r, time, out, err);
   }
   return kUsage;
 }
@@ -412,6 +455,10 @@ void add_params_commands(CLI::App& app) {
     s->add_option("--machine,-m", rq.machine, machine_help);
   }
 
+  CLI::App* acc = p->add_subcommand(
+      "accept", "accept a change of the protected page made outside pivot (a hand edit): logged, then sealed");
+  acc->add_option("--params", rq.params, "parameter file")->required();
+
   CLI::App* diff = p->add_subcommand("diff", "list the parameters that differ between two parameter files");
   diff->add_option("a", rq.params, "first parameter file")->required();
   diff->add_option("b", rq.other, "second parameter file")->required();
@@ -429,7 +476,7 @@ void add_params_commands(CLI::App& app) {
 
   w->subs = {{show, ParamsAction::Show}, {set, ParamsAction::Set},   {unlock, ParamsAction::Unlock},
              {lock, ParamsAction::Lock}, {diff, ParamsAction::Diff}, {log, ParamsAction::Log},
-             {check, ParamsAction::CheckPivots}};
+             {check, ParamsAction::CheckPivots}, {acc, ParamsAction::Accept}};
 }
 
 bool params_command_parsed() {

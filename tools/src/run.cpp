@@ -11,6 +11,7 @@
 #include "pivot/app/output.hpp"
 #include "pivot/app/parameters.hpp"
 #include "pivot/app/params_cli.hpp"
+#include "pivot/app/store_lock.hpp"
 #include "pivot/machines/config.hpp"
 #include "pivot/machines/setup.hpp"
 #include "pivot/kinematics/error_motions.hpp"
@@ -223,6 +224,15 @@ int run_program(const RunRequest& rq, std::ostream& out, std::ostream& err) {
   const machines::MachineConfig& mc = *lr.config;
   offsets::Store store = offsets_for(mc.nominal);
   std::vector<Diagnostic> diags;
+  // The stored files are this run's from load to save: a concurrent run
+  // waits (no lost update).
+  std::vector<offsets::FileLock> locks;
+  {
+    std::vector<fs::path> stored;
+    if (rq.offsets && rq.save_offsets) stored.push_back(*rq.offsets);
+    if (rq.params && rq.save_offsets) stored.push_back(*rq.params);
+    if (!lock_stores(stored, locks, err)) return 1;
+  }
   if (rq.offsets && fs::exists(*rq.offsets, ec)) {
     if (!store.load(*rq.offsets, diags)) {
       print(err, diags);

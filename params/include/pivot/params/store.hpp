@@ -54,19 +54,60 @@ std::string format_value(const Definition& d, double value);
 /// sign and exponent). The range is not checked here (see in_range).
 std::optional<double> parse_value(const Definition& d, std::string_view text);
 
+/// Who asks for a change. Parameter write enable is an operator action (the
+/// control's setting screen): only Origin::Operator may switch it. An NC
+/// program (G10 L52) and pivot's own tools (calibrate --apply) may write
+/// protected parameters only while an operator has PWE on.
+enum class Origin {
+  Operator,  ///< `pivot params unlock/lock/set`, the setting screen
+  Program,   ///< an NC program (G10 L52 / G11)
+  Tool       ///< a pivot command writing results (calibrate --apply, errormap)
+};
+
 /// Where a change came from: "file.nc:12" (G10 L52), "CLI", "machine file".
 struct Source {
   std::string where;
   std::string time;  // caller's time stamp (ISO 8601), may be empty in tests
+  Origin origin = Origin::Operator;
 };
+
+enum class WriteStatus {
+  Ok,
+  Locked,        ///< protected parameter and PWE off
+  UnknownNumber,
+  OutOfRange,
+  NotABit,
+  OperatorOnly   ///< PWE (No. 8000#0) from a program or a tool: refused
+};
+
+/// kAcceptEdit as AuditEntry::number: an operator accepted a change of the
+/// protected page made outside pivot (see Store::load, accept_outside_edit).
+inline constexpr int kAcceptEdit = -1;
 
 struct AuditEntry {
-  int number = 0;     // 0 for a PWE toggle
+  int number = 0;     // 0 for a PWE toggle, kAcceptEdit for an accepted outside edit
   double old_value = 0, new_value = 0;
   Source source;
+  /// Ok: a change that happened. Locked / OperatorOnly: a refused attempt
+  /// against the lock (logged too, with " refused: ..." at the end).
+  WriteStatus status = WriteStatus::Ok;
 };
 
-enum class WriteStatus { Ok, Locked, UnknownNumber, OutOfRange, NotABit };
+/// How a loaded file relates to its seal (`<path>.seal`, written by every
+/// save: a digest of the protected page and PWE).
+enum class Integrity {
+  Unsealed,  ///< no seal beside the file: never saved by pivot (or its seal was removed)
+  Sealed,    ///< the protected page and PWE are as pivot last saved them
+  Accepted   ///< changed outside pivot, accepted by the operator (logged; sealed at the next save)
+};
+
+struct LoadOptions {
+  /// Accept a protected page / PWE that does not match the seal (an edit
+  /// made outside pivot): the load succeeds and an ACCEPT entry is logged
+  /// at the next save. `pivot params accept` sets it.
+  bool accept_outside_edit = false;
+  Source accepted_by{};  ///< the operator's source for that entry
+};
 
 class Store {
  public:
@@ -88,19 +129,33 @@ class Store {
   bool pwe() const { return pwe_; }
 
   /// Write a parameter (or one bit of a bit parameter when bit >= 0).
-  /// Refused with Locked when the parameter is protected and PWE is off.
-  /// A change is appended to the audit log (and to the log file, if set).
+  /// Refused with Locked when the parameter is protected and PWE is off,
+  /// with OperatorOnly when it would switch PWE (No. 8000#0) and the source
+  /// is not an operator. A change, and a refused attempt against the lock,
+  /// is appended to the audit log.
   WriteStatus set(int number, double value, const Source& source, int bit = -1);
-  void set_pwe(bool on, const Source& source);
+  /// Parameter write enable on / off: Ok, or OperatorOnly (logged as a
+  /// refused attempt) when `source` is not an operator.
+  WriteStatus set_pwe(bool on, const Source& source);
 
   const std::vector<AuditEntry>& audit() const { return audit_; }
 
   /// Load a file written by save(); all or nothing, file:line:column errors.
-  bool load(const std::filesystem::path& path, std::vector<Diagnostic>& diagnostics);
-  /// Atomic save (temporary file, fsync, rename). The audit log entries made
-  /// since the last save are appended to `<path>.log` (one line each,
-  /// fsync'ed) before the parameter file is replaced.
+  /// The protected page and PWE are checked against the seal `<path>.seal`:
+  /// a mismatch (a hand edit) is an error unless `options` accepts it.
+  bool load(const std::filesystem::path& path, std::vector<Diagnostic>& diagnostics,
+            const LoadOptions& options = {});
+  Integrity integrity() const { return integrity_; }
+  /// Save: nothing is written when neither a value nor PWE changed since the
+  /// load (refused attempts are then only appended to the log). Otherwise a
+  /// journal `<path>.pending` (the new seal and the log lines) is written,
+  /// the file replaced atomically, the lines appended to `<path>.log`, the
+  /// seal written and the journal removed: the log records a change only
+  /// once the file has it. A journal left by a killed save is completed (its
+  /// seal matches the file) or dropped (it does not) by the next load/save.
   bool save(const std::filesystem::path& path, std::vector<Diagnostic>& diagnostics);
+  /// Digest of the protected page and PWE (FNV-1a 64, hex): what the seal holds.
+  std::string seal() const;
   /// The parameter file save() writes (always valid: every held value is
   /// finite and in range).
   std::string to_text() const;
@@ -121,6 +176,8 @@ class Store {
   bool pwe_ = false;
   std::vector<AuditEntry> audit_;
   size_t audit_saved_ = 0;
+  Integrity integrity_ = Integrity::Unsealed;
+  std::string loaded_text_;  // to_text() at load: a save without changes writes nothing
 };
 
 /// The controller's belief of the kinematics from the P1970x page: the
@@ -151,10 +208,10 @@ struct TablePivot {
 std::optional<TablePivot> table_pivot(const Store& p, const kin::MachineModel& nominal);
 
 /// Write the table pivot page (19700-19705) for the rotary lines of `lines`
-/// (the nominal model with its table rotary axis points moved) the way a
-/// person does: parameter write enable on, set, back to off (unless it was
-/// already on); every change is logged with `source`. On a refusal returns
-/// its status with `failed_number` set (the page is then partly written).
+/// (the nominal model with its table rotary axis points moved). The page is
+/// locked unless an operator has turned PWE on: with PWE off nothing is
+/// written, the attempt is logged as refused and Locked is returned with
+/// `failed_number` = 19700. Every change is logged with `source`.
 WriteStatus write_table_pivots(Store& p, const kin::MachineModel& lines, const Source& source, int& failed_number);
 
 }  // namespace pivot::params

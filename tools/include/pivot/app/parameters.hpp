@@ -18,7 +18,9 @@ class StoreParameters : public interp::ParameterAccess {
   double value(int number) const override { return store_.value(number); }
   bool bit(int number, int bit) const override { return store_.bit(number, bit); }
   std::string write(int number, double value, int bit, const std::string& source) override {
-    params::WriteStatus st = store_.set(number, value, params::Source{source, time_}, bit);
+    // An NC program writes as a program: never PWE, protected parameters only
+    // while an operator has PWE on.
+    params::WriteStatus st = store_.set(number, value, params::Source{source, time_, params::Origin::Program}, bit);
     if (st != params::WriteStatus::Ok) return params::Store::explain(st, number);
     model_ = params::p1970x_model(store_, nominal_);
     return {};

@@ -23,7 +23,7 @@ class App;
 
 namespace pivot::app {
 
-enum class ParamsAction { Show, Set, Unlock, Lock, Diff, Log, CheckPivots };
+enum class ParamsAction { Show, Set, Unlock, Lock, Diff, Log, CheckPivots, Accept };
 
 struct ParamsRequest {
   ParamsAction action = ParamsAction::Show;
