@@ -29,15 +29,16 @@ void FileLock::release() {
 }
 
 std::filesystem::path FileLock::lock_path(const std::filesystem::path& stored_file) {
-  return stored_file.string() + ".lock";
+  std::filesystem::path dir = stored_file.parent_path();
+  return dir.empty() ? std::filesystem::path(".") : dir;
 }
 
 FileLock::Status FileLock::try_acquire(const std::filesystem::path& stored_file, std::string& error) {
   release();
   const std::string lp = lock_path(stored_file).string();
-  const int fd = ::open(lp.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  const int fd = ::open(lp.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
   if (fd < 0) {
-    error = "cannot open lock file " + lp + ": " + std::error_code(errno, std::generic_category()).message();
+    error = "cannot open folder " + lp + " to lock it: " + std::error_code(errno, std::generic_category()).message();
     return Status::Error;
   }
   for (;;) {

@@ -107,3 +107,18 @@ TEST_F(Durability, TempFilesOfKilledSavesAreRemoved) {
   EXPECT_FALSE(fs::exists(stale));
   EXPECT_TRUE(fs::exists(live));  // its process is alive: maybe a save under way
 }
+
+TEST_F(Durability, AnOutputThatIsAnInputOfTheRunIsRefused) {
+  std::ofstream(dir_ / "p.nc") << "G21 G90\nG0 X1.\nM30\n";
+  ASSERT_EQ(sh("'" + kPivot + "' offsets set --machine mill-3axis --offsets " + at("f") + " 'var 500 7'"), 0);
+  const std::string program = slurp(dir_ / "p.nc"), offsets = slurp(dir_ / "f");
+  const std::string run = "'" + kPivot + "' run " + at("p.nc") + " --machine mill-3axis --offsets " + at("f");
+  EXPECT_EQ(sh(run + " --trace " + at("p.nc")), 2);
+  EXPECT_NE(slurp(dir_ / "out").find("error: --trace " + at("p.nc") + " is the program of this run"),
+            std::string::npos)
+      << slurp(dir_ / "out");
+  EXPECT_EQ(sh(run + " --state-json " + at("./f")), 2);
+  EXPECT_NE(slurp(dir_ / "out").find("is --offsets of this run"), std::string::npos) << slurp(dir_ / "out");
+  EXPECT_EQ(slurp(dir_ / "p.nc"), program);
+  EXPECT_EQ(slurp(dir_ / "f"), offsets);
+}

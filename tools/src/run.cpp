@@ -194,6 +194,33 @@ int run_program(const RunRequest& rq, std::ostream& out, std::ostream& err) {
     err << rq.program.string() << ": error: cannot open program (no such file)\n";
     return 1;
   }
+  // An output that is an input of the same run would destroy it (--trace on
+  // the program, --state-json on the offsets file): refuse before anything.
+  {
+    auto same = [&](const std::optional<fs::path>& a, const fs::path& b) {
+      if (!a || b.empty()) return false;
+      std::error_code e1, e2;
+      const fs::path ca = fs::weakly_canonical(*a, e1), cb = fs::weakly_canonical(b, e2);
+      return !e1 && !e2 && ca == cb;
+    };
+    const std::pair<const char*, std::optional<fs::path>> outputs[] = {
+        {"--trace", rq.trace}, {"--state-json", rq.state_json}, {"--dprnt", rq.dprnt}};
+    const std::pair<const char*, fs::path> inputs[] = {
+        {"the program", rq.program},
+        {"--offsets", rq.offsets.value_or(fs::path())},
+        {"--params", rq.params.value_or(fs::path())},
+        {"--setup", rq.setup.value_or(fs::path())},
+        {"--machine", fs::path(rq.machine.find('/') != std::string::npos || rq.machine.find('.') != std::string::npos
+                                   ? rq.machine
+                                   : std::string())}};
+    for (const auto& [oname, opath] : outputs)
+      for (const auto& [iname, ipath] : inputs)
+        if (same(opath, ipath)) {
+          err << "error: " << oname << " " << opath->string() << " is " << iname
+              << " of this run: writing it would destroy it; choose another output file\n";
+          return 2;
+        }
+  }
   std::string machine_arg = rq.machine;
   if (machine_arg.empty()) machine_arg = interp::Controller::machine_hint(rq.program.string());
   if (machine_arg.empty() && !rq.setup) {

@@ -20,22 +20,25 @@ double lock_timeout_s() {
 
 bool lock_stores(const std::vector<std::filesystem::path>& files, std::vector<offsets::FileLock>& held,
                  std::ostream& err) {
-  std::vector<std::filesystem::path> order;
+  // The folder is what is locked (offsets::FileLock): one lock per folder,
+  // taken in path order so that two commands never deadlock.
+  std::vector<std::pair<std::filesystem::path, std::filesystem::path>> order;  // (folder, a file in it)
   for (const std::filesystem::path& f : files) {
     std::error_code ec;
-    std::filesystem::path c = std::filesystem::weakly_canonical(f, ec);
-    order.push_back(ec ? std::filesystem::absolute(f) : c);
+    const std::filesystem::path c = std::filesystem::weakly_canonical(f, ec);
+    order.emplace_back(offsets::FileLock::lock_path(ec ? std::filesystem::absolute(f) : c), f);
   }
   std::sort(order.begin(), order.end());
-  order.erase(std::unique(order.begin(), order.end()), order.end());
+  order.erase(std::unique(order.begin(), order.end(), [](const auto& a, const auto& b) { return a.first == b.first; }),
+              order.end());
   const double timeout = lock_timeout_s();
-  for (const std::filesystem::path& f : order) {
+  for (const auto& [folder, f] : order) {
     offsets::FileLock lock;
     std::string error;
     const auto start = std::chrono::steady_clock::now();
     bool noted = false;
     for (;;) {
-      const offsets::FileLock::Status st = lock.try_acquire(f, error);
+      const offsets::FileLock::Status st = lock.try_acquire(folder / "x", error);
       if (st == offsets::FileLock::Status::Acquired) break;
       if (st == offsets::FileLock::Status::Error) {
         err << f.string() << ": error: " << error << '\n';
@@ -45,7 +48,7 @@ bool lock_stores(const std::vector<std::filesystem::path>& files, std::vector<of
       const double waited = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       if (waited >= timeout) {
         err << f.string() << ": error: still in use by another pivot command after " << timeout
-            << " s (lock " << offsets::FileLock::lock_path(f).string()
+            << " s (lock on folder " << folder.string()
             << "); nothing was changed (PIVOT_LOCK_TIMEOUT_S sets the wait)\n";
         held.clear();
         return false;
