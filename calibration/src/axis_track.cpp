@@ -2,6 +2,7 @@
 // Eigen, leave-one-pose-out selection of effects (see axis_track.hpp).
 
 #include "pivot/calibration/axis_track.hpp"
+#include "pivot/kinematics/units.hpp"
 
 #include <Eigen/Dense>
 #include <Eigen/Geometry>
@@ -14,7 +15,7 @@ namespace pivot::calib {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-constexpr double kDegPerRad = 180.0 / M_PI;
+constexpr double kDegPerRad = kin::units::kDegPerRad;
 
 enum class Component { Angle, Axial, RadialBody, Tilt1, Tilt2 };
 enum class Basis { Theta, Theta2, Sin, Cos, Gravity };
@@ -284,8 +285,8 @@ Model initial_model(const JointTrack& t, const std::vector<size_t>& poses, size_
   double vote = 0;
   for (size_t a = 0; a < poses.size(); ++a)
     for (size_t b = a + 1; b < poses.size(); ++b) {
-      double d = std::remainder(t.angle_rad[poses[b]] - t.angle_rad[poses[a]], 2 * M_PI);
-      if (std::abs(d) < 5 * M_PI / 180 || std::abs(d) > 175 * M_PI / 180) continue;
+      double d = std::remainder(t.angle_rad[poses[b]] - t.angle_rad[poses[a]], kin::units::kTwoPi);
+      if (std::abs(d) < 5 * kin::units::kRadPerDeg || std::abs(d) > 175 * kin::units::kRadPerDeg) continue;
       const Eigen::Vector3d ra = t.smr_mm[poses[a]][best] - ref.centre, rb = t.smr_mm[poses[b]][best] - ref.centre;
       vote += (d > 0 ? 1.0 : -1.0) * ra.cross(rb).dot(m.u);
     }
@@ -531,7 +532,7 @@ JointReport analyse_joint(const JointTrack& track, const AxisTrackOptions& optio
     int count = 0;
     for (size_t i = 0; i < track.angle_rad.size(); ++i)
       for (size_t j = i + 1; j < track.angle_rad.size(); ++j) {
-        if (std::abs(std::remainder(track.angle_rad[i] - track.angle_rad[j], 2 * M_PI)) > 1e-9) continue;
+        if (std::abs(std::remainder(track.angle_rad[i] - track.angle_rad[j], kin::units::kTwoPi)) > 1e-9) continue;
         for (size_t k = 0; k < track.smr_mm[i].size(); ++k) {
           const double d = (track.smr_mm[i][k] - track.smr_mm[j][k]).norm() * 1000.0;
           sum += d * d;

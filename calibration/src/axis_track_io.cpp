@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "pivot/calibration/axis_track.hpp"
+#include "pivot/kinematics/units.hpp"
 
 namespace pivot::calib {
 namespace {
@@ -176,7 +177,7 @@ std::vector<JointTrack> split_by_joint(const TrackData& data, const SplitOptions
     t.joint = joint;
     for (size_t k = i; k < end; ++k) {
       t.lines.push_back(data.rows[k].line);
-      t.angle_rad.push_back(q[k][static_cast<size_t>(joint - 1)] * M_PI / 180.0);
+      t.angle_rad.push_back(q[k][static_cast<size_t>(joint - 1)] * kin::units::kRadPerDeg);
       t.smr_mm.push_back(data.rows[k].smr_mm);
     }
     if (static_cast<int>(t.lines.size()) < options.min_poses) {

@@ -1,6 +1,8 @@
 // The calibration loop (see calibrate.hpp for the method).
 
 #include "pivot/calibration/calibrate.hpp"
+#include "pivot/kinematics/least_squares.hpp"
+#include "pivot/kinematics/units.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -17,7 +19,7 @@
 namespace pivot::calib {
 namespace {
 
-constexpr double kRadToDeg = 180.0 / std::numbers::pi;
+constexpr double kRadToDeg = kin::units::kDegPerRad;
 /// Central-difference step of the Jacobian, in report units (um, urad, ...).
 constexpr double kStep = 1e-3;
 constexpr int kMinPoints = 8;
@@ -117,52 +119,60 @@ struct Fit {
   std::vector<int> cols;
 };
 
-/// Levenberg-Marquardt over `cols` from `theta0` (other entries fixed). Each
-/// step solves the scaled, damped linear problem by SVD (not the normal
-/// equations: some candidate sets are close to rank deficient); the model
-/// is nearly linear in its small parameters, so the first Gauss-Newton step
-/// usually lands on the minimum.
+/// Levenberg-Marquardt over `cols` from `theta0` (other entries fixed), on
+/// the shared solver (kin::lsq). Each step solves the scaled, damped linear
+/// problem by SVD (not the normal equations: some candidate sets are close
+/// to rank deficient); the model is nearly linear in its small parameters,
+/// so the first (undamped, lambda = 0) Gauss-Newton step usually lands on the
+/// minimum.
 Fit fit(const Problem& pr, const Eigen::VectorXd& theta0, const std::vector<int>& cols, int max_iter) {
+  // The active columns as the solver's unknowns; r = y - prediction, so
+  // dr/dx = -d prediction / d theta.
+  struct Active {
+    const Problem& pr;
+    const Eigen::VectorXd& theta0;
+    const std::vector<int>& cols;
+    Eigen::VectorXd theta(const Eigen::VectorXd& x) const {
+      Eigen::VectorXd t = theta0;
+      for (size_t k = 0; k < cols.size(); ++k) t(cols[k]) = x(static_cast<Eigen::Index>(k));
+      return t;
+    }
+    int num_residuals() const { return static_cast<int>(pr.n()); }
+    bool residual(const Eigen::VectorXd& x, Eigen::VectorXd& r) const {
+      r = pr.residual(theta(x));
+      return true;
+    }
+    bool jacobian(const Eigen::VectorXd& x, Eigen::MatrixXd& J) const {
+      J = -pr.jacobian(theta(x), cols);
+      return true;
+    }
+  };
   Fit f;
   f.cols = cols;
   f.theta = theta0;
-  Eigen::VectorXd r = pr.residual(f.theta);
-  f.rss = r.squaredNorm();
-  double lambda = 0.0;  // relative to the largest singular value squared
-  for (int it = 0; it < max_iter && !cols.empty(); ++it) {
-    const Eigen::MatrixXd J = pr.jacobian(f.theta, cols);
-    Eigen::VectorXd D = J.colwise().norm().transpose();
-    for (Eigen::Index k = 0; k < D.size(); ++k)
-      if (D(k) < 1e-12) D(k) = 1.0;
-    const Eigen::MatrixXd Js = J * D.cwiseInverse().asDiagonal();
-    const Eigen::BDCSVD<Eigen::MatrixXd> svd(Js, Eigen::ComputeThinU | Eigen::ComputeThinV);
-    const Eigen::VectorXd sv = svd.singularValues();
-    const Eigen::VectorXd Utr = svd.matrixU().transpose() * r;
-    const double s0 = sv.size() > 0 ? sv(0) : 1.0;
-    bool accepted = false;
-    double gain = 0.0, step = 0.0;
-    for (int tries = 0; tries < 16; ++tries) {
-      Eigen::VectorXd w = Eigen::VectorXd::Zero(sv.size());
-      for (Eigen::Index k = 0; k < sv.size(); ++k)
-        if (sv(k) > 1e-12 * s0) w(k) = sv(k) / (sv(k) * sv(k) + lambda * s0 * s0) * Utr(k);
-      const Eigen::VectorXd z = svd.matrixV() * w;
-      Eigen::VectorXd t = f.theta;
-      for (size_t k = 0; k < cols.size(); ++k) t(cols[k]) += z(static_cast<Eigen::Index>(k)) / D(static_cast<Eigen::Index>(k));
-      const Eigen::VectorXd rt = pr.residual(t);
-      const double rss = rt.squaredNorm();
-      if (rss <= f.rss) {
-        gain = f.rss - rss;
-        step = z.norm();
-        f.theta = t;
-        r = rt;
-        f.rss = rss;
-        lambda = lambda / 10.0 < 1e-15 ? 0.0 : lambda / 10.0;
-        accepted = true;
-        break;
-      }
-      lambda = lambda == 0.0 ? 1e-9 : lambda * 10.0;
-    }
-    if (!accepted || (gain <= 1e-12 * std::max(f.rss, 1e-12) && step < 1e-6)) break;
+  if (cols.empty() || max_iter <= 0) {
+    f.rss = pr.residual(f.theta).squaredNorm();
+  } else {
+    const Active problem{pr, theta0, cols};
+    Eigen::VectorXd x(static_cast<Eigen::Index>(cols.size()));
+    for (size_t k = 0; k < cols.size(); ++k) x(static_cast<Eigen::Index>(k)) = theta0(cols[k]);
+    kin::lsq::Options o;
+    o.linear_solver = kin::lsq::LinearSolver::Svd;
+    o.max_iterations = max_iter;
+    o.initial_lambda = 0.0;  // relative to the largest singular value squared
+    o.lambda_up = o.lambda_down = 10.0;
+    o.zero_below_min_lambda = true;
+    o.max_damping_tries = 16;
+    o.max_lambda = 1e300;
+    o.min_column_norm = 1e-12;
+    // Converged when the RSS gain is below 1e-12 of the RSS and the scaled
+    // step below 1e-6 (both; cost = RSS / 2).
+    o.converged = [](const kin::lsq::Iteration& it) {
+      return it.cost_drop <= 1e-12 * std::max(it.cost, 0.5e-12) && it.scaled_step_norm < 1e-6;
+    };
+    const kin::lsq::Summary sum = kin::lsq::solve(problem, x, o);
+    f.theta = problem.theta(x);
+    f.rss = 2.0 * sum.final_cost;
   }
   f.J = pr.jacobian(f.theta, cols);
   return f;

@@ -1,6 +1,7 @@
 // probe-sphere v1 reader and writer (format: probe_csv.hpp).
 
 #include "pivot/calibration/probe_csv.hpp"
+#include "pivot/kinematics/units.hpp"
 
 #include <algorithm>
 #include <array>
@@ -16,7 +17,7 @@ namespace pivot::calib {
 namespace {
 
 constexpr int kMaxErrors = 20;
-constexpr double kDegToRad = std::numbers::pi / 180.0;
+constexpr double kDegToRad = kin::units::kRadPerDeg;
 
 struct Field {
   std::string_view text;

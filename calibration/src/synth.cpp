@@ -1,6 +1,7 @@
 // Synthetic probe-sphere data (see synth.hpp).
 
 #include "pivot/calibration/synth.hpp"
+#include "pivot/kinematics/units.hpp"
 
 #include <cmath>
 #include <numbers>
@@ -10,7 +11,7 @@
 
 namespace pivot::calib {
 namespace {
-constexpr double kDegToRad = std::numbers::pi / 180.0;
+constexpr double kDegToRad = kin::units::kRadPerDeg;
 }
 
 std::vector<Eigen::Vector2d> schedule_angles(const Schedule& s) {
@@ -64,7 +65,10 @@ ProbeData synthesize(const SynthSpec& spec, const kin::MachineModel& nominal, co
   }
   const std::vector<kin::MotionContext> ctx = motion_contexts(d.points);
   std::mt19937_64 rng(spec.seed);
-  std::normal_distribution<double> noise(0.0, spec.noise_um * 1e-3);
+  // The project's own Gaussian (kin::standard_normal): the same draws on
+  // every standard library (std::normal_distribution's are not).
+  const double sigma_mm = spec.noise_um * 1e-3;
+  auto noise = [&](std::mt19937_64& g) { return sigma_mm * kin::standard_normal(g); };
   for (size_t i = 0; i < d.points.size(); ++i) {
     ProbePoint& p = d.points[i];
     kin::Joints q = kin::Joints::Zero(actual.axis_count());

@@ -1,6 +1,7 @@
 // Forward and inverse kinematics of a MachineModel (see kinematics.hpp).
 
 #include "pivot/kinematics/kinematics.hpp"
+#include "pivot/kinematics/units.hpp"
 
 #include <algorithm>
 #include <cassert>
@@ -11,6 +12,7 @@
 #include <string>
 
 #include "chain_impl.hpp"
+#include "pivot/kinematics/least_squares.hpp"
 #include "pivot/kinematics/pivot.hpp"
 
 namespace pivot::kin {
@@ -23,7 +25,7 @@ template Eigen::Isometry3d machine_table<double>(const MachineModel& m, const Jo
 
 namespace {
 
-constexpr double kTwoPi = 2.0 * std::numbers::pi;
+constexpr double kTwoPi = units::kTwoPi;
 /// |u x v| (unit vectors) below which two directions count as parallel.
 constexpr double kParallelTol = 1e-9;
 /// Slack of gamma^2 (unit vectors) in Paden-Kahan subproblem 2 before the
@@ -366,62 +368,58 @@ IkResult inverse_numeric(const MachineModel& m, const Eigen::Vector3d& tip_table
   if (!(axis_table.norm() > 1e-12) || n == 0) return IkResult{IkStatus::Unreachable, seed};
   const Eigen::Vector3d axis_unit = axis_table.normalized();
 
-  const auto residual = [&](const Joints& q) {
-    const ToolPose pose = tool_pose(m, q, tool_length_mm);
-    Vector6d r;
-    r.head<3>() = pose.tip - tip_table;
-    r.tail<3>() = kAxisWeightMm * (pose.axis - axis_unit);
-    return r;
-  };
-  const auto jacobian = [&](const Joints& q) {
-    Jacobian J(6, n);
-    for (int j = 0; j < n; ++j) {
-      Joints plus = q, minus = q;
-      plus(j) += kJacobianStep;
-      minus(j) -= kJacobianStep;
-      J.col(j) = (residual(plus) - residual(minus)) / (2.0 * kJacobianStep);
+  // The shared solver (least_squares.hpp) on fixed sizes: 6 residuals, at
+  // most kMaxAxes unknowns, no heap. The Jacobian is the problem's own
+  // central difference with a fixed step (kJacobianStep, in mm or rad,
+  // not scaled by |q|), also used for the rank check below.
+  struct Problem {
+    const MachineModel& m;
+    const Eigen::Vector3d& tip;
+    const Eigen::Vector3d& axis;
+    double tool_length;
+    int n;
+    int num_residuals() const { return 6; }
+    bool residual(const Joints& q, Vector6d& r) const {
+      const ToolPose pose = tool_pose(m, q, tool_length);
+      r.head<3>() = pose.tip - tip;
+      r.tail<3>() = kAxisWeightMm * (pose.axis - axis);
+      return true;
     }
-    return J;
-  };
-
-  Joints q = seed;
-  Vector6d r = residual(q);
-  double cost = r.squaredNorm();
-  double lambda = 1e-3;
-  // Reaching the tolerance is not the end: a residual of 1e-10 mm can still
-  // hide joint errors of ~1e-9 (a tiny axis error times a long lever), so a
-  // few more steps polish the solution down to rounding.
-  constexpr int kPolishSteps = 3;
-  int polish = 0;
-  for (int iteration = 0; iteration < kMaxIterations && polish < kPolishSteps; ++iteration) {
-    const Jacobian J = jacobian(q);
-    const Square JtJ = J.transpose() * J;
-    const Vector g = J.transpose() * r;
-    const Vector column_norms2 = J.colwise().squaredNorm().transpose();
-    double scale = 1e-12;
-    for (int j = 0; j < n; ++j) scale = std::max(scale, column_norms2(j));
-    bool accepted = false;
-    // Levenberg-Marquardt: raise the damping until the step lowers the cost.
-    while (!accepted && lambda < 1e12) {
-      Square A = JtJ;
-      A.diagonal().array() += lambda * (column_norms2.array() + 1e-9 * scale);
-      const Vector step = A.ldlt().solve(-g);
-      Joints q_new = q + step;
-      const Vector6d r_new = residual(q_new);
-      const double cost_new = r_new.squaredNorm();
-      if (std::isfinite(cost_new) && cost_new < cost) {
-        q = q_new;
-        r = r_new;
-        cost = cost_new;
-        lambda = std::max(lambda / 3.0, 1e-12);
-        accepted = true;
-      } else {
-        lambda *= 8.0;
+    bool jacobian(const Joints& q, Jacobian& J) const {
+      J.resize(6, n);
+      Vector6d rp, rm;
+      for (int j = 0; j < n; ++j) {
+        Joints plus = q, minus = q;
+        plus(j) += kJacobianStep;
+        minus(j) -= kJacobianStep;
+        residual(plus, rp);
+        residual(minus, rm);
+        J.col(j) = (rp - rm) / (2.0 * kJacobianStep);
       }
+      return true;
     }
-    if (!accepted) break;  // no step lowers the cost: converged or stuck
-    if (r.norm() <= kNumericTolMm) ++polish;
-  }
+  };
+  const Problem problem{m, tip_table, axis_unit, tool_length_mm, n};
+
+  lsq::Options options;
+  options.max_iterations = kMaxIterations;
+  // Levenberg-Marquardt with Marquardt (column-norm) damping, accepting only
+  // steps that lower the cost.
+  options.strict_decrease = true;
+  options.min_lambda = 1e-12;
+  options.function_tolerance = -1.0;  // only the residual tolerance ends it
+  options.parameter_tolerance = -1.0;
+  options.absolute_cost = 0.5 * kNumericTolMm * kNumericTolMm;
+  // Reaching the tolerance is not the end: a residual of 1e-10 mm can still
+  // hide joint errors of ~1e-9 (a tiny axis error times a long lever), so
+  // more steps polish the solution down to rounding (3 steps at or below
+  // the tolerance in all).
+  options.polish_steps = 2;
+  Joints q = seed;
+  const lsq::Summary summary = lsq::solve<lsq::Sizes<6, Eigen::Dynamic, 6, kMaxAxes>>(problem, q, options);
+  Vector6d r;
+  problem.residual(q, r);
+  (void)summary;
   const bool converged = r.norm() <= kNumericTolMm;
   if (!converged) return IkResult{IkStatus::Unreachable, q};
 
@@ -442,7 +440,8 @@ IkResult inverse_numeric(const MachineModel& m, const Eigen::Vector3d& tip_table
   }
   const int expected_rank = std::min(driven, 5);
   if (expected_rank > 0) {
-    const Jacobian J = jacobian(q);
+    Jacobian J;
+    problem.jacobian(q, J);
     const Eigen::JacobiSVD<Jacobian> svd(J);
     const Eigen::JacobiSVD<Jacobian>::SingularValuesType& sigma = svd.singularValues();
     if (sigma(expected_rank - 1) < kSingularRatio * sigma(0))

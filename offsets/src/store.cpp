@@ -59,6 +59,7 @@
 // ---------------------------------------------------------------------------
 
 #include "pivot/offsets/store.hpp"
+#include "pivot/kinematics/units.hpp"
 
 #include <fcntl.h>
 #include <sys/stat.h>
@@ -82,7 +83,7 @@ constexpr int kFormatVersion = 1;
 // Beyond this many errors the rest of a broken file is noise.
 constexpr int kMaxErrors = 20;
 
-constexpr long double kRadPerDeg = 0.0174532925199432957692369076848861271344L;
+constexpr long double kRadPerDeg = kin::units::kRadPerDegL;
 constexpr long double kDegPerRad = 57.2957795130823208767981548141051703324L;
 
 std::string errno_text(int err) { return std::error_code(err, std::generic_category()).message(); }

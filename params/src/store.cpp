@@ -111,6 +111,7 @@
 // ---------------------------------------------------------------------------
 
 #include "pivot/params/store.hpp"
+#include "pivot/kinematics/units.hpp"
 
 #include "pivot/offsets/store.hpp"
 
@@ -765,7 +766,7 @@ Store Store::from_machine(const kin::MachineModel& nominal, const Source& source
     const int k = principal(d);
     put(base, axis + 1);
     put(base + 1, k + 1);
-    put(base + 2, std::acos(std::min(1.0, std::abs(d(k)))) * 180.0 / 3.14159265358979323846);
+    put(base + 2, std::acos(std::min(1.0, std::abs(d(k)))) * kin::units::kDegPerRad);
     put(base + 3, a.sense * d(k) > 0 ? 0 : 1);
   };
   describe(r.first, 19681);

@@ -1,4 +1,5 @@
 #include "pivot/probing/errormap.hpp"
+#include "pivot/kinematics/units.hpp"
 
 #include <array>
 #include <charconv>
@@ -10,7 +11,7 @@
 namespace pivot::probe {
 
 namespace {
-constexpr double kRadPerDeg = std::numbers::pi / 180.0;
+constexpr double kRadPerDeg = kin::units::kRadPerDeg;
 constexpr const char* kForm = "b_deg,c_deg,x_mm,y_mm,z_mm,radius_mm[,t_s]";
 
 bool fail(std::vector<Diagnostic>& d, const std::string& file, int line, int column, std::string msg) {

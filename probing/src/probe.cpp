@@ -6,23 +6,6 @@
 
 namespace pivot::probe {
 
-namespace {
-
-constexpr double kTwoPi = 6.283185307179586476925286766559;
-
-/// Uniform in (0, 1]: 53 random bits, never 0 (log in Box–Muller).
-double uniform_open0(std::mt19937_64& rng) {
-  return (static_cast<double>(rng() >> 11) + 1.0) * (1.0 / 9007199254740992.0);
-}
-
-}  // namespace
-
-double standard_normal(std::mt19937_64& rng) {
-  const double u1 = uniform_open0(rng);
-  const double u2 = uniform_open0(rng);
-  return std::sqrt(-2.0 * std::log(u1)) * std::cos(kTwoPi * u2);
-}
-
 std::optional<double> segment_sphere_entry(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1,
                                            const Eigen::Vector3d& centre, double d) {
   if (!(d >= 0.0)) d = 0.0;  // a (noisy) negative trigger distance cannot be reached

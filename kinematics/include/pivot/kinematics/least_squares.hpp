@@ -60,6 +60,9 @@ struct Iteration {
   double cost = 0.0;     ///< 0.5 |r|^2 after the step
   double step_norm = 0.0;
   double lambda = 0.0;   ///< damping used (relative; 0 for Gauss-Newton)
+  double cost_drop = 0.0;         ///< cost before the step minus cost after (>= 0 when damped)
+  double scaled_step_norm = 0.0;  ///< |D step|, the step in column-scaled units
+  double x_norm = 0.0;            ///< |x| after the step
 };
 
 struct Options {
@@ -70,6 +73,18 @@ struct Options {
   double initial_lambda = 1e-3;
   double lambda_up = 8.0, lambda_down = 3.0;
   double max_lambda = 1e12;
+  /// Smallest damping a successful step lowers lambda to; with
+  /// zero_below_min_lambda, a lambda that would fall below it becomes 0
+  /// (pure Gauss-Newton steps again, as calibration's fit wants).
+  double min_lambda = 1e-15;
+  bool zero_below_min_lambda = false;
+  /// At most this many damped trials per iteration (0: until max_lambda).
+  int max_damping_tries = 0;
+  /// Accept a damped step only if it lowers the cost (true), or also if it
+  /// leaves it unchanged (false).
+  bool strict_decrease = false;
+  /// Columns whose norm is at or below this are not scaled (D = 1).
+  double min_column_norm = 1e-300;
   /// Converged when the cost drops by less than function_tolerance * cost,
   /// or the step is below parameter_tolerance * (|x| + parameter_tolerance),
   /// or the cost itself is below absolute_cost.
@@ -86,6 +101,9 @@ struct Options {
   bool scale_columns = true;
   /// Called after every accepted iteration (may be empty).
   std::function<void(const Iteration&)> on_iteration;
+  /// When set, replaces the built-in tolerance test above: called after every
+  /// accepted step, true when the caller's own convergence rule is met.
+  std::function<bool(const Iteration&)> converged;
 };
 
 struct Summary {
@@ -173,6 +191,7 @@ Summary solve(const Problem& problem, typename S::Vector& x, const Options& o = 
   int polish = 0;
   bool met = false;
   Vector step(n), x_try(n), D(n);
+  Iteration last;
   for (int it = 0; it < o.max_iterations; ++it) {
     if (!jacobian(x)) {
       s.termination = Termination::NoProgress;
@@ -180,7 +199,7 @@ Summary solve(const Problem& problem, typename S::Vector& x, const Options& o = 
     }
     for (Eigen::Index j = 0; j < n; ++j) {
       const double c = J.col(j).norm();
-      D(j) = (o.scale_columns && c > 1e-300) ? c : 1.0;
+      D(j) = (o.scale_columns && c > o.min_column_norm) ? c : 1.0;
     }
     // Scaled problem: J_s = J D^-1, z = D step.
     const Jacobian Js = J * D.cwiseInverse().asDiagonal();
@@ -199,7 +218,8 @@ Summary solve(const Problem& problem, typename S::Vector& x, const Options& o = 
     const double s0 = o.linear_solver == LinearSolver::Svd
                           ? (svd.singularValues().size() > 0 ? svd.singularValues()(0) : 1.0)
                           : std::sqrt(std::max(JtJ.diagonal().maxCoeff(), 1e-300));
-    while (true) {
+    for (int tries = 0;; ++tries) {
+      if (o.max_damping_tries > 0 && tries >= o.max_damping_tries) break;
       Vector z(n);
       if (o.linear_solver == LinearSolver::Svd) {
         const Eigen::VectorXd& sv = svd.singularValues();
@@ -216,16 +236,23 @@ Summary solve(const Problem& problem, typename S::Vector& x, const Options& o = 
       x_try = x + step;
       const bool ok = step.allFinite() && eval(x_try, r_try);
       const double cost_try = ok ? 0.5 * r_try.squaredNorm() : 0.0;
-      if (ok && (!damped || cost_try <= cost)) {
+      if (ok && (!damped || cost_try < cost || (!o.strict_decrease && cost_try == cost))) {
         const double drop = cost - cost_try;
         step_norm = step.norm();
         x = x_try;
         r = r_try;
         cost = cost_try;
-        if (damped) lambda = std::max(lambda / o.lambda_down, 1e-15);
+        if (damped) {
+          const double down = lambda / o.lambda_down;
+          lambda = down >= o.min_lambda ? down : (o.zero_below_min_lambda ? 0.0 : o.min_lambda);
+        }
         accepted = true;
-        met = met || drop <= o.function_tolerance * std::max(cost, 1e-300) ||
-              step_norm <= o.parameter_tolerance * (x.norm() + o.parameter_tolerance) || cost <= o.absolute_cost;
+        last = Iteration{s.iterations + 1, cost, step_norm, lambda, drop, z.norm(), x.norm()};
+        if (o.converged)
+          met = met || o.converged(last);
+        else
+          met = met || drop <= o.function_tolerance * std::max(cost, 1e-300) ||
+                step_norm <= o.parameter_tolerance * (last.x_norm + o.parameter_tolerance) || cost <= o.absolute_cost;
         break;
       }
       if (!damped) break;
@@ -237,7 +264,7 @@ Summary solve(const Problem& problem, typename S::Vector& x, const Options& o = 
       break;
     }
     ++s.iterations;
-    if (o.on_iteration) o.on_iteration(Iteration{s.iterations, cost, step_norm, lambda});
+    if (o.on_iteration) o.on_iteration(last);
     if (met && polish++ >= o.polish_steps) {
       s.termination = Termination::Converged;
       break;

@@ -25,6 +25,7 @@
 
 #include "pivot/kinematics/kinematics.hpp"
 #include "pivot/kinematics/model.hpp"
+#include "pivot/kinematics/random.hpp"
 
 namespace pivot::probe {
 
@@ -143,8 +144,8 @@ class ProbeSimulator {
 std::optional<double> segment_sphere_entry(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1,
                                            const Eigen::Vector3d& centre, double d);
 
-/// Standard-normal deviate from a std::mt19937_64 by Box–Muller (two 53-bit
-/// uniforms per deviate, the cosine branch only): identical everywhere.
-double standard_normal(std::mt19937_64& rng);
+/// The project's one seeded Gaussian (kinematics/random.hpp): Box–Muller on a
+/// std::mt19937_64, identical on every standard library.
+using kin::standard_normal;
 
 }  // namespace pivot::probe
