@@ -17,13 +17,24 @@ find_package(yaml-cpp REQUIRED)
 find_package(fmt REQUIRED)
 find_package(CLI11 REQUIRED)
 
-add_compile_options(-Wall -Wextra -Wpedantic)
-# GCC 12 at -O2 reports -Wrestrict inside libstdc++'s basic_string::_M_replace
-# for `"literal" + std::string` and similar (GCC bug 105329, a false
-# positive fixed in GCC 13); it names no line of ours, so it is off for GCC 12.
-if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
-  add_compile_options(-Wno-restrict)
+option(PIVOT_WERROR "Treat compiler warnings as errors (tools/test turns it on when CI=true)" OFF)
+option(PIVOT_SANITIZE "Build everything with ASan + UBSan (and float-cast-overflow), no recovery" OFF)
+set(PIVOT_TEST_TIMEOUT 300 CACHE STRING "ctest TIMEOUT (s) of each test")
+set(PIVOT_SLOW_TEST_TIMEOUT 900 CACHE STRING "ctest TIMEOUT (s) of each test labelled slow")
+
+if(PIVOT_SANITIZE)
+  # GCC's -fsanitize=undefined leaves out float-cast-overflow (double -> int
+  # out of range), so it is named; -fno-sanitize-recover makes every report
+  # fail the test that caused it.
+  set(PIVOT_SANITIZE_FLAGS -fsanitize=address,undefined,float-cast-overflow -fno-sanitize-recover=all
+      -fno-omit-frame-pointer)
+  add_compile_options(${PIVOT_SANITIZE_FLAGS})
+  add_link_options(${PIVOT_SANITIZE_FLAGS})
 endif()
+
+# Per-target warnings and the library helper (alias, include dirs, install, export).
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(PivotLibrary)
 
 # Where `pivot run` looks for machines named in a program's (MACHINE name) comment.
 set(PIVOT_SOURCE_DIR "${CMAKE_CURRENT_SOURCE_DIR}")
@@ -39,6 +50,22 @@ add_subdirectory(params)
 add_subdirectory(machines)
 add_subdirectory(interpreter)
 add_subdirectory(tools)
+# Directories whose targets do not use pivot_library yet get the warnings here.
+foreach(dir IN ITEMS machines interpreter tools)
+  pivot_directory_warnings(${dir})
+endforeach()
+
+# find_package(pivot): the exported libraries (pivot_library) as pivot::<name>.
+include(CMakePackageConfigHelpers)
+set(PIVOT_CMAKE_INSTALL_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/pivot)
+install(EXPORT pivotTargets NAMESPACE pivot:: DESTINATION ${PIVOT_CMAKE_INSTALL_DIR})
+export(EXPORT pivotTargets NAMESPACE pivot:: FILE ${CMAKE_CURRENT_BINARY_DIR}/pivotTargets.cmake)
+configure_package_config_file(cmake/pivotConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/pivotConfig.cmake
+  INSTALL_DESTINATION ${PIVOT_CMAKE_INSTALL_DIR})
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/pivotConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/pivotConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/pivotConfigVersion.cmake
+  DESTINATION ${PIVOT_CMAKE_INSTALL_DIR})
 
 if(PIVOT_BUILD_TESTS)
   enable_testing()

@@ -4,15 +4,25 @@ set(PIVOT_TEST_DATA_DIR "${CMAKE_SOURCE_DIR}")
 # with a message when it is absent.
 get_filename_component(PIVOT_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" ABSOLUTE)
 
+# pivot_add_test(name SOURCES ... LIBS ... [SLOW]): one GoogleTest binary,
+# each test case a ctest test with a time budget: PIVOT_TEST_TIMEOUT, or for
+# SLOW binaries (label `slow`) PIVOT_SLOW_TEST_TIMEOUT; the asan preset
+# raises both (sanitized runs are several times slower; a budget, not a skip).
 function(pivot_add_test name)
-  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(T "SLOW" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
+  pivot_target_warnings(${name})
   target_compile_definitions(${name} PRIVATE
     PIVOT_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
     PIVOT_SHARED_DIR="${PIVOT_SHARED_DIR}"
     PIVOT_BINARY_DIR="${CMAKE_BINARY_DIR}")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+  if(T_SLOW)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 120
+      PROPERTIES TIMEOUT ${PIVOT_SLOW_TEST_TIMEOUT} LABELS slow)
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT ${PIVOT_TEST_TIMEOUT})
+  endif()
 endfunction()
 
 add_subdirectory(kinematics)
@@ -27,3 +37,4 @@ add_subdirectory(bench)
 add_subdirectory(golden)
 add_subdirectory(post)
 add_subdirectory(app)
+add_subdirectory(install)

@@ -2,6 +2,7 @@
 // Eigen, leave-one-pose-out selection of effects (see axis_track.hpp).
 
 #include "pivot/calibration/axis_track.hpp"
+#include "pivot/kinematics/least_squares.hpp"
 #include "pivot/kinematics/units.hpp"
 
 #include <Eigen/Dense>
@@ -164,67 +165,101 @@ Eigen::VectorXd residual_vector(const Model& m, const std::vector<Term>& terms, 
   return f;
 }
 
-Fit levenberg_marquardt(Model m, const std::vector<Term>& terms, const JointTrack& t,
-                        const std::vector<size_t>& poses) {
-  Fit fit;
-  double lambda = 1e-3;
-  Eigen::VectorXd f = residual_vector(m, terms, t, poses);
-  double ssr = f.squaredNorm();
-  Eigen::MatrixXd JtJ;
-  for (int it = 0; it < 200; ++it) {
-    fit.iterations = it + 1;
-    Local loc(m);
-    Eigen::VectorXd x = loc.pack(m);
-    Eigen::MatrixXd J(f.size(), x.size());
-    for (Eigen::Index j = 0; j < x.size(); ++j) {
+/// The axis-track fit as a problem of the shared solver (kin::lsq) on a
+/// manifold: the state is the model packed into one vector
+/// [p(3), u(3), s(3K), beta], the step is Local's [du(2), dp(2), s, beta]
+/// around the current model (u stays a unit vector).
+struct TrackProblem {
+  const Model& shape;  // sizes and the constant `up`
+  const std::vector<Term>& terms;
+  const JointTrack& t;
+  const std::vector<size_t>& poses;
+  int rows;
+
+  Eigen::VectorXd to_vector(const Model& m) const {
+    Eigen::VectorXd x(static_cast<Eigen::Index>(6 + 3 * m.s.size()) + m.beta.size());
+    x.head<3>() = m.p;
+    x.segment<3>(3) = m.u;
+    for (size_t k = 0; k < m.s.size(); ++k) x.segment<3>(static_cast<Eigen::Index>(6 + 3 * k)) = m.s[k];
+    x.tail(m.beta.size()) = m.beta;
+    return x;
+  }
+  Model to_model(const Eigen::VectorXd& x) const {
+    Model m;
+    m.up = shape.up;
+    m.p = x.head<3>();
+    m.u = x.segment<3>(3);
+    m.s.resize(shape.s.size());
+    for (size_t k = 0; k < m.s.size(); ++k) m.s[k] = x.segment<3>(static_cast<Eigen::Index>(6 + 3 * k));
+    m.beta = x.tail(shape.beta.size());
+    return m;
+  }
+  int num_residuals() const { return rows; }
+  int tangent_size(const Eigen::VectorXd&) const { return static_cast<int>(Local(shape).size()); }
+  bool plus(const Eigen::VectorXd& x, const Eigen::VectorXd& delta, Eigen::VectorXd& out) const {
+    const Model m = to_model(x);
+    const Local loc(m);
+    out = to_vector(loc.unpack(loc.pack(m) + delta));
+    return true;
+  }
+  bool residual(const Eigen::VectorXd& x, Eigen::VectorXd& r) const {
+    r = residual_vector(to_model(x), terms, t, poses);
+    return true;
+  }
+  /// d residual / d local parameters at x: central differences, h = 1e-6.
+  bool jacobian(const Eigen::VectorXd& x, Eigen::MatrixXd& J) const {
+    J = local_jacobian(to_model(x));
+    return true;
+  }
+  Eigen::MatrixXd local_jacobian(const Model& m) const {
+    const Local loc(m);
+    const Eigen::VectorXd x0 = loc.pack(m);
+    Eigen::MatrixXd J(rows, x0.size());
+    for (Eigen::Index j = 0; j < x0.size(); ++j) {
       const double h = 1e-6;
-      Eigen::VectorXd xp = x, xm = x;
+      Eigen::VectorXd xp = x0, xm = x0;
       xp[j] += h;
       xm[j] -= h;
       J.col(j) = (residual_vector(loc.unpack(xp), terms, t, poses) - residual_vector(loc.unpack(xm), terms, t, poses)) /
                  (2 * h);
     }
-    JtJ = J.transpose() * J;
-    const Eigen::VectorXd g = J.transpose() * f;
-    Eigen::VectorXd d = JtJ.diagonal().cwiseMax(1e-12);
-    bool improved = false;
-    for (int tries = 0; tries < 30; ++tries) {
-      Eigen::MatrixXd A = JtJ;
-      A.diagonal() += lambda * d;
-      const Eigen::VectorXd step = -A.ldlt().solve(g);
-      const Model trial = loc.unpack(x + step);
-      const Eigen::VectorXd ft = residual_vector(trial, terms, t, poses);
-      const double st = ft.squaredNorm();
-      if (std::isfinite(st) && st <= ssr) {
-        const double gain = ssr - st;
-        m = trial;
-        f = ft;
-        ssr = st;
-        lambda = std::max(lambda / 10, 1e-12);
-        improved = true;
-        if (gain <= 1e-14 * std::max(ssr, 1e-18) || step.norm() < 1e-12) fit.converged = true;
-        break;
-      }
-      lambda *= 10;
-    }
-    if (!improved) {
-      fit.converged = true;  // no descent left: at a minimum to machine precision
-      break;
-    }
-    if (fit.converged) break;
+    return J;
   }
+};
+
+/// Levenberg-Marquardt (Marquardt damping, lambda 1e-3, x10 / /10) on the
+/// shared solver; the covariance of the local parameters from the final
+/// Jacobian.
+Fit levenberg_marquardt(Model m, const std::vector<Term>& terms, const JointTrack& t,
+                        const std::vector<size_t>& poses) {
+  Fit fit;
+  const TrackProblem problem{m, terms, t, poses, static_cast<int>(3 * m.s.size() * poses.size())};
+  Eigen::VectorXd state = problem.to_vector(m);
+  kin::lsq::Options o;
+  o.max_iterations = 200;
+  o.initial_lambda = 1e-3;
+  o.lambda_up = o.lambda_down = 10.0;
+  o.min_lambda = 1e-12;
+  o.max_damping_tries = 30;
+  o.max_lambda = 1e300;
+  o.min_column_norm = 1e-6;  // |column|^2 below 1e-12
+  // Converged when the SSR gain is below 1e-14 of the SSR or the step below
+  // 1e-12 (cost = SSR / 2); when no damping lowers the SSR it is at a minimum
+  // to machine precision.
+  o.converged = [](const kin::lsq::Iteration& it) {
+    return 2.0 * it.cost_drop <= 1e-14 * std::max(2.0 * it.cost, 1e-18) || it.step_norm < 1e-12;
+  };
+  const kin::lsq::Summary sum = kin::lsq::solve(problem, state, o);
+  fit.converged = sum.termination != kin::lsq::Termination::MaxIterations;
+  // Iterations tried, as before: the accepted steps plus the one that found no descent.
+  fit.iterations = sum.iterations + (sum.termination == kin::lsq::Termination::NoProgress ? 1 : 0);
+  m = problem.to_model(state);
+  const double ssr = 2.0 * sum.final_cost;
+  const Eigen::VectorXd f = residual_vector(m, terms, t, poses);
   // Covariance at the solution (local parameters), from the final Jacobian.
-  Local loc(m);
-  Eigen::VectorXd x = loc.pack(m);
-  Eigen::MatrixXd J(f.size(), x.size());
-  for (Eigen::Index j = 0; j < x.size(); ++j) {
-    const double h = 1e-6;
-    Eigen::VectorXd xp = x, xm = x;
-    xp[j] += h;
-    xm[j] -= h;
-    J.col(j) =
-        (residual_vector(loc.unpack(xp), terms, t, poses) - residual_vector(loc.unpack(xm), terms, t, poses)) / (2 * h);
-  }
+  const Local loc(m);
+  const Eigen::VectorXd x = loc.pack(m);
+  const Eigen::MatrixXd J = problem.local_jacobian(m);
   const double dof = static_cast<double>(f.size() - x.size());
   const double s2 = dof > 0 ? ssr / dof : kNaN;
   Eigen::MatrixXd info = J.transpose() * J;

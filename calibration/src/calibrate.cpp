@@ -2,10 +2,12 @@
 
 #include "pivot/calibration/calibrate.hpp"
 #include "pivot/kinematics/least_squares.hpp"
+#include "pivot/kinematics/pivot.hpp"
 #include "pivot/kinematics/units.hpp"
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <cstdio>
 #include <map>
 #include <numbers>
@@ -875,7 +877,15 @@ bool calibrate(const ProbeData& data, const kin::MachineModel& machine_nominal, 
   const Eigen::VectorXd& th = cur.theta;
   rep.b_pivot_mm = bn.point + Eigen::Vector3d(th(0), 0.0, th(1)) * 1e-3;
   rep.c_pivot_mm = cn.point + Eigen::Vector3d(th(2), th(3), 0.0) * 1e-3;
-  rep.g54_pivot_mm = Eigen::Vector3d(rep.c_pivot_mm.x(), rep.c_pivot_mm.y(), rep.b_pivot_mm.z());
+  {
+    // eq. 10's single pivot of the identified lines (nominal directions),
+    // defined once in kinematics: for a BC table (C-line x, C-line y, B-line z).
+    kin::MachineModel lines = model.nominal;
+    lines.axes[static_cast<size_t>(model.b_axis)].point = rep.b_pivot_mm;
+    lines.axes[static_cast<size_t>(model.c_axis)].point = rep.c_pivot_mm;
+    const std::optional<kin::SinglePivot> sp = kin::single_point_pivot(lines);
+    rep.g54_pivot_mm = sp ? sp->point : rep.c_pivot_mm;
+  }
   rep.sphere_mm = sphere_of(model, th);
   const char* meaning[kBaseCount] = {"B line position x (ISO 230-7 dx0b)", "B line position z (dz0b)",
                                      "C line position x (dx0c)",           "C line position y (dy0c)",

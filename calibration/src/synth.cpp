@@ -1,6 +1,7 @@
 // Synthetic probe-sphere data (see synth.hpp).
 
 #include "pivot/calibration/synth.hpp"
+#include "pivot/kinematics/random.hpp"
 #include "pivot/kinematics/units.hpp"
 
 #include <cmath>

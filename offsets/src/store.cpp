@@ -84,22 +84,7 @@ constexpr int kFormatVersion = 1;
 constexpr int kMaxErrors = 20;
 
 constexpr long double kRadPerDeg = kin::units::kRadPerDegL;
-constexpr long double kDegPerRad = 57.2957795130823208767981548141051703324L;
-
-std::string errno_text(int err) { return std::error_code(err, std::generic_category()).message(); }
-
-// Built member by member: brace-initialising the aggregate trips a false
-// -Wmaybe-uninitialized in GCC 12.
-Diagnostic make_diag(const std::string& file, int line, int column, std::string message,
-                     Severity severity = Severity::Error) {
-  Diagnostic d;
-  d.where.file = file;
-  d.where.line = line;
-  d.where.column = column;
-  d.message = std::move(message);
-  d.severity = severity;
-  return d;
-}
+constexpr long double kDegPerRad = kin::units::kDegPerRadL;
 
 bool ascii_iequal(std::string_view a, std::string_view b) {
   if (a.size() != b.size()) return false;
@@ -112,7 +97,6 @@ bool ascii_iequal(std::string_view a, std::string_view b) {
   return true;
 }
 
-bool is_space(char c) { return c == ' ' || c == '\t'; }
 
 // Parses a whole token as a plain decimal integer (no sign, no junk).
 std::optional<int> parse_uint(std::string_view s) {
@@ -196,24 +180,6 @@ std::string format_degrees(double rad) {
 
 // ---- parsing ---------------------------------------------------------------
 
-struct Token {
-  std::string_view text;
-  int column = 0;  // 1-based
-};
-
-// Splits one line (comment and CR already removed) into tokens.
-std::vector<Token> tokenize(std::string_view line) {
-  std::vector<Token> out;
-  size_t i = 0;
-  while (i < line.size()) {
-    while (i < line.size() && is_space(line[i])) ++i;
-    if (i >= line.size()) break;
-    size_t start = i;
-    while (i < line.size() && !is_space(line[i])) ++i;
-    out.push_back({line.substr(start, i - start), static_cast<int>(start) + 1});
-  }
-  return out;
-}
 
 class Parser {
  public:
@@ -527,38 +493,6 @@ class Parser {
   std::array<int, kPersistLast - kPersistFirst + 1> var_seen_{};
 };
 
-// Reads the whole file; false (and a diagnostic) on any I/O error.
-bool read_file(const std::filesystem::path& path, std::string& out,
-               std::vector<Diagnostic>& diags) {
-  const std::string file = path.string();
-  int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd < 0) {
-    const int err = errno;
-    diags.push_back(make_diag(file, 0, 0, "cannot open: " + errno_text(err)));
-    return false;
-  }
-  struct stat st {};
-  if (::fstat(fd, &st) == 0 && !S_ISREG(st.st_mode)) {
-    ::close(fd);
-    diags.push_back(make_diag(file, 0, 0, "cannot open: not a regular file"));
-    return false;
-  }
-  char buf[1 << 16];
-  for (;;) {
-    ssize_t n = ::read(fd, buf, sizeof buf);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      int err = errno;
-      ::close(fd);
-      diags.push_back(make_diag(file, 0, 0, "cannot read: " + errno_text(err)));
-      return false;
-    }
-    if (n == 0) break;
-    out.append(buf, static_cast<size_t>(n));
-  }
-  ::close(fd);
-  return true;
-}
 
 bool is_zero(const AxisValues& v, int count) {
   for (int a = 0; a < count; ++a)

@@ -111,6 +111,8 @@
 // ---------------------------------------------------------------------------
 
 #include "pivot/params/store.hpp"
+#include "pivot/kinematics/pivot.hpp"
+#include "pivot/offsets/text_file.hpp"
 #include "pivot/kinematics/units.hpp"
 
 #include "pivot/offsets/store.hpp"
@@ -249,22 +251,18 @@ size_t index_of(const Definition* d) { return static_cast<size_t>(d - definition
 
 // ---- small helpers ---------------------------------------------------------
 
-std::string errno_text(int err) { return std::error_code(err, std::generic_category()).message(); }
+// The shared text-file plumbing (offsets/text_file.hpp): one implementation
+// of reading, atomic writing, tokenising and file:line:column diagnostics.
+using offsets::atomic_write;
+using offsets::errno_text;
+using offsets::is_space;
+using offsets::make_diag;
+using offsets::read_file;
+using offsets::Token;
+using offsets::tokenize;
 
-// Built member by member: brace-initialising the aggregate trips a false
-// -Wmaybe-uninitialized in GCC 12.
-Diagnostic make_diag(const std::string& file, int line, int column, std::string message,
-                     Severity severity = Severity::Error) {
-  Diagnostic d;
-  d.where.file = file;
-  d.where.line = line;
-  d.where.column = column;
-  d.message = std::move(message);
-  d.severity = severity;
-  return d;
-}
 
-bool is_space(char c) { return c == ' ' || c == '\t'; }
+
 
 std::string format_double(double v) {
   char buf[64];
@@ -394,36 +392,6 @@ Eigen::Vector3d control_point(const Store& p, const kin::MachineModel& m) {
 
 // ---- files -----------------------------------------------------------------
 
-bool read_file(const std::filesystem::path& path, std::string& out, std::vector<Diagnostic>& diags) {
-  const std::string file = path.string();
-  int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd < 0) {
-    const int err = errno;
-    diags.push_back(make_diag(file, 0, 0, "cannot open: " + errno_text(err)));
-    return false;
-  }
-  struct stat st {};
-  if (::fstat(fd, &st) == 0 && !S_ISREG(st.st_mode)) {
-    ::close(fd);
-    diags.push_back(make_diag(file, 0, 0, "cannot open: not a regular file"));
-    return false;
-  }
-  char buf[1 << 16];
-  for (;;) {
-    ssize_t n = ::read(fd, buf, sizeof buf);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      const int err = errno;
-      ::close(fd);
-      diags.push_back(make_diag(file, 0, 0, "cannot read: " + errno_text(err)));
-      return false;
-    }
-    if (n == 0) break;
-    out.append(buf, static_cast<size_t>(n));
-  }
-  ::close(fd);
-  return true;
-}
 
 bool write_all(int fd, std::string_view data, int& err) {
   const char* p = data.data();
@@ -463,32 +431,9 @@ bool append_log(const std::string& log, std::string_view text, std::vector<Diagn
   return true;
 }
 
-// The same temp-file / fsync / rename / fsync-dir sequence as the offsets
-// file: one implementation, offsets::atomic_write.
-bool atomic_write(const std::filesystem::path& path, std::string_view contents,
-                  std::vector<Diagnostic>& diags) {
-  return offsets::atomic_write(path, contents, diags);
-}
 
 // ---- parsing ---------------------------------------------------------------
 
-struct Token {
-  std::string_view text;
-  int column = 0;  // 1-based
-};
-
-std::vector<Token> tokenize(std::string_view line) {
-  std::vector<Token> out;
-  size_t i = 0;
-  while (i < line.size()) {
-    while (i < line.size() && is_space(line[i])) ++i;
-    if (i >= line.size()) break;
-    const size_t start = i;
-    while (i < line.size() && !is_space(line[i])) ++i;
-    out.push_back({line.substr(start, i - start), static_cast<int>(start) + 1});
-  }
-  return out;
-}
 
 bool is_number_record(std::string_view t) {
   return !t.empty() && (t[0] == 'N' || t[0] == 'n') && (t.size() == 1 || (t[1] >= '0' && t[1] <= '9'));
@@ -1012,16 +957,12 @@ std::optional<TablePivot> table_pivot(const Store& p, const kin::MachineModel& n
   t.first_direction = unit(m.axes[static_cast<size_t>(r.first)].direction);
   t.second_point = m.axes[static_cast<size_t>(r.second)].point;
   t.second_direction = unit(m.axes[static_cast<size_t>(r.second)].direction);
-  // Nearest points of the two lines: minimise |w + s d2 - t d1|, w = P2 - P1.
-  const Eigen::Vector3d w = t.second_point - t.first_point;
-  const double b = t.second_direction.dot(t.first_direction);
-  const double dd = t.second_direction.dot(w), e = t.first_direction.dot(w);
-  const double denom = 1.0 - b * b;
-  // Parallel lines: every point of line 2 is as near; take the foot from P1.
-  const double s = denom > 1e-12 ? (b * e - dd) / denom : -dd;
-  t.pivot = t.second_point + s * t.second_direction;
-  const Eigen::Vector3d on_first = foot(t.pivot, t.first_point, t.first_direction);
-  t.gap_mm = (t.pivot - on_first).norm();
+  // eq. 10, defined once (kinematics/pivot.hpp): the point of the 2nd line
+  // nearest the 1st; no single pivot when the lines are parallel.
+  const std::optional<kin::SinglePivot> sp = kin::single_point_pivot(m);
+  if (!sp) return std::nullopt;
+  t.pivot = sp->point;
+  t.gap_mm = sp->gap_mm;
   return t;
 }
 

@@ -67,17 +67,50 @@
 // header of kinematics/, included by path on purpose).
 #include "../../kinematics/src/chain_impl.hpp"
 
-// --- allocation counter (glibc): every malloc in the process while counting ---
-#if defined(__GLIBC__)
+// --- allocation counter: every heap allocation in the process while counting ---
+// Plain builds interpose glibc's malloc, which sees Eigen's std::malloc as
+// well as operator new. Under AddressSanitizer that interposition cannot
+// work (it replaces ASan's own malloc, which ASan's start-up calls before
+// anything is ready: the binary crashes), so there the sanitizer's malloc
+// hook counts instead (__sanitizer_install_malloc_and_free_hooks, which
+// sees the same allocations). Only if neither is available does the test skip.
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define PIVOT_UNDER_ASAN 1
+#endif
+#endif
+#if defined(__SANITIZE_ADDRESS__)
+#define PIVOT_UNDER_ASAN 1
+#endif
 namespace {
 std::atomic<bool> g_count_allocations{false};
 std::atomic<long> g_allocations{0};
 }  // namespace
+#if defined(PIVOT_UNDER_ASAN)
+extern "C" int __sanitizer_install_malloc_and_free_hooks(void (*malloc_hook)(const volatile void*, std::size_t),
+                                                         void (*free_hook)(const volatile void*));
+namespace {
+void count_malloc(const volatile void*, std::size_t) {
+  if (g_count_allocations.load(std::memory_order_relaxed)) ++g_allocations;
+}
+void ignore_free(const volatile void*) {}
+/// True when the hook is in place (installed once per process).
+bool allocation_counter_ready() {
+  static const bool installed = __sanitizer_install_malloc_and_free_hooks(count_malloc, ignore_free) != 0;
+  return installed;
+}
+}  // namespace
+#define PIVOT_COUNTS_ALLOCATIONS 1
+#elif defined(__GLIBC__)
 extern "C" void* __libc_malloc(std::size_t size);
 extern "C" void* malloc(std::size_t size) noexcept {
   if (g_count_allocations.load(std::memory_order_relaxed)) ++g_allocations;
   return __libc_malloc(size);
 }
+namespace {
+bool allocation_counter_ready() { return true; }
+}  // namespace
+#define PIVOT_COUNTS_ALLOCATIONS 1
 #endif
 
 namespace pivot::kin {
@@ -483,7 +516,8 @@ std::vector<MachineModel> round_trip_models() {
 }
 
 TEST(KinematicsForward, ForwardPathDoesNotAllocate) {
-#if defined(__GLIBC__)
+#if defined(PIVOT_COUNTS_ALLOCATIONS)
+  if (!allocation_counter_ready()) GTEST_SKIP() << "the sanitizer runtime refused the malloc hook";
   MachineModel m = round_trip_models()[2];  // errors on every axis
   const Joints q = joints({10, -20, 30, 0.5, -2.0});
   double sink = 0.0;
@@ -505,7 +539,30 @@ TEST(KinematicsForward, ForwardPathDoesNotAllocate) {
   EXPECT_GE(g_allocations.load(), 2);
   delete heap;
 #else
-  GTEST_SKIP() << "allocation counting needs glibc";
+  GTEST_SKIP() << "allocation counting needs glibc's malloc or the sanitizer's malloc hook";
+#endif
+}
+
+// The numeric inverse runs on the shared least-squares solver with fixed
+// sizes (lsq::Sizes<6, Dynamic, 6, kMaxAxes>): no heap, as the forward path.
+TEST(KinematicsInverse, NumericInverseDoesNotAllocate) {
+#if defined(PIVOT_COUNTS_ALLOCATIONS)
+  if (!allocation_counter_ready()) GTEST_SKIP() << "the sanitizer runtime refused the malloc hook";
+  const MachineModel m = round_trip_models()[2];  // errors on every axis
+  const Joints q = joints({10, -20, 30, 0.5, -2.0});
+  const ToolPose pose = tool_pose(m, q, 80.0);
+  Joints seed = q;
+  seed(0) += 1.5;
+  seed(3) -= 0.03;
+  g_allocations = 0;
+  g_count_allocations = true;
+  const IkResult r = inverse_numeric(m, pose.tip, pose.axis, 80.0, seed);
+  g_count_allocations = false;
+  EXPECT_EQ(g_allocations.load(), 0);
+  ASSERT_EQ(r.status, IkStatus::Ok);
+  EXPECT_LT((r.q - q).norm(), kTolMm);
+#else
+  GTEST_SKIP() << "allocation counting needs glibc's malloc or the sanitizer's malloc hook";
 #endif
 }
 

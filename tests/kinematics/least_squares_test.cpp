@@ -130,3 +130,93 @@ TEST(LeastSquares, ReportsAProblemItCannotEvaluate) {
   EXPECT_EQ(s.termination, lsq::Termination::NotEvaluable);
   EXPECT_FALSE(s.usable());
 }
+
+namespace {
+
+// The unit direction u nearest (least squares) to five directions d_i:
+// minimise sum |u - d_i|^2 subject to |u| = 1; the closed form is the
+// normalised mean. u lives on the sphere: plus() moves it in the tangent
+// plane and normalises (a 2-parameter step on a 3-vector state).
+struct Direction {
+  std::vector<Eigen::Vector3d> d;
+  int num_residuals() const { return static_cast<int>(3 * d.size()); }
+  int tangent_size(const Eigen::VectorXd&) const { return 2; }
+  static void basis(const Eigen::Vector3d& u, Eigen::Vector3d& e1, Eigen::Vector3d& e2) {
+    e1 = u.unitOrthogonal();
+    e2 = u.cross(e1);
+  }
+  bool plus(const Eigen::VectorXd& x, const Eigen::VectorXd& delta, Eigen::VectorXd& out) const {
+    const Eigen::Vector3d u = x;
+    Eigen::Vector3d e1, e2;
+    basis(u, e1, e2);
+    out = (u + delta(0) * e1 + delta(1) * e2).normalized();
+    return true;
+  }
+  bool residual(const Eigen::VectorXd& x, Eigen::VectorXd& r) const {
+    for (size_t i = 0; i < d.size(); ++i) r.segment<3>(static_cast<Eigen::Index>(3 * i)) = x - d[i];
+    return true;
+  }
+};
+
+}  // namespace
+
+TEST(LeastSquares, ManifoldStepsKeepTheStateOnTheSphere) {
+  Direction p;
+  p.d = {Eigen::Vector3d(1, 0.1, 0.2).normalized(), Eigen::Vector3d(0.9, -0.2, 0.1).normalized(),
+         Eigen::Vector3d(1, 0.3, -0.1).normalized(), Eigen::Vector3d(0.8, 0.0, 0.3).normalized(),
+         Eigen::Vector3d(1.1, -0.1, 0.0).normalized()};
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3d& v : p.d) mean += v;
+  const Eigen::Vector3d expected = mean.normalized();
+  Eigen::VectorXd x = Eigen::Vector3d(0.2, 0.9, 0.1).normalized();  // far from the answer
+  int calls = 0;
+  lsq::Options o;
+  o.on_iteration = [&](const lsq::Iteration& it) {
+    ++calls;
+    EXPECT_GE(it.cost_drop, 0.0);
+  };
+  const lsq::Summary s = lsq::solve(p, x, o);
+  EXPECT_EQ(s.termination, lsq::Termination::Converged);
+  ASSERT_EQ(x.size(), 3);  // the state keeps its ambient size
+  EXPECT_NEAR(x.norm(), 1.0, 1e-15);
+  EXPECT_LT((Eigen::Vector3d(x) - expected).norm(), 1e-9);
+  EXPECT_EQ(calls, s.iterations);
+}
+
+// The caller's own convergence rule replaces the built-in tolerances. At the
+// exact minimum the zero step is cost-neutral and accepted: the built-in
+// rule (no cost drop) stops after that one step, a rule that is never met
+// runs on to max_iterations.
+TEST(LeastSquares, CallersConvergenceRuleDecidesTheStop) {
+  Rosenbrock p;
+  lsq::Options o;
+  o.max_iterations = 7;
+  Eigen::VectorXd x(2);
+  x << 1.0, 1.0;
+  lsq::Summary s = lsq::solve(p, x, o);
+  EXPECT_EQ(s.termination, lsq::Termination::Converged);
+  EXPECT_EQ(s.iterations, 1);
+  o.converged = [](const lsq::Iteration&) { return false; };
+  s = lsq::solve(p, x, o);
+  EXPECT_EQ(s.termination, lsq::Termination::MaxIterations);
+  EXPECT_EQ(s.iterations, 7);
+  o.converged = [](const lsq::Iteration& it) { return it.iteration >= 3; };
+  s = lsq::solve(p, x, o);
+  EXPECT_EQ(s.termination, lsq::Termination::Converged);
+  EXPECT_EQ(s.iterations, 3);
+}
+
+// strict_decrease: at the exact minimum no step lowers the cost, so none is
+// taken (the cost-neutral zero step is refused) and the solver ends converged.
+TEST(LeastSquares, StrictDecreaseTakesNoStepAtTheMinimum) {
+  Rosenbrock p;
+  lsq::Options o;
+  o.strict_decrease = true;
+  Eigen::VectorXd x(2);
+  x << 1.0, 1.0;
+  const lsq::Summary s = lsq::solve(p, x, o);
+  EXPECT_EQ(s.iterations, 0);
+  EXPECT_EQ(s.termination, lsq::Termination::Converged);
+  EXPECT_EQ(x(0), 1.0);
+  EXPECT_EQ(x(1), 1.0);
+}

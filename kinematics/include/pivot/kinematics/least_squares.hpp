@@ -14,6 +14,13 @@
 //   bool jacobian(const Vector& x, JacobianMatrix& J) const;    // analytic dr/dx
 // without jacobian(), the Jacobian is formed by forward or central
 // differences with step Options::difference_step * max(1, |x_j|).
+// A problem whose unknowns live on a manifold (a unit direction, a frame)
+// may also have
+//   int tangent_size(const Vector& x) const;                     // local parameters at x
+//   bool plus(const Vector& x, const Vector& delta, Vector& out) const;  // x "+" delta
+// (Ceres' Manifold): steps and the Jacobian's columns are then in the
+// tangent space at the current x, and x moves by plus(); jacobian(x, J) must
+// give dr/d delta at delta = 0.
 
 #include <Eigen/Dense>
 #include <algorithm>
@@ -121,6 +128,12 @@ auto has_jacobian(int) -> decltype(std::declval<const P&>().jacobian(std::declva
                                     std::true_type{});
 template <class P, class X, class J>
 std::false_type has_jacobian(...);
+template <class P, class X>
+auto has_plus(int) -> decltype(std::declval<const P&>().plus(std::declval<const X&>(), std::declval<const X&>(),
+                                                             std::declval<X&>()),
+                               std::declval<const P&>().tangent_size(std::declval<const X&>()), std::true_type{});
+template <class P, class X>
+std::false_type has_plus(...);
 }  // namespace detail
 
 /// Residual and Jacobian types for a problem of NR residuals and NX unknowns
@@ -142,9 +155,20 @@ Summary solve(const Problem& problem, typename S::Vector& x, const Options& o = 
   using Jacobian = typename S::Jacobian;
   using Square = typename S::Square;
   constexpr bool kAnalytic = decltype(detail::has_jacobian<Problem, Vector, Jacobian>(0))::value;
+  constexpr bool kManifold = decltype(detail::has_plus<Problem, Vector>(0))::value;
+  // x "+" delta: plain addition, or the problem's own plus().
+  auto plus = [&](const Vector& at, const Vector& delta, Vector& out) {
+    if constexpr (kManifold) {
+      return problem.plus(at, delta, out);
+    } else {
+      out = at + delta;
+      return true;
+    }
+  };
 
   Summary s;
-  const Eigen::Index n = x.size();
+  Eigen::Index n = x.size();
+  if constexpr (kManifold) n = problem.tangent_size(x);
   const Eigen::Index m = problem.num_residuals();
   Residual r(m), r_try(m);
   auto eval = [&](const Vector& at, Residual& out) {
@@ -169,14 +193,13 @@ Summary solve(const Problem& problem, typename S::Vector& x, const Options& o = 
       return false;
     } else {
       for (Eigen::Index j = 0; j < n; ++j) {
-        const double h = o.difference_step * std::max(1.0, std::abs(at(j)));
-        Vector xp = at;
-        xp(j) += h;
-        if (!eval(xp, rp)) return false;
+        const double h = o.difference_step * (kManifold ? 1.0 : std::max(1.0, std::abs(at(j))));
+        Vector e = Vector::Zero(n), xp, xm;
+        e(j) = h;
+        if (!plus(at, e, xp) || !eval(xp, rp)) return false;
         if (o.differences == Differences::Central) {
-          Vector xm = at;
-          xm(j) -= h;
-          if (!eval(xm, rm)) return false;
+          e(j) = -h;
+          if (!plus(at, e, xm) || !eval(xm, rm)) return false;
           J.col(j) = (rp - rm) / (2.0 * h);
         } else {
           J.col(j) = (rp - r) / h;
@@ -233,8 +256,7 @@ Summary solve(const Problem& problem, typename S::Vector& x, const Options& o = 
         z = A.ldlt().solve(-g);
       }
       step = D.cwiseInverse().asDiagonal() * z;
-      x_try = x + step;
-      const bool ok = step.allFinite() && eval(x_try, r_try);
+      const bool ok = step.allFinite() && plus(x, step, x_try) && eval(x_try, r_try);
       const double cost_try = ok ? 0.5 * r_try.squaredNorm() : 0.0;
       if (ok && (!damped || cost_try < cost || (!o.strict_decrease && cost_try == cost))) {
         const double drop = cost - cost_try;

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "pivot/diag/diagnostic.hpp"
+#include "pivot/offsets/text_file.hpp"  // atomic_write, read_file
 
 namespace pivot::offsets {
 
@@ -116,10 +117,5 @@ class Store {
   std::array<MacroValue, kCommonLast - kCommonFirst + 1> volatile_{};
   std::array<MacroValue, kPersistLast - kPersistFirst + 1> persistent_{};
 };
-
-/// Atomic write of `contents` to `path` (temp file in the same directory,
-/// fsync, rename). Shared by every writer of user data and output files.
-bool atomic_write(const std::filesystem::path& path, std::string_view contents,
-                  std::vector<Diagnostic>& diagnostics);
 
 }  // namespace pivot::offsets

@@ -147,7 +147,8 @@ struct TablePivot {
   Eigen::Vector3d pivot;
   double gap_mm = 0;
 };
-/// nullopt unless `nominal` is a table-table machine with two table rotaries.
+/// nullopt unless `nominal` is a table-table machine with two table rotaries
+/// whose lines are not parallel. The pivot is kin::single_point_pivot's.
 std::optional<TablePivot> table_pivot(const Store& p, const kin::MachineModel& nominal);
 
 /// Write the table pivot page (19700-19705) for the rotary lines of `lines`
