@@ -38,6 +38,8 @@ add_subdirectory(offsets)
 add_subdirectory(params)
 add_subdirectory(machines)
 add_subdirectory(interpreter)
+add_subdirectory(sim)
+add_subdirectory(post)
 add_subdirectory(tools)
 
 if(PIVOT_BUILD_TESTS)

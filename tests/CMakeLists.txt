@@ -4,15 +4,22 @@ set(PIVOT_TEST_DATA_DIR "${CMAKE_SOURCE_DIR}")
 # with a message when it is absent.
 get_filename_component(PIVOT_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" ABSOLUTE)
 
+# pivot_add_test(name [SLOW] SOURCES ... LIBS ...): SLOW tests carry the ctest
+# label `slow` (ctest -LE slow leaves them out, -L slow runs only them) and a
+# larger budget (1800 s, for the sanitizer presets) instead of being skipped.
 function(pivot_add_test name)
-  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(T "SLOW" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE
     PIVOT_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
     PIVOT_SHARED_DIR="${PIVOT_SHARED_DIR}"
     PIVOT_BINARY_DIR="${CMAKE_BINARY_DIR}")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+  if(T_SLOW)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 1800 LABELS slow)
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+  endif()
 endfunction()
 
 add_subdirectory(kinematics)
@@ -27,3 +34,4 @@ add_subdirectory(bench)
 add_subdirectory(golden)
 add_subdirectory(post)
 add_subdirectory(app)
+add_subdirectory(sim)

@@ -1,9 +1,14 @@
 # CLI glue. pivot_app holds the command implementations (testable);
-# the pivot executable only wires CLI11 to them.
-add_library(pivot_app STATIC src/check.cpp src/output.cpp src/svg_plot.cpp src/errormap.cpp src/params_cli.cpp src/post.cpp src/trace.cpp src/diff.cpp src/run.cpp src/axis_track_cli.cpp src/calibrate.cpp)
+# the pivot executable registers one subcommand per file of src/cli/.
+add_library(pivot_app STATIC src/check.cpp src/output.cpp src/svg_plot.cpp src/errormap.cpp src/params_cli.cpp src/post.cpp src/run.cpp src/axis_track_cli.cpp src/calibrate.cpp)
 target_include_directories(pivot_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(pivot_app PUBLIC pivot_calibration pivot_probing pivot_interpreter pivot_machines pivot_offsets pivot_params pivot_kinematics fmt::fmt CLI11::CLI11)
-target_compile_definitions(pivot_app PRIVATE PIVOT_SOURCE_DIR="${PIVOT_SOURCE_DIR}")
+target_link_libraries(pivot_app PUBLIC pivot_sim pivot_post pivot_calibration pivot_probing pivot_interpreter pivot_machines pivot_offsets pivot_params pivot_kinematics fmt::fmt CLI11::CLI11)
 
-add_executable(pivot src/main.cpp)
+add_executable(pivot src/main.cpp
+  src/cli/common.cpp src/cli/run.cpp src/cli/check.cpp src/cli/diff.cpp src/cli/offsets.cpp
+  src/cli/params.cpp src/cli/post.cpp src/cli/calibrate.cpp src/cli/errormap.cpp)
 target_link_libraries(pivot PRIVATE pivot_app CLI11::CLI11)
+
+# The binary finds machines/ beside itself (no source path compiled in); in
+# the build tree that is a link to the source tree's machines/.
+file(CREATE_LINK "${PIVOT_SOURCE_DIR}/machines" "${CMAKE_CURRENT_BINARY_DIR}/machines" SYMBOLIC)

@@ -19,17 +19,20 @@
 #include <sstream>
 #include <string>
 
-#include "../common/trace_csv.hpp"
+#include "../support/trace_csv.hpp"
 #include "pivot/app/calibrate.hpp"
-#include "pivot/app/diff.hpp"
+#include "pivot/sim/diff.hpp"
 #include "pivot/app/errormap.hpp"
 #include "pivot/app/post.hpp"
 #include "pivot/app/run.hpp"
 #include "pivot/machines/config.hpp"
+#include "../support/support.hpp"
 
 namespace fs = std::filesystem;
 
 namespace {
+
+using pivot::test::read_file;
 
 const fs::path kDir = fs::path(PIVOT_SOURCE_DIR) / "programs" / "errormap";
 const char* kModes[] = {"dpp", "rtdfo", "rtcp", "tw"};
@@ -70,13 +73,6 @@ fs::path tmp(const std::string& tag) {
   return d;
 }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
 // The report's "<key>": value inside modes.<mode>.maps.<map> (our own writer's layout).
 double report_value(const std::string& json, const std::string& mode, int map, const std::string& key) {
   size_t m = json.find("\"" + mode + "\": {");
@@ -102,7 +98,7 @@ fs::path edited_copy(const std::string& tag, const std::string& from, const std:
   fs::path d = tmp(tag);
   for (const auto& e : fs::directory_iterator(kDir))
     if (e.is_regular_file()) fs::copy_file(e.path(), d / e.path().filename());
-  std::string s = slurp(kDir / "setup.yaml");
+  std::string s = read_file(kDir / "setup.yaml");
   const std::string machine = "machine: ../../machines/bc-trunnion.yaml";
   s.replace(s.find(machine), machine.size(), "machine: " + (fs::path(PIVOT_SOURCE_DIR) / "machines/bc-trunnion.yaml").string());
   if (!from.empty()) {
@@ -122,7 +118,7 @@ std::string run_errormap(const fs::path& setup, const fs::path& json, std::optio
   rq.work_dir = work;
   std::ostringstream out, err;
   EXPECT_EQ(pivot::app::errormap_command(rq, out, err), 0) << err.str();
-  return slurp(json);
+  return read_file(json);
 }
 
 TEST(Errormap, NoiseFreeRadiiEqualTheClosedFormToTenNanometres) {
@@ -202,7 +198,7 @@ TEST(Errormap, SweepingInflationAndMismatchMovesTheMapsByTheClosedForm) {
     const std::string tag = "sweep-" + std::to_string(static_cast<int>(c.inflate * 1000)) + "-" +
                             std::to_string(static_cast<int>(c.extra * 1000));
     fs::path d = edited_copy(tag, "inflate_mm: 0.250", "inflate_mm: " + std::to_string(c.inflate));
-    std::string s = slurp(d / "setup.yaml");
+    std::string s = read_file(d / "setup.yaml");
     const std::string from = "g54_extra_mm: [0, 0.057, 0]";
     s.replace(s.find(from), from.size(), "g54_extra_mm: [0, " + std::to_string(c.extra) + ", 0]");
     std::ofstream(d / "setup.yaml") << s;
@@ -258,11 +254,11 @@ TEST(Errormap, DiffOfActualTracesShowsTheMismatchPerIndexation) {
   EXPECT_NEAR(max_dev, expected_max, 1e-6);
   // and pivot diff reports the same
   std::vector<pivot::Diagnostic> diags;
-  pivot::app::DiffOptions o;
-  o.which = pivot::app::DiffWhich::Actual;
+  pivot::sim::DiffOptions o;
+  o.which = pivot::sim::DiffWhich::Actual;
   o.tol_mm = 0.001;
-  pivot::app::DiffResult r;
-  ASSERT_TRUE(pivot::app::diff_traces(d / "dpp.csv", d / "rtcp.csv", o, r, diags));
+  pivot::sim::DiffResult r;
+  ASSERT_TRUE(pivot::sim::diff_traces(d / "dpp.csv", d / "rtcp.csv", o, r, diags));
   EXPECT_EQ(r.only_in_a + r.only_in_b, 0);
   EXPECT_GE(r.max_tip_mm, expected_max - 1e-6);
   EXPECT_LT(r.max_tip_mm, expected_max + 1e-4);  // touches add their few-um shift along the probe axis
@@ -274,15 +270,15 @@ TEST(Errormap, ShippedProgramsAreWhatPivotPostWrites) {
       pivot::machines::load(fs::path(PIVOT_SOURCE_DIR) / "machines" / "bc-trunnion.yaml");
   ASSERT_TRUE(lr.config);
   const char* names[] = {"dpp", "rtdfo", "rtcp", "tw"};
-  const pivot::app::PostMode modes[] = {pivot::app::PostMode::Dpp, pivot::app::PostMode::Rtdfo,
-                                        pivot::app::PostMode::Rtcp, pivot::app::PostMode::Tw};
+  const pivot::kin::ProgrammingMode modes[] = {pivot::kin::ProgrammingMode::Dpp, pivot::kin::ProgrammingMode::Rtdfo,
+                                        pivot::kin::ProgrammingMode::Rtcp, pivot::kin::ProgrammingMode::Tw};
   for (int map = 1; map <= 4; ++map) {
-    pivot::app::ClData cl;
+    pivot::post::ClData cl;
     std::vector<pivot::Diagnostic> diags;
     // post_all.sh passes the absolute path; the program quotes only the file name
-    ASSERT_TRUE(pivot::app::read_cl(kDir / "cl" / ("map" + std::to_string(map) + ".csv"), cl, diags));
+    ASSERT_TRUE(pivot::post::read_cl(kDir / "cl" / ("map" + std::to_string(map) + ".csv"), cl, diags));
     for (int k = 0; k < 4; ++k) {
-      pivot::app::PostOptions o;
+      pivot::post::PostOptions o;
       o.mode = modes[k];
       o.probe_macro = 9810;
       o.probe_radius_mm = 15.69;
@@ -290,10 +286,10 @@ TEST(Errormap, ShippedProgramsAreWhatPivotPostWrites) {
       o.probe_feed_mm_per_min = 200;
       o.program_number = 100 + 10 * map + k;
       o.title = "ERROR MAP " + std::to_string(map) + " - " + names[k];
-      pivot::app::PostResult r;
-      ASSERT_TRUE(pivot::app::postprocess(*lr.config, cl, o, r, diags));
+      pivot::post::PostResult r;
+      ASSERT_TRUE(pivot::post::postprocess(*lr.config, cl, o, r, diags));
       const fs::path shipped = kDir / ("map" + std::to_string(map) + "_" + names[k] + ".nc");
-      EXPECT_EQ(r.program, slurp(shipped)) << shipped << ": rerun programs/errormap/post_all.sh and review";
+      EXPECT_EQ(r.program, read_file(shipped)) << shipped << ": rerun programs/errormap/post_all.sh and review";
     }
   }
 }
@@ -309,7 +305,7 @@ TEST(Errormap, GoldenReportOfTheShippedExperiment) {
     fs::create_directories(golden.parent_path());
     std::ofstream(golden) << j;
   }
-  EXPECT_EQ(j, slurp(golden)) << "review, then PIVOT_UPDATE_GOLDEN=1";
+  EXPECT_EQ(j, read_file(golden)) << "review, then PIVOT_UPDATE_GOLDEN=1";
 }
 
 // pivot errormap -> pivot calibrate: the virtual machine carries an effect
@@ -333,7 +329,7 @@ TEST(Errormap, ProbeDataFeedsCalibrateEndToEnd) {
   cq.json = d / "cal.json";
   std::ostringstream cout_, cerr_;
   ASSERT_EQ(pivot::app::calibrate_command(cq, cout_, cerr_), 0) << cerr_.str();
-  const std::string j = slurp(d / "cal.json");
+  const std::string j = read_file(d / "cal.json");
   // exactly one effect: load.sag
   const size_t ea = j.find("\"effects_added\"");
   ASSERT_NE(ea, std::string::npos);
@@ -370,9 +366,9 @@ TEST(Errormap, ProbeLogsRoundTripAndBadLogsGiveFileLine) {
   back.logs_in = d / "logs";
   back.json = d / "b.json";
   ASSERT_EQ(pivot::app::errormap_command(back, out, err), 0) << err.str();
-  EXPECT_EQ(slurp(d / "a.json"), slurp(d / "b.json"));
+  EXPECT_EQ(read_file(d / "a.json"), read_file(d / "b.json"));
   // a damaged line
-  std::string log = slurp(d / "logs" / "map2_rtcp.log");
+  std::string log = read_file(d / "logs" / "map2_rtcp.log");
   size_t second = log.find('\n') + 1;
   log.insert(second, "90.0000,15.0000,abc,0,0,15.69\n");
   std::ofstream(d / "logs" / "map2_rtcp.log") << log;

@@ -21,7 +21,7 @@
 #include <sstream>
 
 #include "pivot/app/run.hpp"
-#include "../common/trace_csv.hpp"
+#include "../support/trace_csv.hpp"
 
 namespace fs = std::filesystem;
 

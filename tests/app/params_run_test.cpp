@@ -13,10 +13,13 @@
 #include "pivot/app/params_cli.hpp"
 #include "pivot/app/run.hpp"
 #include "pivot/params/store.hpp"
+#include "../support/support.hpp"
 
 namespace fs = std::filesystem;
 
 namespace {
+
+using pivot::test::read_file;
 
 fs::path dir() {
   static fs::path d = [] {
@@ -26,13 +29,6 @@ fs::path dir() {
     return p;
   }();
   return d;
-}
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
 }
 
 int run(const std::string& text, const fs::path& params, std::string& err_text, const fs::path& trace = {}) {
@@ -75,14 +71,14 @@ TEST(ParamsRun, LockedWriteFromNcIsRefusedAndNothingChanges) {
   fs::path p = dir() / "locked.params";
   std::string err;
   EXPECT_EQ(run("G21\nM30\n", p, err), 0) << err;  // creates the file from the machine
-  std::string before = slurp(p);
+  std::string before = read_file(p);
   EXPECT_EQ(run(kWrite, p, err), 1);
   EXPECT_NE(err.find(":3:1: error: PV0007 No. 19702 is protected"), std::string::npos) << err;
   pivot::params::Store s;
   std::vector<pivot::Diagnostic> d;
   ASSERT_TRUE(s.load(p, d));
   EXPECT_EQ(s.value(19702), -450.0);
-  EXPECT_EQ(slurp(p), before);
+  EXPECT_EQ(read_file(p), before);
 }
 
 TEST(ParamsRun, UnlockedWriteIsAcceptedAndLoggedWithItsSourceLine) {
@@ -94,7 +90,7 @@ TEST(ParamsRun, UnlockedWriteIsAcceptedAndLoggedWithItsSourceLine) {
   std::vector<pivot::Diagnostic> d;
   ASSERT_TRUE(s.load(p, d));
   EXPECT_DOUBLE_EQ(s.value(19702), -450.010);
-  std::string log = slurp(fs::path(p.string() + ".log"));
+  std::string log = read_file(fs::path(p.string() + ".log"));
   EXPECT_NE(log.find("19702"), std::string::npos) << log;
   EXPECT_NE(log.find(".nc:3"), std::string::npos) << log;  // the G10 L52 data block
   ASSERT_EQ(params_cli(pivot::app::ParamsAction::Lock, p), 0);
@@ -108,7 +104,7 @@ TEST(ParamsRun, RtcpBelievesTheParameterPageDppTheG54) {
   ASSERT_EQ(params_cli(pivot::app::ParamsAction::Set, p, {"19702=-450.010"}), 0);
   ASSERT_EQ(params_cli(pivot::app::ParamsAction::Lock, p), 0);
   for (const char* name : {"22_sphere_rtcp", "20_sphere_dpp"}) {
-    std::string text = slurp(std::string(PIVOT_SOURCE_DIR) + "/programs/" + name + ".nc");
+    std::string text = read_file(std::string(PIVOT_SOURCE_DIR) + "/programs/" + name + ".nc");
     fs::path trace = dir() / (std::string(name) + ".csv");
     std::string err;
     ASSERT_EQ(run(text, p, err, trace), 0) << err;

@@ -14,9 +14,9 @@
 #include <numbers>
 #include <sstream>
 
-#include "pivot/app/diff.hpp"
+#include "pivot/sim/diff.hpp"
 #include "pivot/app/run.hpp"
-#include "../common/trace_csv.hpp"
+#include "../support/trace_csv.hpp"
 
 namespace fs = std::filesystem;
 
@@ -128,12 +128,12 @@ TEST(Trace, DiffReportsTheFirstSampleBeyondTolerance) {
   a.quiet = true;
   std::ostringstream out, err;
   ASSERT_EQ(pivot::app::run_program(a, out, err), 0) << err.str();
-  pivot::app::DiffOptions o;
+  pivot::sim::DiffOptions o;
   o.tol_mm = 1e-6;
-  pivot::app::DiffResult r;
+  pivot::sim::DiffResult r;
   std::vector<pivot::Diagnostic> diags;
   // a trace against itself
-  ASSERT_TRUE(pivot::app::diff_traces(*a.trace, *a.trace, o, r, diags));
+  ASSERT_TRUE(pivot::sim::diff_traces(*a.trace, *a.trace, o, r, diags));
   EXPECT_TRUE(r.within_tolerance());
   EXPECT_EQ(r.max_tip_mm, 0.0);
   // the same program on the error-free nominal machine
@@ -141,7 +141,7 @@ TEST(Trace, DiffReportsTheFirstSampleBeyondTolerance) {
   b.machine = "bc-trunnion";
   b.trace = tmpdir() / "b.csv";
   ASSERT_EQ(pivot::app::run_program(b, out, err), 0) << err.str();
-  ASSERT_TRUE(pivot::app::diff_traces(*a.trace, *b.trace, o, r, diags));
+  ASSERT_TRUE(pivot::sim::diff_traces(*a.trace, *b.trace, o, r, diags));
   EXPECT_FALSE(r.within_tolerance());
   EXPECT_GT(r.max_tip_mm, 0.040);
   EXPECT_LT(r.max_tip_mm, 0.120);

@@ -5,5 +5,5 @@ pivot_add_test(calibrate_test SOURCES calibrate_test.cpp LIBS pivot_calibration 
 pivot_add_test(axis_track_test SOURCES axis_track_test.cpp LIBS pivot_calibration pivot_app)
 pivot_add_test(probe_csv_test SOURCES probe_csv_test.cpp LIBS pivot_calibration)
 pivot_add_test(error_motions_test SOURCES error_motions_test.cpp LIBS pivot_kinematics pivot_machines)
-pivot_add_test(calibrate_cli_test SOURCES calibrate_cli_test.cpp LIBS pivot_params pivot_offsets pivot_machines)
+pivot_add_test(calibrate_cli_test SLOW SOURCES calibrate_cli_test.cpp LIBS pivot_params pivot_offsets pivot_machines)
 add_dependencies(calibrate_cli_test pivot)

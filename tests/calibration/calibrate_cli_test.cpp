@@ -13,42 +13,28 @@
 #include <sstream>
 #include <string>
 #include <vector>
+#include <memory>
+
+#include "../support/support.hpp"
 
 namespace {
 
+using pivot::test::read_file;
+using pivot::test::TempDir;
+
 namespace fs = std::filesystem;
-const std::string kPivot = PIVOT_BINARY_DIR "/tools/pivot";
-
-struct Result {
-  int code = -1;
-  std::string out, err;
-};
-
-std::string read_file(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
+using Result = pivot::test::SpawnResult;
 
 class CalibrateCli : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() / ("pivot_calibrate_cli_" + std::to_string(::getpid()) + "_" +
-                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    tmp_ = std::make_unique<TempDir>("pivot-calibrate-cli");
+    dir_ = tmp_->path;
   }
-  void TearDown() override { fs::remove_all(dir_); }
-  Result pivot(const std::string& args) {
-    const std::string cmd = "cd '" PIVOT_SOURCE_DIR "' && '" + kPivot + "' " + args + " >'" + (dir_ / "o").string() +
-                            "' 2>'" + (dir_ / "e").string() + "' </dev/null";
-    const int st = std::system(cmd.c_str());
-    Result r;
-    r.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-    r.out = read_file(dir_ / "o");
-    r.err = read_file(dir_ / "e");
-    return r;
-  }
+  void TearDown() override { tmp_.reset(); }
+  Result pivot(const std::string& args) { return pivot::test::run_pivot(args); }
   std::string at(const std::string& name) const { return (dir_ / name).string(); }
+  std::unique_ptr<TempDir> tmp_;
   fs::path dir_;
 };
 

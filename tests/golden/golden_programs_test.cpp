@@ -13,10 +13,13 @@
 #include <sstream>
 
 #include "pivot/app/run.hpp"
+#include "../support/support.hpp"
 
 namespace fs = std::filesystem;
 
 namespace {
+
+using pivot::test::read_file;
 
 struct Case {
   std::string name;
@@ -44,13 +47,6 @@ std::vector<Case> discover() {
   }
   std::sort(cases.begin(), cases.end(), [](const Case& a, const Case& b) { return a.name < b.name; });
   return cases;
-}
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
 }
 
 std::vector<std::string> lines(const std::string& s) {
@@ -102,14 +98,14 @@ TEST_P(GoldenProgram, TraceAndStateMatch) {
   for (const auto& [got, name] : {std::pair{tmp / "trace.csv", "expected.trace"},
                                   std::pair{tmp / "state.json", "expected.state.json"}}) {
     fs::path want = c.expected_dir / name;
-    std::string actual = slurp(got);
+    std::string actual = read_file(got);
     if (update) {
       fs::create_directories(c.expected_dir);
       std::ofstream(want) << actual;
       continue;
     }
     ASSERT_TRUE(fs::exists(want)) << want << " is missing: run with PIVOT_UPDATE_GOLDEN=1 and review it";
-    std::string expected = slurp(want);
+    std::string expected = read_file(want);
     EXPECT_TRUE(expected == actual) << explain(expected, actual, want);
   }
   fs::remove_all(tmp);

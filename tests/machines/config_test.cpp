@@ -15,9 +15,12 @@
 #include <sstream>
 #include <string>
 #include <vector>
+#include "../support/support.hpp"
 
 namespace pivot::machines {
 namespace {
+
+using pivot::test::read_file;
 
 namespace fs = std::filesystem;
 using kin::AxisType;
@@ -33,13 +36,6 @@ std::string all_messages(const LoadResult& r) {
   std::string out;
   for (const Diagnostic& d : r.diagnostics) out += format(d) + "\n";
   return out;
-}
-
-std::string read_file(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
 }
 
 MachineConfig load_ok(const std::string& file) {

@@ -20,37 +20,16 @@
 #include <string>
 #include <thread>
 #include <vector>
+#include "../support/support.hpp"
 
 namespace pivot::offsets {
 namespace {
 
+using pivot::test::TempDir;
+
 namespace fs = std::filesystem;
 
 // A fresh directory under the system temp dir, removed with everything in it.
-class TempDir {
- public:
-  TempDir() {
-    static int counter = 0;
-    std::random_device rd;
-    path_ = fs::temp_directory_path() / ("pivot_offsets_test_" + std::to_string(::getpid()) + "_" +
-                                         std::to_string(counter++) + "_" + std::to_string(rd()));
-    fs::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    // A test may have made it read-only; restore so it can be removed.
-    fs::permissions(path_, fs::perms::owner_all, fs::perm_options::add, ec);
-    fs::remove_all(path_, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  const fs::path& path() const { return path_; }
-  fs::path operator/(const std::string& name) const { return path_ / name; }
-
- private:
-  fs::path path_;
-};
-
 Store make_store() { return Store({"X", "Y", "Z", "B", "C"}, {false, false, false, true, true}); }
 
 void write_text(const fs::path& p, const std::string& text) {
@@ -442,7 +421,7 @@ TEST(StoreFileTest, MissingFileCannotOpen) {
   EXPECT_EQ(diags[0].message.rfind("cannot open", 0), 0u) << diags[0].message;
   EXPECT_TRUE(s == before);
   diags.clear();
-  EXPECT_FALSE(s.load(dir.path(), diags));  // a directory
+  EXPECT_FALSE(s.load(dir.path, diags));  // a directory
   ASSERT_EQ(diags.size(), 1u);
   EXPECT_EQ(diags[0].message, "cannot open: not a regular file");
 }
@@ -634,14 +613,14 @@ TEST(AtomicSaveTest, ReadOnlyDirectoryLeavesOldFile) {
   std::vector<Diagnostic> diags;
   ASSERT_TRUE(old.save(p, diags)) << all(diags);
   const std::string before = read_text(p);
-  fs::permissions(dir.path(), fs::perms::owner_read | fs::perms::owner_exec);
+  fs::permissions(dir.path, fs::perms::owner_read | fs::perms::owner_exec);
   Store s = large_store(2.0);
   EXPECT_FALSE(s.save(p, diags));
-  fs::permissions(dir.path(), fs::perms::owner_all);
+  fs::permissions(dir.path, fs::perms::owner_all);
   ASSERT_EQ(diags.size(), 1u);
   EXPECT_EQ(diags[0].where.file, p.string());
   EXPECT_EQ(read_text(p), before);
-  EXPECT_TRUE(other_files(dir.path(), p).empty());
+  EXPECT_TRUE(other_files(dir.path, p).empty());
 }
 
 TEST(AtomicSaveTest, RenameFailureRemovesTempFile) {
@@ -653,7 +632,7 @@ TEST(AtomicSaveTest, RenameFailureRemovesTempFile) {
   ASSERT_EQ(diags.size(), 1u);
   EXPECT_EQ(diags[0].where.file, p.string());
   EXPECT_NE(diags[0].message.find("rename"), std::string::npos) << diags[0].message;
-  EXPECT_TRUE(other_files(dir.path(), p).empty());
+  EXPECT_TRUE(other_files(dir.path, p).empty());
   EXPECT_TRUE(fs::is_directory(p));
 }
 
@@ -685,7 +664,7 @@ TEST(AtomicSaveTest, WriteFailureLeavesOldFile) {
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 0) << "10: setrlimit, 11: save succeeded, 12: diagnostic";
   EXPECT_EQ(read_text(p), before);
-  EXPECT_TRUE(other_files(dir.path(), p).empty());
+  EXPECT_TRUE(other_files(dir.path, p).empty());
   Store back = make_store();
   ASSERT_TRUE(back.load(p, diags)) << all(diags);
   Store expect = old;
@@ -705,7 +684,7 @@ TEST(AtomicSaveTest, NonFiniteValueRefusedBeforeWriting) {
   ASSERT_EQ(diags.size(), 1u);
   EXPECT_EQ(diags[0].message, "cannot save: tool 9 dw is not a finite number");
   EXPECT_EQ(read_text(p), before);
-  EXPECT_TRUE(other_files(dir.path(), p).empty());
+  EXPECT_TRUE(other_files(dir.path, p).empty());
 }
 
 // SIGKILL a process in the middle of saving, many times: the file must always
@@ -745,7 +724,7 @@ TEST(AtomicSaveTest, KilledSaveLeavesACompleteFile) {
     saw_b += is_b;
     // Stray temporaries of killed savers have their own names; the file is
     // still the one complete version above.
-    std::vector<std::string> stray = other_files(dir.path(), p);
+    std::vector<std::string> stray = other_files(dir.path, p);
     for (const std::string& f : stray) EXPECT_EQ(f.rfind("off.txt.tmp.", 0), 0u) << f;
     stray_max = std::max(stray_max, static_cast<int>(stray.size()));
   }

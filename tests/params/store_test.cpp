@@ -25,33 +25,14 @@
 #include <vector>
 
 #include "pivot/kinematics/kinematics.hpp"
+#include "../support/support.hpp"
 
 namespace pivot::params {
 namespace {
 
+using pivot::test::TempDir;
+
 namespace fs = std::filesystem;
-
-class TempDir {
- public:
-  TempDir() {
-    static int counter = 0;
-    std::random_device rd;
-    path_ = fs::temp_directory_path() / ("pivot_params_test_" + std::to_string(::getpid()) + "_" +
-                                         std::to_string(counter++) + "_" + std::to_string(rd()));
-    fs::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  const fs::path& path() const { return path_; }
-  fs::path operator/(const std::string& name) const { return path_ / name; }
-
- private:
-  fs::path path_;
-};
 
 void write_text(const fs::path& p, const std::string& text) {
   std::ofstream f(p, std::ios::binary | std::ios::trunc);
@@ -873,7 +854,7 @@ TEST(ParamsFile, MissingFileAndDirectory) {
   ASSERT_EQ(diags.size(), 1u);
   EXPECT_EQ(diags[0].message.rfind("cannot open", 0), 0u) << diags[0].message;
   diags.clear();
-  EXPECT_FALSE(s.load(dir.path(), diags));
+  EXPECT_FALSE(s.load(dir.path, diags));
   ASSERT_EQ(diags.size(), 1u);
   EXPECT_EQ(diags[0].message, "cannot open: not a regular file");
 }
@@ -965,7 +946,7 @@ TEST(ParamsAuditLog, FileReplaceFailureDoesNotLogTwice) {
   ASSERT_TRUE(s.save(p, diags)) << all(diags);
   EXPECT_EQ(lines_of(read_text(dir / "d.params.log")).size(), 1u);
   std::vector<std::string> stray;
-  for (const auto& e : fs::directory_iterator(dir.path())) stray.push_back(e.path().filename().string());
+  for (const auto& e : fs::directory_iterator(dir.path)) stray.push_back(e.path().filename().string());
   EXPECT_EQ(stray.size(), 2u) << "only the file and its log";
 }
 
@@ -1008,7 +989,7 @@ TEST(ParamsAtomicSave, KilledSaveLeavesACompleteFile) {
     ASSERT_TRUE(is_a || is_b) << "round " << round << ": file is neither version";
     saw_a += is_a;
     saw_b += is_b;
-    for (const auto& e : fs::directory_iterator(dir.path())) {
+    for (const auto& e : fs::directory_iterator(dir.path)) {
       const std::string f = e.path().filename().string();
       EXPECT_TRUE(f == "k.params" || f == "k.params.log" || f.rfind("k.params.tmp.", 0) == 0) << f;
     }

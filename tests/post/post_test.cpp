@@ -16,7 +16,6 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
-#include <CLI/CLI.hpp>
 #include <Eigen/Geometry>
 #include <cmath>
 #include <filesystem>
@@ -28,23 +27,28 @@
 
 #include <fmt/format.h>
 
-#include "../common/trace_csv.hpp"
-#include "pivot/app/diff.hpp"
+#include "../support/trace_csv.hpp"
+#include "pivot/sim/diff.hpp"
 #include "pivot/app/post.hpp"
 #include "pivot/app/run.hpp"
 #include "pivot/interp/twp.hpp"
 #include "pivot/kinematics/kinematics.hpp"
+#include "pivot/kinematics/pivot.hpp"
 #include "pivot/machines/config.hpp"
+#include "../support/support.hpp"
 
 namespace fs = std::filesystem;
-using pivot::app::ClData;
-using pivot::app::ClPoint;
-using pivot::app::PostMode;
-using pivot::app::PostOptions;
-using pivot::app::PostResult;
+using pivot::post::ClData;
+using pivot::post::ClPoint;
+using PostMode = pivot::kin::ProgrammingMode;
+using pivot::post::PostOptions;
+using pivot::post::PostResult;
 namespace kin = pivot::kin;
 
 namespace {
+
+using pivot::test::read_file;
+using pivot::test::write_file;
 
 constexpr double kDeg = std::numbers::pi / 180.0;
 const char* const kSource = PIVOT_SOURCE_DIR;
@@ -56,18 +60,6 @@ fs::path tmpdir() {
     return p;
   }();
   return d;
-}
-
-void write_file(const fs::path& p, const std::string& s) {
-  std::ofstream o(p, std::ios::binary);
-  o << s;
-}
-
-std::string read_file(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
 }
 
 // ---------------------------------------------------------------- CL sets
@@ -117,7 +109,7 @@ ClData cl_from(const std::vector<ClPoint>& pts, const std::string& name) {
   ClData cl;
   std::vector<pivot::Diagnostic> d;
   const std::string text = to_csv(pts);
-  EXPECT_TRUE(pivot::app::parse_cl(text, name, cl, d)) << (d.empty() ? "" : pivot::format(d[0]));
+  EXPECT_TRUE(pivot::post::parse_cl(text, name, cl, d)) << (d.empty() ? "" : pivot::format(d[0]));
   return cl;
 }
 
@@ -190,10 +182,6 @@ RunOutcome run_posted(const std::string& program, const fs::path& machine, const
   return r;
 }
 
-bool controller_lacks_it(const RunOutcome& r) {
-  return r.rc != 0 && (r.err.find("not available") != std::string::npos || r.err.find("PS0010") != std::string::npos);
-}
-
 Eigen::Vector3d act_tip(const Row& r) { return {r.v.at("act_x"), r.v.at("act_y"), r.v.at("act_z")}; }
 Eigen::Vector3d act_axis(const Row& r) { return {r.v.at("act_i"), r.v.at("act_j"), r.v.at("act_k")}; }
 Eigen::Vector3d cmd_tip(const Row& r) { return {r.v.at("cmd_x"), r.v.at("cmd_y"), r.v.at("cmd_z")}; }
@@ -218,7 +206,7 @@ PostResult post(const pivot::machines::MachineConfig& mc, const ClData& cl, Post
   o.mode = mode;
   PostResult r;
   std::vector<pivot::Diagnostic> d;
-  const bool ok = pivot::app::postprocess(mc, cl, o, r, d);
+  const bool ok = pivot::post::postprocess(mc, cl, o, r, d);
   std::string all;
   for (const auto& x : d) all += pivot::format(x) + "\n";
   EXPECT_TRUE(ok) << all;
@@ -246,7 +234,7 @@ TEST(PostCl, ReadsHeaderInAnyOrderWithExtraColumnsAndComments) {
       "1 ,9,+1.,.5,-0,0,0\n";
   ClData cl;
   std::vector<pivot::Diagnostic> d;
-  ASSERT_TRUE(pivot::app::parse_cl(text, "a.csv", cl, d)) << pivot::format(d.at(0));
+  ASSERT_TRUE(pivot::post::parse_cl(text, "a.csv", cl, d)) << pivot::format(d.at(0));
   ASSERT_EQ(cl.points.size(), 3u);
   EXPECT_EQ(cl.points[0].tip, Eigen::Vector3d(10.5, -2, 30));
   EXPECT_EQ(cl.points[0].axis, Eigen::Vector3d(0, 0, 1));
@@ -256,7 +244,7 @@ TEST(PostCl, ReadsHeaderInAnyOrderWithExtraColumnsAndComments) {
   EXPECT_EQ(cl.points[1].line, 6);
   EXPECT_EQ(cl.points[2].tip, Eigen::Vector3d(1, 0.5, 0));
   // a UTF-8 byte-order mark before the header is skipped
-  ASSERT_TRUE(pivot::app::parse_cl("\xEF\xBB\xBFx,y,z,i,j,k\n1,2,3,0,0,1\n", "bom.csv", cl, d));
+  ASSERT_TRUE(pivot::post::parse_cl("\xEF\xBB\xBFx,y,z,i,j,k\n1,2,3,0,0,1\n", "bom.csv", cl, d));
   EXPECT_EQ(cl.points.at(0).tip, Eigen::Vector3d(1, 2, 3));
 }
 
@@ -286,7 +274,7 @@ TEST(PostCl, BadFilesGiveFileLineColumn) {
   for (const Bad& b : cases) {
     ClData cl;
     std::vector<pivot::Diagnostic> d;
-    EXPECT_FALSE(pivot::app::parse_cl(b.text, "bad.csv", cl, d)) << b.text;
+    EXPECT_FALSE(pivot::post::parse_cl(b.text, "bad.csv", cl, d)) << b.text;
     ASSERT_FALSE(d.empty()) << b.text;
     const std::string msg = pivot::format(d[0]);
     EXPECT_EQ(msg.rfind(std::string("bad.csv:") + b.expect, 0), 0u) << b.text << " -> " << msg;
@@ -297,7 +285,7 @@ TEST(PostCl, BadFilesGiveFileLineColumn) {
 TEST(PostCl, KeepsGoingAndReportsEveryBadLine) {
   ClData cl;
   std::vector<pivot::Diagnostic> d;
-  EXPECT_FALSE(pivot::app::parse_cl("x,y,z,i,j,k\nq,0,0,0,0,1\n0,0,0,0,0,1\n0,0,0,0,0,2\n", "f.csv", cl, d));
+  EXPECT_FALSE(pivot::post::parse_cl("x,y,z,i,j,k\nq,0,0,0,0,1\n0,0,0,0,0,1\n0,0,0,0,0,2\n", "f.csv", cl, d));
   ASSERT_EQ(d.size(), 2u);
   EXPECT_EQ(pivot::format(d[0]).rfind("f.csv:2:1:", 0), 0u);
   EXPECT_EQ(pivot::format(d[1]).rfind("f.csv:4:7:", 0), 0u);
@@ -306,7 +294,7 @@ TEST(PostCl, KeepsGoingAndReportsEveryBadLine) {
 TEST(PostCl, UnreadableFile) {
   ClData cl;
   std::vector<pivot::Diagnostic> d;
-  EXPECT_FALSE(pivot::app::read_cl(tmpdir() / "does-not-exist.csv", cl, d));
+  EXPECT_FALSE(pivot::post::read_cl(tmpdir() / "does-not-exist.csv", cl, d));
   ASSERT_EQ(d.size(), 1u);
   EXPECT_NE(pivot::format(d[0]).find("cannot open CL file"), std::string::npos);
 }
@@ -317,18 +305,20 @@ TEST(PostGeometry, NominalPivotIsWhereTheRotaryLinesMeet) {
   Eigen::Vector3d p;
   std::string e;
   const auto bc = load_machine(fs::path(kSource) / "machines/bc-trunnion.yaml");
-  ASSERT_TRUE(pivot::app::nominal_pivot(bc.nominal, p, e)) << e;
+  ASSERT_TRUE(pivot::post::post_pivot(bc.nominal, p, e)) << e;
   EXPECT_LT((p - Eigen::Vector3d(-300, -200, -450)).norm(), 1e-12) << p.transpose();
   const auto ac = load_machine(fs::path(kSource) / "machines/ac-trunnion.yaml");
-  ASSERT_TRUE(pivot::app::nominal_pivot(ac.nominal, p, e)) << e;
+  ASSERT_TRUE(pivot::post::post_pivot(ac.nominal, p, e)) << e;
   EXPECT_LT((p - Eigen::Vector3d(0, 0, -70)).norm(), 1e-12) << p.transpose();
-  // Skew lines: the point on the master line nearest the slave line.
+  // Skew lines: eq. 10's pivot, the point of the 2nd (C) line nearest the
+  // 1st (B) line (kin::single_point_pivot; post once returned the point of
+  // the B line, (-300, -200, -450) here: the two agree only where the lines meet).
   kin::MachineModel m = bc.nominal;
   m.axes[static_cast<size_t>(m.find_axis("C"))].point = Eigen::Vector3d(-290, -200, 0);
-  ASSERT_TRUE(pivot::app::nominal_pivot(m, p, e)) << e;
-  EXPECT_LT((p - Eigen::Vector3d(-300, -200, -450)).norm(), 1e-12) << p.transpose();
+  ASSERT_TRUE(pivot::post::post_pivot(m, p, e)) << e;
+  EXPECT_LT((p - Eigen::Vector3d(-290, -200, -450)).norm(), 1e-12) << p.transpose();
   m.axes[static_cast<size_t>(m.find_axis("C"))].point = Eigen::Vector3d(-300, -180, 0);
-  ASSERT_TRUE(pivot::app::nominal_pivot(m, p, e)) << e;
+  ASSERT_TRUE(pivot::post::post_pivot(m, p, e)) << e;
   EXPECT_LT((p - Eigen::Vector3d(-300, -180, -450)).norm(), 1e-12) << p.transpose();
 }
 
@@ -340,7 +330,7 @@ TEST(PostGeometry, EulerZxzRoundTripsAndMatchesTheController) {
   for (int k = 0; k < 200; ++k) axes.emplace_back(g(rng), g(rng), g(rng));
   for (Eigen::Vector3d a : axes) {
     a.normalize();
-    const Eigen::Matrix3d F = pivot::app::tw_frame(a);
+    const Eigen::Matrix3d F = pivot::post::tw_frame(a);
     EXPECT_LT((F.col(2) - a).norm(), 1e-15);
     EXPECT_LT((F.transpose() * F - Eigen::Matrix3d::Identity()).norm(), 1e-14);
     EXPECT_NEAR(F.determinant(), 1.0, 1e-14);
@@ -351,14 +341,14 @@ TEST(PostGeometry, EulerZxzRoundTripsAndMatchesTheController) {
     } else {
       EXPECT_NEAR(F.col(0).dot(Eigen::Vector3d::UnitY().cross(a)), 0.0, 1e-14);
     }
-    const Eigen::Vector3d abc = pivot::app::euler_zxz_angles(F);
+    const Eigen::Vector3d abc = pivot::post::euler_zxz_angles(F);
     EXPECT_GE(abc(1), 0.0);
     EXPECT_LE(abc(1), std::numbers::pi);
-    EXPECT_LT((pivot::app::euler_zxz_matrix(abc) - F).norm(), 1e-12) << a.transpose();
+    EXPECT_LT((pivot::post::euler_zxz_matrix(abc) - F).norm(), 1e-12) << a.transpose();
     EXPECT_LT((pivot::interp::twp::euler_zxz(abc(0), abc(1), abc(2)) - F).norm(), 1e-12) << a.transpose();
   }
   // The vertical axis gives the identity frame: G68.2 I0 J0 K0.
-  EXPECT_LT(pivot::app::euler_zxz_angles(pivot::app::tw_frame(Eigen::Vector3d::UnitZ())).norm(), 1e-15);
+  EXPECT_LT(pivot::post::euler_zxz_angles(pivot::post::tw_frame(Eigen::Vector3d::UnitZ())).norm(), 1e-15);
 }
 
 // ================================================================= DPP
@@ -388,10 +378,10 @@ TEST(PostDpp, ForwardKinematicsOfThePostedJointsReproducesTheCl) {
       ASSERT_EQ(r.joints.size(), cl.points.size());
       Eigen::Vector3d pv;
       std::string e;
-      ASSERT_TRUE(pivot::app::nominal_pivot(mc.nominal, pv, e));
+      ASSERT_TRUE(pivot::post::post_pivot(mc.nominal, pv, e));
       if (m.pivot) pv = *m.pivot;
       EXPECT_LT((r.pivot - pv).norm(), 1e-15);
-      const kin::MachineModel pm = pivot::app::pivot_model(mc.nominal, pv);
+      const kin::MachineModel pm = pivot::kin::pivot_model(mc.nominal, pv);
       const auto words = g1_words(r.program);
       ASSERT_EQ(words.size(), cl.points.size()) << r.program;
       const int ix = mc.nominal.find_axis("X"), iy = mc.nominal.find_axis("Y"), iz = mc.nominal.find_axis("Z");
@@ -463,7 +453,7 @@ TEST(PostDpp, AWrongG54PivotShowsAsTheClosedFormError) {
   const RunOutcome out = run_posted(r.program, yaml, "dpp-wrong-pivot");
   ASSERT_EQ(out.rc, 0) << out.err;
   ASSERT_EQ(out.g01.size(), cl.points.size());
-  const kin::MachineModel pm = pivot::app::pivot_model(mc.nominal, *o.pivot);
+  const kin::MachineModel pm = pivot::kin::pivot_model(mc.nominal, *o.pivot);
   for (size_t k = 0; k < cl.points.size(); ++k) {
     const Eigen::Matrix3d R = kin::machine_table<double>(pm, r.joints[k]).linear();
     const Eigen::Vector3d expected = cl.points[k].tip - (Eigen::Matrix3d::Identity() - R.transpose()) * D;
@@ -480,11 +470,10 @@ void round_trip(PostMode mode) {
   const fs::path yaml = error_free_copy("bc-trunnion");
   const auto mc = load_machine(yaml);
   for (const Case& c : kCases) {
-    SCOPED_TRACE(std::string(pivot::app::post_mode_name(mode)) + " " + c.name);
+    SCOPED_TRACE(std::string(pivot::kin::mode_name(mode)) + " " + c.name);
     const ClData cl = cl_from(c.make(), c.name);
     const PostResult r = post(mc, cl, mode);
-    const RunOutcome out = run_posted(r.program, yaml, std::string(pivot::app::post_mode_name(mode)) + "-" + c.name);
-    if (controller_lacks_it(out)) GTEST_SKIP() << "the controller does not run this mode yet: " << out.err;
+    const RunOutcome out = run_posted(r.program, yaml, std::string(pivot::kin::mode_name(mode)) + "-" + c.name);
     ASSERT_EQ(out.rc, 0) << out.err << r.program;
     expect_trace_matches(out, cl);
   }
@@ -507,7 +496,7 @@ TEST(PostModes, WordsPerMode) {
     EXPECT_LT((dpp.xyz[k] - rtdfo.xyz[k]).norm(), 1e-9);  // nominal lines meet at the pivot
     EXPECT_LT((dpp.joints[k] - rtcp.joints[k]).norm(), 1e-9);
     EXPECT_EQ(rtcp.xyz[k], cl.points[k].tip);
-    const Eigen::Matrix3d F = pivot::app::euler_zxz_matrix(tw.euler[k]);
+    const Eigen::Matrix3d F = pivot::post::euler_zxz_matrix(tw.euler[k]);
     EXPECT_LT((F.col(2) - cl.points[k].axis).norm(), 1e-12);
     EXPECT_LT((F * tw.xyz[k] - cl.points[k].tip).norm(), 1e-12);
   }
@@ -571,15 +560,14 @@ TEST(PostModes, ContinuousModesGiveTheSameTrace) {
   const RunOutcome dpp = run_posted(post(mc, cl, PostMode::Dpp).program, yaml, "same-dpp");
   ASSERT_EQ(dpp.rc, 0) << dpp.err;
   for (PostMode mode : {PostMode::Rtdfo, PostMode::Rtcp}) {
-    const RunOutcome o = run_posted(post(mc, cl, mode).program, yaml, std::string("same-") + pivot::app::post_mode_name(mode));
-    if (controller_lacks_it(o)) GTEST_SKIP() << o.err;
+    const RunOutcome o = run_posted(post(mc, cl, mode).program, yaml, "same-" + std::string(pivot::kin::mode_name(mode)));
     ASSERT_EQ(o.rc, 0) << o.err;
-    pivot::app::DiffOptions d;
+    pivot::sim::DiffOptions d;
     d.tol_mm = 1e-6;
-    pivot::app::DiffResult res;
+    pivot::sim::DiffResult res;
     std::vector<pivot::Diagnostic> diags;
-    ASSERT_TRUE(pivot::app::diff_traces(dpp.trace, o.trace, d, res, diags));
-    EXPECT_TRUE(res.within_tolerance()) << pivot::app::post_mode_name(mode) << ": max " << res.max_tip_mm
+    ASSERT_TRUE(pivot::sim::diff_traces(dpp.trace, o.trace, d, res, diags));
+    EXPECT_TRUE(res.within_tolerance()) << pivot::kin::mode_name(mode) << ": max " << res.max_tip_mm
                                         << " mm at sample " << res.max_tip_sample << ", only in A " << res.only_in_a
                                         << ", only in B " << res.only_in_b;
   }
@@ -592,7 +580,7 @@ TEST(PostErrors, UnsupportedMachineKind) {
   const ClData cl = cl_from(sphere_patch(), "sphere");
   PostResult r;
   std::vector<pivot::Diagnostic> d;
-  EXPECT_FALSE(pivot::app::postprocess(mill, cl, PostOptions{}, r, d));
+  EXPECT_FALSE(pivot::post::postprocess(mill, cl, PostOptions{}, r, d));
   ASSERT_EQ(d.size(), 1u);
   const std::string msg = pivot::format(d[0]);
   EXPECT_NE(msg.find("machine 'mill-3axis' (three-axis)"), std::string::npos) << msg;
@@ -610,7 +598,7 @@ TEST(PostErrors, UnsupportedMachineKind) {
       "hh.yaml");
   if (kinds.config) {
     d.clear();
-    EXPECT_FALSE(pivot::app::postprocess(*kinds.config, cl, PostOptions{}, r, d));
+    EXPECT_FALSE(pivot::post::postprocess(*kinds.config, cl, PostOptions{}, r, d));
     ASSERT_FALSE(d.empty());
     EXPECT_NE(pivot::format(d[0]).find("head-head is not supported yet"), std::string::npos) << pivot::format(d[0]);
   } else {
@@ -623,11 +611,11 @@ TEST(PostErrors, UnreachablePointNamesItsClLine) {
   ClData cl;
   std::vector<pivot::Diagnostic> d;
   // B is limited to +-120 deg: a tool axis 150 deg from the table normal
-  ASSERT_TRUE(pivot::app::parse_cl(
+  ASSERT_TRUE(pivot::post::parse_cl(
       fmt::format("x,y,z,i,j,k\n0,0,10,0,0,1\n0,0,10,{:.17g},0,{:.17g}\n", std::sin(150 * kDeg), std::cos(150 * kDeg)),
       "far.csv", cl, d));
   PostResult r;
-  EXPECT_FALSE(pivot::app::postprocess(mc, cl, PostOptions{}, r, d));
+  EXPECT_FALSE(pivot::post::postprocess(mc, cl, PostOptions{}, r, d));
   ASSERT_FALSE(d.empty());
   const std::string msg = pivot::format(d.back());
   EXPECT_EQ(msg.rfind("far.csv:3:1: error: ", 0), 0u) << msg;
@@ -642,7 +630,7 @@ TEST(PostErrors, ApproachBeyondTheZLimit) {
   o.tool_length_mm = 40.0;  // pivot Z-70 + pole 125 + clearance 10 + H 40 = machine Z 105 > 100
   PostResult r;
   std::vector<pivot::Diagnostic> d;
-  EXPECT_FALSE(pivot::app::postprocess(ac, cl, o, r, d));
+  EXPECT_FALSE(pivot::post::postprocess(ac, cl, o, r, d));
   ASSERT_FALSE(d.empty());
   const std::string msg = pivot::format(d.back());
   EXPECT_EQ(msg.rfind("sphere.csv:3:1: error: the approach point 10. mm above", 0), 0u) << msg;
@@ -657,7 +645,7 @@ TEST(PostErrors, ClearanceHeightLoweredToTheZLimitWithAWarning) {
   o.tool_length_mm = 120.0;  // default clearance height 45 + 10 would need machine Z 105
   PostResult r;
   std::vector<pivot::Diagnostic> d;
-  ASSERT_TRUE(pivot::app::postprocess(ac, cl, o, r, d));
+  ASSERT_TRUE(pivot::post::postprocess(ac, cl, o, r, d));
   ASSERT_EQ(d.size(), 1u);
   EXPECT_EQ(d[0].severity, pivot::Severity::Warning);
   EXPECT_NE(pivot::format(d[0]).find("clearance height lowered from Z55. to Z50."), std::string::npos)
@@ -676,19 +664,12 @@ TEST(PostCli, CommandWritesTheProgramAndTakesThePivotFromOffsets) {
   const fs::path offsets = tmpdir() / "cli.offsets";
   write_file(offsets, "pivot-offsets 1\naxes X Y Z B C\nwork G54 X=-299.991 Y=-200.006 Z=-450.003 B=0 C=0\nend\n");
   const fs::path out_nc = tmpdir() / "cli-out.nc";
-  std::vector<std::string> args = {"pivot", "post", cl.string(), "--machine", "bc-trunnion", "--mode", "rtcp",
-                                   "-o", out_nc.string(), "--offsets", offsets.string(), "--feed", "2500",
-                                   "--tool-length", "80"};
-  std::vector<char*> argv;
-  for (std::string& s : args) argv.push_back(s.data());
-  CLI::App app{"pivot"};
-  app.require_subcommand(1);
-  pivot::app::add_post_command(app);
-  ASSERT_NO_THROW(app.parse(static_cast<int>(argv.size()), argv.data()));
-  ASSERT_TRUE(app.got_subcommand("post"));
-  std::ostringstream out, err;
-  ASSERT_EQ(pivot::app::run_post_command(out, err), 0) << err.str();
-  EXPECT_NE(out.str().find("49 cutter locations posted for rtcp on bc-trunnion"), std::string::npos) << out.str();
+  const pivot::test::SpawnResult r = pivot::test::run_pivot(
+      "post " + pivot::test::quote(cl.string()) + " --machine bc-trunnion --mode rtcp -o " +
+      pivot::test::quote(out_nc.string()) + " --offsets " + pivot::test::quote(offsets.string()) +
+      " --feed 2500 --tool-length 80");
+  ASSERT_EQ(r.code, 0) << r;
+  EXPECT_NE(r.out.find("49 cutter locations posted for rtcp on bc-trunnion"), std::string::npos) << r;
   const std::string nc = read_file(out_nc);
   EXPECT_NE(nc.find("\nG10 L2 P1 X-299.991 Y-200.006 Z-450.003 B0. C0. "), std::string::npos) << nc;
   EXPECT_NE(nc.find("\nG10 L10 P1 R80. "), std::string::npos);
@@ -733,7 +714,7 @@ TEST(PostSamples, ShippedClFilesPost) {
     ++files;
     ClData cl;
     std::vector<pivot::Diagnostic> d;
-    ASSERT_TRUE(pivot::app::read_cl(e.path(), cl, d)) << pivot::format(d.at(0));
+    ASSERT_TRUE(pivot::post::read_cl(e.path(), cl, d)) << pivot::format(d.at(0));
     for (PostMode m : {PostMode::Dpp, PostMode::Rtdfo, PostMode::Rtcp, PostMode::Tw}) post(mc, cl, m);
   }
   EXPECT_GE(files, 2);

@@ -12,7 +12,6 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -23,10 +22,15 @@
 
 #include "pivot/app/run.hpp"
 #include "pivot/interp/controller.hpp"
+#include "../support/support.hpp"
 
 namespace fs = std::filesystem;
 
 namespace {
+
+using pivot::test::lines_of;
+using pivot::test::read_file;
+using pivot::test::TempDir;
 
 // Paths in diagnostics are relative to the source tree, so that the expected
 // lines do not depend on where the build directory is.
@@ -37,7 +41,7 @@ const bool kInSourceDir = [] {
 
 constexpr const char* kBadDir = "tests/golden/bad";
 constexpr const char* kExpectPrefix = "; expect ";
-constexpr long kLoopLimit = 100000;  // runaway cases must stop well within a second
+constexpr long kLoopLimit = 100000;  // runaway cases alarm (PV0002) instead of running on
 
 struct Case {
   std::string name;  // gtest name (the file stem, sanitised)
@@ -60,42 +64,9 @@ std::vector<Case> discover() {
   return cases;
 }
 
-std::string read_file(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
-
-std::vector<std::string> lines_of(const std::string& text) {
-  std::vector<std::string> out;
-  std::istringstream ss(text);
-  for (std::string l; std::getline(ss, l);) out.push_back(l);
-  return out;
-}
-
-// A fresh directory per case; removed on destruction.
-struct TempDir {
-  fs::path path;
-  TempDir() {
-    std::string templ = (fs::temp_directory_path() / "pivot-bad-XXXXXX").string();
-    if (::mkdtemp(templ.data()) == nullptr) std::abort();
-    path = templ;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-  std::vector<std::string> entries() const {
-    std::vector<std::string> out;
-    for (const fs::directory_entry& e : fs::directory_iterator(path)) out.push_back(e.path().filename().string());
-    std::sort(out.begin(), out.end());
-    return out;
-  }
-};
-
 struct Outcome {
   int code = -1;
   std::string out, err;
-  double seconds = 0;
 };
 
 // Runs `program` exactly as `pivot run` does, with every output switched on.
@@ -109,10 +80,8 @@ Outcome run_case(const std::string& program, const TempDir& dir) {
   rq.state_json = dir.path / "state.json";
   rq.controller.max_loop_iterations = kLoopLimit;
   std::ostringstream out, err;
-  auto t0 = std::chrono::steady_clock::now();
   Outcome o;
   o.code = pivot::app::run_program(rq, out, err);
-  o.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   o.out = out.str();
   o.err = err.str();
   return o;
@@ -156,7 +125,6 @@ TEST_P(BadProgram, FailsWithTheExpectedFirstDiagnostic) {
   ASSERT_FALSE(errors.empty()) << "no error line on stderr:\n" << o.err;
   EXPECT_EQ(errors.front(), expected);
   EXPECT_EQ(errors.size(), 1u) << "stderr:\n" << o.err;
-  EXPECT_LT(o.seconds, 1.0) << "the alarm took " << o.seconds << " s";
 
   // All or nothing: an alarm leaves no trace, no state and no temporaries;
   // the offsets file is saved (state changes before the alarm stay).

@@ -16,30 +16,25 @@
 #include <string>
 #include <vector>
 
+#include "../support/support.hpp"
+
 namespace fs = std::filesystem;
 
 namespace {
+
+using pivot::test::contains;
+using pivot::test::lines_of;
+using pivot::test::quote;
+using pivot::test::read_file;
+using pivot::test::TempDir;
+using pivot::test::write_file;
 
 const bool kInSourceDir = [] {
   if (::chdir(PIVOT_SOURCE_DIR) != 0) std::abort();
   return true;
 }();
 
-const std::string kPivot = PIVOT_BINARY_DIR "/tools/pivot";
-
-std::string read_file(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
-
-void write_file(const fs::path& p, const std::string& s) { std::ofstream(p, std::ios::binary) << s; }
-
-std::vector<std::string> lines_of(const std::string& text) {
-  std::vector<std::string> out;
-  std::istringstream ss(text);
-  for (std::string l; std::getline(ss, l);) out.push_back(l);
-  return out;
-}
+const std::string kPivot = pivot::test::pivot_binary().string();
 
 std::vector<std::string> error_lines(const std::string& err) {
   std::vector<std::string> out;
@@ -48,78 +43,30 @@ std::vector<std::string> error_lines(const std::string& err) {
   return out;
 }
 
-std::string quote(const std::string& s) {
-  std::string o = "'";
-  for (char c : s) {
-    if (c == '\'') o += "'\\''";
-    else o += c;
-  }
-  return o + "'";
-}
-
-struct TempDir {
-  fs::path path;
-  TempDir() {
-    std::string templ = (fs::temp_directory_path() / "pivot-cli-XXXXXX").string();
-    if (::mkdtemp(templ.data()) == nullptr) std::abort();
-    path = templ;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-  std::vector<std::string> entries() const {
-    std::vector<std::string> out;
-    for (const fs::directory_entry& e : fs::directory_iterator(path)) out.push_back(e.path().filename().string());
-    std::sort(out.begin(), out.end());
-    return out;
-  }
-};
-
-struct Result {
-  int code = -1;
-  std::string out, err;
-};
-
-std::ostream& operator<<(std::ostream& os, const Result& r) {
-  return os << "exit " << r.code << "\n--- stdout\n" << r.out << "--- stderr\n" << r.err;
-}
+using Result = pivot::test::SpawnResult;
 
 /// Runs `pivot <args>` (args already shell-quoted where needed) from the
-/// source directory; stdout and stderr go to files in a private folder.
-Result pivot(const std::string& args) {
-  TempDir io;
-  fs::path out = io.path / "stdout", err = io.path / "stderr";
-  std::string cmd = "cd " + quote(PIVOT_SOURCE_DIR) + " && " + quote(kPivot) + " " + args + " >" +
-                    quote(out.string()) + " 2>" + quote(err.string()) + " </dev/null";
-  int st = std::system(cmd.c_str());
-  Result r;
-  r.code = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + (WIFSIGNALED(st) ? WTERMSIG(st) : 0);
-  r.out = read_file(out);
-  r.err = read_file(err);
-  return r;
-}
-
-bool contains(const std::string& s, const std::string& what) { return s.find(what) != std::string::npos; }
+/// source directory.
+Result pivot_cli(const std::string& args) { return pivot::test::run_pivot(args); }
 
 // ---- usage errors: exit 2 ------------------------------------------------
 
 TEST(cli, BinaryExists) { ASSERT_TRUE(fs::is_regular_file(kPivot)) << kPivot; }
 
 TEST(cli, NoSubcommandIsUsage) {
-  Result r = pivot("");
+  Result r = pivot_cli("");
   EXPECT_EQ(r.code, 2) << r;
   EXPECT_TRUE(contains(r.err, "subcommand")) << r;
 }
 
 TEST(cli, UnknownSubcommandIsUsage) {
-  Result r = pivot("frobnicate");
+  Result r = pivot_cli("frobnicate");
   EXPECT_EQ(r.code, 2) << r;
   EXPECT_FALSE(r.err.empty()) << r;
 }
 
 TEST(cli, UnknownOptionIsUsage) {
-  Result r = pivot("run programs/01_linear.nc --frobnicate");
+  Result r = pivot_cli("run programs/01_linear.nc --frobnicate");
   EXPECT_EQ(r.code, 2) << r;
   EXPECT_TRUE(contains(r.err, "--frobnicate")) << r;
 }
@@ -127,7 +74,7 @@ TEST(cli, UnknownOptionIsUsage) {
 // The word pivot did not understand is named (it once said only "A
 // subcommand is required").
 TEST(cli, UnknownSubcommandIsNamed) {
-  Result r = pivot("frobnicate");
+  Result r = pivot_cli("frobnicate");
   EXPECT_EQ(r.code, 2) << r;
   EXPECT_TRUE(contains(r.err, "frobnicate")) << r;
 }
@@ -137,7 +84,7 @@ TEST(cli, UnknownSubcommandIsNamed) {
 TEST(cli, RangeErrorsAreShort) {
   for (const char* args : {"run programs/01_linear.nc --step-mm -1", "run programs/01_linear.nc --max-loops 0",
                            "check --max-errors 0 programs/01_linear.nc"}) {
-    Result r = pivot(args);
+    Result r = pivot_cli(args);
     EXPECT_EQ(r.code, 2) << r;
     EXPECT_FALSE(contains(r.err, "17976931348623157")) << r;
     EXPECT_TRUE(contains(r.err, "must be > 0") || contains(r.err, "positive")) << r;
@@ -145,13 +92,13 @@ TEST(cli, RangeErrorsAreShort) {
 }
 
 TEST(cli, RunWithoutProgramIsUsage) {
-  Result r = pivot("run");
+  Result r = pivot_cli("run");
   EXPECT_EQ(r.code, 2) << r;
   EXPECT_TRUE(contains(r.err, "program is required")) << r;
 }
 
 TEST(cli, MissingMachineNameIsUsage) {
-  Result r = pivot("run programs/01_linear.nc --machine no-such-machine");
+  Result r = pivot_cli("run programs/01_linear.nc --machine no-such-machine");
   EXPECT_EQ(r.code, 2) << r;
   EXPECT_TRUE(contains(r.err, "machine 'no-such-machine' not found")) << r;
 }
@@ -160,42 +107,42 @@ TEST(cli, NoMachineAtAllIsUsage) {
   TempDir d;
   fs::path p = d.path / "bare.nc";
   write_file(p, "G21 G90\nG0 X0\nM30\n");
-  Result r = pivot("run " + quote(p.string()));
+  Result r = pivot_cli("run " + quote(p.string()));
   EXPECT_EQ(r.code, 2) << r;
   EXPECT_TRUE(contains(r.err, "no machine")) << r;
 }
 
 TEST(cli, NegativeStepIsUsage) {
-  Result r = pivot("run programs/01_linear.nc --step-mm -1");
+  Result r = pivot_cli("run programs/01_linear.nc --step-mm -1");
   EXPECT_EQ(r.code, 2) << r;
   EXPECT_TRUE(contains(r.err, "--step-mm")) << r;
 }
 
 TEST(cli, DecimalsOutOfRangeIsUsage) {
-  Result r = pivot("run programs/01_linear.nc --decimals 13");
+  Result r = pivot_cli("run programs/01_linear.nc --decimals 13");
   EXPECT_EQ(r.code, 2) << r;
   EXPECT_TRUE(contains(r.err, "--decimals")) << r;
 }
 
 TEST(cli, BlockSkipOutOfRangeIsUsage) {
-  Result r = pivot("run programs/12_block_skip.nc --block-skip 12");
+  Result r = pivot_cli("run programs/12_block_skip.nc --block-skip 12");
   EXPECT_EQ(r.code, 2) << r;
   EXPECT_TRUE(contains(r.err, "--block-skip: '12' is not a switch number 1..9")) << r;
 }
 
 TEST(cli, BlockSkipNotANumberIsUsage) {
-  Result r = pivot("run programs/12_block_skip.nc --block-skip 1,x");
+  Result r = pivot_cli("run programs/12_block_skip.nc --block-skip 1,x");
   EXPECT_EQ(r.code, 2) << r;
   EXPECT_TRUE(contains(r.err, "'x'")) << r;
 }
 
 TEST(cli, DiffBadAlignIsUsage) {
-  Result r = pivot("diff a.csv b.csv --align bogus");
+  Result r = pivot_cli("diff a.csv b.csv --align bogus");
   EXPECT_EQ(r.code, 2) << r;
 }
 
 TEST(cli, OffsetsWithoutSubcommandIsUsage) {
-  Result r = pivot("offsets");
+  Result r = pivot_cli("offsets");
   EXPECT_EQ(r.code, 2) << r;
 }
 
@@ -219,14 +166,14 @@ TEST(cli, HelpOnEverySubcommand) {
       {"offsets set --help", {"--machine", "--offsets", "records"}},
   };
   for (const H& h : helps) {
-    Result r = pivot(h.args);
+    Result r = pivot_cli(h.args);
     EXPECT_EQ(r.code, 0) << h.args << "\n" << r;
     for (const char* m : h.mentions) EXPECT_TRUE(contains(r.out, m)) << h.args << " does not mention " << m << "\n" << r;
   }
 }
 
 TEST(cli, Version) {
-  Result r = pivot("--version");
+  Result r = pivot_cli("--version");
   EXPECT_EQ(r.code, 0) << r;
   EXPECT_TRUE(contains(r.out, "pivot")) << r;
 }
@@ -234,7 +181,7 @@ TEST(cli, Version) {
 // ---- run ------------------------------------------------------------------
 
 TEST(cli, RunOfMissingFile) {
-  Result r = pivot("run no/such/file.nc --machine mill-3axis");
+  Result r = pivot_cli("run no/such/file.nc --machine mill-3axis");
   EXPECT_EQ(r.code, 1) << r;
   EXPECT_TRUE(contains(r.err, "no/such/file.nc: error: cannot open")) << r;
 }
@@ -247,7 +194,7 @@ TEST(cli, RunOfBadMachineYamlReportsFileLineColumn) {
   if (text.back() != '\n') text += '\n';
   size_t line = lines_of(text).size() + 1;
   write_file(yaml, text + "colour: red\n");
-  Result r = pivot("run programs/01_linear.nc --machine " + quote(yaml.string()));
+  Result r = pivot_cli("run programs/01_linear.nc --machine " + quote(yaml.string()));
   EXPECT_EQ(r.code, 1) << r;
   std::vector<std::string> errors = error_lines(r.err);
   ASSERT_EQ(errors.size(), 1u) << r;
@@ -259,7 +206,7 @@ TEST(cli, RunOfMachineCommentNamingNoMachine) {
   TempDir d;
   fs::path p = d.path / "ghost.nc";
   write_file(p, "(MACHINE no-such-machine)\nG0 X0\nM30\n");
-  Result r = pivot("run " + quote(p.string()));
+  Result r = pivot_cli("run " + quote(p.string()));
   EXPECT_EQ(r.code, 1) << r;
   EXPECT_TRUE(contains(r.err, "machine 'no-such-machine' not found")) << r;
 }
@@ -267,7 +214,7 @@ TEST(cli, RunOfMachineCommentNamingNoMachine) {
 TEST(cli, SuccessfulRunWritesWholeFilesAndPrintsTheSummary) {
   TempDir d;
   fs::path trace = d.path / "t.csv", state = d.path / "s.json", off = d.path / "o.txt";
-  Result r = pivot("run programs/01_linear.nc --trace " + quote(trace.string()) + " --state-json " +
+  Result r = pivot_cli("run programs/01_linear.nc --trace " + quote(trace.string()) + " --state-json " +
                    quote(state.string()) + " --offsets " + quote(off.string()));
   ASSERT_EQ(r.code, 0) << r;
   EXPECT_TRUE(contains(r.out, "program  programs/01_linear.nc")) << r;
@@ -287,7 +234,7 @@ TEST(cli, SuccessfulRunWritesWholeFilesAndPrintsTheSummary) {
 }
 
 TEST(cli, QuietRunPrintsNothing) {
-  Result r = pivot("run programs/02_arcs.nc --quiet");
+  Result r = pivot_cli("run programs/02_arcs.nc --quiet");
   EXPECT_EQ(r.code, 0) << r;
   EXPECT_EQ(r.out, "") << r;
 }
@@ -295,7 +242,7 @@ TEST(cli, QuietRunPrintsNothing) {
 TEST(cli, FailedRunLeavesNoTrace) {
   TempDir d;
   fs::path trace = d.path / "t.csv", state = d.path / "s.json";
-  Result r = pivot("run tests/golden/bad/overtravel_plus.nc --machine mill-3axis --trace " + quote(trace.string()) +
+  Result r = pivot_cli("run tests/golden/bad/overtravel_plus.nc --machine mill-3axis --trace " + quote(trace.string()) +
                    " --state-json " + quote(state.string()));
   EXPECT_EQ(r.code, 1) << r;
   std::vector<std::string> errors = error_lines(r.err);
@@ -305,14 +252,14 @@ TEST(cli, FailedRunLeavesNoTrace) {
 }
 
 TEST(cli, MaxLoopsOption) {
-  Result r = pivot("run tests/golden/bad/runaway_goto.nc --machine mill-3axis --max-loops 1000");
+  Result r = pivot_cli("run tests/golden/bad/runaway_goto.nc --machine mill-3axis --max-loops 1000");
   EXPECT_EQ(r.code, 1) << r;
   EXPECT_TRUE(contains(r.err, "PV0002 loop-iteration limit of 1000 reached")) << r;
 }
 
 TEST(cli, BlockSkipSwitchesChangeTheRun) {
-  Result off = pivot("run programs/12_block_skip.nc");
-  Result on = pivot("run programs/12_block_skip.nc --block-skip 1,2");
+  Result off = pivot_cli("run programs/12_block_skip.nc");
+  Result on = pivot_cli("run programs/12_block_skip.nc --block-skip 1,2");
   ASSERT_EQ(off.code, 0) << off;
   ASSERT_EQ(on.code, 0) << on;
   std::regex motions("motions ([0-9]+)");
@@ -334,7 +281,7 @@ TEST(cli, CheckReportsEverySyntaxError) {
              "G01 X1. Y2. F100.\n"
              "#1 = [1 + 2\n"       // 5:12 missing ']'
              "M30\n");
-  Result r = pivot("check " + quote(p.string()));
+  Result r = pivot_cli("check " + quote(p.string()));
   EXPECT_EQ(r.code, 1) << r;
   std::vector<std::string> errors = error_lines(r.err);
   ASSERT_EQ(errors.size(), 3u) << r;
@@ -349,20 +296,20 @@ TEST(cli, CheckStopsAtMaxErrors) {
   TempDir d;
   fs::path p = d.path / "many.nc";
   write_file(p, "G00 X\nG00 Y\nG00 Z\nG00 X\n");
-  Result r = pivot("check --max-errors 2 " + quote(p.string()));
+  Result r = pivot_cli("check --max-errors 2 " + quote(p.string()));
   EXPECT_EQ(r.code, 1) << r;
   EXPECT_EQ(error_lines(r.err).size(), 2u) << r;
 }
 
 TEST(cli, CheckOfCleanProgram) {
-  Result r = pivot("check programs/06_macro_b.nc");
+  Result r = pivot_cli("check programs/06_macro_b.nc");
   EXPECT_EQ(r.code, 0) << r;
   EXPECT_TRUE(contains(r.out, "0 errors")) << r;
   EXPECT_EQ(r.err, "") << r;
 }
 
 TEST(cli, CheckOfMissingFile) {
-  Result r = pivot("check no/such/file.nc");
+  Result r = pivot_cli("check no/such/file.nc");
   EXPECT_EQ(r.code, 1) << r;
   EXPECT_TRUE(contains(r.err, "no/such/file.nc: error: cannot open")) << r;
 }
@@ -373,7 +320,7 @@ struct Traces {
   TempDir d;
   fs::path a = d.path / "a.csv";
   Traces() {
-    Result r = pivot("run programs/02_arcs.nc --quiet --trace " + quote(a.string()));
+    Result r = pivot_cli("run programs/02_arcs.nc --quiet --trace " + quote(a.string()));
     if (r.code != 0) ADD_FAILURE() << r;
   }
   /// A copy of a.csv with `delta` added to act_x of data row `row` (0-based),
@@ -411,7 +358,7 @@ struct Traces {
 
 TEST(cli, DiffOfNonTraceReportsFileLineColumn) {
   Traces t;
-  Result r = pivot("diff programs/01_linear.nc " + quote(t.a.string()));
+  Result r = pivot_cli("diff programs/01_linear.nc " + quote(t.a.string()));
   EXPECT_EQ(r.code, 1) << r;
   std::vector<std::string> errors = error_lines(r.err);
   ASSERT_EQ(errors.size(), 1u) << r;
@@ -421,7 +368,7 @@ TEST(cli, DiffOfNonTraceReportsFileLineColumn) {
 TEST(cli, DiffOfTraceWithBadNumberReportsFileLineColumn) {
   Traces t;
   fs::path b = t.modified("b.csv", 5, 0.0, "abc");
-  Result r = pivot("diff " + quote(t.a.string()) + " " + quote(b.string()));
+  Result r = pivot_cli("diff " + quote(t.a.string()) + " " + quote(b.string()));
   EXPECT_EQ(r.code, 1) << r;
   std::vector<std::string> errors = error_lines(r.err);
   ASSERT_EQ(errors.size(), 1u) << r;
@@ -431,7 +378,7 @@ TEST(cli, DiffOfTraceWithBadNumberReportsFileLineColumn) {
 
 TEST(cli, DiffOfEqualTraces) {
   Traces t;
-  Result r = pivot("diff " + quote(t.a.string()) + " " + quote(t.a.string()));
+  Result r = pivot_cli("diff " + quote(t.a.string()) + " " + quote(t.a.string()));
   EXPECT_EQ(r.code, 0) << r;
   EXPECT_TRUE(contains(r.out, "SAME within 0.001 mm")) << r;
   EXPECT_TRUE(contains(r.out, "(0 only in A, 0 only in B)")) << r;
@@ -440,14 +387,14 @@ TEST(cli, DiffOfEqualTraces) {
 TEST(cli, DiffBeyondToleranceExits3AndNamesTheFirstSample) {
   Traces t;
   fs::path b = t.modified("b.csv", 7, 0.5);
-  Result r = pivot("diff " + quote(t.a.string()) + " " + quote(b.string()));
+  Result r = pivot_cli("diff " + quote(t.a.string()) + " " + quote(b.string()));
   EXPECT_EQ(r.code, 3) << r;
   EXPECT_TRUE(std::regex_search(r.out, std::regex("first beyond 0\\.001 mm: sample 7 \\(.*02_arcs\\.nc:[0-9]+\\), "
                                                   "0\\.5000[0-9]* mm")))
       << r;
   EXPECT_TRUE(contains(r.out, "DIFFERENT")) << r;
   // The same pair is within a looser tolerance.
-  Result loose = pivot("diff --tol 1 " + quote(t.a.string()) + " " + quote(b.string()));
+  Result loose = pivot_cli("diff --tol 1 " + quote(t.a.string()) + " " + quote(b.string()));
   EXPECT_EQ(loose.code, 0) << loose;
 }
 
@@ -457,7 +404,7 @@ TEST(cli, DiffOfTracesOfDifferentLength) {
   text.erase(text.rfind('\n', text.size() - 2) + 1);  // drop the last sample
   fs::path b = t.d.path / "short.csv";
   write_file(b, text);
-  Result r = pivot("diff " + quote(t.a.string()) + " " + quote(b.string()));
+  Result r = pivot_cli("diff " + quote(t.a.string()) + " " + quote(b.string()));
   EXPECT_EQ(r.code, 3) << r;
   EXPECT_TRUE(contains(r.out, "(1 only in A, 0 only in B)")) << r;
 }
@@ -467,10 +414,10 @@ TEST(cli, DiffOfTracesOfDifferentLength) {
 TEST(cli, OffsetsSetAndShow) {
   TempDir d;
   fs::path off = d.path / "o.txt";
-  Result set = pivot("offsets set --machine mill-3axis --offsets " + quote(off.string()) +
+  Result set = pivot_cli("offsets set --machine mill-3axis --offsets " + quote(off.string()) +
                      " 'work G54 X=-300 Y=-200' 'var 500 1.5'");
   ASSERT_EQ(set.code, 0) << set;
-  Result show = pivot("offsets show --machine mill-3axis --offsets " + quote(off.string()));
+  Result show = pivot_cli("offsets show --machine mill-3axis --offsets " + quote(off.string()));
   EXPECT_EQ(show.code, 0) << show;
   EXPECT_TRUE(contains(show.out, "work G54 X=-300 Y=-200")) << show;
   EXPECT_EQ(d.entries(), std::vector<std::string>{"o.txt"});
@@ -479,10 +426,10 @@ TEST(cli, OffsetsSetAndShow) {
 TEST(cli, OffsetsSetWithBadRecordLeavesTheFileUnchanged) {
   TempDir d;
   fs::path off = d.path / "o.txt";
-  ASSERT_EQ(pivot("offsets set --machine mill-3axis --offsets " + quote(off.string()) + " 'work G54 X=-300'").code, 0);
+  ASSERT_EQ(pivot_cli("offsets set --machine mill-3axis --offsets " + quote(off.string()) + " 'work G54 X=-300'").code, 0);
   const std::string before = read_file(off);
   for (const char* bad : {"'work G99 X=1'", "'bogus'", "'tool 1 hg=abc'", "'work G55 X=1' 'work G54 Q=5'"}) {
-    Result r = pivot("offsets set --machine mill-3axis --offsets " + quote(off.string()) + " " + bad);
+    Result r = pivot_cli("offsets set --machine mill-3axis --offsets " + quote(off.string()) + " " + bad);
     EXPECT_EQ(r.code, 1) << bad << "\n" << r;
     std::vector<std::string> errors = error_lines(r.err);
     ASSERT_EQ(errors.size(), 1u) << bad << "\n" << r;
@@ -497,7 +444,7 @@ TEST(cli, OffsetsSetWithBadRecordLeavesTheFileUnchanged) {
 TEST(cli, OffsetsSetBadRecordLocationIsTheRecord) {
   TempDir d;
   fs::path off = d.path / "o.txt";
-  Result r = pivot("offsets set --machine mill-3axis --offsets " + quote(off.string()) + " 'work G99 X=1'");
+  Result r = pivot_cli("offsets set --machine mill-3axis --offsets " + quote(off.string()) + " 'work G99 X=1'");
   EXPECT_EQ(r.code, 1) << r;
   std::vector<std::string> errors = error_lines(r.err);
   ASSERT_EQ(errors.size(), 1u) << r;
@@ -506,7 +453,7 @@ TEST(cli, OffsetsSetBadRecordLocationIsTheRecord) {
 
 TEST(cli, OffsetsWithMissingMachine) {
   TempDir d;
-  Result r = pivot("offsets show --machine no-such-machine --offsets " + quote((d.path / "o.txt").string()));
+  Result r = pivot_cli("offsets show --machine no-such-machine --offsets " + quote((d.path / "o.txt").string()));
   EXPECT_EQ(r.code, 2) << r;
   EXPECT_TRUE(contains(r.err, "machine 'no-such-machine' not found")) << r;
 }
@@ -515,7 +462,7 @@ TEST(cli, OffsetsFileThatIsBrokenReportsFileLineColumn) {
   TempDir d;
   fs::path off = d.path / "o.txt";
   write_file(off, "pivot-offsets 1\naxes X Y Z\nwork G54 X=abc\nend\n");
-  Result r = pivot("run programs/01_linear.nc --offsets " + quote(off.string()));
+  Result r = pivot_cli("run programs/01_linear.nc --offsets " + quote(off.string()));
   EXPECT_EQ(r.code, 1) << r;
   std::vector<std::string> errors = error_lines(r.err);
   ASSERT_EQ(errors.size(), 1u) << r;
@@ -529,7 +476,7 @@ TEST(cli, OffsetsFileThatIsBrokenReportsFileLineColumn) {
 
 TEST(cli, ErrormapWritesJsonPlotsAndProbeSphereData) {
   TempDir t;
-  Result r = pivot("errormap programs/errormap/setup.yaml --mode rtcp --json " + quote((t.path / "r.json").string()) +
+  Result r = pivot_cli("errormap programs/errormap/setup.yaml --mode rtcp --json " + quote((t.path / "r.json").string()) +
                    " --plots " + quote((t.path / "plots").string()) + " --probe-sphere " +
                    quote((t.path / "ps").string()));
   ASSERT_EQ(r.code, 0) << r;
@@ -541,7 +488,7 @@ TEST(cli, ErrormapWritesJsonPlotsAndProbeSphereData) {
 }
 
 TEST(cli, ErrormapOfAMissingSetupIsAnInputError) {
-  Result r = pivot("errormap programs/errormap/nothere.yaml");
+  Result r = pivot_cli("errormap programs/errormap/nothere.yaml");
   EXPECT_EQ(r.code, 1) << r;
   EXPECT_TRUE(contains(r.err, "nothere.yaml: error: cannot open setup file")) << r;
 }
@@ -550,10 +497,10 @@ TEST(cli, RunWithASetupProbesAndPrints) {
   TempDir t;
   // the stored pivots come from the machine file here (no offsets: G54 = 0),
   // so probe map 4 in RTCP with H1 from an offsets file
-  Result s = pivot("offsets set --machine bc-trunnion --offsets " + quote((t.path / "o").string()) +
+  Result s = pivot_cli("offsets set --machine bc-trunnion --offsets " + quote((t.path / "o").string()) +
                    " 'work G54 X=-300 Y=-200 Z=-450' 'tool 1 hg=150'");
   ASSERT_EQ(s.code, 0) << s;
-  Result r = pivot("run programs/errormap/map4_rtcp.nc --setup programs/errormap/setup.yaml --offsets " +
+  Result r = pivot_cli("run programs/errormap/map4_rtcp.nc --setup programs/errormap/setup.yaml --offsets " +
                    quote((t.path / "o").string()) + " --no-save --dprnt " + quote((t.path / "log").string()));
   ASSERT_EQ(r.code, 0) << r;
   EXPECT_TRUE(contains(r.out, "126 G31 skips, 14 DPRNT lines")) << r;
@@ -565,7 +512,7 @@ TEST(cli, CalibrateAxisTrackOnTheRealTrackerData) {
   const fs::path data = fs::path(PIVOT_SHARED_DIR) / "data" / "fanuc-lt-cpa" / "N1N2N3Jval.csv";
   if (!fs::exists(data)) GTEST_SKIP() << "shared data not found: " << data;
   TempDir t;
-  Result r = pivot("calibrate --axis-track " + quote(data.string()) + " --json " + quote((t.path / "at.json").string()) +
+  Result r = pivot_cli("calibrate --axis-track " + quote(data.string()) + " --json " + quote((t.path / "at.json").string()) +
                    " --plots " + quote((t.path / "at").string()));
   ASSERT_EQ(r.code, 0) << r;
   EXPECT_TRUE(contains(r.out, "J6")) << r;

@@ -38,10 +38,14 @@
 #include "pivot/app/run.hpp"
 #include "pivot/interp/block.hpp"
 #include "pivot/interp/controller.hpp"
+#include "../support/support.hpp"
 
 namespace fs = std::filesystem;
 
 namespace {
+
+using pivot::test::read_file;
+using pivot::test::TempDir;
 
 const bool kInSourceDir = [] {
   if (::chdir(PIVOT_SOURCE_DIR) != 0) std::abort();
@@ -55,32 +59,6 @@ constexpr long kLoopLimit = 20000;
 constexpr double kRunTimeoutS = 5.0;   // per input; typical runs take about a millisecond
 constexpr double kTotalBudgetS = 60.0; // the whole mutation loop (Release, 2 cores)
 constexpr char kAlphabet[] = "GXYZIJKRF#[]()=-.0123456789/;%OPNLMHDWHILEDOENDGOTOIF ";
-
-std::string read_file(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
-
-struct TempDir {
-  fs::path path;
-  TempDir() {
-    // tmpfs when there is one: every run fsyncs its offsets, trace and state.
-    std::error_code ec;
-    fs::path base = fs::is_directory("/dev/shm", ec) && ::access("/dev/shm", W_OK) == 0 ? fs::path("/dev/shm")
-                                                                                         : fs::temp_directory_path();
-    std::string templ = (base / "pivot-fuzz-XXXXXX").string();
-    if (::mkdtemp(templ.data()) == nullptr) std::abort();
-    path = templ;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-  void clear() const {
-    std::error_code ec;
-    for (const fs::directory_entry& e : fs::directory_iterator(path, ec)) fs::remove_all(e.path(), ec);
-  }
-};
 
 struct Seed {
   std::string path;
@@ -259,7 +237,7 @@ size_t run_batch(const std::vector<Job>& jobs, size_t first, size_t last, std::v
                  RunResult& failure, double timeout_s) {
   int fds[2];
   if (::pipe(fds) != 0) std::abort();
-  TempDir dir;  // the parent's: removed even when the child is killed
+  TempDir dir("pivot-fuzz", true);  // tmpfs: every run fsyncs its files; the parent's: removed even when the child is killed
   std::fflush(nullptr);
   pid_t pid = ::fork();
   if (pid < 0) std::abort();

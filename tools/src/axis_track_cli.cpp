@@ -23,10 +23,7 @@ constexpr const char* kMethod =
     "residual falls below lopo_gain times the current one, at most max_extra_terms coefficients. sigma is the "
     "standard uncertainty from the fit covariance (residual variance times (J^T J)^-1).";
 
-std::string num(double v) {
-  if (!std::isfinite(v)) return "null";
-  return fmt::format("{:.6g}", v + 0.0);
-}
+std::string num(double v) { return json_general(v, 6); }
 
 
 std::string vec3(const Eigen::Vector3d& v) { return fmt::format("[{}, {}, {}]", num(v.x()), num(v.y()), num(v.z())); }

@@ -35,15 +35,11 @@ void print(std::ostream& err, const std::vector<Diagnostic>& ds) {
 // ------------------------------------------------------------------ JSON
 
 
-std::string jnum(double v) {
-  if (!std::isfinite(v)) return "null";
-  std::string s = fmt::format("{:.6g}", v);
-  if (s == "-0") s = "0";
-  return s;
-}
+std::string jnum(double v) { return json_general(v, 6); }
 
 std::string jvec(const Eigen::Vector3d& v, int decimals = 6) {
-  return fmt::format("[{:.{}f}, {:.{}f}, {:.{}f}]", v.x(), decimals, v.y(), decimals, v.z(), decimals);
+  return fmt::format("[{}, {}, {}]", json_fixed(v.x(), decimals), json_fixed(v.y(), decimals),
+                     json_fixed(v.z(), decimals));
 }
 
 std::string jopt(const std::optional<double>& v) { return v ? jnum(*v) : "null"; }

@@ -66,12 +66,7 @@ struct ModeResult {
   std::vector<MapResult> maps;
 };
 
-std::string jnum(double v, int decimals = 4) {
-  if (!std::isfinite(v)) return "null";
-  std::string s = fmt::format("{:.{}f}", v, decimals);
-  if (s.find_first_not_of("-0.") == std::string::npos) s = fmt::format("{:.{}f}", 0.0, decimals);
-  return s;
-}
+std::string jnum(double v, int decimals = 4) { return json_fixed(v, decimals); }
 std::string jvec(const Eigen::Vector3d& v, double scale = 1.0) {
   return fmt::format("[{}, {}, {}]", jnum(v.x() * scale), jnum(v.y() * scale), jnum(v.z() * scale));
 }

@@ -1,5 +1,9 @@
 #include "pivot/app/output.hpp"
 
+#include <fmt/format.h>
+
+#include <cmath>
+
 #include <fcntl.h>
 #include <unistd.h>
 
@@ -115,6 +119,25 @@ std::string json_string(const std::string& s) {
     }
   }
   return o + "\"";
+}
+
+namespace {
+
+std::string without_negative_zero(std::string s) {
+  if (!s.empty() && s[0] == '-' && s.find_first_not_of("-0.") == std::string::npos) s.erase(0, 1);
+  return s;
+}
+
+}  // namespace
+
+std::string json_fixed(double v, int decimals) {
+  if (!std::isfinite(v)) return "null";
+  return without_negative_zero(fmt::format("{:.{}f}", v, decimals));
+}
+
+std::string json_general(double v, int digits) {
+  if (!std::isfinite(v)) return "null";
+  return without_negative_zero(fmt::format("{:.{}g}", v, digits));
 }
 
 }  // namespace pivot::app

@@ -16,73 +16,14 @@
 #include "pivot/kinematics/error_motions.hpp"
 #include "pivot/kinematics/kinematics.hpp"
 #include "pivot/probing/probe.hpp"
+#include "pivot/sim/virtual_probe.hpp"
 #include "pivot/offsets/store.hpp"
 
-#ifndef PIVOT_SOURCE_DIR
-#define PIVOT_SOURCE_DIR "."
-#endif
 
 namespace pivot::app {
 namespace {
 
 constexpr double kRadToDeg = 180.0 / std::numbers::pi;
-
-// G31's skip signal from the virtual touch probe against the setup's
-// artefacts, on the true machine. The stylus ball centre is the probe's
-// physical length from the gauge point (the setup's, not the H value).
-// The machine's error motions (true_geometry.error_motions) move each sphere
-// where table_point_in_machine says it appears; time is the program's
-// simulated time, the approach direction of B and C the sign of their last
-// change between probing moves.
-class VirtualProbe : public interp::SkipSensor {
- public:
-  VirtualProbe(const machines::MachineConfig& mc, const machines::Setup& st)
-      : length_mm_(st.probe.length_mm), mc_(mc), spheres_(spheres(st)), sim_(mc.actual, spheres_, tool(st)),
-        ib_(mc.actual.find_axis("B")), ic_(mc.actual.find_axis("C")) {}
-  std::optional<double> trigger(const interp::Motion& m) override {
-    if (!mc_.error_motions.is_zero()) {
-      track(ib_, m.start, ctx_.approach_b);
-      track(ic_, m.start, ctx_.approach_c);
-      last_ = m.start;
-      ctx_.time_s = m.start_time_s;
-      const Eigen::Isometry3d T = kin::machine_table<double>(mc_.actual, m.start);
-      for (size_t k = 0; k < spheres_.size(); ++k) {
-        const Eigen::Vector3d seen =
-            kin::table_point_in_machine(mc_.actual, mc_.error_motions, m.start, spheres_[k].centre_table_mm, ctx_);
-        sim_.set_shift(k, T.inverse() * seen - spheres_[k].centre_table_mm);
-      }
-    }
-    return sim_.trigger(m.start, m.end, length_mm_);
-  }
-
- private:
-  static std::vector<probe::SphereArtefact> spheres(const machines::Setup& st) {
-    std::vector<probe::SphereArtefact> out;
-    for (const machines::SphereSpec& s : st.spheres) out.push_back({s.name, s.centre_mm, s.radius_mm});
-    return out;
-  }
-  static probe::ProbeTool tool(const machines::Setup& st) {
-    probe::ProbeTool t;
-    t.ball_radius_mm = st.probe.ball_radius_mm;
-    t.pretravel_mm = st.probe.pretravel_mm;
-    t.lobing_mm = st.probe.lobing_mm;
-    t.sigma_mm = st.probe.sigma_mm;
-    t.seed = st.probe.seed;
-    return t;
-  }
-  void track(int axis, const kin::Joints& q, int& dir) {
-    if (axis < 0 || last_.size() != q.size()) return;
-    const double d = q(axis) - last_(axis);
-    if (std::abs(d) > 1e-12) dir = d > 0 ? 1 : -1;
-  }
-  double length_mm_;
-  const machines::MachineConfig& mc_;
-  std::vector<probe::SphereArtefact> spheres_;
-  probe::ProbeSimulator sim_;
-  int ib_, ic_;
-  kin::MotionContext ctx_;
-  kin::Joints last_;
-};
 
 class LinePrinter : public interp::PrintDevice {
  public:
@@ -96,10 +37,7 @@ void print(std::ostream& err, const std::vector<Diagnostic>& ds) {
   for (const Diagnostic& d : ds) err << format(d) << '\n';
 }
 
-std::string json_number(double v) {
-  if (!std::isfinite(v)) return "null";
-  return fmt::format("{:.6f}", v + 0.0);
-}
+std::string json_number(double v) { return json_fixed(v, 6); }
 
 
 std::string state_json(const interp::Controller& c, const machines::MachineConfig& mc,
@@ -167,6 +105,32 @@ offsets::Store offsets_for(const kin::MachineModel& m) {
   return offsets::Store(names, rotary);
 }
 
+std::vector<std::filesystem::path> machine_search_dirs(const std::filesystem::path& near) {
+  namespace fs = std::filesystem;
+  std::vector<fs::path> dirs;
+  const fs::path pdir = near.has_parent_path() ? near.parent_path() : fs::path(".");
+  dirs.push_back(pdir);
+  dirs.push_back(pdir / ".." / "machines");
+  dirs.push_back(pdir / ".." / ".." / "machines");
+  for (const char* var : {"PIVOT_MACHINE_PATH", "PIVOT_MACHINES"})
+    if (const char* env = std::getenv(var)) {
+      std::string list = env;
+      for (size_t a = 0, b; a <= list.size(); a = b + 1) {
+        b = list.find(':', a);
+        if (b == std::string::npos) b = list.size();
+        if (b > a) dirs.emplace_back(list.substr(a, b - a));
+      }
+    }
+  dirs.emplace_back("machines");
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec && exe.has_parent_path()) {
+    dirs.push_back(exe.parent_path() / "machines");
+    dirs.push_back(exe.parent_path() / ".." / "share" / "pivot" / "machines");
+  }
+  return dirs;
+}
+
 std::filesystem::path resolve_machine(const std::string& arg, const std::filesystem::path& program) {
   namespace fs = std::filesystem;
   std::error_code ec;
@@ -174,14 +138,7 @@ std::filesystem::path resolve_machine(const std::string& arg, const std::filesys
   if (fs::is_regular_file(arg, ec)) return arg;
   std::string file = arg;
   if (fs::path(file).extension() != ".yaml") file += ".yaml";
-  std::vector<fs::path> dirs;
-  fs::path pdir = program.has_parent_path() ? program.parent_path() : fs::path(".");
-  dirs.push_back(pdir);
-  dirs.push_back(pdir / ".." / "machines");
-  dirs.push_back(pdir / ".." / ".." / "machines");
-  if (const char* env = std::getenv("PIVOT_MACHINES")) dirs.emplace_back(env);
-  dirs.push_back(fs::path(PIVOT_SOURCE_DIR) / "machines");
-  for (const fs::path& d : dirs)
+  for (const fs::path& d : machine_search_dirs(program))
     if (fs::is_regular_file(d / file, ec)) return (d / file).lexically_normal();
   return {};
 }
@@ -249,16 +206,16 @@ int run_program(const RunRequest& rq, std::ostream& out, std::ostream& err) {
     if (param_store.value(3410) > 0) options.arc_tolerance_mm = param_store.value(3410);
   }
 
-  SummarySink summary(mc.nominal, mc.actual);
+  sim::SummarySink summary(mc.nominal, mc.actual);
   AtomicOutput trace_file;
-  std::unique_ptr<TraceWriter> writer;
+  std::unique_ptr<sim::TraceWriter> writer;
   std::string error;
   if (rq.trace) {
     if (!trace_file.open(*rq.trace, error)) {
       err << "error: " << error << '\n';
       return 1;
     }
-    writer = std::make_unique<TraceWriter>(mc.nominal, mc.actual, rq.trace_options, trace_file, &summary);
+    writer = std::make_unique<sim::TraceWriter>(mc.nominal, mc.actual, rq.trace_options, trace_file, &summary);
     writer->write_header(fmt::format(
         "pivot trace v1; program {}; machine {}; samples {}; units mm deg s", rq.program.string(), mc.name,
         rq.trace_options.endpoints_only
@@ -267,9 +224,9 @@ int run_program(const RunRequest& rq, std::ostream& out, std::ostream& err) {
   }
   interp::MotionSink& sink = writer ? static_cast<interp::MotionSink&>(*writer) : summary;
   interp::Controller controller(mc.nominal, store, options, param_access.get());
-  std::unique_ptr<VirtualProbe> probe;
+  std::unique_ptr<sim::VirtualProbe> probe;
   if (setup) {
-    probe = std::make_unique<VirtualProbe>(mc, *setup);
+    probe = std::make_unique<sim::VirtualProbe>(mc, *setup);
     controller.attach_skip_sensor(probe.get());
   }
   LinePrinter printer;

@@ -8,17 +8,29 @@
 #include <string>
 #include <string_view>
 
+#include "pivot/sim/trace.hpp"
+
 namespace pivot::app {
 
 /// Remove the AtomicOutput being written when the process gets SIGINT,
 /// SIGTERM or SIGHUP (then die of the signal as usual). Call once from main.
 void install_interrupt_cleanup();
 
-/// `s` as a JSON string literal (quotes, backslashes and control characters
-/// escaped; \n and \t by name). Shared by every JSON report.
-std::string json_string(const std::string& s);
+// The one JSON writer of pivot's reports (state, errormap, calibrate,
+// axis-track).
 
-class AtomicOutput {
+/// `s` as a JSON string literal (quotes, backslashes and control characters
+/// escaped; \n and \t by name).
+std::string json_string(const std::string& s);
+/// A JSON number with `decimals` fixed decimals. JSON has no NaN or
+/// infinity: a non-finite value is written as null, never as nan / inf. A
+/// value that rounds to zero is written without a minus sign.
+std::string json_fixed(double v, int decimals);
+/// A JSON number with `digits` significant digits (%g); null when not
+/// finite; no minus sign on zero.
+std::string json_general(double v, int digits = 6);
+
+class AtomicOutput : public sim::TextSink {
  public:
   AtomicOutput() = default;
   ~AtomicOutput();
@@ -28,7 +40,7 @@ class AtomicOutput {
   /// Open a temporary file next to `target`; false with `error` set on failure.
   bool open(const std::filesystem::path& target, std::string& error);
   bool is_open() const { return file_ != nullptr; }
-  void write(std::string_view s);
+  void write(std::string_view s) override;
   /// fsync and rename into place; false with `error` set on failure.
   bool commit(std::string& error);
   /// Remove the temporary file (also done by the destructor if not committed).

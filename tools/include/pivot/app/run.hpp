@@ -10,7 +10,7 @@
 #include "pivot/offsets/store.hpp"
 #include <string>
 
-#include "pivot/app/trace.hpp"
+#include "pivot/sim/trace.hpp"
 #include "pivot/interp/controller.hpp"
 
 namespace pivot::app {
@@ -27,7 +27,7 @@ struct RunRequest {
   std::optional<std::filesystem::path> params;
   std::optional<std::filesystem::path> trace;
   std::optional<std::filesystem::path> state_json;
-  TraceOptions trace_options;
+  sim::TraceOptions trace_options;
   interp::Options controller;
   bool quiet = false;                     // no summary on `out`
   /// Probing work cell (machines/setup.hpp): the machine with its true
@@ -47,9 +47,17 @@ offsets::Store offsets_for(const kin::MachineModel& m);
 /// Exit codes: 0 ok, 1 input diagnostics (NC, YAML, offsets), 2 usage.
 int run_program(const RunRequest& request, std::ostream& out, std::ostream& err);
 
-/// Resolve a machine argument: an existing path, else `<name>.yaml` in the
-/// program's folder, its ../machines, $PIVOT_MACHINES, and the shipped
-/// machines/ folder. Empty result if not found.
+/// Where a machine name is looked for, in this order (docs/tools.md):
+/// the folder of `near` (the program or data file), its ../machines and
+/// ../../machines; each folder of $PIVOT_MACHINE_PATH (':'-separated), then
+/// $PIVOT_MACHINES (the older single folder); ./machines; the machines/
+/// folder beside the executable (the build tree links it there); and
+/// ../share/pivot/machines relative to the executable (an install prefix).
+/// No source directory is compiled in.
+std::vector<std::filesystem::path> machine_search_dirs(const std::filesystem::path& near);
+
+/// Resolve a machine argument: an existing file path, else `<name>.yaml` in
+/// machine_search_dirs(program). Empty result if not found.
 std::filesystem::path resolve_machine(const std::string& name_or_path, const std::filesystem::path& program);
 
 }  // namespace pivot::app

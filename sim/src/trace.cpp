@@ -1,11 +1,11 @@
-#include "pivot/app/trace.hpp"
+#include "pivot/sim/trace.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <iterator>
 #include <numbers>
 
-namespace pivot::app {
+namespace pivot::sim {
 namespace {
 
 // Fixed-decimal formatting without printf: scale, round half away from zero,
@@ -66,7 +66,7 @@ void SummarySink::on_motion(const interp::Motion& m) {
 }
 
 TraceWriter::TraceWriter(const kin::MachineModel& nominal, const kin::MachineModel& actual,
-                         const TraceOptions& options, AtomicOutput& out, interp::MotionSink* next)
+                         const TraceOptions& options, TextSink& out, interp::MotionSink* next)
     : nominal_(nominal), actual_(actual), options_(options), out_(out), next_(next) {
   q_ = kin::Joints::Zero(nominal.axis_count());
 }
@@ -76,7 +76,7 @@ void TraceWriter::write_header(const std::string& comment) {
   if (!comment.empty()) fmt::format_to(it, "# {}\n", comment);
   fmt::format_to(it, "sample,source,n,kind,time_s");
   for (const kin::Axis& a : nominal_.axes) fmt::format_to(it, ",{}", a.name);
-  fmt::format_to(it, ",cmd_x,cmd_y,cmd_z,cmd_i,cmd_j,cmd_k,act_x,act_y,act_z,act_i,act_j,act_k\n");
+  fmt::format_to(it, ",cmd_x,cmd_y,cmd_z,cmd_i,cmd_j,cmd_k,act_x,act_y,act_z,act_i,act_j,act_k,motion\n");
 }
 
 void TraceWriter::row(const interp::Motion& m, const kin::Joints& q, double t) {
@@ -105,7 +105,7 @@ void TraceWriter::row(const interp::Motion& m, const kin::Joints& q, double t) {
   vec(s.cmd_axis, std::min(d + 4, 12));
   vec(s.act_tip, d);
   vec(s.act_axis, std::min(d + 4, 12));
-  buf_.push_back('\n');
+  fmt::format_to(it, ",{}\n", motion_);
   if (buf_.size() > (1u << 20)) flush();
 }
 
@@ -120,6 +120,7 @@ void TraceWriter::on_motion(const interp::Motion& m) {
       row(m, q_, m.start_time_s + u * m.duration_s);
     }
   }
+  ++motion_;
   if (next_) next_->on_motion(m);
 }
 
@@ -128,4 +129,4 @@ void TraceWriter::flush() {
   buf_.clear();
 }
 
-}  // namespace pivot::app
+}  // namespace pivot::sim

@@ -1,24 +1,40 @@
 #pragma once
-// Motion sinks of the CLI: the CSV trace writer and the summary collector.
-// Both evaluate the controller's (nominal) and the true machine's forward
-// kinematics for every sample, so "commanded" and "actual" tool tips come
-// from the same joint values.
+// The virtual machine's motion sinks: the CSV trace writer and the summary
+// collector. Both evaluate the controller's belief model and the true
+// machine's forward kinematics for every sample, so "commanded" and "actual"
+// tool tips come from the same joint values.
+//
+// Trace format (v1, columns found by name; docs/tools.md): one header line
+// `sample,source,n,kind,time_s,<axes...>,cmd_x..cmd_k,act_x..act_k,motion`
+// after optional `#` comment lines. Tips are in the workpiece frame (the
+// table frame shifted by the active work offset), axes unit vectors in the
+// same frame, rotary joints in degrees. `motion` numbers the controller's
+// motions from 0; the last row of a motion is that motion's end point.
 
 #include <fmt/format.h>
 
 #include <Eigen/Core>
 #include <string>
+#include <string_view>
 
-#include "pivot/app/output.hpp"
 #include "pivot/interp/motion.hpp"
 #include "pivot/kinematics/kinematics.hpp"
 
-namespace pivot::app {
+namespace pivot::sim {
+
+/// Where the trace text goes (tools: an atomic output file).
+class TextSink {
+ public:
+  virtual ~TextSink() = default;
+  virtual void write(std::string_view text) = 0;
+};
 
 /// Tool tip (mm) and axis in the workpiece frame, commanded and actual.
 struct TipSample {
   Eigen::Vector3d cmd_tip, cmd_axis, act_tip, act_axis;
 };
+/// The commanded tip is FK of the model the controller computes with for
+/// `m` (m.belief, else `nominal`); the actual tip FK of the true machine.
 TipSample evaluate_tip(const kin::MachineModel& nominal, const kin::MachineModel& actual,
                        const interp::Motion& m, const kin::Joints& q);
 
@@ -49,12 +65,12 @@ struct TraceOptions {
   int decimals = 4;             // fixed decimals for mm and deg values
 };
 
-/// Streams the CSV trace (format in README "Trace format") to an
-/// AtomicOutput; also forwards every motion to `next` (the summary).
+/// Streams the CSV trace to `out`; also forwards every motion to `next`
+/// (the summary). Buffers up to 1 MiB; call flush() at the end.
 class TraceWriter : public interp::MotionSink {
  public:
-  TraceWriter(const kin::MachineModel& nominal, const kin::MachineModel& actual,
-              const TraceOptions& options, AtomicOutput& out, interp::MotionSink* next);
+  TraceWriter(const kin::MachineModel& nominal, const kin::MachineModel& actual, const TraceOptions& options,
+              TextSink& out, interp::MotionSink* next);
   void write_header(const std::string& comment);
   void on_motion(const interp::Motion& m) override;
   void flush();
@@ -65,11 +81,12 @@ class TraceWriter : public interp::MotionSink {
   const kin::MachineModel& nominal_;
   const kin::MachineModel& actual_;
   TraceOptions options_;
-  AtomicOutput& out_;
+  TextSink& out_;
   interp::MotionSink* next_;
   fmt::memory_buffer buf_;
   long sample_ = 0;
+  long motion_ = 0;
   kin::Joints q_;
 };
 
-}  // namespace pivot::app
+}  // namespace pivot::sim

@@ -1,0 +1,65 @@
+#pragma once
+// The one reader of pivot traces (format in trace.hpp), used by `pivot diff`
+// and by the tests. Columns are found by name, so traces with added columns
+// (or without the optional `motion` column of older traces) still read.
+// Bad input gives a Diagnostic with file:line:column, never an exception.
+
+#include <Eigen/Core>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "pivot/diag/diagnostic.hpp"
+
+namespace pivot::sim {
+
+struct TraceRow {
+  long sample = 0;
+  std::string source;  // "file:line"
+  long line = 0;       // the line part of source
+  long n = -1;         // N number, -1 when the block had none
+  std::string kind;    // G00 G01 G02 G03 G04
+  long motion = -1;    // motion index (-1: the trace has no motion column)
+  Eigen::Vector3d cmd_tip = Eigen::Vector3d::Zero(), cmd_axis = Eigen::Vector3d::UnitZ();
+  Eigen::Vector3d act_tip = Eigen::Vector3d::Zero(), act_axis = Eigen::Vector3d::UnitZ();
+  /// Every column as a number in header order; NaN for source, kind and an
+  /// empty n.
+  std::vector<double> values;
+};
+
+class TraceReader {
+ public:
+  /// Opens `path` and reads up to the header; false with a diagnostic when
+  /// the file cannot be read or the header lacks a required column
+  /// (sample, source, kind, cmd_x..cmd_k, act_x..act_k).
+  bool open(const std::filesystem::path& path, std::vector<Diagnostic>& diagnostics);
+  const std::vector<std::string>& columns() const { return header_; }
+  /// Index of a column by name, -1 when absent.
+  int column(std::string_view name) const;
+  bool has_motion_column() const { return motion_col_ >= 0; }
+  /// 1: a row was read into `row`; 0: end of file; -1: bad row (diagnostic).
+  int next(TraceRow& row, std::vector<Diagnostic>& diagnostics);
+  /// Source line number of the last line read.
+  int line_number() const { return line_; }
+
+ private:
+  bool error(std::vector<Diagnostic>& d, int line, int col, std::string msg);
+  void split(const std::string& text);
+  bool number(size_t col, double& out, std::vector<Diagnostic>& d);
+
+  std::string path_;
+  std::ifstream in_;
+  int line_ = 0;
+  std::vector<std::string> header_;
+  int sample_col_ = -1, source_col_ = -1, n_col_ = -1, kind_col_ = -1, motion_col_ = -1;
+  int tip_cols_[12] = {};
+  std::vector<std::string> fields_;
+  std::vector<int> starts_;
+};
+
+/// Every row of a trace; false (with diagnostics) on the first bad line.
+bool read_trace(const std::filesystem::path& path, std::vector<TraceRow>& rows, std::vector<Diagnostic>& diagnostics);
+
+}  // namespace pivot::sim

@@ -1,0 +1,93 @@
+// `pivot run PROGRAM [...]`: execute an NC program on a virtual machine
+// (pivot::app::run_program); summary on stdout, alarms on stderr.
+#include <unistd.h>
+
+#include <cstdio>
+#include <iostream>
+#include <memory>
+
+#include "cli.hpp"
+#include "pivot/app/run.hpp"
+
+namespace pivot::cli {
+namespace {
+
+struct RunCli {
+  app::RunRequest rq;
+  std::string program, offsets, params, trace, state, skip_list, program_path, setup, dprnt;
+  bool endpoints = false, no_save = false, pocket = false, progress = false, quiet = false;
+};
+
+void add_options(CLI::App* run, RunCli& c) {
+  run->add_option("program", c.program, "NC file")->required();
+  run->add_option("--machine,-m", c.rq.machine,
+                  "machine YAML file or name (default: the program's (MACHINE name) comment; search order in "
+                  "docs/tools.md)");
+  run->add_option("--offsets", c.offsets, "offsets file: loaded first (created if missing) and saved back after the run");
+  run->add_option("--params", c.params, "parameter file (P1970x page): loaded (created from the machine if missing) and saved back");
+  run->add_flag("--no-save", c.no_save, "do not write the offsets or parameter file back");
+  run->add_option("--trace,-t", c.trace, "write the tool-tip trace (CSV) here");
+  run->add_option("--state-json", c.state, "write the controller's final state (JSON) here");
+  run->add_option("--setup", c.setup, "probing work cell (YAML): machine with true pivots, touch probe (G31), artefacts; replaces --machine");
+  run->add_option("--dprnt", c.dprnt, "write POPEN/DPRNT output here (default: discarded)");
+  run->add_flag("--endpoints", c.endpoints, "trace block end points only (default: interpolated samples)");
+  sim::TraceOptions& t = c.rq.trace_options;
+  run->add_option("--step-mm", t.step_mm, "largest linear step between samples (mm)")->check(kPositive)->capture_default_str();
+  run->add_option("--step-deg", t.step_deg, "largest rotary step between samples (deg)")->check(kPositive)->capture_default_str();
+  run->add_option("--decimals", t.decimals, "decimals of mm/deg values in the trace")->check(CLI::Range(0, 12))->capture_default_str();
+  run->add_option("--block-skip", c.skip_list, "block-skip switches that are ON, e.g. 1 or 1,3 (default all off)");
+  run->add_flag("--pocket-calculator", c.pocket, "No. 3401#0 DPI: values without decimal point are mm/deg, not increments");
+  run->add_option("--max-loops", c.rq.controller.max_loop_iterations, "loop-iteration limit before alarm PV0002")->check(kPositive)->capture_default_str();
+  run->add_option("--program-path", c.program_path, "extra folders (':'-separated) searched for M98/G65 programs");
+  run->add_flag("--progress", c.progress, "show progress on stderr (default: only when stderr is a terminal)");
+  run->add_flag("--quiet,-q", c.quiet, "no summary");
+}
+
+int execute(RunCli& c) {
+  app::RunRequest& rq = c.rq;
+  rq.program = c.program;
+  if (!c.offsets.empty()) rq.offsets = c.offsets;
+  if (!c.params.empty()) rq.params = c.params;
+  if (!c.trace.empty()) rq.trace = c.trace;
+  if (!c.state.empty()) rq.state_json = c.state;
+  if (!c.setup.empty()) rq.setup = c.setup;
+  if (!c.dprnt.empty()) rq.dprnt = c.dprnt;
+  rq.save_offsets = !c.no_save;
+  rq.trace_options.endpoints_only = c.endpoints;
+  rq.controller.pocket_calculator = c.pocket;
+  rq.quiet = c.quiet;
+  for (const std::string& s : split_list(c.skip_list)) {
+    int n = 0;
+    try {
+      n = std::stoi(s);
+    } catch (...) {
+      n = -1;
+    }
+    if (n < 1 || n > 9) {
+      std::cerr << "error: --block-skip: '" << s << "' is not a switch number 1..9\n";
+      return kUsage;
+    }
+    rq.controller.block_skip[static_cast<size_t>(n)] = true;
+  }
+  for (const std::string& list : split_list(c.program_path))  // ',' or ':' separated
+    for (const std::string& d : split_list(list, ':'))
+      if (!d.empty()) rq.controller.program_path.push_back(d);
+  if (c.progress || ::isatty(2)) {
+    rq.controller.progress = [](int64_t done, int64_t total) {
+      if (total > 0) std::fprintf(stderr, "\r%5.1f%%", 100.0 * static_cast<double>(done) / static_cast<double>(total));
+      if (done >= total) std::fprintf(stderr, "\r      \r");
+    };
+  }
+  return app::run_program(rq, std::cout, std::cerr);
+}
+
+}  // namespace
+
+void add_run(CLI::App& app, int& exit_code) {
+  auto c = std::make_shared<RunCli>();
+  CLI::App* run = app.add_subcommand("run", "execute an NC program on a virtual machine and write its tool-tip trace");
+  add_options(run, *c);
+  run->callback([c, &exit_code] { exit_code = execute(*c); });
+}
+
+}  // namespace pivot::cli
