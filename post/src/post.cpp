@@ -272,17 +272,6 @@ bool read_cl(const std::filesystem::path& path, ClData& out, std::vector<Diagnos
 
 namespace {
 
-const char* kind_name(kin::MachineKind k) {
-  switch (k) {
-    case kin::MachineKind::ThreeAxis: return "three-axis";
-    case kin::MachineKind::TableTable: return "table-table";
-    case kin::MachineKind::HeadHead: return "head-head";
-    case kin::MachineKind::HeadTable: return "head-table";
-    case kin::MachineKind::Other: return "other";
-  }
-  return "?";
-}
-
 /// Axis layout the postprocessor supports: X Y Z linear along the machine
 /// axes on the tool chain, two rotaries (and nothing else) on the table
 /// chain, tool along spindle +Z.
@@ -292,11 +281,11 @@ struct Layout {
 };
 
 bool table_table_layout(const kin::MachineModel& m, Layout& l, std::string& error) {
-  const std::string what = fmt::format("machine '{}' ({})", m.name, kind_name(m.kind));
+  const std::string what = fmt::format("machine '{}' ({})", m.name, machine_kind_name(m.kind));
   if (m.kind != kin::MachineKind::TableTable) {
     error = what + ": pivot post supports table-table machines only (two rotaries on the table chain, "
                    "X Y Z on the tool chain); " +
-            kind_name(m.kind) + " is not supported yet";
+            machine_kind_name(m.kind) + " is not supported yet";
     return false;
   }
   const std::array<const char*, 3> names = {"X", "Y", "Z"};
@@ -367,6 +356,18 @@ bool post_pivot(const kin::MachineModel& m, Eigen::Vector3d& pivot, std::string&
 }
 
 std::string nc_number(double v) { return num(v); }
+
+const char* machine_kind_name(kin::MachineKind k) {
+  switch (k) {
+    case kin::MachineKind::ThreeAxis: return "three-axis";
+    case kin::MachineKind::TableTable: return "table-table";
+    case kin::MachineKind::HeadHead: return "head-head";
+    case kin::MachineKind::HeadTable: return "head-table";
+    case kin::MachineKind::Other: return "other";
+  }
+  return "?";
+}
+
 
 bool parse_number(std::string_view s, double& v) { return parse_double(s, v); }
 

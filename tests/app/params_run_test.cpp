@@ -13,6 +13,7 @@
 #include "pivot/app/params_cli.hpp"
 #include "pivot/app/run.hpp"
 #include "pivot/params/store.hpp"
+#include "../support/machines.hpp"
 #include "../support/support.hpp"
 
 namespace fs = std::filesystem;

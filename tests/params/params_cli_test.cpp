@@ -18,6 +18,7 @@
 #include <sstream>
 #include <string>
 #include <vector>
+#include "../support/machines.hpp"
 #include "../support/support.hpp"
 
 namespace pivot::app {

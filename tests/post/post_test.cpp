@@ -35,6 +35,7 @@
 #include "pivot/kinematics/kinematics.hpp"
 #include "pivot/kinematics/pivot.hpp"
 #include "pivot/machines/config.hpp"
+#include "../support/machines.hpp"
 #include "../support/support.hpp"
 
 namespace fs = std::filesystem;

@@ -3,6 +3,8 @@
 
 #include "pivot/app/params_cli.hpp"
 
+#include "pivot/post/post.hpp"
+
 #include <fmt/format.h>
 
 #include <CLI/CLI.hpp>
@@ -31,17 +33,6 @@ constexpr int kPageSize = 15;  // --page N shows No. N .. N+14 (the P1970x page 
 
 void print(std::ostream& err, const std::vector<Diagnostic>& ds) {
   for (const Diagnostic& d : ds) err << format(d) << '\n';
-}
-
-const char* kind_name(kin::MachineKind k) {
-  switch (k) {
-    case kin::MachineKind::ThreeAxis: return "three-axis";
-    case kin::MachineKind::TableTable: return "table-table";
-    case kin::MachineKind::HeadHead: return "head-head";
-    case kin::MachineKind::HeadTable: return "head-table";
-    case kin::MachineKind::Other: return "other";
-  }
-  return "other";
 }
 
 std::string value_text(int number, double v) {
@@ -290,7 +281,7 @@ int check_pivots(const ParamsRequest& r, const std::string& time, std::ostream& 
   const std::optional<params::TablePivot> tp = params::table_pivot(store, m);
   if (!tp) {
     err << "error: check-pivots compares the G54 pivot of a table-table machine with its P1970x page; machine '"
-        << machine->name << "' is " << kind_name(m.kind) << '\n';
+        << machine->name << "' is " << post::machine_kind_name(m.kind) << '\n';
     return kInput;
   }
   const int axes[3] = {m.find_axis("X"), m.find_axis("Y"), m.find_axis("Z")};

@@ -119,6 +119,8 @@ struct PostResult {
 /// nearest the 1st). False with `error` if the layout is not supported
 /// (post_layout_error) or the rotary lines are parallel.
 bool post_pivot(const kin::MachineModel& m, Eigen::Vector3d& pivot, std::string& error);
+/// "three-axis", "table-table", "head-head", "head-table", "other".
+const char* machine_kind_name(kin::MachineKind kind);
 /// NC number as the postprocessor writes it: 9 decimals, trailing zeros
 /// dropped, the decimal point kept ("-300.", "12.5"); never "-0.".
 std::string nc_number(double v);
