@@ -49,6 +49,8 @@ add_subdirectory(offsets)
 add_subdirectory(params)
 add_subdirectory(machines)
 add_subdirectory(interpreter)
+add_subdirectory(sim)
+add_subdirectory(post)
 add_subdirectory(tools)
 # Directories whose targets do not use pivot_library yet get the warnings here.
 foreach(dir IN ITEMS machines interpreter tools)

@@ -24,6 +24,7 @@ namespace {
 class Lock : public ::testing::Test {
  protected:
   void SetUp() override {
+    ASSERT_EQ(::chdir(PIVOT_SOURCE_DIR), 0);  // machines/ by name
     dir_ = fs::temp_directory_path() / ("pivot_lock_" + std::to_string(::getpid()) + "_" +
                                         ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(dir_);
