@@ -38,6 +38,7 @@ add_subdirectory(offsets)
 add_subdirectory(params)
 add_subdirectory(machines)
 add_subdirectory(interpreter)
+add_subdirectory(servo)
 add_subdirectory(tools)
 
 if(PIVOT_BUILD_TESTS)

@@ -104,6 +104,7 @@
 
 #include "pivot/machines/config.hpp"
 #include "pivot/machines/setup.hpp"
+#include "drives_yaml.hpp"
 
 #include <fmt/format.h>
 #include <yaml-cpp/eventhandler.h>
@@ -140,8 +141,8 @@ constexpr double kMinDirectionNorm = 1e-12;
 constexpr std::size_t kMaxFileBytes = 16u << 20;  // machine files are a few kB
 constexpr std::size_t kMaxEchoChars = 40;
 
-constexpr std::array<std::string_view, 6> kTopKeys = {"name",           "kind",   "axes",
-                                                      "tool_direction", "chains", "true_geometry"};
+constexpr std::array<std::string_view, 7> kTopKeys = {"name",           "kind",   "axes",
+                                                      "tool_direction", "chains", "true_geometry", "drives"};
 constexpr std::array<std::string_view, 7> kLinearKeys = {
     "name", "type", "direction", "limits_mm", "rapid_mm_per_min", "home_mm", "sense"};
 constexpr std::array<std::string_view, 9> kRotaryKeys = {
@@ -701,6 +702,15 @@ class Loader {
 
     if (const Entry* e = top.find("true_geometry")) read_true_geometry(*e, axes, axes_listed);
 
+    std::optional<Drives> drives;  // servo: drives.cpp
+    if (const Entry* e = top.find("drives"); e && axes_ok) {
+      std::vector<std::string> names;
+      std::vector<bool> rotary;
+      for (const ParsedAxis& p : axes) names.push_back(p.axis.name), rotary.push_back(p.axis.type == AxisType::Rotary);
+      drives = detail::read_drives(e->value, e->key_node.Mark(), reporter_.file(), names, rotary,
+                                   [&](const YAML::Mark& m, const std::string& msg) { reporter_.error(m, msg); });
+    }
+
     // Kind consistency only makes sense once axes and chains are known to be
     // right; otherwise it would only echo the earlier errors.
     if (kind_ok && chains_ok && reporter_.error_count() == 0)
@@ -714,6 +724,7 @@ class Loader {
     config.actual = model;
     config.nominal = model.without_errors();
     config.error_motions = error_motions_;
+    config.drives = std::move(drives);
     result.config = std::move(config);
   }
 

@@ -12,6 +12,7 @@
 #include "pivot/diag/diagnostic.hpp"
 #include "pivot/kinematics/error_motions.hpp"
 #include "pivot/kinematics/model.hpp"
+#include "pivot/machines/drives.hpp"
 
 namespace pivot::machines {
 
@@ -25,6 +26,8 @@ struct MachineConfig {
   /// Effects of the true machine beyond location errors (true_geometry.
   /// error_motions): the virtual probe sees them, the controller does not.
   kin::ErrorMotions error_motions;
+  /// The `drives:` section (servo dynamics), when the file has one.
+  std::optional<Drives> drives;
 };
 
 struct LoadResult {

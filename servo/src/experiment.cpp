@@ -1,0 +1,240 @@
+#include "pivot/servo/experiment.hpp"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+
+#include "pivot/servo/drive.hpp"
+
+namespace pivot::servo {
+namespace {
+
+constexpr double kUmPerMm = 1000.0;
+constexpr double kUradPerRad = 1e6;
+constexpr int kAxes = 5;
+
+double quantise(double x, double res) { return res > 0 ? std::round(x / res) * res : x; }
+
+bool is_rotary(int i) { return i >= 3; }
+
+}  // namespace
+
+std::vector<AxisStability> check_stability(const machines::Drives& d) {
+  std::vector<AxisStability> out;
+  for (const machines::AxisDrive& a : d.axes) {
+    AxisStability s;
+    s.axis = a.axis;
+    if (d.controller == machines::ServoController::Smc) {
+      s.printed_ks = a.ks;
+      s.used_ks = used_ks(a, d);
+      s.printed_rho = smc_spectral_radius(a, a.ks, d.period_s);
+      s.used_rho = smc_spectral_radius(a, s.used_ks, d.period_s);
+    } else {
+      s.printed_rho = s.used_rho = ppi_spectral_radius(a, d.period_s);
+    }
+    s.printed_stable = s.printed_rho < 1.0;
+    s.used_stable = s.used_rho < 1.0;
+    out.push_back(s);
+  }
+  return out;
+}
+
+void run_experiment(const machines::Drives& d, const RunOptions& opt, std::vector<ServoSample>& out) {
+  const HelixPath path;
+  const double feed = feed_within_axis_limits(path, opt.geometry, d);
+  const FeedPlan plan(path.length_mm(), feed, d.accel_mm_per_s2, d.profile, d.jerk_mm_per_s3);
+  const double T = d.period_s;
+  const int n = static_cast<int>(std::ceil(plan.duration_s() / T - 1e-9)) + 1;
+  out.resize(static_cast<std::size_t>(n));
+
+  std::array<machines::AxisDrive, kAxes> ax;
+  std::array<double, kAxes> ks{}, fc{};
+  for (int i = 0; i < kAxes; ++i) {
+    ax[static_cast<std::size_t>(i)] = d.axes[static_cast<std::size_t>(i)];
+    ks[static_cast<std::size_t>(i)] = used_ks(ax[static_cast<std::size_t>(i)], d);
+    fc[static_cast<std::size_t>(i)] = (is_rotary(i) && opt.rotary_coulomb_V >= 0) ? opt.rotary_coulomb_V
+                                                                                   : ax[static_cast<std::size_t>(i)].coulomb_V;
+  }
+  std::array<PlantState, kAxes> plant{};
+  std::array<SmcState, kAxes> smc{};
+  std::array<PpiState, kAxes> ppi{};
+  const RefSample r0 = reference_at(path, plan, opt.geometry, 0.0);
+  for (int i = 0; i < kAxes; ++i) plant[static_cast<std::size_t>(i)].q = r0.q(i);
+
+  Vec5 correction = Vec5::Zero();  // cross-coupled contour correction of the joint reference
+  for (int k = 0; k < n; ++k) {
+    ServoSample& s = out[static_cast<std::size_t>(k)];
+    s.ref = reference_at(path, plan, opt.geometry, k * T);
+    const RefSample& r = s.ref;
+    for (int i = 0; i < kAxes; ++i) s.q(i) = plant[static_cast<std::size_t>(i)].q;
+
+    // Analysis of the actual pose at t_k (what a real-time estimator sees).
+    s.tip = tip_from_drives(opt.geometry, s.q);
+    const double l_true = closest_parameter(path, s.tip, r.l);
+    s.true_um = (path.at(l_true).P - s.tip).norm() * kUmPerMm;
+    EstimateInput in{&r, s.tip, Eigen::Vector2d(s.q(3), s.q(4))};
+    const double td = tangential_delay(r, s.tip);
+    const RefSample sh = reference_at(path, plan, opt.geometry, std::clamp(r.t - td, 0.0, plan.duration_s()));
+    s.est = estimate(in, sh, opt.printed_normal);
+    s.true_orient = true_orientation_error(path, in.ac, r.l);
+
+    if (opt.contour_gain != 0.0) {
+      Eigen::Matrix<double, 5, 1> x = Eigen::Matrix<double, 5, 1>::Zero();
+      x.head<3>() = s.est.compensated_vec;
+      correction = opt.contour_gain * pose_jacobian(opt.geometry, s.q).partialPivLu().solve(x);
+    }
+
+    for (int i = 0; i < kAxes; ++i) {
+      const std::size_t iu = static_cast<std::size_t>(i);
+      const machines::AxisDrive& a = ax[iu];
+      const double y = d.encoder_quantisation ? quantise(plant[iu].q, a.encoder) : plant[iu].q;
+      const double qr = r.q(i) + correction(i);
+      double u = d.controller == machines::ServoController::Smc
+                     ? smc_control(a, ks[iu], T, smc[iu], qr, r.qd(i), r.qdd(i), y)
+                     : ppi_control(a, T, ppi[iu], qr, r.qd(i), y);
+      if (opt.friction_feedforward && r.qd(i) != 0.0) u += std::copysign(fc[iu], r.qd(i)) + a.bias_V;
+      s.u(i) = u;
+      plant[iu] = step_plant(plant[iu], u, T, a.m, a.c, fc[iu], a.bias_V);
+    }
+  }
+}
+
+std::vector<double> reversal_times(const std::vector<double>& t, const std::vector<double>& v) {
+  std::vector<double> out;
+  int last = -1;  // index of the last non-zero sample
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    if (v[i] == 0.0) continue;
+    if (last >= 0 && (v[i] > 0) != (v[static_cast<std::size_t>(last)] > 0)) {
+      const double v0 = v[static_cast<std::size_t>(last)], v1 = v[i];
+      const double t0 = t[static_cast<std::size_t>(last)], t1 = t[i];
+      out.push_back(t0 + (t1 - t0) * v0 / (v0 - v1));
+    }
+    last = static_cast<int>(i);
+  }
+  return out;
+}
+
+std::vector<Peak> prominent_peaks(const std::vector<double>& t, const std::vector<double>& y, double min_prom) {
+  std::vector<Peak> out;
+  const std::size_t n = y.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    const bool left_ok = i == 0 || y[i] > y[i - 1];
+    // plateaus: the first sample of a flat top counts
+    std::size_t j = i;
+    while (j + 1 < n && y[j + 1] == y[i]) ++j;
+    const bool right_ok = j + 1 == n || y[j + 1] < y[i];
+    if (!(left_ok && right_ok) || n < 2) continue;
+    double lmin = y[i], rmin = y[i];
+    std::size_t k = i;
+    while (k > 0 && y[k - 1] <= y[i]) lmin = std::min(lmin, y[--k]);
+    if (k == 0) lmin = std::min(lmin, y[0]);
+    k = j;
+    while (k + 1 < n && y[k + 1] <= y[i]) rmin = std::min(rmin, y[++k]);
+    const double prom = y[i] - std::max(lmin, rmin);
+    if (prom > min_prom) out.push_back({t[i], y[i]});
+  }
+  return out;
+}
+
+Summary summarise(const machines::Drives& d, const RunOptions& opt, const std::vector<ServoSample>& run,
+                  double prominence_um) {
+  Summary s;
+  s.samples = static_cast<int>(run.size());
+  std::vector<double> t(run.size()), y(run.size()), va(run.size()), vc(run.size());
+  double sb = 0, ss = 0, sc = 0, sq = 0;
+  int moving = 0;
+  for (std::size_t k = 0; k < run.size(); ++k) {
+    const ServoSample& x = run[k];
+    t[k] = x.ref.t;
+    y[k] = x.true_um;
+    va[k] = x.ref.ad;
+    vc[k] = x.ref.cd;
+    s.peak_um = std::max(s.peak_um, x.true_um);
+    sq += x.true_um * x.true_um;
+    if (!(x.ref.sd > 0.0)) continue;  // "over the motion": the reference is moving
+    ++moving;
+    const double eb = std::abs(x.est.basic * kUmPerMm - x.true_um);
+    const double es = std::abs(x.est.shifted * kUmPerMm - x.true_um);
+    const double ec = std::abs(x.est.compensated * kUmPerMm - x.true_um);
+    sb += eb;
+    ss += es;
+    sc += ec;
+    s.basic.max_abs_err_um = std::max(s.basic.max_abs_err_um, eb);
+    s.shifted.max_abs_err_um = std::max(s.shifted.max_abs_err_um, es);
+    s.compensated.max_abs_err_um = std::max(s.compensated.max_abs_err_um, ec);
+    const Eigen::Vector2d dev = (x.est.orient - x.true_orient) * kUradPerRad;
+    const Eigen::Vector2d devm = (x.est.orient_metric - x.true_orient) * kUradPerRad;
+    s.max_dev_a_urad = std::max(s.max_dev_a_urad, std::abs(dev(0)));
+    s.max_dev_c_urad = std::max(s.max_dev_c_urad, std::abs(dev(1)));
+    s.max_dev_metric_a_urad = std::max(s.max_dev_metric_a_urad, std::abs(devm(0)));
+    s.max_dev_metric_c_urad = std::max(s.max_dev_metric_c_urad, std::abs(devm(1)));
+  }
+  if (moving > 0) {
+    s.basic.mean_abs_err_um = sb / moving;
+    s.shifted.mean_abs_err_um = ss / moving;
+    s.compensated.mean_abs_err_um = sc / moving;
+  }
+  s.rms_um = run.empty() ? 0.0 : std::sqrt(sq / static_cast<double>(run.size()));
+  s.peaks = prominent_peaks(t, y, prominence_um);
+  s.a_reversals_s = reversal_times(t, va);
+  s.c_reversals_s = reversal_times(t, vc);
+  s.linear_friction_V = d.axes.empty() ? 0.0 : d.axes[0].coulomb_V;
+  s.rotary_friction_V = opt.rotary_coulomb_V >= 0 ? opt.rotary_coulomb_V : (d.axes.size() > 3 ? d.axes[3].coulomb_V : 0.0);
+  s.stable = check_stability(d);
+  s.duration_s = run.empty() ? 0.0 : run.back().ref.t;
+  const HelixPath path;
+  s.feed_mm_per_s = feed_within_axis_limits(path, opt.geometry, d);
+  return s;
+}
+
+TuneResult tune_rotary_friction(const machines::Drives& d, RunOptions opt, double target_um,
+                                std::vector<ServoSample>& scratch) {
+  auto peak = [&](double fc) {
+    opt.rotary_coulomb_V = fc;
+    run_experiment(d, opt, scratch);
+    double p = 0;
+    for (const ServoSample& s : scratch) p = std::max(p, s.true_um);
+    return p;
+  };
+  TuneResult r;
+  double lo = 0.0, hi = 0.05;
+  double plo = peak(lo), phi = peak(hi);
+  r.iterations = 2;
+  if (plo > target_um) {  // even without rotary friction the peak is above the target
+    r.rotary_coulomb_V = 0.0;
+    r.peak_um = plo;
+    return r;
+  }
+  while (phi < target_um && hi < 100.0) {
+    lo = hi;
+    plo = phi;
+    hi *= 2.0;
+    phi = peak(hi);
+    ++r.iterations;
+  }
+  if (phi < target_um) {
+    r.rotary_coulomb_V = hi;
+    r.peak_um = phi;
+    return r;
+  }
+  // Bisection on a bracket [lo, hi] with peak(lo) < target <= peak(hi).
+  for (int i = 0; i < 60 && hi - lo > 1e-12; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    const double pm = peak(mid);
+    ++r.iterations;
+    (pm < target_um ? lo : hi) = mid;
+    (pm < target_um ? plo : phi) = pm;
+    if (std::abs(pm - target_um) < 1e-4) {
+      lo = hi = mid;
+      plo = phi = pm;
+      break;
+    }
+  }
+  r.rotary_coulomb_V = 0.5 * (lo + hi);
+  r.peak_um = peak(r.rotary_coulomb_V);
+  ++r.iterations;
+  r.ok = std::abs(r.peak_um - target_um) < 1e-2;
+  return r;
+}
+
+}  // namespace pivot::servo
