@@ -23,6 +23,7 @@
 #include "pivot/machines/config.hpp"
 #include "pivot/offsets/store.hpp"
 
+namespace pivot::app { void add_servo_command(CLI::App& app); int servo_command_result(); }  // servo_cli.cpp
 namespace {
 
 constexpr int kUsage = 2;
@@ -164,6 +165,7 @@ int main(int argc, char** argv) {
   pivot::app::add_post_command(app);
   pivot::app::add_calibrate_commands(app);
   pivot::app::add_errormap_command(app);
+  pivot::app::add_servo_command(app);
   if (argc > 1 && argv[1][0] != '-') {
     bool known = false;
     for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; }))
@@ -257,6 +259,7 @@ int main(int argc, char** argv) {
     std::cout << "SAME within " << tol << " mm\n";
     return 0;
   }
+  if (const int rc = pivot::app::servo_command_result(); rc >= 0) return rc;
   if (pivot::app::errormap_command_parsed()) return pivot::app::run_errormap_command(std::cout, std::cerr);
   if (pivot::app::calibrate_command_parsed()) return pivot::app::run_calibrate_command(std::cout, std::cerr);
   if (app.got_subcommand("post"))

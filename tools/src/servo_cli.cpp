@@ -1,0 +1,324 @@
+// `pivot servo`: the contouring-error experiment of SCIENCE.md section 2 on
+// the virtual machine (servo dynamics, true contour errors, estimators).
+// CLI glue only: the work is pivot::servo (servo/). Interface (issue 11 §6):
+//   pivot servo --path sencer-helix --machine sencer-ac --json S.json
+//               [--csv T.csv] [--plots DIR]
+// JSON keys: peak_um, peaks [{t_s, um}], a_reversals_s, c_reversals_s,
+// estimators {basic, shifted, compensated: {mean_abs_err_um, max_abs_err_um}},
+// orientation {max_dev_a_urad, max_dev_c_urad}, friction_V {linear, rotary},
+// stable (per axis), plus extra keys documented in docs/servo.md.
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "pivot/app/output.hpp"
+#include "pivot/app/run.hpp"
+#include "pivot/app/svg_plot.hpp"
+#include "pivot/machines/config.hpp"
+#include "pivot/servo/drive.hpp"
+#include "pivot/servo/experiment.hpp"
+
+namespace pivot::app {
+namespace {
+
+constexpr int kOk = 0, kInput = 1, kUsageErr = 2;
+constexpr double kUm = 1000.0, kUrad = 1e6;
+constexpr int kPlotStride = 5;  // every 5th sample in the SVGs (1 kHz -> 200 Hz)
+
+struct ServoArgs {
+  std::string path = "sencer-helix";
+  std::string machine = "sencer-ac";
+  std::string json, csv, plots;
+  std::string controller;  // override: smc | ppi
+  bool strict = false, quantise = false, no_tune = false, friction_ff = false, printed_normal = false;
+  bool beyond = false;
+  double rotary_friction = -1.0, contour_gain = 0.0;
+};
+
+ServoArgs g_args;
+int g_result = -1;
+
+bool write_file(const std::filesystem::path& p, const std::string& text, std::ostream& err) {
+  AtomicOutput o;
+  std::string e;
+  if (!o.open(p, e)) {
+    err << p.string() << ": error: " << e << '\n';
+    return false;
+  }
+  o.write(text);
+  if (!o.commit(e)) {
+    err << p.string() << ": error: " << e << '\n';
+    return false;
+  }
+  return true;
+}
+
+std::string num(double x) { return std::isfinite(x) ? fmt::format("{:.6g}", x) : "null"; }
+
+std::string list(const std::vector<double>& v) {
+  std::string s = "[";
+  for (std::size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + fmt::format("{:.4f}", v[i]);
+  return s + "]";
+}
+
+std::string stats(const servo::EstimatorStats& e) {
+  return fmt::format("{{\"mean_abs_err_um\": {}, \"max_abs_err_um\": {}}}", num(e.mean_abs_err_um), num(e.max_abs_err_um));
+}
+
+std::string json_report(const servo::Summary& s, const ServoArgs& a, const machines::Drives& d,
+                        const std::string& beyond) {
+  std::string j = "{\n";
+  j += fmt::format("  \"schema\": \"pivot servo v1\",\n  \"path\": {},\n  \"machine\": {},\n", json_string(a.path),
+                   json_string(a.machine));
+  j += fmt::format("  \"controller\": \"{}\",\n  \"period_s\": {},\n  \"samples\": {},\n  \"duration_s\": {},\n",
+                   d.controller == machines::ServoController::Smc ? "smc" : "ppi", num(d.period_s), s.samples,
+                   num(s.duration_s));
+  j += fmt::format("  \"peak_um\": {},\n  \"rms_um\": {},\n  \"peaks\": [", num(s.peak_um), num(s.rms_um));
+  for (std::size_t i = 0; i < s.peaks.size(); ++i)
+    j += fmt::format("{}{{\"t_s\": {:.4f}, \"um\": {}}}", i ? ", " : "", s.peaks[i].t_s, num(s.peaks[i].um));
+  j += "],\n";
+  j += fmt::format("  \"a_reversals_s\": {},\n  \"c_reversals_s\": {},\n", list(s.a_reversals_s), list(s.c_reversals_s));
+  j += fmt::format("  \"estimators\": {{\"basic\": {}, \"shifted\": {}, \"compensated\": {}}},\n", stats(s.basic),
+                   stats(s.shifted), stats(s.compensated));
+  j += fmt::format("  \"orientation\": {{\"max_dev_a_urad\": {}, \"max_dev_c_urad\": {}, "
+                   "\"metric_max_dev_a_urad\": {}, \"metric_max_dev_c_urad\": {}}},\n",
+                   num(s.max_dev_a_urad), num(s.max_dev_c_urad), num(s.max_dev_metric_a_urad),
+                   num(s.max_dev_metric_c_urad));
+  j += fmt::format("  \"friction_V\": {{\"linear\": {}, \"rotary\": {}}},\n", num(s.linear_friction_V),
+                   num(s.rotary_friction_V));
+  j += "  \"stable\": {";
+  for (std::size_t i = 0; i < s.stable.size(); ++i) {
+    const servo::AxisStability& x = s.stable[i];
+    j += fmt::format("{}\n    {}: {{\"printed_ks\": {}, \"printed_rho\": {}, \"printed_stable\": {}, "
+                     "\"used_ks\": {}, \"used_rho\": {}, \"used_stable\": {}}}",
+                     i ? "," : "", json_string(x.axis), num(x.printed_ks), num(x.printed_rho),
+                     x.printed_stable ? "true" : "false", num(x.used_ks), num(x.used_rho),
+                     x.used_stable ? "true" : "false");
+  }
+  j += "\n  }";
+  if (!beyond.empty()) j += ",\n  \"beyond\": " + beyond;
+  j += "\n}\n";
+  return j;
+}
+
+std::string csv_report(const std::vector<servo::ServoSample>& run) {
+  std::string c =
+      "t_s,ref_x,ref_y,ref_z,ref_a,ref_c,act_x,act_y,act_z,act_a,act_c,u_x,u_y,u_z,u_a,u_c,"
+      "true_um,basic_um,shifted_um,compensated_um,t_d_s,e_t_um,e_a_urad,e_c_urad,"
+      "eps_a_est_urad,eps_c_est_urad,eps_a_metric_urad,eps_c_metric_urad,eps_a_true_urad,eps_c_true_urad\n";
+  for (const servo::ServoSample& s : run) {
+    c += fmt::format("{:.4f}", s.ref.t);
+    for (int i = 0; i < 5; ++i) c += fmt::format(",{:.9f}", s.ref.q(i));
+    for (int i = 0; i < 5; ++i) c += fmt::format(",{:.9f}", s.q(i));
+    for (int i = 0; i < 5; ++i) c += fmt::format(",{:.6f}", s.u(i));
+    c += fmt::format(",{:.6f},{:.6f},{:.6f},{:.6f},{:.6e},{:.6f}", s.true_um, s.est.basic * kUm, s.est.shifted * kUm,
+                     s.est.compensated * kUm, s.est.t_d, s.est.e_t * kUm);
+    c += fmt::format(",{:.4f},{:.4f}", (s.ref.q(3) - s.q(3)) * kUrad, (s.ref.q(4) - s.q(4)) * kUrad);
+    c += fmt::format(",{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f}\n", s.est.orient(0) * kUrad,
+                     s.est.orient(1) * kUrad, s.est.orient_metric(0) * kUrad, s.est.orient_metric(1) * kUrad,
+                     s.true_orient(0) * kUrad, s.true_orient(1) * kUrad);
+  }
+  return c;
+}
+
+template <typename F>
+plot::Series series(const std::vector<servo::ServoSample>& run, const std::string& label, F f) {
+  plot::Series s;
+  s.label = label;
+  s.markers = false;
+  for (std::size_t k = 0; k < run.size(); k += kPlotStride) {
+    s.x.push_back(run[k].ref.t);
+    s.y.push_back(f(run[k]));
+  }
+  return s;
+}
+
+bool write_plots(const std::filesystem::path& dir, const std::vector<servo::ServoSample>& run, std::ostream& err) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) {
+    err << dir.string() << ": error: cannot create directory: " << ec.message() << '\n';
+    return false;
+  }
+  using S = servo::ServoSample;
+  std::vector<plot::Chart> fig9(3);
+  fig9[0] = {"(a) tool-tip contour error", "t [s]", "um", {}, false};
+  fig9[0].series = {series(run, "true", [](const S& s) { return s.true_um; }),
+                    series(run, "basic eq.20", [](const S& s) { return s.est.basic * kUm; }),
+                    series(run, "shifted eq.22", [](const S& s) { return s.est.shifted * kUm; }),
+                    series(run, "compensated eq.26", [](const S& s) { return s.est.compensated * kUm; })};
+  fig9[1] = {"(b) estimation error |estimate| - |true|", "t [s]", "um", {}, false};
+  fig9[1].series = {series(run, "basic", [](const S& s) { return s.est.basic * kUm - s.true_um; }),
+                    series(run, "shifted", [](const S& s) { return s.est.shifted * kUm - s.true_um; }),
+                    series(run, "compensated", [](const S& s) { return s.est.compensated * kUm - s.true_um; })};
+  fig9[2] = {"(c) delay time t_d eq.21", "t [s]", "ms", {}, false};
+  fig9[2].series = {series(run, "t_d", [](const S& s) { return s.est.t_d * 1e3; })};
+  std::vector<plot::Chart> fig10(4);
+  fig10[0] = {"(a) a drive: tracking vs orientation contour error", "t [s]", "urad", {}, false};
+  fig10[0].series = {series(run, "tracking e_a", [](const S& s) { return (s.ref.q(3) - s.q(3)) * kUrad; }),
+                     series(run, "true eq.36", [](const S& s) { return s.true_orient(0) * kUrad; }),
+                     series(run, "estimate eq.34", [](const S& s) { return s.est.orient(0) * kUrad; })};
+  fig10[1] = {"(b) c drive: tracking vs orientation contour error", "t [s]", "urad", {}, false};
+  fig10[1].series = {series(run, "tracking e_c", [](const S& s) { return (s.ref.q(4) - s.q(4)) * kUrad; }),
+                     series(run, "true eq.36", [](const S& s) { return s.true_orient(1) * kUrad; }),
+                     series(run, "estimate eq.34", [](const S& s) { return s.est.orient(1) * kUrad; })};
+  fig10[2] = {"(c) a: estimate - true", "t [s]", "urad", {}, false};
+  fig10[2].series = {series(run, "eq.34", [](const S& s) { return (s.est.orient(0) - s.true_orient(0)) * kUrad; }),
+                     series(run, "metric", [](const S& s) { return (s.est.orient_metric(0) - s.true_orient(0)) * kUrad; })};
+  fig10[3] = {"(d) c: estimate - true", "t [s]", "urad", {}, false};
+  fig10[3].series = {series(run, "eq.34", [](const S& s) { return (s.est.orient(1) - s.true_orient(1)) * kUrad; }),
+                     series(run, "metric", [](const S& s) { return (s.est.orient_metric(1) - s.true_orient(1)) * kUrad; })};
+  return write_file(dir / "fig9_tip_contour.svg", plot::render_svg(fig9, 1, 900, 260), err) &&
+         write_file(dir / "fig10_orientation.svg", plot::render_svg(fig10, 2, 560, 300), err);
+}
+
+void print_diag(std::ostream& err, const Diagnostic& d) { err << format(d) << '\n'; }
+
+int run_servo(const ServoArgs& a, std::ostream& out, std::ostream& err) {
+  if (a.path != "sencer-helix") {
+    err << "error: --path '" << a.path
+        << "': only the built-in analytic path 'sencer-helix' is implemented (NC programs: docs/servo.md, not yet)\n";
+    return kUsageErr;
+  }
+  const std::filesystem::path mpath = resolve_machine(a.machine, std::filesystem::path("."));
+  if (mpath.empty()) {
+    err << "error: machine '" << a.machine << "' not found (a path, or a name in machines/)\n";
+    return kUsageErr;
+  }
+  machines::LoadResult lr = machines::load(mpath);
+  for (const Diagnostic& d : lr.diagnostics) print_diag(err, d);
+  if (!lr.config) return kInput;
+  if (!lr.config->drives) {
+    err << mpath.string() << ": error: machine '" << lr.config->name << "' has no drives: section (pivot servo needs one)\n";
+    return kInput;
+  }
+  machines::Drives d = *lr.config->drives;
+  if (d.axes.size() != 5 || lr.config->name.empty()) {
+    err << mpath.string() << ": error: pivot servo needs a five-axis AC table machine (X Y Z A C)\n";
+    return kInput;
+  }
+  if (a.controller == "smc") d.controller = machines::ServoController::Smc;
+  if (a.controller == "ppi") d.controller = machines::ServoController::Ppi;
+  if (a.quantise) {
+    d.encoder_quantisation = true;
+    for (const machines::AxisDrive& x : d.axes)
+      if (!(x.encoder > 0)) {
+        Diagnostic diag{x.where, fmt::format("drives.axes.{}: --quantise needs 'encoder' (resolution)", x.axis), "",
+                        Severity::Error};
+        print_diag(err, diag);
+        return kInput;
+      }
+  }
+  const std::vector<servo::AxisStability> st = servo::check_stability(d);
+  if (a.strict) {
+    bool bad = false;
+    for (std::size_t i = 0; i < st.size(); ++i) {
+      if (st[i].printed_stable) continue;
+      bad = true;
+      const machines::AxisDrive& x = d.axes[i];
+      Diagnostic diag{d.controller == machines::ServoController::Smc ? x.where_ks : x.where,
+                      fmt::format("drives.axes.{}: the sampled loop at T = {} s is unstable with the gains as written "
+                                  "(spectral radius {:.4f} >= 1; --strict refuses it; clamp would use ks = {:.6g})",
+                                  x.axis, d.period_s, st[i].printed_rho, st[i].used_ks),
+                      "", Severity::Error};
+      print_diag(err, diag);
+    }
+    if (bad) return kInput;
+  }
+  for (const servo::AxisStability& s : st)
+    if (!s.used_stable) {
+      err << mpath.string() << ": error: axis " << s.axis << ": the gain set used is unstable at T (spectral radius "
+          << s.used_rho << ")\n";
+      return kInput;
+    }
+
+  servo::RunOptions opt;
+  opt.printed_normal = a.printed_normal;
+  opt.friction_feedforward = a.friction_ff;
+  opt.contour_gain = a.contour_gain;
+  std::vector<servo::ServoSample> run;
+  if (a.rotary_friction >= 0) {
+    opt.rotary_coulomb_V = a.rotary_friction;
+  } else if (d.friction_tune_peak_um && !a.no_tune) {
+    servo::RunOptions base;  // tuned on the paper's setup: no feed-forward, no contour control
+    base.printed_normal = a.printed_normal;
+    const servo::TuneResult t = servo::tune_rotary_friction(d, base, *d.friction_tune_peak_um, run);
+    if (!t.ok) {
+      err << mpath.string() << ": error: friction_tune_peak_um " << *d.friction_tune_peak_um
+          << ": no rotary Coulomb friction reaches it (best " << t.rotary_coulomb_V << " V gives " << t.peak_um
+          << " um)\n";
+      return kInput;
+    }
+    opt.rotary_coulomb_V = t.rotary_coulomb_V;
+    out << fmt::format("tuned rotary Coulomb friction: {:.6f} V (peak {:.4f} um, {} runs)\n", t.rotary_coulomb_V,
+                       t.peak_um, t.iterations);
+  }
+  servo::run_experiment(d, opt, run);
+  const servo::Summary s = servo::summarise(d, opt, run);
+
+  std::string beyond;
+  if (a.beyond) {
+    auto one = [&](bool ff, double gain) {
+      servo::RunOptions o = opt;
+      o.friction_feedforward = ff;
+      o.contour_gain = gain;
+      std::vector<servo::ServoSample> r;
+      servo::run_experiment(d, o, r);
+      const servo::Summary x = servo::summarise(d, o, r);
+      return fmt::format("{{\"peak_um\": {}, \"rms_um\": {}}}", num(x.peak_um), num(x.rms_um));
+    };
+    const double k = a.contour_gain > 0 ? a.contour_gain : 1.0;
+    beyond = fmt::format(
+        "{{\"contour_gain\": {}, \"baseline\": {}, \"friction_ff\": {}, \"contour_control\": {}, \"both\": {}}}",
+        num(k), one(false, 0.0), one(true, 0.0), one(false, k), one(true, k));
+  }
+
+  out << fmt::format("{} samples, {:.3f} s at T = {} s; peak true tool-tip contour error {:.3f} um (rms {:.3f})\n",
+                     s.samples, s.duration_s, d.period_s, s.peak_um, s.rms_um);
+  out << fmt::format("estimators mean/max |err| um: basic {:.4f}/{:.4f}  shifted {:.4f}/{:.4f}  compensated {:.4f}/{:.4f}\n",
+                     s.basic.mean_abs_err_um, s.basic.max_abs_err_um, s.shifted.mean_abs_err_um,
+                     s.shifted.max_abs_err_um, s.compensated.mean_abs_err_um, s.compensated.max_abs_err_um);
+  out << fmt::format("orientation eq.34 max dev a {:.3f} urad, c {:.3f} urad (metric: {:.3f}, {:.3f})\n",
+                     s.max_dev_a_urad, s.max_dev_c_urad, s.max_dev_metric_a_urad, s.max_dev_metric_c_urad);
+  if (!beyond.empty()) out << "beyond the paper: " << beyond << '\n';
+  if (!a.json.empty() && !write_file(a.json, json_report(s, a, d, beyond), err)) return kInput;
+  if (!a.csv.empty() && !write_file(a.csv, csv_report(run), err)) return kInput;
+  if (!a.plots.empty() && !write_plots(a.plots, run, err)) return kInput;
+  return kOk;
+}
+
+}  // namespace
+
+/// Registers `pivot servo`; the command runs from its parse callback and
+/// servo_command_result() returns its exit code (-1 when not given).
+void add_servo_command(CLI::App& app) {
+  CLI::App* c = app.add_subcommand("servo", "servo dynamics and five-axis contour errors (the contouring paper's Section 4)");
+  c->add_option("--path", g_args.path, "built-in path name (sencer-helix)")->capture_default_str();
+  c->add_option("--machine", g_args.machine, "machine (path or name in machines/) with a drives: section")
+      ->capture_default_str();
+  c->add_option("--json", g_args.json, "write the JSON summary here");
+  c->add_option("--csv", g_args.csv, "write the time series here");
+  c->add_option("--plots", g_args.plots, "write fig9/fig10 SVG plots into this folder");
+  c->add_option("--controller", g_args.controller, "override drives.controller")->check(CLI::IsMember({"smc", "ppi"}));
+  c->add_flag("--strict", g_args.strict, "refuse a gain set whose sampled loop is unstable as written");
+  c->add_flag("--quantise", g_args.quantise, "encoder quantisation on");
+  c->add_flag("--no-tune", g_args.no_tune, "use the YAML's rotary coulomb_V instead of the friction root search");
+  c->add_option("--rotary-friction", g_args.rotary_friction, "rotary Coulomb friction in V (skips the tuning)")
+      ->check(CLI::NonNegativeNumber);
+  c->add_flag("--friction-ff", g_args.friction_ff, "beyond the paper: Coulomb friction feed-forward");
+  c->add_option("--contour-gain", g_args.contour_gain, "beyond the paper: cross-coupled contour gain (0 = off)")
+      ->check(CLI::Range(0.0, 2.0));
+  c->add_flag("--printed-normal", g_args.printed_normal, "eq. 17 as printed: n = Pdd/|Pdd|");
+  c->add_flag("--beyond", g_args.beyond, "also run friction feed-forward / contour control and report before/after");
+  c->callback([]() { g_result = run_servo(g_args, std::cout, std::cerr); });
+}
+
+int servo_command_result() { return g_result; }
+
+}  // namespace pivot::app
