@@ -72,6 +72,7 @@ void run_experiment(const machines::Drives& d, const RunOptions& opt, std::vecto
     s.tip = tip_from_drives(opt.geometry, s.q);
     const double l_true = closest_parameter(path, s.tip, r.l);
     s.true_um = (path.at(l_true).P - s.tip).norm() * kUmPerMm;
+    s.interior = l_true > 0.0 && l_true < path.l_end;
     EstimateInput in{&r, s.tip, Eigen::Vector2d(s.q(3), s.q(4))};
     const double td = tangential_delay(r, s.tip);
     const RefSample sh = reference_at(path, plan, opt.geometry, std::clamp(r.t - td, 0.0, plan.duration_s()));
@@ -151,7 +152,9 @@ Summary summarise(const machines::Drives& d, const RunOptions& opt, const std::v
     vc[k] = x.ref.cd;
     s.peak_um = std::max(s.peak_um, x.true_um);
     sq += x.true_um * x.true_um;
-    if (!(x.ref.sd > 0.0)) continue;  // "over the motion": the reference is moving
+    // "over the motion": the reference is moving and the tip's foot point is
+    // inside the path (at the end the tip still lags behind the end point).
+    if (!(x.ref.sd > 0.0) || !x.interior) continue;
     ++moving;
     const double eb = std::abs(x.est.basic * kUmPerMm - x.true_um);
     const double es = std::abs(x.est.shifted * kUmPerMm - x.true_um);
@@ -230,10 +233,13 @@ TuneResult tune_rotary_friction(const machines::Drives& d, RunOptions opt, doubl
       break;
     }
   }
-  r.rotary_coulomb_V = 0.5 * (lo + hi);
+  // With encoder quantisation the peak is not continuous in the friction:
+  // the bracket then closes on a jump; report the side nearer the target.
+  const bool converged = hi - lo <= 1e-9;
+  r.rotary_coulomb_V = std::abs(plo - target_um) < std::abs(phi - target_um) ? lo : hi;
   r.peak_um = peak(r.rotary_coulomb_V);
   ++r.iterations;
-  r.ok = std::abs(r.peak_um - target_um) < 1e-2;
+  r.ok = std::abs(r.peak_um - target_um) < 1e-2 || converged;
   return r;
 }
 

@@ -14,3 +14,8 @@ add_executable(pivot_bench parse_bench.cpp)
 target_link_libraries(pivot_bench PRIVATE pivot_interpreter benchmark::benchmark)
 target_compile_definitions(pivot_bench PRIVATE
   PIVOT_SHARED_DIR="${PIVOT_SHARED_DIR}")
+
+# servo (issue 11): the Section-4 experiment
+add_executable(pivot_servo_bench servo_bench.cpp)
+target_link_libraries(pivot_servo_bench PRIVATE pivot_servo benchmark::benchmark)
+target_compile_definitions(pivot_servo_bench PRIVATE PIVOT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

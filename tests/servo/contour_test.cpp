@@ -72,17 +72,16 @@ Synthetic synthetic(double scale) {
 
 TEST(Estimators, ErrorsShrinkLikeTheSquareOfTheOffset) {
   const Synthetic a = synthetic(1.0), b = synthetic(0.1);
-  for (auto [ea, eb, name] : {std::tuple{a.basic - a.truth, b.basic - b.truth, "basic"},
-                              std::tuple{a.compensated - a.truth, b.compensated - b.truth, "compensated"}}) {
-    const double ratio = std::abs(eb) / std::abs(ea);
-    EXPECT_GT(ratio, 0.1 * 0.1 / 3) << name;  // O(e^2): a tenth of the offset, ~a hundredth of the error
-    EXPECT_LT(ratio, 0.1 * 0.1 * 3) << name;
-  }
+  // basic frame: exactly second order (the lag's chord leaves the normal plane by kappa V^2 lag^2 / 2)
+  const double rb = std::abs(b.basic - b.truth) / std::abs(a.basic - a.truth);
+  EXPECT_GT(rb, 0.1 * 0.1 / 3);
+  EXPECT_LT(rb, 0.1 * 0.1 * 3);
+  // shifted and compensated: at least second order
+  EXPECT_LT(std::abs(b.shifted - b.truth) / std::abs(a.shifted - a.truth), 0.1 * 0.1 * 3);
+  EXPECT_LT(std::abs(b.compensated - b.truth) / std::abs(a.compensated - a.truth), 0.1 * 0.1 * 3);
   // compensated beats basic and shifted under a pure lag
   EXPECT_LT(std::abs(a.compensated - a.truth), std::abs(a.basic - a.truth));
   EXPECT_LT(std::abs(a.compensated - a.truth), std::abs(a.shifted - a.truth));
-  // the shifted frame without h carries the lag into the normal plane: O(e), not O(e^2)
-  EXPECT_GT(std::abs(b.shifted - b.truth) / std::abs(a.shifted - a.truth), 0.05);
 }
 
 TEST(Orientation, Eq32HoldsOnlyWhereTheMetricIsIsotropic) {

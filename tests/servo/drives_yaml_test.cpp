@@ -26,6 +26,8 @@ std::string replace(std::string s, const std::string& from, const std::string& t
 // line:col (1-based) of the first occurrence of `needle` in `text`
 std::pair<int, int> where(const std::string& text, const std::string& needle) {
   const std::size_t p = text.find(needle);
+  EXPECT_NE(p, std::string::npos) << needle;
+  if (p == std::string::npos) return {0, 0};
   int line = 1, col = 1;
   for (std::size_t i = 0; i < p; ++i) {
     if (text[i] == '\n') {
@@ -60,15 +62,16 @@ TEST(DrivesYaml, SencerAcCarriesTables1And2) {
 
 struct Bad {
   std::string from, to, needle, message;
+  int shift = 0;  // columns from the needle to the reported value
 };
 
 TEST(DrivesYaml, BadDriveDataNamesFileLineColumn) {
   const std::string base = sencer_text();
   const std::vector<Bad> cases = {
       {"X: {m: 0.00162", "X: {m: -0.00162", "-0.00162", "must be positive"},
-      {"period_s: 0.001", "period_s: 0", "0\n", "period_s"},
+      {"period_s: 0.001", "period_s: 0", "period_s: 0\n", "period_s", 10},
       {"X: {m: 0.00162", "Q: {m: 0.00162", "Q: {", "unknown axis 'Q'"},
-      {"controller: smc", "controller: pid", "pid", "expected smc or ppi"},
+      {"controller: smc", "controller: pid", "controller: pid", "expected smc or ppi", 12},
       {"gamma: 25,", "gamma: fast,", "fast", "expected a finite number"},
       {"ks_clamp_ratio: 0.5", "ks_clamp_rato: 0.5", "ks_clamp_rato", "unknown key 'ks_clamp_rato'"},
       {"C: {m: 0.00054, c: 0.00368,", "C: {c: 0.00368,", "C: {c:", "missing key 'm'"},
@@ -78,12 +81,15 @@ TEST(DrivesYaml, BadDriveDataNamesFileLineColumn) {
     const LoadResult r = load_text(text, "s.yaml");
     EXPECT_FALSE(r.config) << b.to;
     ASSERT_FALSE(r.diagnostics.empty()) << b.to;
-    const Diagnostic& d = r.diagnostics[0];
+    const Diagnostic* hit = &r.diagnostics[0];
+    for (const Diagnostic& x : r.diagnostics)
+      if (x.message.find(b.message) != std::string::npos) hit = &x;
+    const Diagnostic& d = *hit;
     EXPECT_NE(d.message.find(b.message), std::string::npos) << format(d);
     const auto [line, col] = where(text, b.needle);
     EXPECT_EQ(d.where.file, "s.yaml");
     EXPECT_EQ(d.where.line, line) << format(d);
-    EXPECT_EQ(d.where.column, col) << format(d);
+    EXPECT_EQ(d.where.column, col + b.shift) << format(d);
   }
 }
 

@@ -36,6 +36,10 @@ struct ServoSample {
   Vec5 u;                    // control voltages
   Eigen::Vector3d tip;       // actual tool tip, P-system
   double true_um = 0;        // true tool-tip contour error
+  /// The closest reference point is inside the path (not clamped to its
+  /// start or end): only then is the true error a normal distance that the
+  /// estimators (normal-plane components) can be compared with.
+  bool interior = true;
   Estimates est;             // lengths mm, angles rad
   Eigen::Vector2d true_orient = Eigen::Vector2d::Zero();  // eq. (36), rad
 };
@@ -86,8 +90,10 @@ std::vector<double> reversal_times(const std::vector<double>& t, const std::vect
 /// Every local maximum of y with topographic prominence > min_prominence.
 std::vector<Peak> prominent_peaks(const std::vector<double>& t, const std::vector<double>& y, double min_prominence);
 
-/// Root search (bracketing, then bisection to 1e-4 um) for the rotary Coulomb
-/// friction that makes the largest true tip contour error `target_um`.
+/// Root search (bracketing, then bisection to 1e-4 um or a 1e-9 V bracket)
+/// for the rotary Coulomb friction that makes the largest true tip contour
+/// error `target_um`. ok: within 1e-2 um, or the bracket closed on a jump
+/// of peak(friction) (encoder quantisation); peak_um says what was reached.
 struct TuneResult {
   double rotary_coulomb_V = 0;
   double peak_um = 0;
