@@ -56,6 +56,10 @@ TEST(DrivesYaml, SencerAcCarriesTables1And2) {
   EXPECT_EQ(d.axes[4].gamma, 3);
   EXPECT_EQ(d.axes[0].coulomb_V, 0.2);
   EXPECT_EQ(d.axes[3].encoder, 8.7e-6);
+  // --strict's errors point at the ks value
+  const auto [line, col] = where(sencer_text(), "ks: 7,");
+  EXPECT_EQ(d.axes[0].where_ks.line, line);
+  EXPECT_EQ(d.axes[0].where_ks.column, col + 4);
   ASSERT_TRUE(d.friction_tune_peak_um);
   EXPECT_EQ(*d.friction_tune_peak_um, 300.0);
 }
