@@ -41,5 +41,6 @@ void add_params(CLI::App& app, int& exit_code);
 void add_post(CLI::App& app, int& exit_code);
 void add_calibrate(CLI::App& app, int& exit_code);  // calibrate (+ --axis-track) and probe-synth
 void add_errormap(CLI::App& app, int& exit_code);
+void add_servo(CLI::App& app, int& exit_code);     // servo (issue 11)
 
 }  // namespace pivot::cli
