@@ -668,7 +668,10 @@ class Loader {
             kind_ok = true;
           }
         }
-        if (!kind_ok) {
+        if (!kind_ok && *s == "serial-robot") {  // robot.cpp: machines::load_robot
+          reporter_.error(kind_entry->value_mark(), "kind 'serial-robot' is a serial robot (dh links), loaded by "
+                                                    "machines::load_robot, not as a machine tool");
+        } else if (!kind_ok) {
           std::array<std::string_view, kKinds.size()> names{};
           for (std::size_t i = 0; i < kKinds.size(); ++i) names[i] = kKinds[i].name;
           reporter_.error(kind_entry->value_mark(),

@@ -14,3 +14,8 @@ add_executable(pivot_bench parse_bench.cpp)
 target_link_libraries(pivot_bench PRIVATE pivot_interpreter benchmark::benchmark)
 target_compile_definitions(pivot_bench PRIVATE
   PIVOT_SHARED_DIR="${PIVOT_SHARED_DIR}")
+
+# issue 13: the robot calibration loop on 700 real poses.
+add_executable(robot_bench robot_bench.cpp)
+target_link_libraries(robot_bench PRIVATE pivot_calibration pivot_machines benchmark::benchmark)
+target_compile_definitions(robot_bench PRIVATE PIVOT_SHARED_DIR="${PIVOT_SHARED_DIR}" PIVOT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

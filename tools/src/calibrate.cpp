@@ -19,6 +19,7 @@
 #include "pivot/calibration/probe_csv.hpp"
 #include "pivot/calibration/sphere_model.hpp"
 #include "pivot/machines/config.hpp"
+#include "pivot/app/robot_cli.hpp"
 #include "pivot/offsets/store.hpp"
 #include "pivot/params/store.hpp"
 
@@ -609,6 +610,7 @@ void add_calibrate_commands(CLI::App& app) {
               "DATA is circle-point tracking of reflectors while one joint turns at a time (laser tracker, 21 "
               "columns: 3 points x y z, 6 unused, 6 joints deg; ../shared/data/fanuc-lt-cpa): fit each joint's "
               "axis line, trace the residual, leave-one-pose-out validation");
+  add_robot_calibrate_options(c);  // serial robots: robot_cli.cpp
   s.calibrate = c;
 
   CLI::App* g = app.add_subcommand(
@@ -649,6 +651,8 @@ int run_calibrate_command(std::ostream& out, std::ostream& err) {
     at.plots_dir = s.plots;
     return run_axis_track(at, out, err);
   }
+  if (is_robot_calibration(s.data, s.machine))  // serial robot (robot-lt v1 data): robot_cli.cpp
+    return run_robot_calibrate(s.data, s.machine, s.json, out, err);
   CalibrateRequest rq;
   rq.data = s.data;
   rq.machine = s.machine;

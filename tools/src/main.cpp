@@ -20,6 +20,7 @@
 #include "pivot/app/post.hpp"
 #include "pivot/app/errormap.hpp"
 #include "pivot/app/run.hpp"
+#include "pivot/app/robot_cli.hpp"
 #include "pivot/machines/config.hpp"
 #include "pivot/offsets/store.hpp"
 
@@ -164,6 +165,7 @@ int main(int argc, char** argv) {
   pivot::app::add_post_command(app);
   pivot::app::add_calibrate_commands(app);
   pivot::app::add_errormap_command(app);
+  pivot::app::add_robot_commands(app);
   if (argc > 1 && argv[1][0] != '-') {
     bool known = false;
     for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; }))
@@ -258,6 +260,7 @@ int main(int argc, char** argv) {
     return 0;
   }
   if (pivot::app::errormap_command_parsed()) return pivot::app::run_errormap_command(std::cout, std::cerr);
+  if (pivot::app::robot_command_parsed()) return pivot::app::run_robot_command(std::cout, std::cerr);
   if (pivot::app::calibrate_command_parsed()) return pivot::app::run_calibrate_command(std::cout, std::cerr);
   if (app.got_subcommand("post"))
     return pivot::app::run_post_command(std::cout, std::cerr);
