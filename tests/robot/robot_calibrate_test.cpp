@@ -56,7 +56,8 @@ calib::RobotModel truth_model() {
 }
 
 calib::RobotData synth(const calib::RobotModel& truth, int n, double noise_mm, std::uint64_t seed,
-                       const Eigen::Vector3d& fixed_drift_amp_mm = Eigen::Vector3d::Zero(), double fixed_tau = 0) {
+                       const Eigen::Vector3d& fixed_drift_amp_mm = Eigen::Vector3d::Zero(), double fixed_tau = 0,
+                       double (*bump_j3_rad)(double q3_deg) = nullptr) {
   Normal nd(seed);
   calib::RobotData d;
   d.file = "synthetic";
@@ -71,7 +72,8 @@ calib::RobotData synth(const calib::RobotModel& truth, int n, double noise_mm, s
       p.q_deg[j] = lo[j] + (hi[j] - lo[j]) * nd.uniform();
       p.q_cmd_deg[j] = p.q_deg[j];
     }
-    const calib::RobotPoseInput in = calib::robot_pose_input(truth, p, prev);
+    calib::RobotPoseInput in = calib::robot_pose_input(truth, p, prev);
+    if (bump_j3_rad) in.q_rad(2) += bump_j3_rad(p.q_deg[2]);
     const double t = p.seq - 1.0;
     const Eigen::Vector3d fdrift = fixed_tau > 0 ? Eigen::Vector3d(fixed_drift_amp_mm * (1 - std::exp(-t / fixed_tau)))
                                                  : Eigen::Vector3d::Zero();
@@ -270,4 +272,41 @@ TEST(RobotModel, JsonRoundTripPredictsIdentically) {
   EXPECT_FALSE(calib::read_robot_model(bad, "bad.json", back, diags));
   ASSERT_FALSE(diags.empty());
   EXPECT_NE(format(diags[0]).find("bad.json:4:"), std::string::npos) << format(diags[0]);
+}
+
+TEST(RobotCalibrate, LocalBumpIsFlaggedWithItsRegion) {
+  // A local error outside every model family: J3 reads 80 urad off, raised
+  // cosine, only for q3 in [0, 12] deg (~9 % of the poses; ~25 um at the tool).
+  // The loop cannot explain it; the residual study must flag q3 and say where.
+  const calib::RobotModel truth = truth_model();
+  auto bump = +[](double q3) {
+    return (q3 > 0 && q3 < 12) ? 80e-6 * 0.5 * (1 - std::cos(2 * M_PI * q3 / 12)) : 0.0;
+  };
+  const calib::RobotData d = synth(truth, 900, 0.005, 31, Eigen::Vector3d::Zero(), 0, bump);
+  calib::RobotCalibrationOptions o;
+  o.fit_first = 1;
+  o.fit_last = 450;
+  o.validation_first = 451;
+  o.validation_last = 900;
+  o.joints = calib::JointSource::Measured;
+  o.candidates = {"compliance.J2"};
+  o.distance_comparison = false;
+  calib::RobotCalibrationReport r;
+  calib::RobotModel m;
+  std::vector<Diagnostic> diags;
+  ASSERT_TRUE(calib::calibrate_robot(d, irb120(), o, r, m, diags));
+  const calib::StudyFactor* q3 = nullptr;
+  double others = 1;
+  for (const auto& f : r.study_after) {
+    if (f.name == "q3_deg") q3 = &f;
+    else if (f.name.rfind("q", 0) == 0) others = std::min(others, f.p_corrected);
+  }
+  ASSERT_NE(q3, nullptr);
+  EXPECT_LT(q3->p_corrected, 1e-3) << q3->max_z;
+  ASSERT_GE(q3->worst_bin, 0);
+  const calib::StudyBin& b = q3->bins[static_cast<size_t>(q3->worst_bin)];
+  EXPECT_LT(b.lo, 12.0);
+  EXPECT_GT(b.hi, 0.0);
+  // The whole-set figure is only mildly above the noise (3-D: 5 um * sqrt 3 = 8.7 um).
+  EXPECT_LT(r.steps.back().validation.rms_mm, 0.012);
 }

@@ -70,6 +70,7 @@ TEST(RobotCli, ImportCalibratePredictAndTheShippedModel) {
                 out, err),
             0)
       << err;
+  const std::string cal_out = out;
   ASSERT_EQ(run({"predict", (tmp / "m.json").string(), (tmp / "data.csv").string(), "--json",
                  (tmp / "r.json").string()},
                 out, err),
@@ -82,11 +83,23 @@ TEST(RobotCli, ImportCalibratePredictAndTheShippedModel) {
   EXPECT_LE(p95, mx);
   EXPECT_NE(r.find("\"predicted_mm\": ["), std::string::npos);
   EXPECT_NE(r.find("\"measured_mm\": ["), std::string::npos);
-  // predict on the data it was fitted on reproduces the fit's own figure.
+  // Pinned figures of the real run (docs/robot.md; measured with the command above).
+  EXPECT_NE(cal_out.find("rank 33"), std::string::npos) << cal_out;
   const std::string rep = slurp(tmp / "report.json");
+  EXPECT_NEAR(json_number(rep, "noise_floor_um"), 4.1, 0.1);
+  EXPECT_NE(rep.find("\"joints\": \"commanded\""), std::string::npos);
+  {
+    // validation RMS after the geometry step (second step) and of the last step
+    const size_t geo = rep.find("\"step\": \"+ identifiable geometry\"");
+    ASSERT_NE(geo, std::string::npos);
+    const std::string g = rep.substr(rep.find("\"validation\":", geo));
+    EXPECT_NEAR(json_number(g, "rms_mm"), 0.3100, 0.003);
+  }
+  // predict on the data it was fitted on reproduces the fit's own figure.
   const size_t fin = rep.find("\"final\":");
   ASSERT_NE(fin, std::string::npos);
   EXPECT_NEAR(json_number(rep.substr(fin), "rms_mm"), rms, 1e-6);
+  EXPECT_NEAR(rms, 0.0993, 0.002);
 
   // The shipped model is what this command gives on rows 1-700.
   const fs::path shipped = fs::path(PIVOT_SOURCE_DIR) / "programs/robot/abb-irb120.model.json";
