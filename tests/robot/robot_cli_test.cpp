@@ -96,7 +96,7 @@ TEST(RobotCli, ImportCalibratePredictAndTheShippedModel) {
     EXPECT_NEAR(json_number(g, "rms_mm"), 0.3100, 0.003);
   }
   // predict on the data it was fitted on reproduces the fit's own figure.
-  const size_t fin = rep.find("\"final\":");
+  const size_t fin = rep.find("\"final\": {\"poses\"");
   ASSERT_NE(fin, std::string::npos);
   EXPECT_NEAR(json_number(rep.substr(fin), "rms_mm"), rms, 1e-6);
   EXPECT_NEAR(rms, 0.0993, 0.002);
