@@ -3,6 +3,7 @@
 // robustness against arbitrary input.
 
 #include "pivot/machines/config.hpp"
+#include "pivot/machines/robot.hpp"
 
 #include <gtest/gtest.h>
 
@@ -187,6 +188,10 @@ TEST(ShippedMachines, EveryYamlInMachinesLoads) {
   for (const fs::directory_entry& e : fs::directory_iterator(kRoot / "machines")) {
     if (e.path().extension() != ".yaml") continue;
     ++count;
+    if (pivot::machines::is_robot_file(e.path())) {  // kind serial-robot: machines/robot.hpp
+      EXPECT_TRUE(pivot::machines::load_robot(e.path()).config.has_value()) << e.path();
+      continue;
+    }
     const LoadResult r = load(e.path());
     EXPECT_TRUE(r.config.has_value()) << e.path() << "\n" << all_messages(r);
     EXPECT_TRUE(r.diagnostics.empty()) << e.path() << "\n" << all_messages(r);
