@@ -1,3 +1,3 @@
 # Bottom layer: pure math on Eigen. May use nothing else.
-pivot_library(kinematics SOURCES src/kinematics.cpp src/error_motions.cpp src/pivot.cpp
+pivot_library(kinematics SOURCES src/kinematics.cpp src/error_motions.cpp src/pivot.cpp src/serial_robot.cpp
   PUBLIC Eigen3::Eigen)
