@@ -104,11 +104,17 @@ std::string written(const ResolvedWord& w) {
 }
 
 
+// The workpiece frame's programmable shifts (G52 local, G92 set). The work
+// and external offsets are read from the store when an origin is needed.
+struct WorkFrame {
+  std::array<double, offsets::kMaxAxes> g52{}, g92{};
+};
+
 // One block, fully evaluated and checked; nothing applied yet.
 struct BlockPlan {
   ModalState modal;
   kin::Joints q;
-  std::array<double, offsets::kMaxAxes> g52{}, g92{};
+  WorkFrame frame;
   int motion_count = 0;
   std::array<Motion, 2> motions;
   // deferred store writes (G10)
@@ -136,7 +142,7 @@ struct Controller::Impl {
   int ax = -1, ay = -1, az = -1;
   std::array<int8_t, 26> axis_of_letter{};
 
-  std::array<double, offsets::kMaxAxes> g52{}, g92{};
+  WorkFrame frame;
   double time_s = 0.0;
   double timer_offset_ms = 0.0;
   long parts = 0;
@@ -189,8 +195,11 @@ struct Controller::Impl {
   const kin::MachineModel& belief(const ModalState& m) const {
     return (m.tcp || m.tw) ? p1970x() : g54_model;
   }
+  /// The physical tool length (gauge line to tip) the controller assumes: the
+  /// commanded tip is FK at this length, so it equals the programmed point
+  /// for any sign of H.
   double length_for(const ModalState& m) const {
-    return m.tcp ? m.tcp_length_mm : (m.length == 490 || m.h == 0) ? 0.0 : std::abs(tool_offset(az, m));
+    return m.tcp ? m.tcp_length_mm : tool_offset(az, m) - reference_shift(m);
   }
   Eigen::Vector3d xyz(const kin::Joints& p) const {
     return Eigen::Vector3d(ax >= 0 ? p(ax) : 0.0, ay >= 0 ? p(ay) : 0.0, az >= 0 ? p(az) : 0.0);
@@ -245,7 +254,16 @@ struct Controller::Impl {
   bool finish_tip_motion(BlockPlan& p, MotionKind kind, const kin::Joints& target, const Eigen::Vector3d& tip_start,
                          const Eigen::Vector3d& tip_end, PathMode path, int column);
 
-  std::deque<std::string> files;  // stable storage for file names
+  // Interned file names: one stable string per distinct file for the whole
+  // controller life (Motion::file points here); a call does not add one.
+  std::deque<std::string> files;
+  std::unordered_map<std::string, const std::string*> file_ids;
+  const std::string* intern(const std::string& path) {
+    auto it = file_ids.find(path);
+    if (it != file_ids.end()) return it->second;
+    files.push_back(path);
+    return file_ids.emplace(path, &files.back()).first->second;
+  }
   const std::string* current_file = nullptr;
   std::vector<ResolvedWord> words;  // reused per block
   bool feed_in_block = false;       // F written in the block being planned (G93)
@@ -271,6 +289,18 @@ struct Controller::Impl {
   bool inch(const ModalState& m) const { return m.units == 200; }
   double unit_mm(const ModalState& m) const { return inch(m) ? kInch : 1.0; }
 
+  /// The point incremental words add to: the tip where it is, i.e. the
+  /// program position under the tool offset in force before this block
+  /// (a change of H / G43 / G44 / G49 then moves the gauge line by the
+  /// change of offset, Fanuc's rule).
+  kin::Joints incremental_base(const ModalState& m, const kin::Joints& q, const WorkFrame& f) const {
+    if (m.length == c.modal_.length && m.h == c.modal_.h) return program_position(m, q, f);
+    ModalState before = m;
+    before.length = c.modal_.length;
+    before.h = c.modal_.h;
+    return program_position(before, q, f);
+  }
+
   /// Length word -> mm with the decimal-point rule.
   double length_mm(const ResolvedWord& w, const ModalState& m) const {
     double v = w.value;
@@ -290,41 +320,51 @@ struct Controller::Impl {
   }
 
   // ---- frames ----
-  // Work-frame origin per axis (work offset + external + G52 + G92), cached
-  // for the frame being planned: load_origins() whenever one of them changes.
-  std::array<double, offsets::kMaxAxes> org{};
-  void load_origins(const ModalState& m, const std::array<double, offsets::kMaxAxes>& s52,
-                    const std::array<double, offsets::kMaxAxes>& s92) {
-    const offsets::AxisValues& w = c.store_.work(m.work_index);
-    const offsets::AxisValues& e = c.store_.work(offsets::kExternal);
-    for (size_t i = 0; i < offsets::kMaxAxes; ++i) org[i] = w[i] + e[i] + s52[i] + s92[i];
+  // Work-frame origin per axis: work offset + external + G52 + G92, read
+  // from the store each time (a few additions; nothing to keep in sync).
+  double origin(int axis, const ModalState& m, const WorkFrame& f) const {
+    const size_t a = static_cast<size_t>(axis);
+    return c.store_.work(m.work_index)[a] + c.store_.work(offsets::kExternal)[a] + f.g52[a] + f.g92[a];
   }
-  double origin(int axis, const ModalState&, const std::array<double, offsets::kMaxAxes>&,
-                const std::array<double, offsets::kMaxAxes>&) const {
-    return org[static_cast<size_t>(axis)];
+  kin::Joints origins(const ModalState& m, const WorkFrame& f) const {
+    kin::Joints o(c.machine_.axis_count());
+    for (int i = 0; i < o.size(); ++i) o(i) = origin(i, m, f);
+    return o;
   }
+  /// The signed length offset G43 (+H) / G44 (-H) adds to Z; 0 under G49.
   double tool_offset(int axis, const ModalState& m) const {
     if (axis != az || m.length == 490 || m.h == 0) return 0.0;
     double l = c.store_.tool(m.h).length_mm();
     return m.length == 440 ? -l : l;
   }
+  /// Under ToolLengthReference::Table the H value includes the distance of
+  /// the reference surface: the part of it that is not tool (mm, along Z).
+  double reference_shift(const ModalState& m) const {
+    if (c.options_.tool_length_reference != ToolLengthReference::Table || m.length == 490 || m.h == 0) return 0.0;
+    return c.options_.tool_reference_z_mm;
+  }
+  /// Tool length from H for the TCP modes: H (+ No. 19666) less the reference part.
+  double tcp_length(const ModalState& m) const {
+    const double ref = c.options_.tool_length_reference == ToolLengthReference::Table
+                           ? c.options_.tool_reference_z_mm : 0.0;
+    return c.store_.tool(m.h).length_mm() - ref + params->value(19666);
+  }
   // machine -> work (per axis, no rotation)
   double to_work(int axis, double q, const ModalState& m,
-                 const std::array<double, offsets::kMaxAxes>& s52,
-                 const std::array<double, offsets::kMaxAxes>& s92) const {
-    return q - origin(axis, m, s52, s92) - tool_offset(axis, m);
+                 const WorkFrame& f) const {
+    return q - origin(axis, m, f) - tool_offset(axis, m);
   }
   double to_machine(int axis, double w, const ModalState& m,
-                    const std::array<double, offsets::kMaxAxes>& s52,
-                    const std::array<double, offsets::kMaxAxes>& s92) const {
-    return w + origin(axis, m, s52, s92) + tool_offset(axis, m);
+                    const WorkFrame& f) const {
+    return w + origin(axis, m, f) + tool_offset(axis, m);
   }
-  Eigen::Vector3d work_origin(const ModalState& m, const std::array<double, offsets::kMaxAxes>& s52,
-                              const std::array<double, offsets::kMaxAxes>& s92) const {
+  /// The workpiece frame's origin in the table frame (mm), where the
+  /// commanded tip is measured from.
+  Eigen::Vector3d work_origin(const ModalState& m, const WorkFrame& f) const {
     Eigen::Vector3d o = Eigen::Vector3d::Zero();
-    if (ax >= 0) o.x() = origin(ax, m, s52, s92);
-    if (ay >= 0) o.y() = origin(ay, m, s52, s92);
-    if (az >= 0) o.z() = origin(az, m, s52, s92);
+    if (ax >= 0) o.x() = origin(ax, m, f);
+    if (ay >= 0) o.y() = origin(ay, m, f);
+    if (az >= 0) o.z() = origin(az, m, f) + reference_shift(m);
     return o;
   }
   // G68: program frame -> work frame in the rotation plane
@@ -335,11 +375,9 @@ struct Controller::Impl {
     p(m.rot_a) = m.rot_ca + ca * a - sa * b;
     p(m.rot_b) = m.rot_cb + sa * a + ca * b;
   }
-  kin::Joints program_position(const ModalState& m, const kin::Joints& q,
-                               const std::array<double, offsets::kMaxAxes>& s52,
-                               const std::array<double, offsets::kMaxAxes>& s92) const {
+  kin::Joints program_position(const ModalState& m, const kin::Joints& q, const WorkFrame& f) const {
     kin::Joints p(q.size());
-    for (int i = 0; i < q.size(); ++i) p(i) = to_work(i, q(i), m, s52, s92);
+    for (int i = 0; i < q.size(); ++i) p(i) = to_work(i, q(i), m, f);
     rotate(m, p, -1.0);
     if (m.tcp || m.tw || m.fixture) {
       if (ax >= 0) p(ax) = m.prog_tip.x();
@@ -388,7 +426,7 @@ struct Controller::Impl {
     mo.sweep = 0;
     mo.feed_mm_per_min = 0;
     mo.tool_length_mm = length_for(p.modal);
-    mo.work_origin_mm = work_origin(p.modal, p.g52, p.g92);
+    mo.work_origin_mm = work_origin(p.modal, p.frame);
     mo.belief = &belief(p.modal);
     mo.path = PathMode::Joint;
   }
@@ -409,13 +447,52 @@ struct Controller::Impl {
     std::vector<Loop> loops;
   };
   std::vector<Frame> frames;
-  // program number -> (file, position after its O line)
-  std::unordered_map<std::string, std::unordered_map<long, SourcePosition>> program_index;
-  std::unordered_map<int64_t, SourcePosition> goto_cache;  // key: frame-start ^ n
+  // Open readers of finished calls, per interned file: the next call of a
+  // program in that file reuses one (and its buffer) instead of opening it.
+  std::unordered_map<const std::string*, std::vector<std::unique_ptr<LineReader>>> idle_readers;
+  void release(Frame& f) {
+    if (f.reader) idle_readers[f.file].push_back(std::move(f.reader));
+  }
+  // file -> program number -> position after its O line
+  std::unordered_map<const std::string*, std::unordered_map<long, SourcePosition>> program_index;
+  // GOTO / M99 P targets, exact key: (file, program start, N)
+  struct SeqKey {
+    const std::string* file;
+    int64_t start;
+    long n;
+    bool operator==(const SeqKey&) const = default;
+  };
+  struct SeqHash {
+    size_t operator()(const SeqKey& k) const {
+      size_t h = std::hash<const void*>()(k.file);
+      h ^= std::hash<int64_t>()(k.start) + 0x9e3779b97f4a7c15ULL + (h << 6) + (h >> 2);
+      h ^= std::hash<long>()(k.n) + 0x9e3779b97f4a7c15ULL + (h << 6) + (h >> 2);
+      return h;
+    }
+  };
+  std::unordered_map<SeqKey, SourcePosition, SeqHash> goto_cache;
+  // (calling file, -1, program number) -> where the call goes: found once per pair
+  struct Found { const std::string* file; SourcePosition pos; };
+  std::unordered_map<SeqKey, Found, SeqHash> call_cache;
+  FileProgramLibrary file_library;
+  ProgramLibrary* library = nullptr;  // attached; else file_library
+  // run guards
+  long since_clock = 0;
+  double run_start_s = 0.0;
+  bool check_clock(int column) {
+    if (!c.options_.clock || c.options_.max_run_seconds <= 0 || ++since_clock < 1024) return true;
+    since_clock = 0;
+    const double t = c.options_.clock() - run_start_s;
+    if (t > c.options_.max_run_seconds)
+      return alarm(column, alarm::kRunTimeLimit,
+                   "run-time limit of " + std::to_string(c.options_.max_run_seconds) +
+                       " s reached (Options::max_run_seconds, pivot run --max-seconds)");
+    return true;
+  }
 
-  bool open_frame(const std::string& path, long program, Frame& f, int column);
-  bool find_program(long number, std::string& path, SourcePosition& pos);
-  bool index_file(const std::string& path);
+  bool open_frame(const std::string* file, long program, Frame& f, int column);
+  bool find_program(long number, const std::string*& file, SourcePosition& pos);
+  const std::unordered_map<long, SourcePosition>* index_file(const std::string* file);
   bool find_sequence(Frame& f, long n, SourcePosition& out);
   bool skip_to_end(Frame& f, int id, int column);
   bool count_loop(int column) {
@@ -501,8 +578,7 @@ Value Controller::Impl::read_var(int n, int column, bool& ok) {
       return Value{m.work == 541 ? static_cast<double>(m.work_index - offsets::kG541First + 1) : 0.0, false};
     default: break;
   }
-  load_origins(m, g52, g92);
-  kin::Joints wp = program_position(m, c.q_, g52, g92);
+  kin::Joints wp = program_position(m, c.q_, frame);
   if (auto v = axis_var(5000, [&](int a) { return in_units(a, wp(a)); })) return *v;
   if (auto v = axis_var(5020, [&](int a) { return in_units(a, c.q_(a)); })) return *v;
   if (auto v = axis_var(5040, [&](int a) { return in_units(a, wp(a)); })) return *v;
@@ -675,7 +751,7 @@ bool Controller::Impl::eval(const Block& b, int32_t idx, Value& out) {
     }
     default: return alarm(nd.column, alarm::kIllegalExpression, "bad expression");
   }
-  if (!std::isfinite(r)) return alarm(nd.column, "PS0111", "calculated value overflows");
+  if (!std::isfinite(r)) return alarm(nd.column, alarm::kOverflow, "calculated value overflows");
   out = Value{r, false};
   return true;
 }
@@ -864,15 +940,13 @@ bool Controller::Impl::plan_motion(BlockPlan& p, int kind, const kin::Joints& ta
 bool Controller::Impl::prepare(const Block& b, BlockPlan& p) {
   p.modal = c.modal_;
   p.q = c.q_;
-  p.g52 = g52;
-  p.g92 = g92;
+  p.frame = frame;
   p.motion_count = 0;
   p.work_write_count = 0;
   p.has_tool_write = false;
   p.end_program = p.m30 = false;
   p.skip_set = false;
   if (!resolve_words(b)) return false;
-  load_origins(c.modal_, g52, g92);
   refresh_g54_model(c.modal_);
   if (c.modal_.g10_l52) {
     // Programmable parameter input: "N<no> R<value>" (a bit parameter takes
@@ -895,7 +969,7 @@ bool Controller::Impl::prepare(const Block& b, BlockPlan& p) {
     std::string src = (current_file ? *current_file : std::string()) + ":" + std::to_string(current_line);
     int bitno = qw ? static_cast<int>(std::lround(qw->value)) : -1;
     std::string err = params->write(static_cast<int>(b.n_number), rw->value, bitno, src);
-    if (!err.empty()) return alarm(b.n_column > 0 ? b.n_column : 1, "PV0007", err);
+    if (!err.empty()) return alarm(b.n_column > 0 ? b.n_column : 1, alarm::kParameterInput, err);
     return true;
   }
 
@@ -942,7 +1016,7 @@ bool Controller::Impl::prepare(const Block& b, BlockPlan& p) {
       if (w.has_decimal && !w.from_expr)
         return alarm(w.column, alarm::kIllegalDecimal, "M code takes no decimal point");
       if (w.value < 0) return alarm(w.column, alarm::kIllegalNegative, "M code cannot be negative");
-      if (m_count == 3) return alarm(w.column, "PS0009", "more than three M codes in one block");
+      if (m_count == 3) return alarm(w.column, alarm::kTooManyMCodes, "more than three M codes in one block");
       m_cols[m_count] = w.column;
       m_codes[m_count++] = static_cast<int>(std::lround(w.value));
       continue;
@@ -1017,7 +1091,6 @@ bool Controller::Impl::prepare(const Block& b, BlockPlan& p) {
       m.work_index = offsets::kG54 + (code - 540) / 10;
     }
     m.work = code;
-    load_origins(m, p.g52, p.g92);
   }
   if (const ResolvedWord* hw = word('H')) {
     long h = 0;
@@ -1042,24 +1115,25 @@ bool Controller::Impl::prepare(const Block& b, BlockPlan& p) {
       what = g0 == 520 ? "G52" : g0 == 920 ? "G92" : g0 == 100 ? "G10" : g0 == 280 ? "G28" : "G53.1 / G53.6";
     }
     if (what)
-      return alarm(bad_col, "PS5421", std::string(what) + " is not allowed while tool centre point control (G43.4/G43.5) is on; cancel with G49 first");
+      return alarm(bad_col, alarm::kFiveAxisConflict, std::string(what) + " is not allowed while tool centre point control (G43.4/G43.5) is on; cancel with G49 first");
   }
   if (group_code[8] >= 0) {
     int code = group_code[8];
+    m.length = code;
     if (code == 434 || code == 435) {
       if (m.tw || (group_code[16] >= 0 && group_code[16] != 690))
-        return alarm(group_col[8], "PS5421", "G43.4/G43.5 cannot start while a tilted working plane (G68.2) is on");
+        return alarm(group_col[8], alarm::kFiveAxisConflict, "G43.4/G43.5 cannot start while a tilted working plane (G68.2) is on");
       if (m.fixture)
-        return alarm(group_col[8], "PS5421", "G43.4/G43.5 cannot start while G54.2 is on; cancel it with G54.2 P0");
+        return alarm(group_col[8], alarm::kFiveAxisConflict, "G43.4/G43.5 cannot start while G54.2 is on; cancel it with G54.2 P0");
       if (code == 435 && (word('I') || word('J') || word('K')) && has_table_rotaries())
-        return alarm(group_col[8], "PS5421", "I J K in the G43.5 block itself need a tool-rotation (head/head) machine");
+        return alarm(group_col[8], alarm::kFiveAxisConflict, "I J K in the G43.5 block itself need a tool-rotation (head/head) machine");
       if (code == 435 && params->bit(19696, 5))
-        return alarm(group_col[8], "PS5459", "G43.5 is not allowed with No. 19696#5 WKP = 1");
+        return alarm(group_col[8], alarm::kFiveAxisFormat, "G43.5 is not allowed with No. 19696#5 WKP = 1");
       if (m.h == 0) return alarm(group_col[8], alarm::kIllegalOffsetNumber, "G43.4/G43.5 needs an H offset number (H1..)");
       if (!c.modal_.tcp) {
         m.tcp = code;
-        m.tcp_length_mm = c.store_.tool(m.h).length_mm() + params->value(19666);
-        m.tcp_origin = xyz(kin::Joints(Eigen::Map<const Eigen::VectorXd>(org.data(), c.machine_.axis_count())));
+        m.tcp_length_mm = tcp_length(m);
+        m.tcp_origin = work_origin(m, p.frame);
         const kin::ToolPose tp = kin::tool_pose(p1970x(), p.q, m.tcp_length_mm);
         m.prog_tip = tp.tip - m.tcp_origin;
         if (params->bit(19696, 5))  // WKP = 1: the work frame does not turn with the table
@@ -1068,21 +1142,20 @@ bool Controller::Impl::prepare(const Block& b, BlockPlan& p) {
         used_p1970x_mode = true;
       } else {
         m.tcp = code;
-        m.tcp_length_mm = c.store_.tool(m.h).length_mm() + params->value(19666);
+        m.tcp_length_mm = tcp_length(m);
       }
     } else {
       m.tcp = 0;
     }
-    m.length = code;
   } else if (m.tcp && word('H')) {
-    m.tcp_length_mm = c.store_.tool(m.h).length_mm() + params->value(19666);
+    m.tcp_length_mm = tcp_length(m);
   }
   if (group_code[23] >= 0) {  // G54.2 Pn: rotary table dynamic fixture offset
     const ResolvedWord* pw = word('P');
     long n = 0;
     if (!pw) return alarm(group_col[23], alarm::kIllegalOffsetNumber, "G54.2 needs P0..P8");
     if (!int_word(pw, "G54.2 P", 0, offsets::kFixtureCount, n)) return false;
-    if (m.tw) return alarm(group_col[23], "PS5421", "G54.2 cannot be used while G68.2 is on");
+    if (m.tw) return alarm(group_col[23], alarm::kFiveAxisConflict, "G54.2 cannot be used while G68.2 is on");
     m.fixture = static_cast<int>(n);
     if (n > 0) {
       used_g54_mode = true;
@@ -1149,7 +1222,7 @@ bool Controller::Impl::prepare(const Block& b, BlockPlan& p) {
       if (pa < 0 || pb < 0)
         return alarm(group_col[16], alarm::kIllegalPlaneAxis, "G68 plane axes are not on this machine");
       const ResolvedWord* rw = word('R');
-      kin::Joints cur = program_position(m, p.q, p.g52, p.g92);
+      kin::Joints cur = program_position(m, p.q, p.frame);
       m.rot_a = pa;
       m.rot_b = pb;
       m.rot_ca = axis_word[pa] ? length_mm(*axis_word[pa], m) : cur(pa);
@@ -1245,17 +1318,15 @@ bool Controller::Impl::prepare(const Block& b, BlockPlan& p) {
     }
     case 520: {  // local coordinate system: always absolute values
       for (int i = 0; i < c.machine_.axis_count(); ++i)
-        if (axis_word[i]) p.g52[static_cast<size_t>(i)] = axis_value(i, *axis_word[i], m);
-      load_origins(m, p.g52, p.g92);
+        if (axis_word[i]) p.frame.g52[static_cast<size_t>(i)] = axis_value(i, *axis_word[i], m);
       return true;
     }
     case 920: {
       for (int i = 0; i < c.machine_.axis_count(); ++i) {
         if (!axis_word[i]) continue;
-        double w = to_work(i, p.q(i), m, p.g52, p.g92);
-        p.g92[static_cast<size_t>(i)] += w - axis_value(i, *axis_word[i], m);
+        double w = to_work(i, p.q(i), m, p.frame);
+        p.frame.g92[static_cast<size_t>(i)] += w - axis_value(i, *axis_word[i], m);
       }
-      load_origins(m, p.g52, p.g92);
       return true;
     }
     case 530: {  // one-shot machine coordinates, rapid, absolute
@@ -1267,7 +1338,7 @@ bool Controller::Impl::prepare(const Block& b, BlockPlan& p) {
     }
     case 280: {  // reference return via the intermediate point
       if (!any_axis) return true;
-      kin::Joints prog = program_position(m, p.q, p.g52, p.g92);
+      kin::Joints prog = m.distance == 910 ? incremental_base(m, p.q, p.frame) : program_position(m, p.q, p.frame);
       for (int i = 0; i < c.machine_.axis_count(); ++i)
         if (axis_word[i]) {
           double v = axis_value(i, *axis_word[i], m);
@@ -1276,7 +1347,7 @@ bool Controller::Impl::prepare(const Block& b, BlockPlan& p) {
       rotate(m, prog, 1.0);
       kin::Joints mid = p.q;
       for (int i = 0; i < c.machine_.axis_count(); ++i)
-        if (axis_word[i]) mid(i) = to_machine(i, prog(i), m, p.g52, p.g92);
+        if (axis_word[i]) mid(i) = to_machine(i, prog(i), m, p.frame);
       if (!plan_motion(p, 0, mid, nullptr, nullptr, nullptr, nullptr, g0_col)) return false;
       kin::Joints home = mid;
       for (int i = 0; i < c.machine_.axis_count(); ++i)
@@ -1333,7 +1404,7 @@ bool Controller::Impl::prepare(const Block& b, BlockPlan& p) {
   if (!any_axis && !arc_words) return true;
   if (m.cutter != 400)
     return alarm(group_col[7], alarm::kImproperGCode, "cutter compensation is not simulated");
-  kin::Joints prog = program_position(m, p.q, p.g52, p.g92);
+  kin::Joints prog = m.distance == 910 ? incremental_base(m, p.q, p.frame) : program_position(m, p.q, p.frame);
   for (int i = 0; i < c.machine_.axis_count(); ++i) {
     if (!axis_word[i]) continue;
     double v = axis_value(i, *axis_word[i], m);
@@ -1341,7 +1412,7 @@ bool Controller::Impl::prepare(const Block& b, BlockPlan& p) {
   }
   rotate(m, prog, 1.0);
   kin::Joints target(prog.size());
-  for (int i = 0; i < prog.size(); ++i) target(i) = to_machine(i, prog(i), m, p.g52, p.g92);
+  for (int i = 0; i < prog.size(); ++i) target(i) = to_machine(i, prog(i), m, p.frame);
   int col = words.empty() ? 1 : words.front().column;
   if (arc && !iw && !jw && !kw && !rw)
     return alarm(group_col[1] > 0 ? group_col[1] : col, alarm::kNoCircleRadius, "G02/G03 needs I/J/K or R; none given");
@@ -1369,7 +1440,7 @@ bool Controller::Impl::finish_skip(BlockPlan& p, int column) {
     p.modal.prog_tip = c.modal_.prog_tip + t * (p.modal.prog_tip - c.modal_.prog_tip);
   }
   p.skip_set = true;
-  p.skip_work = program_position(p.modal, p.q, p.g52, p.g92);
+  p.skip_work = program_position(p.modal, p.q, p.frame);
   return true;
 }
 
@@ -1389,8 +1460,7 @@ void Controller::Impl::commit(BlockPlan& p, MotionSink& sink) {
     skip_work = p.skip_work;
     ++c.summary_.skips;
   }
-  g52 = p.g52;
-  g92 = p.g92;
+  frame = p.frame;
   for (int k = 0; k < p.motion_count; ++k) {
     Motion& mo = p.motions[static_cast<size_t>(k)];
     mo.start_time_s = time_s;
@@ -1453,21 +1523,21 @@ bool Controller::Impl::plan_tcp(BlockPlan& p, const ResolvedWord* const* axis_wo
       prog(k) = inc ? prog(k) + v : v;
     } else if (c.machine_.axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary) {
       rotary_words = true;
-      target(i) = inc ? p.q(i) + v : to_machine(i, v, m, p.g52, p.g92);
+      target(i) = inc ? p.q(i) + v : to_machine(i, v, m, p.frame);
     }
   }
   const Eigen::Vector3d tip_end = m.tcp_origin + prog;
   if (m.tcp == 435) {
     if (rotary_words)
-      return alarm(column, "PS5421", "G43.5 (type 2) takes the tool axis as I J K, not rotary axis words");
+      return alarm(column, alarm::kFiveAxisConflict, "G43.5 (type 2) takes the tool axis as I J K, not rotary axis words");
     if (iw || jw || kw) {
       Eigen::Vector3d v(iw ? iw->value : 0.0, jw ? jw->value : 0.0, kw ? kw->value : 0.0);
-      if (v.norm() < 1e-12) return alarm(column, "PS5421", "I J K is the zero vector");
+      if (v.norm() < 1e-12) return alarm(column, alarm::kFiveAxisConflict, "I J K is the zero vector");
       m.tool_vector = v.normalized();
     }
     kin::IkResult r = kin::inverse(bel, tip_end, m.tool_vector, m.tcp_length_mm, p.q);
     if (r.status == kin::IkStatus::Unreachable)
-      return alarm(column, "PV0006", "the tool axis I J K cannot be reached by this machine's rotary axes");
+      return alarm(column, alarm::kUnreachable, "the tool axis I J K cannot be reached by this machine's rotary axes");
     for (int i = 0; i < c.machine_.axis_count(); ++i)
       if (c.machine_.axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary) target(i) = r.q(i);
   }
@@ -1477,7 +1547,7 @@ bool Controller::Impl::plan_tcp(BlockPlan& p, const ResolvedWord* const* axis_wo
   const Eigen::Vector3d tip_end_table =
       wkp ? Eigen::Vector3d(kin::machine_table<double>(bel, target).inverse() * tip_end) : tip_end;
   if (kin::place_tip(bel, tip_end_table, m.tcp_length_mm, target) > 1e-6)
-    return alarm(column, "PV0006", "the tool tip cannot be placed there with these rotary angles");
+    return alarm(column, alarm::kUnreachable, "the tool tip cannot be placed there with these rotary angles");
   const Eigen::Vector3d tip_start = kin::tool_pose(bel, p.q, m.tcp_length_mm).tip;
   if (!finish_tip_motion(p, m.motion == 0 ? MotionKind::Rapid : MotionKind::Linear, target, tip_start, tip_end_table,
                          wkp ? PathMode::MachineLinear : PathMode::TipLinear, column))
@@ -1510,20 +1580,20 @@ bool Controller::Impl::plan_tw(BlockPlan& p, const ResolvedWord* const* axis_wor
   for (int i = 0; i < c.machine_.axis_count(); ++i) {
     if (!axis_word[i]) continue;
     if (c.machine_.axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary)
-      return alarm(axis_word[i]->column, "PS5421",
+      return alarm(axis_word[i]->column, alarm::kFiveAxisConflict,
                    "rotary axes cannot be commanded while G68.2 is on (use G53.1 / G53.6); no simultaneous linear and rotary motion");
     const double v = length_mm(*axis_word[i], m);
     int k = i == ax ? 0 : i == ay ? 1 : 2;
     prog(k) = inc ? prog(k) + v : v;
   }
-  const Eigen::Vector3d origin = xyz(kin::Joints(Eigen::Map<const Eigen::VectorXd>(org.data(), c.machine_.axis_count())));
+  const Eigen::Vector3d origin = work_origin(m, p.frame);
   auto to_table = [&](const Eigen::Vector3d& f) -> Eigen::Vector3d { return origin + m.tw_origin + m.tw_rotation * f; };
   const double L = length_for(m);
   const Eigen::Vector3d tip_start = kin::tool_pose(bel, p.q, L).tip;
   const Eigen::Vector3d tip_end = to_table(prog);
   kin::Joints target = p.q;
   if (kin::place_tip(bel, tip_end, L, target) > 1e-6)
-    return alarm(column, "PV0006", "the tool tip cannot be placed there with the present rotary angles");
+    return alarm(column, alarm::kUnreachable, "the tool tip cannot be placed there with the present rotary angles");
   MotionKind kind = m.motion == 0 ? MotionKind::Rapid : m.motion == 10 ? MotionKind::Linear
                     : m.motion == 20 ? MotionKind::ArcCw : MotionKind::ArcCcw;
   if (kind == MotionKind::Rapid || kind == MotionKind::Linear) {
@@ -1602,7 +1672,7 @@ bool Controller::Impl::plan_fixture(BlockPlan& p, const ResolvedWord* const* axi
       int k = i == ax ? 0 : i == ay ? 1 : 2;
       prog(k) = inc ? prog(k) + v : v;
     } else {
-      target(i) = inc ? p.q(i) + v : to_machine(i, v, m, p.g52, p.g92);
+      target(i) = inc ? p.q(i) + v : to_machine(i, v, m, p.frame);
     }
   }
   const double L = length_for(m);
@@ -1617,7 +1687,7 @@ bool Controller::Impl::plan_fixture(BlockPlan& p, const ResolvedWord* const* axi
   const Eigen::Vector3d tip_machine_end = prog + fixture_origin(probe, target);
   const Eigen::Vector3d tip_end = kin::machine_table<double>(g54_model, target).inverse() * tip_machine_end;
   if (kin::place_tip(g54_model, tip_end, L, target) > 1e-6)
-    return alarm(column, "PV0006", "the tool tip cannot be placed there");
+    return alarm(column, alarm::kUnreachable, "the tool tip cannot be placed there");
   const Eigen::Vector3d tip_start = kin::tool_pose(g54_model, p.q, L).tip;
   if (!finish_tip_motion(p, m.motion == 0 ? MotionKind::Rapid : MotionKind::Linear, target, tip_start, tip_end,
                          PathMode::FixtureOffset, column))
@@ -1644,13 +1714,13 @@ bool Controller::Impl::setup_tw(BlockPlan& p, int code, const ResolvedWord* cons
                                 const ResolvedWord* const* by_letter, int column) {
   ModalState& m = p.modal;
   auto word = [&](char l) { return by_letter[l - 'A']; };
-  if (m.tcp) return alarm(column, "PS5421", "G68.2 cannot start while G43.4/G43.5 is on");
-  if (m.fixture) return alarm(column, "PS5421", "G68.2 cannot start while G54.2 is on");
-  if (m.cutter != 400) return alarm(column, "PS5421", "cancel cutter compensation (G40) before G68.2");
-  if (code == 684 && !m.tw) return alarm(column, "PS5421", "G68.4 (incremental) needs an active tilted working plane");
+  if (m.tcp) return alarm(column, alarm::kFiveAxisConflict, "G68.2 cannot start while G43.4/G43.5 is on");
+  if (m.fixture) return alarm(column, alarm::kFiveAxisConflict, "G68.2 cannot start while G54.2 is on");
+  if (m.cutter != 400) return alarm(column, alarm::kFiveAxisConflict, "cancel cutter compensation (G40) before G68.2");
+  if (code == 684 && !m.tw) return alarm(column, alarm::kFiveAxisConflict, "G68.4 (incremental) needs an active tilted working plane");
   const kin::MachineModel& bel = p1970x();
   const double L = length_for(m);
-  const Eigen::Vector3d origin_w = xyz(kin::Joints(Eigen::Map<const Eigen::VectorXd>(org.data(), c.machine_.axis_count())));
+  const Eigen::Vector3d origin_w = work_origin(m, p.frame);
   const kin::ToolPose now = kin::tool_pose(bel, p.q, L);
   auto lin = [&](char l, double dflt) {
     const ResolvedWord* w = word(l);
@@ -1669,33 +1739,33 @@ bool Controller::Impl::setup_tw(BlockPlan& p, int code, const ResolvedWord* cons
   if (code == 683) {
     int given = (word('X') != nullptr) + (word('Y') != nullptr) + (word('Z') != nullptr);
     if (given == 1 || given == 2)
-      return alarm(column, "PS5457", "G68.3 needs all of X Y Z or none");
+      return alarm(column, alarm::kTwpAxisWords, "G68.3 needs all of X Y Z or none");
     if (given == 0) O = now.tip - origin_w;
     if (!twp::from_tool_axis(now.axis, static_cast<int>(params->value(12321)), static_cast<int>(params->value(19697)),
                              params->value(12322) * kDeg, R, err))
-      return alarm(column, "PS5459", err);
+      return alarm(column, alarm::kFiveAxisFormat, err);
   } else if (form == 0) {
     R = twp::euler_zxz(ang('I'), ang('J'), ang('K'));
   } else if (form == 1) {
     long q = 123;
     if (const ResolvedWord* qw = word('Q')) q = std::lround(qw->value);
     if (!twp::roll_pitch_yaw(static_cast<int>(q), ang('I'), ang('J'), ang('K'), R, err))
-      return alarm(column, "PS5459", err);
+      return alarm(column, alarm::kFiveAxisFormat, err);
   } else if (form == 2 || form == 3) {
     // Points / vectors arrive in consecutive blocks, Q1.. (Q0: origin shift).
     long q = word('Q') ? std::lround(word('Q')->value) : -1;
     if (form == 2) {
-      if (q < 0 || q > 3) return alarm(column, "PS5459", "G68.2 P2 needs Q0..Q3 (three points Q1 Q2 Q3)");
+      if (q < 0 || q > 3) return alarm(column, alarm::kFiveAxisFormat, "G68.2 P2 needs Q0..Q3 (three points Q1 Q2 Q3)");
       if (q == 1) tw_points_seen = 0;
       tw_points[static_cast<size_t>(q)] = O;
       tw_points_seen |= 1 << q;
       if (q != 3) return true;  // wait for the remaining points
-      if ((tw_points_seen & 0b1110) != 0b1110) return alarm(column, "PS5459", "G68.2 P2 Q3 before Q1 and Q2");
+      if ((tw_points_seen & 0b1110) != 0b1110) return alarm(column, alarm::kFiveAxisFormat, "G68.2 P2 Q3 before Q1 and Q2");
       if (!twp::three_points(tw_points[1], tw_points[2], tw_points[3], 10.0, R, err))
-        return alarm(column, "PS5459", err);
+        return alarm(column, alarm::kFiveAxisFormat, err);
       O = tw_points[1] + ((tw_points_seen & 1) ? tw_points[0] : Eigen::Vector3d::Zero());
     } else {
-      if (q != 1 && q != 2) return alarm(column, "PS5459", "G68.2 P3 needs Q1 (origin, X direction) then Q2 (Z direction)");
+      if (q != 1 && q != 2) return alarm(column, alarm::kFiveAxisFormat, "G68.2 P3 needs Q1 (origin, X direction) then Q2 (Z direction)");
       Eigen::Vector3d v(word('I') ? word('I')->value : 0.0, word('J') ? word('J')->value : 0.0,
                         word('K') ? word('K')->value : 0.0);
       if (q == 1) {
@@ -1704,12 +1774,12 @@ bool Controller::Impl::setup_tw(BlockPlan& p, int code, const ResolvedWord* cons
         tw_points_seen = 1;
         return true;
       }
-      if (tw_points_seen != 1) return alarm(column, "PS5459", "G68.2 P3 Q2 before Q1");
-      if (!twp::two_vectors(tw_points[1], v, R, err)) return alarm(column, "PS5459", err);
+      if (tw_points_seen != 1) return alarm(column, alarm::kFiveAxisFormat, "G68.2 P3 Q2 before Q1");
+      if (!twp::two_vectors(tw_points[1], v, R, err)) return alarm(column, alarm::kFiveAxisFormat, err);
       O = tw_points[0];
     }
   } else {
-    return alarm(column, "PS5459", "G68.2 P" + std::to_string(form) + " is not a plane definition pivot knows (P0..P3)");
+    return alarm(column, alarm::kFiveAxisFormat, "G68.2 P" + std::to_string(form) + " is not a plane definition pivot knows (P0..P3)");
   }
   if (const ResolvedWord* rw = word('R'); rw && code != 684 && form != 3)
     R = R * Eigen::AngleAxisd(angle_rad(*rw), Eigen::Vector3d::UnitZ()).toRotationMatrix();
@@ -1730,7 +1800,7 @@ bool Controller::Impl::setup_tw(BlockPlan& p, int code, const ResolvedWord* cons
 
 bool Controller::Impl::plan_g53_1(BlockPlan& p, bool hold_tip, int column) {
   ModalState& m = p.modal;
-  if (!m.tw) return alarm(column, "PS5421", std::string(hold_tip ? "G53.6" : "G53.1") + " needs an active G68.2 plane");
+  if (!m.tw) return alarm(column, alarm::kFiveAxisConflict, std::string(hold_tip ? "G53.6" : "G53.1") + " needs an active G68.2 plane");
   const kin::MachineModel& bel = p1970x();
   const double L = length_for(m);
   const kin::ToolPose now = kin::tool_pose(bel, p.q, L);
@@ -1742,7 +1812,7 @@ bool Controller::Impl::plan_g53_1(BlockPlan& p, bool hold_tip, int column) {
     if (a.type == kin::AxisType::Linear) a.min = -1e9, a.max = 1e9;
   kin::IkResult r = kin::inverse(rot_only, now.tip, axis, L, p.q);
   if (r.status == kin::IkStatus::Unreachable)
-    return alarm(column, "PV0006", "the feature Z axis cannot be reached by this machine's rotary axes");
+    return alarm(column, alarm::kUnreachable, "the feature Z axis cannot be reached by this machine's rotary axes");
   if (r.status == kin::IkStatus::OutOfLimits)
     return alarm(column, alarm::kOvertravelPlus, "every rotary solution for the feature Z axis is beyond the soft limits");
   kin::Joints target = p.q;
@@ -1751,14 +1821,14 @@ bool Controller::Impl::plan_g53_1(BlockPlan& p, bool hold_tip, int column) {
   Eigen::Vector3d tip_end = now.tip;
   if (hold_tip) {
     if (kin::place_tip(bel, now.tip, L, target) > 1e-6)
-      return alarm(column, "PV0006", "the tool tip cannot be held at this point while the rotaries turn");
+      return alarm(column, alarm::kUnreachable, "the tool tip cannot be held at this point while the rotaries turn");
   } else {
     tip_end = kin::tool_pose(bel, target, L).tip;  // G53.1 turns the rotaries only
   }
   if (!finish_tip_motion(p, MotionKind::Rapid, target, now.tip, tip_end,
                          hold_tip ? PathMode::TipLinear : PathMode::Joint, column))
     return false;
-  const Eigen::Vector3d origin_w = xyz(kin::Joints(Eigen::Map<const Eigen::VectorXd>(org.data(), c.machine_.axis_count())));
+  const Eigen::Vector3d origin_w = work_origin(m, p.frame);
   m.prog_tip = m.tw_rotation.transpose() * (tip_end - origin_w - m.tw_origin);
   return true;
 }
@@ -1766,63 +1836,65 @@ bool Controller::Impl::plan_g53_1(BlockPlan& p, bool hold_tip, int column) {
 // ------------------------------------------------------------------------
 // Program flow
 
-bool Controller::Impl::index_file(const std::string& path) {
-  if (program_index.count(path)) return true;
+const std::unordered_map<long, SourcePosition>* Controller::Impl::index_file(const std::string* file) {
+  auto known = program_index.find(file);
+  if (known != program_index.end()) return &known->second;
   LineReader r;
-  if (!r.open(path)) return false;
-  auto& idx = program_index[path];
+  if (!r.open(*file)) return nullptr;
+  auto& idx = program_index[file];
   std::string_view line;
   while (r.next(line) == LineReader::Status::Ok) {
     LineLabel lab = scan_label(line);
     if (lab.o >= 0 && !idx.count(lab.o)) idx[lab.o] = r.position();
   }
-  return true;
+  return &idx;
 }
 
-bool Controller::Impl::find_program(long number, std::string& path, SourcePosition& pos) {
-  const std::string& here = *frames.back().file;
-  if (index_file(here)) {
-    auto& idx = program_index[here];
-    auto it = idx.find(number);
-    if (it != idx.end()) {
-      path = here;
+bool Controller::Impl::find_program(long number, const std::string*& file, SourcePosition& pos) {
+  const std::string* here = frames.back().file;
+  const SeqKey key{here, -1, number};
+  auto hit = call_cache.find(key);
+  if (hit != call_cache.end()) {
+    file = hit->second.file;
+    pos = hit->second.pos;
+    return true;
+  }
+  bool found = false;
+  if (const auto* idx = index_file(here)) {
+    auto it = idx->find(number);
+    if (it != idx->end()) {
+      file = here;
       pos = it->second;
-      return true;
+      found = true;
     }
   }
-  std::vector<std::string> dirs;
-  dirs.push_back(std::filesystem::path(*frames.front().file).parent_path().string());
-  for (const std::string& d : c.options_.program_path) dirs.push_back(d);
-  char digits[16];
-  std::snprintf(digits, sizeof digits, "%04ld", number);
-  std::string plain = std::to_string(number);
-  for (const std::string& d : dirs) {
-    std::filesystem::path dir = d.empty() ? std::filesystem::path(".") : std::filesystem::path(d);
-    std::string o4 = "O";
-    o4 += digits;
-    std::string o = "O";
-    o += plain;
-    for (const std::string& name : {o4 + ".nc", o4 + ".NC", o4, o + ".nc", plain + ".nc"}) {
-      std::filesystem::path f = dir / name;
-      std::error_code ec;
-      if (!std::filesystem::is_regular_file(f, ec)) continue;
-      path = f.string();
-      if (!index_file(path)) continue;
-      auto& idx = program_index[path];
-      auto it = idx.find(number);
-      pos = it != idx.end() ? it->second : SourcePosition{0, 1};
-      return true;
+  if (!found) {
+    ProgramLibrary& lib = library ? *library : file_library;
+    if (std::optional<std::string> path = lib.find(number)) {
+      file = intern(*path);
+      const auto* idx = index_file(file);
+      if (idx) {
+        auto it = idx->find(number);
+        pos = it != idx->end() ? it->second : SourcePosition{0, 1};
+        found = true;
+      }
     }
   }
-  return false;
+  if (found) call_cache.emplace(key, Found{file, pos});
+  return found;
 }
 
-bool Controller::Impl::open_frame(const std::string& path, long program, Frame& f, int column) {
-  f.reader = std::make_unique<LineReader>();
-  if (!f.reader->open(path))
-    return alarm(column, alarm::kProgramNotFound, "cannot open " + path + ": " + std::strerror(errno));
-  files.push_back(path);
-  f.file = &files.back();
+bool Controller::Impl::open_frame(const std::string* file, long program, Frame& f, int column) {
+  auto idle = idle_readers.find(file);
+  if (idle != idle_readers.end() && !idle->second.empty()) {
+    f.reader = std::move(idle->second.back());
+    idle->second.pop_back();
+  } else {
+    f.reader = std::make_unique<LineReader>();
+    if (!f.reader->open(*file))
+      return alarm(column, alarm::kProgramNotFound, "cannot open " + *file + ": " + std::strerror(errno));
+  }
+  f.file = file;
   f.program_number = program;
   return true;
 }
@@ -1867,7 +1939,7 @@ bool Controller::Impl::call(const Block&, long program, long repeat, bool macro,
       args[static_cast<size_t>(var - 1)] = Value{v, false};
     }
   }
-  std::string path;
+  const std::string* path = nullptr;
   SourcePosition pos;
   if (!find_program(program, path, pos))
     return alarm(column, alarm::kProgramNotFound,
@@ -1885,7 +1957,7 @@ bool Controller::Impl::call(const Block&, long program, long repeat, bool macro,
 }
 
 bool Controller::Impl::find_sequence(Frame& f, long n, SourcePosition& out) {
-  int64_t key = (f.program_start.offset * 1000003) ^ n ^ (reinterpret_cast<intptr_t>(f.file) << 20);
+  const SeqKey key{f.file, f.program_start.offset, n};
   auto it = goto_cache.find(key);
   if (it != goto_cache.end()) {
     out = it->second;
@@ -1982,6 +2054,7 @@ bool Controller::Impl::ret(long seq, int column) {
     for (Value& v : locals[static_cast<size_t>(level)]) v = Value{0, true};
     --level;
   }
+  release(f);
   frames.pop_back();
   if (seq >= 0) {
     Frame& caller = frames.back();
@@ -2027,6 +2100,7 @@ Controller::~Controller() = default;
 
 void Controller::attach_skip_sensor(SkipSensor* s) { impl_->skip_sensor = s; }
 void Controller::attach_print_device(PrintDevice* d) { impl_->printer = d; }
+void Controller::attach_program_library(ProgramLibrary* l) { impl_->library = l; }
 
 // DPRNT formatting: sign only when negative, integer digits without leading
 // zeros (No. 6001#1 PRT = 0 style), then b decimals rounded half away from
@@ -2063,20 +2137,20 @@ bool Controller::Impl::dprnt(const Block& b) {
 }
 
 kin::Joints Controller::work_position() const {
-  impl_->load_origins(modal_, impl_->g52, impl_->g92);
-  return impl_->program_position(modal_, q_, impl_->g52, impl_->g92);
+  return impl_->program_position(modal_, q_, impl_->frame);
 }
 
+kin::Joints Controller::work_origin() const { return impl_->origins(modal_, impl_->frame); }
+
 double Controller::tool_length_mm() const {
-  return impl_->az < 0 ? 0.0 : std::abs(impl_->tool_offset(impl_->az, modal_));
+  return impl_->length_for(modal_);
 }
 
 bool Controller::execute(const Block& b, const std::string& file, MotionSink& sink,
                          std::vector<Diagnostic>& diagnostics) {
   Impl& I = *impl_;
   I.diags = &diagnostics;
-  I.files.push_back(file);
-  I.current_file = &I.files.back();
+  I.current_file = I.intern(file);
   I.current_line = b.line;
   if (b.kind != StatementKind::Nc)
     return I.alarm(b.statement_column, alarm::kImproperMacroCommand, "macro statements need run_file");
@@ -2089,14 +2163,22 @@ bool Controller::execute(const Block& b, const std::string& file, MotionSink& si
 bool Controller::run_file(const std::string& path, MotionSink& sink, std::vector<Diagnostic>& diagnostics) {
   Impl& I = *impl_;
   I.diags = &diagnostics;
+  for (Impl::Frame& old : I.frames) I.release(old);
   I.frames.clear();
   I.loop_count = 0;
   I.level = 0;
+  I.since_clock = 0;
+  I.run_start_s = options_.clock ? options_.clock() : 0.0;
+  {
+    std::vector<std::string> folders{std::filesystem::path(path).parent_path().string()};
+    folders.insert(folders.end(), options_.program_path.begin(), options_.program_path.end());
+    I.file_library.set_folders(std::move(folders));
+  }
   {
     Impl::Frame f;
     I.current_file = nullptr;
     I.current_line = 0;
-    if (!I.open_frame(path, -1, f, 0)) {
+    if (!I.open_frame(I.intern(path), -1, f, 0)) {
       diagnostics.back().where.file = path;
       return false;
     }
@@ -2156,6 +2238,7 @@ bool Controller::run_file(const std::string& path, MotionSink& sink, std::vector
     if (block.empty) continue;
     if (I.frames.size() == 1) seen_content = true;
     ++summary_.blocks;
+    if (!I.check_clock(1)) return false;
     if (options_.progress && ++since_progress >= 65536) {
       since_progress = 0;
       options_.progress(I.frames.front().reader->consumed(), I.frames.front().reader->size());
@@ -2240,6 +2323,10 @@ bool Controller::run_file(const std::string& path, MotionSink& sink, std::vector
     }
     // NC block: G65 / M98 / M99 are program flow, the rest is a transaction.
     if (!I.prepare(block, plan)) return false;
+    if (options_.max_motions > 0 && summary_.motions + plan.motion_count > options_.max_motions)
+      return I.alarm(1, alarm::kMotionLimit,
+                     "motion limit of " + std::to_string(options_.max_motions) +
+                         " reached (Options::max_motions, pivot run --max-motions)");
     const ResolvedWord* pw = nullptr;
     const ResolvedWord* lw = nullptr;
     bool g65 = false, m98 = false, m99 = false;

@@ -584,13 +584,13 @@ bool Lexer::run() {
     int c = col();
     if (ch == ';') break;  // end of block; the rest of the line is ignored
     if (statement_done) {
-      if (is_alpha(ch)) return error(c, "PS0127", "a macro statement and NC words cannot share a block");
+      if (is_alpha(ch)) return error(c, alarm::kMacroAndNcWords, "a macro statement and NC words cannot share a block");
       return error(c, alarm::kMacroFormat, "unexpected text after the macro statement");
     }
     char u = up(ch);
     if (ch == '#') {
       if (!b_.words.empty())
-        return error(c, "PS0127", "a macro statement and NC words cannot share a block");
+        return error(c, alarm::kMacroAndNcWords, "a macro statement and NC words cannot share a block");
       b_.kind = StatementKind::Assign;
       b_.statement_column = c;
       if (!assignment(b_.lhs, b_.rhs)) return false;
@@ -601,7 +601,7 @@ bool Lexer::run() {
       char next = up(peek(1));
       if (is_alpha(next)) {
         if (!b_.words.empty())
-          return error(c, "PS0127", "a macro statement and NC words cannot share a block");
+          return error(c, alarm::kMacroAndNcWords, "a macro statement and NC words cannot share a block");
         if (!statement()) return false;
         statement_done = true;
         continue;

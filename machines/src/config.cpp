@@ -34,6 +34,11 @@
 //     table: [B, C]              # optional (default []): machine base -> table
 //                                # (stacking order: later rides on earlier);
 //                                # every axis in exactly one chain, once
+//   tool_length_reference: gauge_line  # optional gauge_line (default: H is the tool
+//                                # length) | table (H is the gauge line's machine Z
+//                                # with the tip on the reference surface)
+//   tool_reference_z_mm: -454.25 # with table: machine Z of the gauge line on that
+//                                # surface (docs/interpreter.md "Tool length")
 //   true_geometry:               # optional: the virtual machine's ISO 230-7
 //                                # location errors (the controller does not know)
 //     C:                         # an axis name
@@ -140,8 +145,9 @@ constexpr double kMinDirectionNorm = 1e-12;
 constexpr std::size_t kMaxFileBytes = 16u << 20;  // machine files are a few kB
 constexpr std::size_t kMaxEchoChars = 40;
 
-constexpr std::array<std::string_view, 6> kTopKeys = {"name",           "kind",   "axes",
-                                                      "tool_direction", "chains", "true_geometry"};
+constexpr std::array<std::string_view, 8> kTopKeys = {"name",           "kind",   "axes",
+                                                      "tool_direction", "chains", "true_geometry",
+                                                      "tool_length_reference", "tool_reference_z_mm"};
 constexpr std::array<std::string_view, 7> kLinearKeys = {
     "name", "type", "direction", "limits_mm", "rapid_mm_per_min", "home_mm", "sense"};
 constexpr std::array<std::string_view, 9> kRotaryKeys = {
@@ -701,6 +707,25 @@ class Loader {
 
     if (const Entry* e = top.find("true_geometry")) read_true_geometry(*e, axes, axes_listed);
 
+    bool from_table = false;
+    double reference_z_mm = 0.0;
+    if (const Entry* e = top.find("tool_length_reference")) {
+      if (std::optional<std::string> s = read_.text(*e, "the machine file")) {
+        if (*s == "table") from_table = true;
+        else if (*s != "gauge_line")
+          reporter_.error(e->value_mark(), fmt::format("key 'tool_length_reference' in the machine file: expected "
+                                                       "one of gauge_line, table, got '{}'", echo(*s)));
+      }
+    }
+    if (const Entry* e = top.find("tool_reference_z_mm")) {
+      if (std::optional<double> z = read_.number(*e, "the machine file")) reference_z_mm = *z;
+      if (!from_table)
+        reporter_.error(e->value_mark(), "key 'tool_reference_z_mm' needs tool_length_reference: table");
+    } else if (from_table) {
+      reporter_.error(kind_mark, "tool_length_reference: table needs tool_reference_z_mm (machine Z of the gauge "
+                                 "line on the reference surface)");
+    }
+
     // Kind consistency only makes sense once axes and chains are known to be
     // right; otherwise it would only echo the earlier errors.
     if (kind_ok && chains_ok && reporter_.error_count() == 0)
@@ -714,6 +739,8 @@ class Loader {
     config.actual = model;
     config.nominal = model.without_errors();
     config.error_motions = error_motions_;
+    config.tool_length_from_table = from_table;
+    config.tool_reference_z_mm = reference_z_mm;
     result.config = std::move(config);
   }
 

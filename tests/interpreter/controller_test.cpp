@@ -9,8 +9,11 @@
 #include <filesystem>
 #include <fstream>
 #include <numbers>
+#include <optional>
 
+#include "pivot/interp/alarms.hpp"
 #include "pivot/interp/controller.hpp"
+#include "pivot/kinematics/kinematics.hpp"
 #include "pivot/machines/config.hpp"
 
 using namespace pivot;
@@ -447,4 +450,188 @@ TEST(Controller, StreamsInConstantMemory) {
   long small = run(30000);
   long large = run(300000);
   EXPECT_LT(large - small, 2048) << "peak RSS grew from " << small << " KiB to " << large << " KiB";
+}
+
+// ---- issue 9 §4: tool length in incremental mode, H conventions, calls,
+// hang guards. Oracles: Fanuc's G43 rule (the gauge line moves by the
+// command plus the change of offset), kin::tool_pose for the commanded tip.
+
+namespace {
+// The commanded tip of a motion's end point in the work frame, computed the
+// way the trace does it: FK of the belief model at the motion's tool length,
+// minus the motion's work origin.
+Eigen::Vector3d commanded_tip(const Motion& m) {
+  return kin::tool_pose(*m.belief, m.end, m.tool_length_mm).tip - m.work_origin_mm;
+}
+}  // namespace
+
+TEST(Controller, IncrementalG43MovesByCommandPlusOffsetChange) {
+  // G54 Z = -300; H1 = -4. From work Z0 (machine -300): G91 G43 Z-32. H1
+  // moves the gauge line by -32 + (-4) = -36 and leaves the tip at Z-32.
+  Prog r(std::string(kHead) +
+         "G10 L10 P1 R-4.\nG10 L10 P2 R10.\nG0 Z0.\nG91 G43 Z-32. H1\nG91 Z0. H2\nG91 G44 Z0. H2\n"
+         "G91 G49 Z5.\nM30\n");
+  ASSERT_TRUE(r.ok) << r.first_error();
+  const auto& m = r.rec.motions;
+  ASSERT_EQ(m.size(), 5u);
+  EXPECT_NEAR(m[1].end(2) - m[1].start(2), -36.0, 1e-12);
+  EXPECT_NEAR(m[1].end(2), -300.0 - 32.0 - 4.0, 1e-12);
+  // H1 -> H2 (-4 -> +10) with Z0.: the gauge line moves +14, the tip stays.
+  EXPECT_NEAR(m[2].end(2) - m[2].start(2), 14.0, 1e-12);
+  // G43 -> G44 with H2: offset +10 -> -10, the gauge line moves -20.
+  EXPECT_NEAR(m[3].end(2) - m[3].start(2), -20.0, 1e-12);
+  // G49 (offset -10 -> 0) with Z5.: the gauge line moves 5 + 10.
+  EXPECT_NEAR(m[4].end(2) - m[4].start(2), 15.0, 1e-12);
+  EXPECT_NEAR(r.ctl.work_position()(2), -32.0 + 5.0, 1e-12);
+}
+
+TEST(Controller, CommandedTipIsTheProgrammedPointForAnyH) {
+  for (double h : {100.0, -354.25}) {
+    // G54 Z -400 for the gauge-line H, 0 for the one measured from the table.
+    Prog r(std::string("G21 G90 G17 G49\nG10 L2 P1 X-100. Y-50. Z") + (h > 0 ? "-400." : "0.") +
+           "\nG54\nG10 L10 P1 R" + std::to_string(h) +
+           "\nG0 G43 X10. Y5. Z100. H1\nG1 Z90. F500.\nM30\n");
+    ASSERT_TRUE(r.ok) << r.first_error();
+    for (const Motion& m : r.rec.motions) {
+      EXPECT_NEAR(commanded_tip(m).x(), 10.0, 1e-9) << "H " << h;
+      EXPECT_NEAR(commanded_tip(m).y(), 5.0, 1e-9) << "H " << h;
+    }
+    EXPECT_NEAR(commanded_tip(r.rec.motions[0]).z(), 100.0, 1e-9) << "H " << h;
+    EXPECT_NEAR(commanded_tip(r.rec.motions[1]).z(), 90.0, 1e-9) << "H " << h;
+    EXPECT_NEAR(r.ctl.work_position()(2), 90.0, 1e-12);
+  }
+}
+
+TEST(Controller, ToolLengthMeasuredFromTheTable) {
+  // H measured from the table: H1 = machine Z of the gauge line with the tip
+  // on the reference surface (-354.25); a zero-length tool would touch it at
+  // -454.25 (tool_reference_z_mm), so the physical tool is 100 mm long.
+  Options o;
+  o.tool_length_reference = ToolLengthReference::Table;
+  o.tool_reference_z_mm = -454.25;
+  Prog r("G21 G90 G17 G49\nG10 L2 P1 X-100. Y-50. Z0.\nG54\nG10 L10 P1 R-354.25\n"
+         "G0 G43 X10. Y5. Z100. H1\nG1 Z90. F500.\nM30\n", "mill-3axis", o);
+  ASSERT_TRUE(r.ok) << r.first_error();
+  const Motion& m = r.rec.motions[1];
+  EXPECT_NEAR(m.end(2), 90.0 - 354.25, 1e-12);  // G43: Z + G54 Z + H
+  EXPECT_NEAR(m.tool_length_mm, 100.0, 1e-12);
+  EXPECT_NEAR(r.ctl.tool_length_mm(), 100.0, 1e-12);
+  EXPECT_NEAR(commanded_tip(m).z(), 90.0, 1e-9);
+  EXPECT_NEAR(commanded_tip(m).x(), 10.0, 1e-9);
+  // The tip in the table frame: the gauge line 100 mm above it.
+  EXPECT_NEAR(kin::tool_pose(*m.belief, m.end, m.tool_length_mm).tip.z(), m.end(2) - 100.0, 1e-9);
+}
+
+TEST(Controller, SubprogramCallsRunInConstantMemory) {
+  // Peak RSS after 300k M98/G65 calls must not exceed that after 30k calls by
+  // more than 2 MiB (a call interns its file once, reuses its reader).
+  auto run = [&](int n) {
+    fs::path p = temp_dir() / ("calls" + std::to_string(n) + ".nc");
+    {
+      std::ofstream out(p);
+      out << "#100 = 0\nWHILE [#100 LT " << n / 2 << "] DO1\nM98 P7001\nG65 P7002 A1.\nEND1\nM30\n"
+          << "O7001\n#100 = #100 + 1\nM99\nO7002\n#101 = #1\nM99\n";
+    }
+    const machines::MachineConfig& cfg = machine("mill-3axis");
+    offsets::Store store = make_store(cfg.nominal);
+    Controller c(cfg.nominal, store);
+    Recorder sink;
+    std::vector<Diagnostic> d;
+    EXPECT_TRUE(c.run_file(p.string(), sink, d)) << (d.empty() ? "" : d.back().message);
+    EXPECT_EQ(store.common(100).value, n / 2);
+    fs::remove(p);
+    rusage u{};
+    getrusage(RUSAGE_SELF, &u);
+    return u.ru_maxrss;  // KiB
+  };
+  long small = run(30000);
+  long large = run(300000);
+  EXPECT_LT(large - small, 2048) << "peak RSS grew from " << small << " KiB to " << large << " KiB";
+}
+
+TEST(Controller, SubprogramInAnotherFileAndGotoAcrossCalls) {
+  // The same GOTO inside a subprogram called from two files jumps to its own
+  // program's N, every call.
+  fs::path dir = temp_dir() / "lib";
+  fs::create_directories(dir);
+  std::ofstream(dir / "O7100.nc") << "O7100\nGOTO 20\nN10 #110 = 1\nN20 #111 = #111 + 1\nM99\n";
+  Options o;
+  o.program_path = {dir.string()};
+  Prog r("#111 = 0\nM98 P7100\nM98 P7200\nM98 P7100\nM30\nO7200\nGOTO 10\nN20 #120 = 9\nM99\nN10 #121 = 5\nM99\n",
+         "mill-3axis", o);
+  ASSERT_TRUE(r.ok) << r.first_error();
+  EXPECT_EQ(r.store.common(111).value, 2.0);
+  EXPECT_TRUE(r.store.common(110).null);
+  EXPECT_TRUE(r.store.common(120).null);
+  EXPECT_EQ(r.store.common(121).value, 5.0);
+}
+
+TEST(Controller, ProgramLibraryFindsSubprograms) {
+  // A ProgramLibrary answers where O<n> lives; the controller asks it before
+  // its own file search.
+  fs::path f = write("libprog.nc", "O7300\n#130 = 3\nM99\n");
+  struct OneProgram : ProgramLibrary {
+    fs::path file;
+    int asked = 0;
+    std::optional<std::string> find(long number) override {
+      ++asked;
+      if (number == 7300) return file.string();
+      return std::nullopt;
+    }
+  } lib;
+  lib.file = f;
+  const machines::MachineConfig& cfg = machine("mill-3axis");
+  offsets::Store store = make_store(cfg.nominal);
+  Controller c(cfg.nominal, store);
+  c.attach_program_library(&lib);
+  Recorder sink;
+  std::vector<Diagnostic> d;
+  fs::path main = write("libmain.nc", "M98 P7300\nM98 P7300\nM98 P7301\nM30\n");
+  EXPECT_FALSE(c.run_file(main.string(), sink, d));
+  EXPECT_EQ(store.common(130).value, 3.0);
+  ASSERT_FALSE(d.empty());
+  EXPECT_EQ(d.back().code, "PS0076");
+  EXPECT_EQ(d.back().where.line, 3);
+  EXPECT_GE(lib.asked, 2);  // 7300 at least once, 7301 once
+}
+
+TEST(Controller, WallTimeGuardStopsAnEndlessLoop) {
+  // The clock is injected: every call advances it by 1 s, so the 30 s
+  // limit trips after a fixed number of checks, independent of the machine.
+  double now = 0.0;
+  Options o;
+  o.clock = [&now] { return now += 1.0; };
+  o.max_run_seconds = 30.0;
+  Prog r("#1 = 0\nWHILE [1 EQ 1] DO1\n#1 = #1 + 1\nEND1\nM30\n", "mill-3axis", o);
+  EXPECT_FALSE(r.ok);
+  EXPECT_EQ(r.first_error().substr(0, 6), alarm::kRunTimeLimit);
+  EXPECT_GT(now, 30.0);
+  EXPECT_LT(now, 40.0);
+  Prog m99("G0 X1.\nM99\n", "mill-3axis", o);  // a main program ending in M99
+  EXPECT_EQ(m99.first_error().substr(0, 6), alarm::kRunTimeLimit);
+}
+
+TEST(Controller, MotionCountGuard) {
+  Options o;
+  o.max_motions = 50;
+  Prog r(std::string(kHead) + "N1 G0 X1.\nG0 X2.\nGOTO 1\n", "mill-3axis", o);
+  EXPECT_FALSE(r.ok);
+  EXPECT_EQ(r.first_error().substr(0, 6), alarm::kMotionLimit);
+  EXPECT_EQ(r.rec.motions.size(), 50u);
+  Prog fine(std::string(kHead) + "G0 X1.\nG0 X2.\nM30\n", "mill-3axis", o);
+  EXPECT_TRUE(fine.ok);
+}
+
+TEST(Controller, WorkPositionIsAFunctionOfState) {
+  // G52 and G92 shift the work frame; work_position() reads the frame it is
+  // given (a const call twice gives the same answer, before and after a
+  // read of #5041 that used to refresh a cache).
+  Prog r(std::string(kHead) + "G0 X10. Y10. Z-10.\nG52 X5.\nG92 Y3.\n#100 = #5041\n#101 = #5042\nM30\n");
+  ASSERT_TRUE(r.ok) << r.first_error();
+  const Controller& c = r.ctl;
+  EXPECT_NEAR(c.work_position()(0), 5.0, 1e-12);   // 10 - G52 5
+  EXPECT_NEAR(c.work_position()(1), 3.0, 1e-12);   // G92 made it 3
+  EXPECT_NEAR(r.store.common(100).value, 5.0, 1e-12);
+  EXPECT_NEAR(r.store.common(101).value, 3.0, 1e-12);
+  EXPECT_NEAR(c.work_origin()(0), -100.0 + 5.0, 1e-12);
 }

@@ -2,3 +2,4 @@
 pivot_add_test(kinematics_test SOURCES kinematics_test.cpp model_test.cpp LIBS pivot_kinematics)
 pivot_add_test(kinematics_mixed_selection_test SOURCES mixed_selection_test.cpp LIBS pivot_kinematics)
 pivot_add_test(least_squares_test SOURCES least_squares_test.cpp LIBS pivot_kinematics)
+pivot_add_test(kinematics_euler_arc_test SOURCES euler_arc_test.cpp LIBS pivot_kinematics)

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <chrono>
 #include <cmath>
 #include <ctime>
 #include <cstdlib>
@@ -233,6 +234,12 @@ int run_program(const RunRequest& rq, std::ostream& out, std::ostream& err) {
   params::Store param_store;
   std::unique_ptr<StoreParameters> param_access;
   interp::Options options = rq.controller;
+  if (mc.tool_length_from_table) {  // machine key tool_length_reference: table
+    options.tool_length_reference = interp::ToolLengthReference::Table;
+    options.tool_reference_z_mm = mc.tool_reference_z_mm;
+  }
+  if (!options.clock)  // the run-time guard's clock (the interpreter reads none itself)
+    options.clock = [] { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); };
   if (rq.params) {
     if (fs::exists(*rq.params, ec)) {
       if (!param_store.load(*rq.params, diags)) {

@@ -33,6 +33,7 @@ inline constexpr const char* kArgumentOutOfRange = "PS0119"; // SQRT[-1], ACOS[2
 inline constexpr const char* kMissingEnd = "PS0124";         // DO without END / END without DO
 inline constexpr const char* kMacroFormat = "PS0125";        // IF/WHILE/GOTO statement format
 inline constexpr const char* kIllegalLoopNumber = "PS0126";  // DO m outside 1..3
+inline constexpr const char* kMacroAndNcWords = "PS0127";   // macro statement and NC words in one block
 inline constexpr const char* kIllegalSequenceNumber = "PS0128"; // GOTO target out of range
 inline constexpr const char* kIllegalArgument = "PS0129";    // G65 with G/L/N/O/P argument
 inline constexpr const char* kOvertravelPlus = "OT0500";
@@ -46,5 +47,14 @@ inline constexpr const char* kUnclosedComment = "PV0005";    // '(' without ')'
 inline constexpr const char* kNoSkipSignal = "PV0010";       // G31 ended without a skip signal
 inline constexpr const char* kSkipFormat = "PV0011";         // G31 with rotary words, under G41/42, arcs
 inline constexpr const char* kDprnt = "PV0012";              // DPRNT before POPEN, value too long
+inline constexpr const char* kRunTimeLimit = "PV0013";       // Options::max_run_seconds reached
+inline constexpr const char* kMotionLimit = "PV0014";        // Options::max_motions reached
+inline constexpr const char* kParameterInput = "PV0007";     // G10 L52 value refused by the parameter store
+inline constexpr const char* kTooManyMCodes = "PS0009";      // more than three M codes in a block
+inline constexpr const char* kOverflow = "PS0111";           // calculated value overflows
+inline constexpr const char* kFiveAxisConflict = "PS5421";   // code refused in / mode clash of a five-axis mode
+inline constexpr const char* kFiveAxisFormat = "PS5459";     // G68.2 definition format, G43.5 with WKP = 1
+inline constexpr const char* kTwpAxisWords = "PS5457";       // G68.3 with some but not all of X Y Z
+inline constexpr const char* kUnreachable = "PV0006";        // tip / tool axis the rotaries cannot reach
 
 }  // namespace pivot::interp::alarm

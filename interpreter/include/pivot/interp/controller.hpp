@@ -23,6 +23,18 @@
 
 namespace pivot::interp {
 
+/// How the H value relates to the physical tool (machine YAML key
+/// `tool_length_reference`, docs/interpreter.md "Tool length").
+enum class ToolLengthReference {
+  /// H is the tool's length from the spindle gauge line to its tip (the
+  /// physical length; Fanuc's "tool length measured off the machine").
+  GaugeLine,
+  /// H is the machine Z of the gauge line with the tip touching a reference
+  /// surface (the table or the part's Z zero): negative on most machines.
+  /// The physical length is H - Options::tool_reference_z_mm.
+  Table
+};
+
 /// Controller parameters. Where FANUC.md marks a behaviour uncertain it is a
 /// documented option here rather than a constant in the code.
 struct Options {
@@ -56,6 +68,19 @@ struct Options {
   /// Directories searched for M98/G65 programs not found in the same file:
   /// files O<n>.nc, O<n>.NC, O<n>, <n>.nc (after the program's own folder).
   std::vector<std::string> program_path;
+  /// Tool length convention (see ToolLengthReference). For Table:
+  /// `tool_reference_z_mm` = machine Z of the gauge line when it would touch
+  /// the reference surface itself (a tool of zero length), mm.
+  ToolLengthReference tool_length_reference = ToolLengthReference::GaugeLine;
+  double tool_reference_z_mm = 0.0;
+  /// Run guards besides max_loop_iterations, 0 = off. `max_motions`: motions
+  /// emitted per run before alarm PV0014. `max_run_seconds`: time a run may
+  /// take before alarm PV0013, measured only through `clock` (monotonic
+  /// seconds; the interpreter never reads a clock itself), read about every
+  /// 1024 blocks.
+  long max_motions = 0;
+  double max_run_seconds = 0.0;
+  std::function<double()> clock;
   /// Called about every 65536 blocks with (bytes read, file size) of the
   /// main program. Must not throw.
   std::function<void(int64_t, int64_t)> progress;
@@ -133,15 +158,25 @@ class Controller {
   const kin::Joints& machine_position() const { return q_; }
   /// Absolute position per axis in the workpiece coordinate system (mm, rad).
   kin::Joints work_position() const;
-  /// Tool length currently applied (mm).
+  /// Physical tool length the controller assumes now (gauge line to tip,
+  /// mm): the signed G43/G44 offset, less tool_reference_z_mm under
+  /// ToolLengthReference::Table; the TCP length under G43.4/G43.5; 0 under G49.
   double tool_length_mm() const;
   const RunSummary& summary() const { return summary_; }
   const kin::MachineModel& machine() const { return machine_; }
+  /// Origin of the workpiece frame per axis in machine coordinates: active
+  /// work offset + external offset + G52 + G92 (mm, rad), computed from the
+  /// offsets store each time (no cache to go stale).
+  kin::Joints work_origin() const;
   /// The skip signal source for G31 (none: G31 never triggers) and the
   /// POPEN/DPRNT device (none: DPRNT output is discarded, counted in the
   /// summary). Both must outlive the run.
   void attach_skip_sensor(SkipSensor* s);
   void attach_print_device(PrintDevice* d);
+  /// Where M98/G65 programs not in the calling file are looked up (none:
+  /// the built-in search of Options::program_path, see FileProgramLibrary).
+  /// Must outlive the run.
+  void attach_program_library(ProgramLibrary* l);
   /// Machine header comment of the last program, e.g. "(MACHINE bc-trunnion)".
   static std::string machine_hint(const std::string& program_path);
 

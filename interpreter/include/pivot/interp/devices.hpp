@@ -5,6 +5,8 @@
 // tools/ attaches a virtual probe against artefacts (probing/) and a file.
 
 #include <optional>
+#include <string>
+#include <vector>
 #include <string_view>
 
 #include "pivot/interp/motion.hpp"
@@ -26,6 +28,29 @@ class PrintDevice {
   virtual void open() = 0;                       // POPEN
   virtual void print_line(std::string_view) = 0; // DPRNT, one line without terminator
   virtual void close() = 0;                      // PCLOS
+};
+
+/// Where subprograms live (M98 P / G65 P / M198): asked for a program the
+/// calling file does not contain. The answer is a file that holds O<number>
+/// (or whose whole text is that program); the controller indexes it once.
+class ProgramLibrary {
+ public:
+  virtual ~ProgramLibrary() = default;
+  /// The file for program `number`, or nullopt if there is none.
+  virtual std::optional<std::string> find(long number) = 0;
+};
+
+/// The default library: in each folder in turn (the main program's folder,
+/// then `path`) the files O<nnnn>.nc, O<nnnn>.NC, O<nnnn>, O<n>.nc, <n>.nc.
+class FileProgramLibrary final : public ProgramLibrary {
+ public:
+  FileProgramLibrary() = default;
+  explicit FileProgramLibrary(std::vector<std::string> folders) : folders_(std::move(folders)) {}
+  void set_folders(std::vector<std::string> folders) { folders_ = std::move(folders); }
+  std::optional<std::string> find(long number) override;
+
+ private:
+  std::vector<std::string> folders_;
 };
 
 }  // namespace pivot::interp

@@ -25,6 +25,10 @@ struct MachineConfig {
   /// Effects of the true machine beyond location errors (true_geometry.
   /// error_motions): the virtual probe sees them, the controller does not.
   kin::ErrorMotions error_motions;
+  /// `tool_length_reference: table` (H measured from a reference surface)
+  /// and that surface's gauge-line machine Z; false / 0 for gauge_line.
+  bool tool_length_from_table = false;
+  double tool_reference_z_mm = 0.0;
 };
 
 struct LoadResult {
