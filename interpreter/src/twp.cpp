@@ -1,5 +1,7 @@
 #include "pivot/interp/twp.hpp"
 
+#include "pivot/kinematics/euler.hpp"
+
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
@@ -14,7 +16,7 @@ Eigen::Matrix3d rot(int axis, double a) {
 
 }  // namespace
 
-Eigen::Matrix3d euler_zxz(double i, double j, double k) { return rot(2, i) * rot(0, j) * rot(2, k); }
+Eigen::Matrix3d euler_zxz(double i, double j, double k) { return kin::euler_zxz_matrix(i, j, k); }
 
 bool roll_pitch_yaw(int order, double i, double j, double k, Eigen::Matrix3d& R, std::string& error) {
   if (order != 123 && order != 132 && order != 213 && order != 231 && order != 312 && order != 321) {

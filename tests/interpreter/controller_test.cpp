@@ -8,6 +8,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <numbers>
 #include <optional>
 
@@ -634,4 +635,26 @@ TEST(Controller, WorkPositionIsAFunctionOfState) {
   EXPECT_NEAR(r.store.common(100).value, 5.0, 1e-12);
   EXPECT_NEAR(r.store.common(101).value, 3.0, 1e-12);
   EXPECT_NEAR(c.work_origin()(0), -100.0 + 5.0, 1e-12);
+}
+
+TEST(Controller, MachineKeyToolLengthReference) {
+  // The machine YAML key that says what H is, plumbed as pivot run does it.
+  std::ifstream in(std::string(PIVOT_SOURCE_DIR) + "/machines/mill-3axis.yaml");
+  const std::string base((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  machines::LoadResult table =
+      machines::load_text(base + "tool_length_reference: table\ntool_reference_z_mm: -454.25\n", "t.yaml");
+  ASSERT_TRUE(table.config) << (table.diagnostics.empty() ? "" : format(table.diagnostics[0]));
+  EXPECT_TRUE(table.config->tool_length_from_table);
+  EXPECT_EQ(table.config->tool_reference_z_mm, -454.25);
+  machines::LoadResult plain = machines::load_text(base, "p.yaml");
+  ASSERT_TRUE(plain.config);
+  EXPECT_FALSE(plain.config->tool_length_from_table);
+  // Bad input: a value outside the two conventions, or a table without its Z.
+  machines::LoadResult bad = machines::load_text(base + "tool_length_reference: spindle\n", "b.yaml");
+  ASSERT_FALSE(bad.config);
+  ASSERT_FALSE(bad.diagnostics.empty());
+  EXPECT_NE(bad.diagnostics[0].message.find("gauge_line, table"), std::string::npos) << bad.diagnostics[0].message;
+  EXPECT_GT(bad.diagnostics[0].where.line, 1);
+  machines::LoadResult no_z = machines::load_text(base + "tool_length_reference: table\n", "z.yaml");
+  EXPECT_FALSE(no_z.config);
 }

@@ -126,7 +126,6 @@ int main(int argc, char** argv) {
   run->add_option("--block-skip", skip_list, "block-skip switches that are ON, e.g. 1 or 1,3 (default all off)");
   run->add_flag("--pocket-calculator", pocket, "No. 3401#0 DPI: values without decimal point are mm/deg, not increments");
   run->add_option("--max-loops", rq.controller.max_loop_iterations, "loop-iteration limit before alarm PV0002")->check(kPositive)->capture_default_str();
-  rq.controller.max_run_seconds = 120.0;
   run->add_option("--max-seconds", rq.controller.max_run_seconds, "run-time limit before alarm PV0013 (0: none)")->check(CLI::NonNegativeNumber)->capture_default_str();
   run->add_option("--max-motions", rq.controller.max_motions, "motion limit before alarm PV0014 (0: none)")->check(CLI::NonNegativeNumber)->capture_default_str();
   run->add_option("--program-path", program_path, "extra folders (':'-separated) searched for M98/G65 programs");

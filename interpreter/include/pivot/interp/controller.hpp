@@ -77,9 +77,9 @@ struct Options {
   /// emitted per run before alarm PV0014. `max_run_seconds`: time a run may
   /// take before alarm PV0013, measured only through `clock` (monotonic
   /// seconds; the interpreter never reads a clock itself), read about every
-  /// 1024 blocks.
+  /// 1024 blocks; without a clock there is no time limit.
   long max_motions = 0;
-  double max_run_seconds = 0.0;
+  double max_run_seconds = 120.0;
   std::function<double()> clock;
   /// Called about every 65536 blocks with (bytes read, file size) of the
   /// main program. Must not throw.
@@ -154,16 +154,16 @@ class Controller {
   [[nodiscard]] bool execute(const Block& b, const std::string& file, MotionSink& sink,
                              std::vector<Diagnostic>& diagnostics);
 
-  const ModalState& modal() const { return modal_; }
-  const kin::Joints& machine_position() const { return q_; }
+  const ModalState& modal() const;
+  const kin::Joints& machine_position() const;
   /// Absolute position per axis in the workpiece coordinate system (mm, rad).
   kin::Joints work_position() const;
   /// Physical tool length the controller assumes now (gauge line to tip,
   /// mm): the signed G43/G44 offset, less tool_reference_z_mm under
   /// ToolLengthReference::Table; the TCP length under G43.4/G43.5; 0 under G49.
   double tool_length_mm() const;
-  const RunSummary& summary() const { return summary_; }
-  const kin::MachineModel& machine() const { return machine_; }
+  const RunSummary& summary() const;
+  const kin::MachineModel& machine() const;
   /// Origin of the workpiece frame per axis in machine coordinates: active
   /// work offset + external offset + G52 + G92 (mm, rad), computed from the
   /// offsets store each time (no cache to go stale).
@@ -181,15 +181,11 @@ class Controller {
   static std::string machine_hint(const std::string& program_path);
 
  private:
+  // Description (machine, store, options) and state (modal, position,
+  // work frame, macro, flow, five-axis, devices) live in the Impl as values
+  // (interpreter/src/controller_impl.hpp).
   struct Impl;
-  const kin::MachineModel& machine_;
-  offsets::Store& store_;
-  Options options_;
-  ModalState modal_;
-  kin::Joints q_;
-  RunSummary summary_;
   std::unique_ptr<Impl> impl_;
-  friend struct Impl;
 };
 
 }  // namespace pivot::interp

@@ -1,0 +1,601 @@
+#pragma once
+// Internal to interpreter/src: the controller's implementation, shared by
+// the phase files (docs/interpreter.md):
+//   words.cpp         words, G-code table, units        (STEP 1 of prepare)
+//   macro.cpp         Macro B expressions, system variables
+//   decode.cpp        prepare(): modal decode, the block's checks, dispatch
+//   plan.cpp          motion planning (G00-G03, limits, feed, time), commit
+//   modes/*.cpp       the five-axis modes: dpp, fixture_offset (G54.2),
+//                     tcp (G43.4/G43.5), tilted_plane (G68.2 family)
+//   flow.cpp          program flow: GOTO, WHILE, M98/M99, G65, run_file
+//   program_library.cpp  subprogram file search (the default ProgramLibrary)
+//   devices.cpp       G31 skip, POPEN/DPRNT/PCLOS
+//   controller.cpp    construction, public accessors, execute()
+// A block is a transaction: prepare() reads state and fills a BlockPlan,
+// commit() applies it. Nothing here prints, reads a clock or exits.
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <deque>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <numbers>
+#include <optional>
+#include <unordered_map>
+
+#include "pivot/interp/alarms.hpp"
+#include "pivot/interp/controller.hpp"
+#include "pivot/interp/gcodes.hpp"
+#include "pivot/interp/modes.hpp"
+#include "pivot/interp/twp.hpp"
+#include "pivot/kinematics/arc.hpp"
+#include "pivot/kinematics/euler.hpp"
+#include "pivot/kinematics/kinematics.hpp"
+#include "pivot/kinematics/pivot.hpp"
+
+namespace pivot::interp {
+namespace detail {
+
+inline constexpr double kPi = std::numbers::pi;
+inline constexpr double kDeg = kPi / 180.0;
+inline constexpr double kInch = 25.4;
+
+using offsets::MacroValue;
+
+struct Value {
+  double v = 0.0;
+  bool null = false;
+};
+
+enum class Group : int8_t { None = -1, G00 = 0, G01 = 1, G02 = 2, G03 = 3, G05 = 5, G06 = 6,
+                            G07 = 7, G08 = 8, G09 = 9, G10 = 10, G14 = 14, G15 = 15, G16 = 16 };
+
+struct GInfo {
+  int code10;
+  int group;
+  bool supported;
+};
+
+// Every G code pivot knows. Codes a real Fanuc M control has but pivot does
+// not simulate are listed as unsupported so that the alarm can say so.
+inline constexpr GInfo kGCodes[] = {
+    {0, 1, true},    {10, 1, true},   {20, 1, true},   {30, 1, true},   {40, 0, true},
+    {90, 0, true},   {100, 0, true},  {110, 0, true},  {170, 2, true},  {180, 2, true},
+    {190, 2, true},  {200, 6, true},  {210, 6, true},  {280, 0, true},  {520, 0, true},
+    {530, 0, true},  {650, 0, true},  {920, 0, true},  {900, 3, true},  {910, 3, true},
+    {930, 5, true},  {940, 5, true},  {950, 5, true},  {400, 7, true},  {430, 8, true},
+    {440, 8, true},  {490, 8, true},  {800, 9, true},  {980, 10, true}, {990, 10, true},
+    {540, 14, true}, {550, 14, true}, {560, 14, true}, {570, 14, true}, {580, 14, true},
+    {590, 14, true}, {541, 14, true}, {610, 15, true}, {620, 15, true}, {630, 15, true},
+    {640, 15, true}, {680, 16, true}, {690, 16, true},
+    {434, 8, true},  {435, 8, true},  {542, 23, true}, {682, 16, true}, {683, 16, true},
+    {684, 16, true}, {531, 0, true},  {536, 0, true},
+    // known Fanuc codes not simulated (yet)
+    {50, 0, false},  {51, 0, false},  {71, 0, false},  {101, 0, false}, {121, 0, false},
+    {130, 0, false}, {150, 0, false}, {160, 0, false}, {220, 0, false}, {230, 0, false},
+    {270, 0, false}, {290, 0, false}, {300, 0, false}, {310, 0, true}, {330, 0, false},
+    {410, 7, false}, {420, 7, false}, {431, 8, false},
+    {450, 0, false}, {460, 0, false}, {470, 0, false}, {480, 0, false}, {500, 0, false},
+    {510, 0, false}, {511, 0, false},
+    {600, 0, false}, {660, 0, false}, {661, 0, false}, {670, 0, false}, {730, 9, false}, {740, 9, false}, {760, 9, false},
+    {810, 9, false}, {820, 9, false}, {830, 9, false}, {840, 9, false}, {850, 9, false},
+    {860, 9, false}, {870, 9, false}, {880, 9, false}, {890, 9, false},
+};
+
+inline const GInfo* find_g(int code10) {
+  for (const GInfo& g : kGCodes)
+    if (g.code10 == code10) return &g;
+  return nullptr;
+}
+
+inline bool is_axis_letter(char c) {
+  return c == 'X' || c == 'Y' || c == 'Z' || c == 'A' || c == 'B' || c == 'C' || c == 'U' ||
+         c == 'V' || c == 'W';
+}
+
+// Letters a Fanuc M control accepts at all (anything else is PS0009).
+inline bool is_known_letter(char c) {
+  return c >= 'A' && c <= 'Z' && c != 'G' && c != 'N' && c != 'O';
+}
+
+inline double round_half_away(double v) { return v < 0 ? -std::floor(-v + 0.5) : std::floor(v + 0.5); }
+
+struct ResolvedWord {
+  char letter;
+  double value;       // as written or evaluated; not unit-scaled
+  bool has_decimal;   // literal with '.', or an expression (counts as decimal)
+  bool from_expr;
+  int column;
+};
+
+/// A word's value as the user wrote it ("1." or "1500"), for messages.
+inline std::string written(const ResolvedWord& w) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, w.has_decimal ? "%.6g" : "%.0f", w.value);
+  std::string s = buf;
+  if (w.has_decimal && s.find('.') == std::string::npos && s.find('e') == std::string::npos) s += '.';
+  return s;
+}
+
+
+/// One value of a tool offset (G10 L10-L13, #2001-, #10001-#13999): the
+/// one encoding both the G10 writer and the system variables use.
+enum class ToolField : uint8_t { HGeometry, HWear, DGeometry, DWear };
+inline double& tool_field(offsets::ToolOffset& t, ToolField f) {
+  switch (f) {
+    case ToolField::HGeometry: return t.h_geometry_mm;
+    case ToolField::HWear: return t.h_wear_mm;
+    case ToolField::DGeometry: return t.d_geometry_mm;
+    case ToolField::DWear: break;
+  }
+  return t.d_wear_mm;
+}
+inline double tool_field(const offsets::ToolOffset& t, ToolField f) {
+  return tool_field(const_cast<offsets::ToolOffset&>(t), f);
+}
+/// Tool offset system variables (memory C): #(base + n) is `field` of offset n.
+struct ToolVariables {
+  int base;
+  int count;
+  ToolField field;
+};
+inline constexpr ToolVariables kToolVariables[] = {
+    {2000, std::min(200, offsets::kMaxTools), ToolField::HWear},
+    {2200, std::min(200, offsets::kMaxTools), ToolField::HGeometry},
+    {10000, offsets::kMaxTools, ToolField::HWear},
+    {11000, offsets::kMaxTools, ToolField::HGeometry},
+    {12000, offsets::kMaxTools, ToolField::DWear},
+    {13000, offsets::kMaxTools, ToolField::DGeometry},
+};
+inline const ToolVariables* tool_variable(int n) {
+  for (const ToolVariables& t : kToolVariables)
+    if (n > t.base && n <= t.base + t.count) return &t;
+  return nullptr;
+}
+
+// The workpiece frame's programmable shifts (G52 local, G92 set). The work
+// and external offsets are read from the store when an origin is needed.
+struct WorkFrame {
+  std::array<double, offsets::kMaxAxes> g52{}, g92{};
+};
+
+// One block, fully evaluated and checked; nothing applied yet.
+struct BlockPlan {
+  ModalState modal;
+  kin::Joints q;
+  WorkFrame frame;
+  int motion_count = 0;
+  std::array<Motion, 2> motions;
+  // deferred store writes (G10)
+  struct WorkWrite { int index; int axis; double value; };
+  std::array<WorkWrite, offsets::kMaxAxes> work_writes{};
+  int work_write_count = 0;
+  struct ToolWrite { int n; ToolField field; double value; };
+  bool has_tool_write = false;
+  ToolWrite tool_write{};
+  bool end_program = false;  // M02 / M30
+  bool m30 = false;
+  double dwell_s = 0.0;
+  bool skip_set = false;     // G31: skip position to store
+  kin::Joints skip_work;     // in program coordinates (#5061-)
+};
+
+
+// ---- the Impl's state groups (values: a reset is an assignment) ----
+
+/// Macro B variables the controller owns (common / persistent ones live in
+/// the offsets store): locals per G65 level, the #3001 timer offset, #3901.
+struct MacroState {
+  std::vector<std::array<Value, 33>> locals;  // level 0 (main) .. max_macro_levels
+  int level = 0;
+  double timer_offset_ms = 0.0;
+  long parts = 0;
+};
+
+struct Loop {
+  int id;
+  SourcePosition start;  // the WHILE line
+  int64_t end_offset = -1;
+};
+struct Frame {
+  std::unique_ptr<LineReader> reader;
+  const std::string* file = nullptr;
+  SourcePosition program_start;  // first line after the O line (or file start)
+  long program_number = -1;
+  long repeat = 1;               // remaining executions incl. the current one
+  bool macro = false;            // G65: owns a local-variable level
+  std::vector<Loop> loops;
+};
+// GOTO / M99 P targets, exact key: (file, program start, N)
+struct SeqKey {
+  const std::string* file;
+  int64_t start;
+  long n;
+  bool operator==(const SeqKey&) const = default;
+};
+struct SeqHash {
+  size_t operator()(const SeqKey& k) const {
+    size_t h = std::hash<const void*>()(k.file);
+    h ^= std::hash<int64_t>()(k.start) + 0x9e3779b97f4a7c15ULL + (h << 6) + (h >> 2);
+    h ^= std::hash<long>()(k.n) + 0x9e3779b97f4a7c15ULL + (h << 6) + (h >> 2);
+    return h;
+  }
+};
+// (calling file, -1, program number) -> where the call goes: found once per pair
+struct Found { const std::string* file; SourcePosition pos; };
+
+/// Program flow: the call stack of open programs, interned file names, the
+/// subprogram and sequence-number caches, the run guards.
+struct FlowState {
+  std::vector<Frame> frames;
+  long loop_count = 0;
+  // Interned file names: one stable string per distinct file for the whole
+  // controller life (Motion::file points here); a call does not add one.
+  std::deque<std::string> files;
+  std::unordered_map<std::string, const std::string*> file_ids;
+  // Open readers of finished calls, per interned file: the next call of a
+  // program in that file reuses one (and its buffer) instead of opening it.
+  std::unordered_map<const std::string*, std::vector<std::unique_ptr<LineReader>>> idle_readers;
+  // file -> program number -> position after its O line
+  std::unordered_map<const std::string*, std::unordered_map<long, SourcePosition>> program_index;
+  std::unordered_map<SeqKey, SourcePosition, SeqHash> goto_cache;
+  std::unordered_map<SeqKey, Found, SeqHash> call_cache;
+  FileProgramLibrary file_library;
+  ProgramLibrary* library = nullptr;  // attached; else file_library
+  long since_clock = 0;               // blocks since the clock was last read
+  double run_start_s = 0.0;
+};
+
+/// The five-axis modes' beliefs (README "Programming modes").
+struct FiveAxisState {
+  ParameterAccess* params = nullptr;
+  std::unique_ptr<DefaultParameters> default_params;
+  // DPP / RTDFO belief: the nominal model with every table rotary line moved
+  // through the active work offset point (one pivot, SCIENCE.md eq. 10).
+  kin::MachineModel g54_model;
+  Eigen::Vector3d g54_point = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  bool used_g54_mode = false, used_p1970x_mode = false, warned_mismatch = false;
+  // G68.2 P2 / P3 collect their points over several blocks
+  std::array<Eigen::Vector3d, 4> tw_points{};
+  int tw_points_seen = 0;
+};
+
+/// G31 and POPEN/DPRNT: the skip position in program coordinates (#5061-),
+/// the skip signal source and the print device.
+struct DeviceState {
+  kin::Joints skip_work;
+  SkipSensor* skip_sensor = nullptr;
+  PrintDevice* printer = nullptr;
+  bool print_open = false;
+};
+
+}  // namespace detail
+using namespace detail;
+
+// ------------------------------------------------------------------------
+struct Controller::Impl {
+  Impl(const kin::MachineModel& m, offsets::Store& s, Options o)
+      : machine(m), store(s), options(std::move(o)) {}
+
+  // ---- description: fixed for the controller's life ----
+  const kin::MachineModel& machine;
+  offsets::Store& store;
+  const Options options;
+
+  // ---- state, grouped in values ----
+  ModalState modal;
+  kin::Joints q_machine;  // machine axis positions (mm, rad)
+  RunSummary summary;
+  WorkFrame frame;        // G52 / G92; the work offsets are read from the store
+  double time_s = 0.0;    // program time at programmed feeds (#3001, Motion::start_time_s)
+  MacroState vars;        // Macro B locals, #3001 offset, #3901
+  FlowState flow;         // call stack, loops, file ids, caches, run guards
+  FiveAxisState five;     // beliefs of the five-axis modes
+  DeviceState dev;        // G31 skip position and sensor, DPRNT device
+
+  // machine axis indices of X, Y, Z (-1 if absent) and of every letter
+  int ax = -1, ay = -1, az = -1;
+  std::array<int8_t, 26> axis_of_letter{};
+
+  // ---- devices (devices.cpp) ----
+  bool finish_skip(BlockPlan& p, int column);
+  bool dprnt(const Block& b);
+
+  // ---- five-axis modes (modes/*.cpp) ----
+  const kin::MachineModel& p1970x() const { return five.params->p1970x_model(); }
+  Eigen::Vector3d active_pivot(const ModalState& m) const {
+    const offsets::AxisValues& w = store.work(m.work_index);
+    const offsets::AxisValues& e = store.work(offsets::kExternal);
+    Eigen::Vector3d p = Eigen::Vector3d::Zero();
+    if (ax >= 0) p.x() = w[static_cast<size_t>(ax)] + e[static_cast<size_t>(ax)];
+    if (ay >= 0) p.y() = w[static_cast<size_t>(ay)] + e[static_cast<size_t>(ay)];
+    if (az >= 0) p.z() = w[static_cast<size_t>(az)] + e[static_cast<size_t>(az)];
+    return p;
+  }
+  // DPP / RTDFO (modes/dpp.cpp): the G54-pivot belief and the check that a
+  // program mixing G54-pivot and P1970x modes sees one pivot.
+  void refresh_g54_model(const ModalState& m);
+  void note_dpp_motion(const BlockPlan& p, const kin::Joints& target, int column);
+  void check_mode_mix(const ModalState& m, int column);
+  /// The model the control computes with in the active mode (its traits'
+  /// belief: the P1970x page for RTCP / TW, the G54-pivot model for DPP / RTDFO).
+  const kin::MachineModel& belief(const ModalState& m) const {
+    return kin::traits(programming_mode(m)).belief == kin::BeliefModel::P1970x ? p1970x() : five.g54_model;
+  }
+  /// The physical tool length (gauge line to tip) the controller assumes: the
+  /// commanded tip is FK at this length, so it equals the programmed point
+  /// for any sign of H.
+  double length_for(const ModalState& m) const {
+    return m.tcp ? m.tcp_length_mm : tool_offset(az, m) - reference_shift(m);
+  }
+  Eigen::Vector3d xyz(const kin::Joints& p) const {
+    return Eigen::Vector3d(ax >= 0 ? p(ax) : 0.0, ay >= 0 ? p(ay) : 0.0, az >= 0 ? p(az) : 0.0);
+  }
+  bool has_table_rotaries() const {
+    for (int i : machine.table_chain)
+      if (machine.axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary) return true;
+    return false;
+  }
+  bool plan_tcp(BlockPlan& p, const ResolvedWord* const* axis_word, const ResolvedWord* iw,
+                const ResolvedWord* jw, const ResolvedWord* kw, int column);
+  bool plan_tw(BlockPlan& p, const ResolvedWord* const* axis_word, const ResolvedWord* iw,
+               const ResolvedWord* jw, const ResolvedWord* kw, const ResolvedWord* rw, int column);
+  bool plan_fixture(BlockPlan& p, const ResolvedWord* const* axis_word, int column);
+  bool setup_tw(BlockPlan& p, int code, const ResolvedWord* const* axis_word, const ResolvedWord* const* by_letter,
+                int column);
+  bool plan_g53_1(BlockPlan& p, bool hold_tip, int column);
+  bool finish_tip_motion(BlockPlan& p, MotionKind kind, const kin::Joints& target, const Eigen::Vector3d& tip_start,
+                         const Eigen::Vector3d& tip_end, PathMode path, int column);
+
+  // Interned file names: one stable string per distinct file for the whole
+  // controller life (Motion::file points here); a call does not add one.
+  const std::string* intern(const std::string& path) {
+    auto it = flow.file_ids.find(path);
+    if (it != flow.file_ids.end()) return it->second;
+    flow.files.push_back(path);
+    return flow.file_ids.emplace(path, &flow.files.back()).first->second;
+  }
+  const std::string* current_file = nullptr;
+  std::vector<ResolvedWord> words;  // reused per block
+  bool feed_in_block = false;       // F written in the block being planned (G93)
+  std::vector<Diagnostic>* diags = nullptr;
+  int current_line = 0;
+  long current_n = -1;
+  long current_o = -1;
+
+  // ---- diagnostics ----
+  bool alarm(int column, const char* code, std::string msg) {
+    diags->push_back(Diagnostic{SourceLocation{current_file ? *current_file : std::string(),
+                                               current_line, column},
+                                std::move(msg), code, Severity::Error});
+    return false;
+  }
+  void warn(int column, std::string msg) {
+    diags->push_back(Diagnostic{SourceLocation{current_file ? *current_file : std::string(),
+                                               current_line, column},
+                                std::move(msg), "", Severity::Warning});
+  }
+
+  // ---- units ----
+  bool inch(const ModalState& m) const { return m.units == g::kG20; }
+  double unit_mm(const ModalState& m) const { return inch(m) ? kInch : 1.0; }
+
+  /// The point incremental words add to: the tip where it is, i.e. the
+  /// program position under the tool offset in force before this block
+  /// (a change of H / G43 / G44 / G49 then moves the gauge line by the
+  /// change of offset, Fanuc's rule).
+  kin::Joints incremental_base(const ModalState& m, const kin::Joints& q, const WorkFrame& f) const {
+    if (m.length == modal.length && m.h == modal.h) return program_position(m, q, f);
+    ModalState before = m;
+    before.length = modal.length;
+    before.h = modal.h;
+    return program_position(before, q, f);
+  }
+
+  /// Length word -> mm with the decimal-point rule.
+  double length_mm(const ResolvedWord& w, const ModalState& m) const {
+    double v = w.value;
+    if (!w.has_decimal && !options.pocket_calculator)
+      v *= inch(m) ? options.increment_inch : options.increment_mm;
+    return v * unit_mm(m);
+  }
+  double angle_rad(const ResolvedWord& w) const {
+    double v = w.value;
+    if (!w.has_decimal && !options.pocket_calculator) v *= options.increment_deg;
+    return v * kDeg;
+  }
+  double axis_value(int axis, const ResolvedWord& w, const ModalState& m) const {
+    return machine.axes[static_cast<size_t>(axis)].type == kin::AxisType::Rotary
+               ? angle_rad(w)
+               : length_mm(w, m);
+  }
+
+  // ---- frames ----
+  // Work-frame origin per axis: work offset + external + G52 + G92, read
+  // from the store each time (a few additions; nothing to keep in sync).
+  double origin(int axis, const ModalState& m, const WorkFrame& f) const {
+    const size_t a = static_cast<size_t>(axis);
+    return store.work(m.work_index)[a] + store.work(offsets::kExternal)[a] + f.g52[a] + f.g92[a];
+  }
+  kin::Joints origins(const ModalState& m, const WorkFrame& f) const {
+    kin::Joints o(machine.axis_count());
+    for (int i = 0; i < o.size(); ++i) o(i) = origin(i, m, f);
+    return o;
+  }
+  /// The signed length offset G43 (+H) / G44 (-H) adds to Z; 0 under G49.
+  double tool_offset(int axis, const ModalState& m) const {
+    if (axis != az || m.length == g::kG49 || m.h == 0) return 0.0;
+    double l = store.tool(m.h).length_mm();
+    return m.length == g::kG44 ? -l : l;
+  }
+  /// Under ToolLengthReference::Table the H value includes the distance of
+  /// the reference surface: the part of it that is not tool (mm, along Z).
+  double reference_shift(const ModalState& m) const {
+    if (options.tool_length_reference != ToolLengthReference::Table || m.length == g::kG49 || m.h == 0) return 0.0;
+    return options.tool_reference_z_mm;
+  }
+  /// Tool length from H for the TCP modes: H (+ No. 19666) less the reference part.
+  double tcp_length(const ModalState& m) const {
+    const double ref = options.tool_length_reference == ToolLengthReference::Table
+                           ? options.tool_reference_z_mm : 0.0;
+    return store.tool(m.h).length_mm() - ref + five.params->value(19666);
+  }
+  // machine -> work (per axis, no rotation)
+  double to_work(int axis, double q, const ModalState& m,
+                 const WorkFrame& f) const {
+    return q - origin(axis, m, f) - tool_offset(axis, m);
+  }
+  double to_machine(int axis, double w, const ModalState& m,
+                    const WorkFrame& f) const {
+    return w + origin(axis, m, f) + tool_offset(axis, m);
+  }
+  /// The workpiece frame's origin in the table frame (mm), where the
+  /// commanded tip is measured from.
+  Eigen::Vector3d work_origin(const ModalState& m, const WorkFrame& f) const {
+    Eigen::Vector3d o = Eigen::Vector3d::Zero();
+    if (ax >= 0) o.x() = origin(ax, m, f);
+    if (ay >= 0) o.y() = origin(ay, m, f);
+    if (az >= 0) o.z() = origin(az, m, f) + reference_shift(m);
+    return o;
+  }
+  // G68: program frame -> work frame in the rotation plane
+  void rotate(const ModalState& m, kin::Joints& p, double sign) const {
+    if (m.rotation != g::kG68) return;
+    double a = p(m.rot_a) - m.rot_ca, b = p(m.rot_b) - m.rot_cb;
+    double ca = std::cos(sign * m.rot_angle), sa = std::sin(sign * m.rot_angle);
+    p(m.rot_a) = m.rot_ca + ca * a - sa * b;
+    p(m.rot_b) = m.rot_cb + sa * a + ca * b;
+  }
+  kin::Joints program_position(const ModalState& m, const kin::Joints& q, const WorkFrame& f) const {
+    kin::Joints p(q.size());
+    for (int i = 0; i < q.size(); ++i) p(i) = to_work(i, q(i), m, f);
+    rotate(m, p, -1.0);
+    if (m.tcp || m.tw || m.fixture) {
+      if (ax >= 0) p(ax) = m.prog_tip.x();
+      if (ay >= 0) p(ay) = m.prog_tip.y();
+      if (az >= 0) p(az) = m.prog_tip.z();
+    }
+    return p;
+  }
+
+  // ---- macro variables ----
+  Value read_var(int n, int column, bool& ok);
+  bool write_var(int n, Value v, int column);
+  bool eval(const Block& b, int32_t node, Value& out);
+  bool eval_index(const Block& b, int32_t node, int column, int& n) {
+    Value v;
+    if (!eval(b, node, v)) return false;
+    double r = round_half_away(v.v);
+    if (v.null || std::abs(r) > 1e8) return alarm(column, alarm::kVariableOutOfRange, "variable number out of range");
+    n = static_cast<int>(r);
+    return true;
+  }
+
+  // ---- block execution ----
+  // prepare() in steps (decode.cpp): each says whether the block goes on.
+  enum class Step { Next, Done, Alarm };
+  static Step done(bool ok) { return ok ? Step::Done : Step::Alarm; }
+  struct Decoded {
+    const ResolvedWord* by_letter[26] = {};
+    const ResolvedWord* axis_word[kin::kMaxAxes] = {};
+    int group_code[24] = {};  // code x 10 per modal group, -1 = not in the block
+    int group_col[24] = {};
+    int g0 = -1, g0_col = 0;  // the group 00 code
+    int m_codes[3] = {}, m_cols[3] = {};
+    int m_count = 0;
+    bool is_g65 = false;
+    bool p_used = false;      // P belongs to G54.1 / M98 / M99
+    bool any_axis = false;    // an axis word is left for motion
+  };
+  Decoded decoded;  // reused per block
+  Step parameter_input(const Block& b, Decoded& d, BlockPlan& p);
+  Step decode(const Block& b, Decoded& d, BlockPlan& p);
+  Step modal_groups(const Block& b, Decoded& d, BlockPlan& p);
+  Step check_mode_refusals(const Block& b, Decoded& d, BlockPlan& p);
+  Step five_axis_modes(const Block& b, Decoded& d, BlockPlan& p);
+  Step feed_spindle_tool_m(const Block& b, Decoded& d, BlockPlan& p);
+  Step plane_definitions(const Block& b, Decoded& d, BlockPlan& p);
+  Step group0(const Block& b, Decoded& d, BlockPlan& p);
+  bool plan_block_motion(const Block& b, Decoded& d, BlockPlan& p);
+  /// An integer word (no decimal point unless from an expression) in lo..hi.
+  bool int_word(const ResolvedWord* w, const char* what, long lo, long hi, long& out) {
+    if (w->has_decimal && !w->from_expr)
+      return alarm(w->column, alarm::kIllegalDecimal, std::string(what) + " takes no decimal point");
+    double r = round_half_away(w->value);
+    if (r < lo || r > hi)
+      return alarm(w->column, alarm::kIllegalOffsetNumber,
+                   std::string(what) + std::to_string(static_cast<long>(r)) + " out of range " +
+                       std::to_string(lo) + ".." + std::to_string(hi));
+    out = static_cast<long>(r);
+    return true;
+  }
+  bool resolve_words(const Block& b);
+  bool prepare(const Block& b, BlockPlan& plan);
+  void commit(BlockPlan& plan, MotionSink& sink);
+  bool plan_motion(BlockPlan& p, int kind, const kin::Joints& target, const ResolvedWord* i_w,
+                   const ResolvedWord* j_w, const ResolvedWord* k_w, const ResolvedWord* r_w,
+                   int column);
+  bool check_limits(const kin::Joints& q, int column);
+  double rapid_time(const kin::Joints& a, const kin::Joints& b) const {
+    double t = 0.0;
+    for (int i = 0; i < a.size(); ++i)
+      t = std::max(t, std::abs(b(i) - a(i)) / machine.axes[static_cast<size_t>(i)].rapid_per_s);
+    return t;
+  }
+  void fill_motion(Motion& mo, MotionKind kind, const kin::Joints& from, const kin::Joints& to,
+                   const BlockPlan& p) const {
+    mo.kind = kind;
+    mo.file = current_file;
+    mo.line = current_line;
+    mo.n_number = current_n;
+    mo.start = from;
+    mo.end = to;
+    mo.plane_a = mo.plane_b = -1;
+    mo.sweep = 0;
+    mo.feed_mm_per_min = 0;
+    mo.tool_length_mm = length_for(p.modal);
+    mo.work_origin_mm = work_origin(p.modal, p.frame);
+    mo.belief = &belief(p.modal);
+    mo.path = PathMode::Joint;
+  }
+
+  // ---- program flow ----
+  // Open readers of finished calls, per interned file: the next call of a
+  // program in that file reuses one (and its buffer) instead of opening it.
+  void release(Frame& f) {
+    if (f.reader) flow.idle_readers[f.file].push_back(std::move(f.reader));
+  }
+  // file -> program number -> position after its O line
+  // run guards
+  bool check_clock(int column) {
+    if (!options.clock || options.max_run_seconds <= 0 || ++flow.since_clock < 1024) return true;
+    flow.since_clock = 0;
+    const double t = options.clock() - flow.run_start_s;
+    if (t > options.max_run_seconds)
+      return alarm(column, alarm::kRunTimeLimit,
+                   "run-time limit of " + std::to_string(options.max_run_seconds) +
+                       " s reached (Options::max_run_seconds, pivot run --max-seconds)");
+    return true;
+  }
+
+  bool open_frame(const std::string* file, long program, Frame& f, int column);
+  bool find_program(long number, const std::string*& file, SourcePosition& pos);
+  const std::unordered_map<long, SourcePosition>* index_file(const std::string* file);
+  bool find_sequence(Frame& f, long n, SourcePosition& out);
+  bool skip_to_end(Frame& f, int id, int column);
+  bool count_loop(int column) {
+    if (++flow.loop_count > options.max_loop_iterations)
+      return alarm(column, alarm::kLoopLimit,
+                   "loop-iteration limit of " + std::to_string(options.max_loop_iterations) +
+                       " reached (Options::max_loop_iterations, pivot run --max-loops)");
+    return true;
+  }
+  bool call(const Block& b, long program, long repeat, bool macro, int column);
+  bool ret(long seq, int column);
+  bool flow_goto(long n, int column);
+};
+
+}  // namespace pivot::interp

@@ -1,0 +1,653 @@
+// prepare(): one block from its words to a BlockPlan, without changing state:
+// decode (modal groups, words) -> check (the block's alarms) -> plan.
+
+#include "controller_impl.hpp"
+
+namespace pivot::interp {
+
+bool Controller::Impl::prepare(const Block& b, BlockPlan& p) {
+  // STEP 1: the plan starts from the current state; evaluate the words.
+  p.modal = modal;
+  p.q = q_machine;
+  p.frame = frame;
+  p.motion_count = 0;
+  p.work_write_count = 0;
+  p.has_tool_write = false;
+  p.end_program = p.m30 = false;
+  p.skip_set = false;
+  if (!resolve_words(b)) return false;
+  refresh_g54_model(modal);
+  Decoded& d = decoded;
+  // STEPS 2-9 (decode -> check -> modal state -> one-shot codes); each may
+  // end the block (Done) or raise its alarm (Alarm).
+  for (Step (Impl::*step)(const Block&, Decoded&, BlockPlan&) :
+       {&Impl::parameter_input, &Impl::decode, &Impl::modal_groups, &Impl::check_mode_refusals,
+        &Impl::five_axis_modes, &Impl::feed_spindle_tool_m, &Impl::plane_definitions, &Impl::group0}) {
+    const Step s = (this->*step)(b, d, p);
+    if (s != Step::Next) return s == Step::Done;
+  }
+  // STEP 10: motion.
+  return plan_block_motion(b, d, p);
+}
+
+// STEP 2: under G10 L52 a block is "N<no> R<value>" parameter input until G11.
+Controller::Impl::Step Controller::Impl::parameter_input(const Block& b, Decoded& d, BlockPlan& p) {
+  [[maybe_unused]] const ResolvedWord* (&by_letter)[26] = d.by_letter;
+  [[maybe_unused]] const ResolvedWord* (&axis_word)[kin::kMaxAxes] = d.axis_word;
+  [[maybe_unused]] int (&group_code)[24] = d.group_code;
+  [[maybe_unused]] int (&group_col)[24] = d.group_col;
+  [[maybe_unused]] int& g0 = d.g0;
+  [[maybe_unused]] int& g0_col = d.g0_col;
+  [[maybe_unused]] int (&m_codes)[3] = d.m_codes;
+  [[maybe_unused]] int (&m_cols)[3] = d.m_cols;
+  [[maybe_unused]] int& m_count = d.m_count;
+  [[maybe_unused]] bool& is_g65 = d.is_g65;
+  [[maybe_unused]] bool& p_used = d.p_used;
+  [[maybe_unused]] bool& any_axis = d.any_axis;
+  [[maybe_unused]] ModalState& m = p.modal;
+  auto word = [&](char l) { return d.by_letter[l - 'A']; };
+  if (modal.g10_l52) {
+    // Programmable parameter input: "N<no> R<value>" (a bit parameter takes
+    // Q<bit> R0/1, or R<byte>) until G11.
+    for (const ResolvedWord& w : words)
+      if (w.letter == 'G' && std::lround(w.value * 10) == g::kG11) {
+        p.modal.g10_l52 = 0;
+        return done(true);
+      }
+    const ResolvedWord* rw = nullptr;
+    const ResolvedWord* qw = nullptr;
+    for (const ResolvedWord& w : words) {
+      if (w.letter == 'R') rw = &w;
+      else if (w.letter == 'Q') qw = &w;
+      else if (w.letter != 'P')
+        return done(alarm(w.column, alarm::kIllegalG10, std::string("parameter input (G10 L52) takes N, R, Q, P; not ") + w.letter));
+    }
+    if (b.n_number < 0 || !rw)
+      return done(alarm(b.n_column > 0 ? b.n_column : 1, alarm::kIllegalG10, "parameter input needs N<number> R<value> (end with G11)"));
+    std::string src = (current_file ? *current_file : std::string()) + ":" + std::to_string(current_line);
+    int bitno = qw ? static_cast<int>(std::lround(qw->value)) : -1;
+    std::string err = five.params->write(static_cast<int>(b.n_number), rw->value, bitno, src);
+    if (!err.empty()) return done(alarm(b.n_column > 0 ? b.n_column : 1, alarm::kParameterInput, err));
+    return done(true);
+  }
+
+  return Step::Next;
+}
+
+// STEP 3: decode the words: G codes by modal group (unknown / unsupported / two of
+// group 00 are alarms), up to three M codes, each address once, axes of this machine.
+// A G65 block stops here: its words are arguments.
+Controller::Impl::Step Controller::Impl::decode(const Block& b, Decoded& d, BlockPlan& p) {
+  [[maybe_unused]] const ResolvedWord* (&by_letter)[26] = d.by_letter;
+  [[maybe_unused]] const ResolvedWord* (&axis_word)[kin::kMaxAxes] = d.axis_word;
+  [[maybe_unused]] int (&group_code)[24] = d.group_code;
+  [[maybe_unused]] int (&group_col)[24] = d.group_col;
+  [[maybe_unused]] int& g0 = d.g0;
+  [[maybe_unused]] int& g0_col = d.g0_col;
+  [[maybe_unused]] int (&m_codes)[3] = d.m_codes;
+  [[maybe_unused]] int (&m_cols)[3] = d.m_cols;
+  [[maybe_unused]] int& m_count = d.m_count;
+  [[maybe_unused]] bool& is_g65 = d.is_g65;
+  [[maybe_unused]] bool& p_used = d.p_used;
+  [[maybe_unused]] bool& any_axis = d.any_axis;
+  [[maybe_unused]] ModalState& m = p.modal;
+  auto word = [&](char l) { return d.by_letter[l - 'A']; };
+  d = Decoded{};
+  std::fill(std::begin(group_code), std::end(group_code), -1);
+  for (const ResolvedWord& w : words)
+    if (w.letter == 'G' && std::abs(w.value - 65.0) < 1e-9) is_g65 = true;
+
+  for (const ResolvedWord& w : words) {
+    if (is_g65 && (w.letter == 'N' || w.letter == 'O' || (w.letter == 'G' && std::abs(w.value - 65.0) > 1e-9)))
+      return done(alarm(w.column, alarm::kIllegalArgument, std::string(1, w.letter) + " cannot be a G65 argument"));
+    if (w.letter == 'G') {
+      double tenth = w.value * 10.0;
+      int code10 = static_cast<int>(std::lround(tenth));
+      if (w.value < 0 || std::abs(tenth - code10) > 1e-6)
+        return done(alarm(w.column, alarm::kImproperGCode, "G" + std::to_string(w.value) + " is not a G code"));
+      const GInfo* g = find_g(code10);
+      if (!g) return done(alarm(w.column, alarm::kImproperGCode, gcode_name(code10) + " is not a G code of this control"));
+      if (!g->supported)
+        return done(alarm(w.column, alarm::kImproperGCode,
+                     gcode_name(code10) + " is not available: pivot does not simulate it (see README)"));
+      if (g->group == 0) {
+        if (g0 >= 0 && g0 != code10)
+          return done(alarm(w.column, alarm::kImproperGCode,
+                       gcode_name(g0) + " and " + gcode_name(code10) + " cannot share a block"));
+        g0 = code10;
+        g0_col = w.column;
+      } else {
+        group_code[g->group] = code10;  // last one of a group is valid (Fanuc)
+        group_col[g->group] = w.column;
+      }
+      continue;
+    }
+    if (w.letter == 'M') {
+      if (w.has_decimal && !w.from_expr)
+        return done(alarm(w.column, alarm::kIllegalDecimal, "M code takes no decimal point"));
+      if (w.value < 0) return done(alarm(w.column, alarm::kIllegalNegative, "M code cannot be negative"));
+      if (m_count == 3) return done(alarm(w.column, alarm::kTooManyMCodes, "more than three M codes in one block"));
+      m_cols[m_count] = w.column;
+      m_codes[m_count++] = static_cast<int>(std::lround(w.value));
+      continue;
+    }
+    if (!is_known_letter(w.letter))
+      return done(alarm(w.column, alarm::kImproperAddress, std::string("address ") + w.letter + " is not allowed"));
+    if (is_axis_letter(w.letter)) {
+      int axis = axis_of_letter[static_cast<size_t>(w.letter - 'A')];
+      if (axis >= 0) {
+        if (axis_word[axis] && !is_g65)
+          return done(alarm(w.column, alarm::kDuplicateAddress,
+                       std::string("address ") + w.letter + " appears twice in one block"));
+        axis_word[axis] = &w;
+      } else if (!is_g65 && w.letter != 'A' && w.letter != 'B' && w.letter != 'C') {
+        return done(alarm(w.column, alarm::kImproperAddress,
+                     std::string("axis ") + w.letter + " is not on machine " + machine.name));
+      }
+    }
+    int li = w.letter - 'A';
+    if (by_letter[li] && !is_g65)
+      return done(alarm(w.column, alarm::kDuplicateAddress,
+                   std::string("address ") + w.letter + " appears twice in one block"));
+    by_letter[li] = &w;
+  }
+  feed_in_block = word('F') != nullptr;
+  // A B C on a machine without that rotary: improper address (G65 args excepted).
+  if (!is_g65)
+    for (char l : {'A', 'B', 'C'})
+      if (word(l) && axis_of_letter[static_cast<size_t>(l - 'A')] < 0)
+        return done(alarm(word(l)->column, alarm::kImproperAddress,
+                     std::string("axis ") + l + " is not on machine " + machine.name));
+  if (is_g65) return done(true);  // arguments only; the flow layer performs the call
+  return Step::Next;
+}
+
+// STEP 4: the modal groups of the block, the work coordinate system, H and D.
+Controller::Impl::Step Controller::Impl::modal_groups(const Block& b, Decoded& d, BlockPlan& p) {
+  [[maybe_unused]] const ResolvedWord* (&by_letter)[26] = d.by_letter;
+  [[maybe_unused]] const ResolvedWord* (&axis_word)[kin::kMaxAxes] = d.axis_word;
+  [[maybe_unused]] int (&group_code)[24] = d.group_code;
+  [[maybe_unused]] int (&group_col)[24] = d.group_col;
+  [[maybe_unused]] int& g0 = d.g0;
+  [[maybe_unused]] int& g0_col = d.g0_col;
+  [[maybe_unused]] int (&m_codes)[3] = d.m_codes;
+  [[maybe_unused]] int (&m_cols)[3] = d.m_cols;
+  [[maybe_unused]] int& m_count = d.m_count;
+  [[maybe_unused]] bool& is_g65 = d.is_g65;
+  [[maybe_unused]] bool& p_used = d.p_used;
+  [[maybe_unused]] bool& any_axis = d.any_axis;
+  [[maybe_unused]] ModalState& m = p.modal;
+  auto word = [&](char l) { return d.by_letter[l - 'A']; };
+  if (group_code[6] >= 0) m.units = group_code[6];
+  if (group_code[3] >= 0) m.distance = group_code[3];
+  if (group_code[2] >= 0) m.plane = group_code[2];
+  if (group_code[5] >= 0) m.feed_mode = group_code[5];
+  if (group_code[7] >= 0) m.cutter = group_code[7];
+  if (group_code[9] >= 0) m.canned = group_code[9];
+  if (group_code[10] >= 0) m.retract = group_code[10];
+  if (group_code[15] >= 0) m.path_mode = group_code[15];
+  if (group_code[1] >= 0) m.motion = group_code[1];
+
+  p_used = false;
+  if (group_code[14] >= 0) {
+    int code = group_code[14];
+    const ResolvedWord* pw = word('P');
+    if (code == g::kG54 && pw && g0 != g::kG10 && g0 != g::kG04) code = g::kG54_1;  // G54 Pn alias of G54.1 Pn
+    if (code == g::kG54_1) {
+      long pn = 1;
+      if (pw && g0 != g::kG10 && g0 != g::kG04) {
+        if (!int_word(pw, "G54.1 P", 1, offsets::kG541Count, pn)) return done(false);
+        p_used = true;
+      }
+      m.work_index = offsets::g54_1(static_cast<int>(pn));
+    } else {
+      m.work_index = offsets::kG54 + (code - 540) / 10;
+    }
+    m.work = code;
+  }
+  if (const ResolvedWord* hw = word('H')) {
+    long h = 0;
+    if (!int_word(hw, "H", 0, offsets::kMaxTools, h)) return done(false);
+    m.h = static_cast<int>(h);
+  }
+  if (const ResolvedWord* dw = word('D')) {
+    long d = 0;
+    if (!int_word(dw, "D", 0, offsets::kMaxTools, d)) return done(false);
+    m.d = static_cast<int>(d);
+  }
+  return Step::Next;
+}
+
+// STEP 5: the block's checks against the active five-axis mode: codes a TCP
+// control refuses while G43.4/G43.5 is on [U].
+Controller::Impl::Step Controller::Impl::check_mode_refusals(const Block& b, Decoded& d, BlockPlan& p) {
+  [[maybe_unused]] const ResolvedWord* (&by_letter)[26] = d.by_letter;
+  [[maybe_unused]] const ResolvedWord* (&axis_word)[kin::kMaxAxes] = d.axis_word;
+  [[maybe_unused]] int (&group_code)[24] = d.group_code;
+  [[maybe_unused]] int (&group_col)[24] = d.group_col;
+  [[maybe_unused]] int& g0 = d.g0;
+  [[maybe_unused]] int& g0_col = d.g0_col;
+  [[maybe_unused]] int (&m_codes)[3] = d.m_codes;
+  [[maybe_unused]] int (&m_cols)[3] = d.m_cols;
+  [[maybe_unused]] int& m_count = d.m_count;
+  [[maybe_unused]] bool& is_g65 = d.is_g65;
+  [[maybe_unused]] bool& p_used = d.p_used;
+  [[maybe_unused]] bool& any_axis = d.any_axis;
+  [[maybe_unused]] ModalState& m = p.modal;
+  auto word = [&](char l) { return d.by_letter[l - 'A']; };
+  const bool tcp_before = modal.tcp != 0;
+  if (tcp_before && group_code[8] != g::kG49) {
+    // Codes a conservative TCP control refuses while G43.4/G43.5 is on [U].
+    int bad_col = 0;
+    const char* what = nullptr;
+    if (group_code[14] >= 0) { bad_col = group_col[14]; what = "a work coordinate change"; }
+    if (group_code[16] >= 0) { bad_col = group_col[16]; what = "G68 / G68.2 / G69"; }
+    if (group_code[23] >= 0) { bad_col = group_col[23]; what = "G54.2"; }
+    if (g0 == g::kG52 || g0 == g::kG92 || g0 == g::kG10 || g0 == g::kG28 || g0 == g::kG53_1 || g0 == g::kG53_6) {
+      bad_col = g0_col;
+      what = g0 == g::kG52 ? "G52" : g0 == g::kG92 ? "G92" : g0 == g::kG10 ? "G10" : g0 == g::kG28 ? "G28" : "G53.1 / G53.6";
+    }
+    if (what)
+      return done(alarm(bad_col, alarm::kFiveAxisConflict, std::string(what) + " is not allowed while tool centre point control (G43.4/G43.5) is on; cancel with G49 first"));
+  }
+  return Step::Next;
+}
+
+// STEP 6: five-axis mode changes: G43/G44/G49/G43.4/G43.5 (group 08) and G54.2.
+// Mutual exclusion of the modes is checked here and in setup_tw (G68.2).
+Controller::Impl::Step Controller::Impl::five_axis_modes(const Block& b, Decoded& d, BlockPlan& p) {
+  [[maybe_unused]] const ResolvedWord* (&by_letter)[26] = d.by_letter;
+  [[maybe_unused]] const ResolvedWord* (&axis_word)[kin::kMaxAxes] = d.axis_word;
+  [[maybe_unused]] int (&group_code)[24] = d.group_code;
+  [[maybe_unused]] int (&group_col)[24] = d.group_col;
+  [[maybe_unused]] int& g0 = d.g0;
+  [[maybe_unused]] int& g0_col = d.g0_col;
+  [[maybe_unused]] int (&m_codes)[3] = d.m_codes;
+  [[maybe_unused]] int (&m_cols)[3] = d.m_cols;
+  [[maybe_unused]] int& m_count = d.m_count;
+  [[maybe_unused]] bool& is_g65 = d.is_g65;
+  [[maybe_unused]] bool& p_used = d.p_used;
+  [[maybe_unused]] bool& any_axis = d.any_axis;
+  [[maybe_unused]] ModalState& m = p.modal;
+  auto word = [&](char l) { return d.by_letter[l - 'A']; };
+  if (group_code[8] >= 0) {
+    int code = group_code[8];
+    m.length = code;
+    if (code == g::kG43_4 || code == g::kG43_5) {
+      if (m.tw || (group_code[16] >= 0 && group_code[16] != g::kG69))
+        return done(alarm(group_col[8], alarm::kFiveAxisConflict, "G43.4/G43.5 cannot start while a tilted working plane (G68.2) is on"));
+      if (m.fixture)
+        return done(alarm(group_col[8], alarm::kFiveAxisConflict, "G43.4/G43.5 cannot start while G54.2 is on; cancel it with G54.2 P0"));
+      if (code == g::kG43_5 && (word('I') || word('J') || word('K')) && has_table_rotaries())
+        return done(alarm(group_col[8], alarm::kFiveAxisConflict, "I J K in the G43.5 block itself need a tool-rotation (head/head) machine"));
+      if (code == g::kG43_5 && five.params->bit(19696, 5))
+        return done(alarm(group_col[8], alarm::kFiveAxisFormat, "G43.5 is not allowed with No. 19696#5 WKP = 1"));
+      if (m.h == 0) return done(alarm(group_col[8], alarm::kIllegalOffsetNumber, "G43.4/G43.5 needs an H offset number (H1..)"));
+      if (!modal.tcp) {
+        m.tcp = code;
+        m.tcp_length_mm = tcp_length(m);
+        m.tcp_origin = work_origin(m, p.frame);
+        const kin::ToolPose tp = kin::tool_pose(p1970x(), p.q, m.tcp_length_mm);
+        m.prog_tip = tp.tip - m.tcp_origin;
+        if (five.params->bit(19696, 5))  // WKP = 1: the work frame does not turn with the table
+          m.prog_tip = kin::machine_table<double>(p1970x(), p.q) * tp.tip - m.tcp_origin;
+        m.tool_vector = tp.axis;
+        five.used_p1970x_mode = true;
+      } else {
+        m.tcp = code;
+        m.tcp_length_mm = tcp_length(m);
+      }
+    } else {
+      m.tcp = 0;
+    }
+  } else if (m.tcp && word('H')) {
+    m.tcp_length_mm = tcp_length(m);
+  }
+  if (group_code[23] >= 0) {  // G54.2 Pn: rotary table dynamic fixture offset
+    const ResolvedWord* pw = word('P');
+    long n = 0;
+    if (!pw) return done(alarm(group_col[23], alarm::kIllegalOffsetNumber, "G54.2 needs P0..P8"));
+    if (!int_word(pw, "G54.2 P", 0, offsets::kFixtureCount, n)) return done(false);
+    if (m.tw) return done(alarm(group_col[23], alarm::kFiveAxisConflict, "G54.2 cannot be used while G68.2 is on"));
+    m.fixture = static_cast<int>(n);
+    if (n > 0) {
+      five.used_g54_mode = true;
+      Motion probe;
+      BlockPlan tmp = p;
+      tmp.modal = m;
+      fill_motion(probe, MotionKind::Rapid, p.q, p.q, tmp);
+      probe.belief = &five.g54_model;
+      const offsets::AxisValues& fx = store.work(offsets::fixture(static_cast<int>(n)));
+      probe.fixture_ref = kin::Joints::Zero(machine.axis_count());
+      for (int i = 0; i < machine.axis_count(); ++i)
+        if (machine.axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary) probe.fixture_ref(i) = fx[static_cast<size_t>(i)];
+      probe.fixture_point = active_pivot(m) + xyz(kin::Joints(Eigen::Map<const Eigen::VectorXd>(fx.data(), machine.axis_count())));
+      const Eigen::Vector3d tip_machine = kin::machine_table<double>(five.g54_model, p.q) *
+                                          kin::tool_pose(five.g54_model, p.q, length_for(m)).tip;
+      m.prog_tip = tip_machine - fixture_origin(probe, p.q);
+    }
+  }
+  return Step::Next;
+}
+
+// STEP 7: F, S, T and the M codes that change state (M98/M99 are flow).
+Controller::Impl::Step Controller::Impl::feed_spindle_tool_m(const Block& b, Decoded& d, BlockPlan& p) {
+  [[maybe_unused]] const ResolvedWord* (&by_letter)[26] = d.by_letter;
+  [[maybe_unused]] const ResolvedWord* (&axis_word)[kin::kMaxAxes] = d.axis_word;
+  [[maybe_unused]] int (&group_code)[24] = d.group_code;
+  [[maybe_unused]] int (&group_col)[24] = d.group_col;
+  [[maybe_unused]] int& g0 = d.g0;
+  [[maybe_unused]] int& g0_col = d.g0_col;
+  [[maybe_unused]] int (&m_codes)[3] = d.m_codes;
+  [[maybe_unused]] int (&m_cols)[3] = d.m_cols;
+  [[maybe_unused]] int& m_count = d.m_count;
+  [[maybe_unused]] bool& is_g65 = d.is_g65;
+  [[maybe_unused]] bool& p_used = d.p_used;
+  [[maybe_unused]] bool& any_axis = d.any_axis;
+  [[maybe_unused]] ModalState& m = p.modal;
+  auto word = [&](char l) { return d.by_letter[l - 'A']; };
+  if (const ResolvedWord* fw = word('F')) {
+    if (fw->value < 0) return done(alarm(fw->column, alarm::kIllegalNegative, "F cannot be negative"));
+    // F without a decimal point is whole mm/min (not an increment).
+    m.feed = (m.feed_mode == g::kG93) ? fw->value : fw->value * unit_mm(m);
+  }
+  if (const ResolvedWord* sw = word('S')) {
+    if (sw->value < 0) return done(alarm(sw->column, alarm::kIllegalNegative, "S cannot be negative"));
+    m.spindle_rpm = sw->value;
+  }
+  if (const ResolvedWord* tw = word('T')) {
+    long t = 0;
+    if (!int_word(tw, "T", 0, 99999999, t)) return done(false);
+    m.tool_selected = static_cast<int>(t);
+  }
+
+  // Program flow M codes are handled by the caller; others change state here.
+  bool flow_m = false;
+  for (int k = 0; k < m_count; ++k) {
+    int mc = m_codes[k];
+    m.last_m = mc;
+    switch (mc) {
+      case 2: case 30: p.end_program = true; p.m30 = mc == 30; break;
+      case 3: case 4: case 5: m.spindle = mc; break;
+      case 6: m.tool_active = m.tool_selected; break;
+      case 98: case 99: flow_m = true; break;
+      default: break;  // M00/M01/M08/M09 and machine M codes: no motion effect
+    }
+    (void)m_cols[k];
+  }
+  if (flow_m) p_used = true;  // P and L belong to M98/M99
+  (void)p_used;
+
+  return Step::Next;
+}
+
+// STEP 8: G68 rotation and the G68.2 family (a plane definition ends the block).
+Controller::Impl::Step Controller::Impl::plane_definitions(const Block& b, Decoded& d, BlockPlan& p) {
+  [[maybe_unused]] const ResolvedWord* (&by_letter)[26] = d.by_letter;
+  [[maybe_unused]] const ResolvedWord* (&axis_word)[kin::kMaxAxes] = d.axis_word;
+  [[maybe_unused]] int (&group_code)[24] = d.group_code;
+  [[maybe_unused]] int (&group_col)[24] = d.group_col;
+  [[maybe_unused]] int& g0 = d.g0;
+  [[maybe_unused]] int& g0_col = d.g0_col;
+  [[maybe_unused]] int (&m_codes)[3] = d.m_codes;
+  [[maybe_unused]] int (&m_cols)[3] = d.m_cols;
+  [[maybe_unused]] int& m_count = d.m_count;
+  [[maybe_unused]] bool& is_g65 = d.is_g65;
+  [[maybe_unused]] bool& p_used = d.p_used;
+  [[maybe_unused]] bool& any_axis = d.any_axis;
+  [[maybe_unused]] ModalState& m = p.modal;
+  auto word = [&](char l) { return d.by_letter[l - 'A']; };
+  if (group_code[16] == g::kG68_2 || group_code[16] == g::kG68_3 || group_code[16] == g::kG68_4) {
+    if (!setup_tw(p, group_code[16], axis_word, by_letter, group_col[16])) return done(false);
+    return done(true);  // the block only defines the plane
+  }
+  if (group_code[16] >= 0) {
+    if (group_code[16] == g::kG69) {
+      m.rotation = g::kG69;
+      m.tw = 0;
+      m.tw_rotation.setIdentity();
+      m.tw_origin.setZero();
+    } else {
+      int pa = m.plane == g::kG17 ? ax : m.plane == g::kG18 ? az : ay;
+      int pb = m.plane == g::kG17 ? ay : m.plane == g::kG18 ? ax : az;
+      if (pa < 0 || pb < 0)
+        return done(alarm(group_col[16], alarm::kIllegalPlaneAxis, "G68 plane axes are not on this machine"));
+      const ResolvedWord* rw = word('R');
+      kin::Joints cur = program_position(m, p.q, p.frame);
+      m.rot_a = pa;
+      m.rot_b = pb;
+      m.rot_ca = axis_word[pa] ? length_mm(*axis_word[pa], m) : cur(pa);
+      m.rot_cb = axis_word[pb] ? length_mm(*axis_word[pb], m) : cur(pb);
+      // position the centre in the work frame of the current (unrotated) program frame
+      m.rot_angle = rw ? angle_rad(*rw) : 0.0;
+      m.rotation = g::kG68;
+      axis_word[pa] = axis_word[pb] = nullptr;  // the centre, not a motion
+    }
+  }
+
+  return Step::Next;
+}
+
+// STEP 9: the one-shot codes of group 00 (G04, G10, G52, G92, G53, G28, G53.1).
+Controller::Impl::Step Controller::Impl::group0(const Block& b, Decoded& d, BlockPlan& p) {
+  [[maybe_unused]] const ResolvedWord* (&by_letter)[26] = d.by_letter;
+  [[maybe_unused]] const ResolvedWord* (&axis_word)[kin::kMaxAxes] = d.axis_word;
+  [[maybe_unused]] int (&group_code)[24] = d.group_code;
+  [[maybe_unused]] int (&group_col)[24] = d.group_col;
+  [[maybe_unused]] int& g0 = d.g0;
+  [[maybe_unused]] int& g0_col = d.g0_col;
+  [[maybe_unused]] int (&m_codes)[3] = d.m_codes;
+  [[maybe_unused]] int (&m_cols)[3] = d.m_cols;
+  [[maybe_unused]] int& m_count = d.m_count;
+  [[maybe_unused]] bool& is_g65 = d.is_g65;
+  [[maybe_unused]] bool& p_used = d.p_used;
+  [[maybe_unused]] bool& any_axis = d.any_axis;
+  [[maybe_unused]] ModalState& m = p.modal;
+  auto word = [&](char l) { return d.by_letter[l - 'A']; };
+  any_axis = false;
+  for (int i = 0; i < machine.axis_count(); ++i) any_axis = any_axis || axis_word[i];
+
+  // ---- group 00 ----
+  switch (g0) {
+    case g::kG04: {  // dwell: P ms (no decimal) or X/U seconds
+      double s = 0.0;
+      if (const ResolvedWord* pw = word('P')) {
+        if (pw->has_decimal && !pw->from_expr)
+          return done(alarm(pw->column, alarm::kIllegalDecimal, "G04 P is in milliseconds and takes no decimal point"));
+        s = pw->value / 1000.0;
+      } else if (const ResolvedWord* xw = word('X') ? word('X') : word('U')) {
+        s = (xw->has_decimal || options.pocket_calculator) ? xw->value : xw->value * 0.001;
+      }
+      if (s < 0) return done(alarm(g0_col, alarm::kIllegalNegative, "dwell time cannot be negative"));
+      Motion& mo = p.motions[0];
+      fill_motion(mo, MotionKind::Dwell, p.q, p.q, p);
+      mo.duration_s = s;
+      p.motion_count = 1;
+      return done(true);
+    }
+    case g::kG09: case g::kG11: break;  // G09 exact stop, G11: no effect here
+    case g::kG53_1: case g::kG53_6: return done(plan_g53_1(p, g0 == g::kG53_6, g0_col));
+    case g::kG10: {
+      const ResolvedWord* lw = word('L');
+      const ResolvedWord* pw = word('P');
+      if (!lw) return done(alarm(g0_col, alarm::kIllegalG10, "G10 needs L (2, 20, 1, 10-13)"));
+      long l = 0;
+      if (!int_word(lw, "G10 L", 0, 99, l)) return done(false);
+      bool inc = m.distance == g::kG91;
+      if (l == 52 || l == 50) {  // programmable parameter input until G11
+        m.g10_l52 = static_cast<int>(l);
+        return done(true);
+      }
+      if (l == 21) {  // G54.2 fixture offset data: vector (linear) + reference angles (rotary)
+        long pn = 0;
+        if (!pw) return done(alarm(g0_col, alarm::kIllegalG10, "G10 L21 needs P1..P8 (fixture offset set)"));
+        if (!int_word(pw, "G10 L21 P", 1, offsets::kFixtureCount, pn)) return done(false);
+        int index = offsets::fixture(static_cast<int>(pn));
+        for (int i = 0; i < machine.axis_count(); ++i) {
+          if (!axis_word[i]) continue;
+          double v = axis_value(i, *axis_word[i], m);
+          if (inc) v += store.work(index)[static_cast<size_t>(i)];
+          p.work_writes[static_cast<size_t>(p.work_write_count++)] = {index, i, v};
+        }
+        return done(true);
+      }
+      if (l == 2 || l == 20) {
+        long pn = 0;
+        if (!pw) return done(alarm(g0_col, alarm::kIllegalG10, "G10 L" + std::to_string(l) + " needs P"));
+        if (l == 2 && !int_word(pw, "G10 L2 P", 0, 6, pn)) return done(false);
+        if (l == 20 && !int_word(pw, "G10 L20 P", 1, offsets::kG541Count, pn)) return done(false);
+        int index = l == 2 ? static_cast<int>(pn) : offsets::g54_1(static_cast<int>(pn));
+        for (int i = 0; i < machine.axis_count(); ++i) {
+          if (!axis_word[i]) continue;
+          double v = axis_value(i, *axis_word[i], m);
+          if (std::abs(v) > 99999.0)
+            return done(alarm(axis_word[i]->column, alarm::kIllegalOffsetValue, "work offset value out of range"));
+          if (inc) v += store.work(index)[static_cast<size_t>(i)];
+          p.work_writes[static_cast<size_t>(p.work_write_count++)] = {index, i, v};
+        }
+        return done(true);
+      }
+      if (l == 1 || (l >= 10 && l <= 13)) {
+        long pn = 0;
+        if (!pw) return done(alarm(g0_col, alarm::kIllegalG10, "G10 L" + std::to_string(l) + " needs P (offset number)"));
+        if (!int_word(pw, "offset number P", 1, offsets::kMaxTools, pn)) return done(false);
+        const ResolvedWord* rw = word('R');
+        if (!rw) return done(alarm(g0_col, alarm::kIllegalG10, "G10 L" + std::to_string(l) + " needs R (offset value)"));
+        double v = length_mm(*rw, m);
+        if (std::abs(v) > 9999.0) return done(alarm(rw->column, alarm::kIllegalOffsetValue, "offset value out of range"));
+        // L1 / L10 H geometry, L11 H wear, L12 D geometry, L13 D wear
+        static constexpr ToolField kByL[] = {ToolField::HGeometry, ToolField::HWear, ToolField::DGeometry,
+                                             ToolField::DWear};
+        const ToolField field = l == 1 ? ToolField::HGeometry : kByL[l - 10];
+        const double old = tool_field(store.tool(static_cast<int>(pn)), field);
+        if (inc) v += old;
+        p.has_tool_write = true;
+        p.tool_write = {static_cast<int>(pn), field, v};
+        return done(true);
+      }
+      return done(alarm(lw->column, alarm::kIllegalG10,
+                   "G10 L" + std::to_string(l) + " is not supported (L2, L20, L1, L10-L13)"));
+    }
+    case g::kG52: {  // local coordinate system: always absolute values
+      for (int i = 0; i < machine.axis_count(); ++i)
+        if (axis_word[i]) p.frame.g52[static_cast<size_t>(i)] = axis_value(i, *axis_word[i], m);
+      return done(true);
+    }
+    case g::kG92: {
+      for (int i = 0; i < machine.axis_count(); ++i) {
+        if (!axis_word[i]) continue;
+        double w = to_work(i, p.q(i), m, p.frame);
+        p.frame.g92[static_cast<size_t>(i)] += w - axis_value(i, *axis_word[i], m);
+      }
+      return done(true);
+    }
+    case g::kG53: {  // one-shot machine coordinates, rapid, absolute
+      if (!any_axis) return done(true);
+      kin::Joints target = p.q;
+      for (int i = 0; i < machine.axis_count(); ++i)
+        if (axis_word[i]) target(i) = axis_value(i, *axis_word[i], m);
+      return done(plan_motion(p, 0, target, nullptr, nullptr, nullptr, nullptr, g0_col));
+    }
+    case g::kG28: {  // reference return via the intermediate point
+      if (!any_axis) return done(true);
+      kin::Joints prog = m.distance == g::kG91 ? incremental_base(m, p.q, p.frame) : program_position(m, p.q, p.frame);
+      for (int i = 0; i < machine.axis_count(); ++i)
+        if (axis_word[i]) {
+          double v = axis_value(i, *axis_word[i], m);
+          prog(i) = m.distance == g::kG91 ? prog(i) + v : v;
+        }
+      rotate(m, prog, 1.0);
+      kin::Joints mid = p.q;
+      for (int i = 0; i < machine.axis_count(); ++i)
+        if (axis_word[i]) mid(i) = to_machine(i, prog(i), m, p.frame);
+      if (!plan_motion(p, 0, mid, nullptr, nullptr, nullptr, nullptr, g0_col)) return done(false);
+      kin::Joints home = mid;
+      for (int i = 0; i < machine.axis_count(); ++i)
+        if (axis_word[i]) home(i) = machine.axes[static_cast<size_t>(i)].home;
+      return done(plan_motion(p, 0, home, nullptr, nullptr, nullptr, nullptr, g0_col));
+    }
+    default: break;
+  }
+  return Step::Next;
+}
+
+// STEP 10: the motion of the block: G31, a five-axis mode's planning, or
+// plan_motion (G00-G03).
+bool Controller::Impl::plan_block_motion(const Block& b, Decoded& d, BlockPlan& p) {
+  [[maybe_unused]] const ResolvedWord* (&by_letter)[26] = d.by_letter;
+  [[maybe_unused]] const ResolvedWord* (&axis_word)[kin::kMaxAxes] = d.axis_word;
+  [[maybe_unused]] int (&group_code)[24] = d.group_code;
+  [[maybe_unused]] int (&group_col)[24] = d.group_col;
+  [[maybe_unused]] int& g0 = d.g0;
+  [[maybe_unused]] int& g0_col = d.g0_col;
+  [[maybe_unused]] int (&m_codes)[3] = d.m_codes;
+  [[maybe_unused]] int (&m_cols)[3] = d.m_cols;
+  [[maybe_unused]] int& m_count = d.m_count;
+  [[maybe_unused]] bool& is_g65 = d.is_g65;
+  [[maybe_unused]] bool& p_used = d.p_used;
+  [[maybe_unused]] bool& any_axis = d.any_axis;
+  [[maybe_unused]] ModalState& m = p.modal;
+  auto word = [&](char l) { return d.by_letter[l - 'A']; };
+  // G31: a linear move at F in the current mode that stops where the skip
+  // signal comes on; group 01 is not changed by it.
+  const bool skip_move = g0 == g::kG31;
+  const int saved_motion = m.motion;
+  if (skip_move) {
+    for (int i = 0; i < machine.axis_count(); ++i)
+      if (axis_word[i] && machine.axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary)
+        return alarm(axis_word[i]->column, alarm::kSkipFormat,
+                     "G31 moves the linear axes only; " + machine.axes[static_cast<size_t>(i)].name +
+                         " cannot move in a skip block");
+    for (char l : {'I', 'J', 'K', 'R'})
+      if (const ResolvedWord* w = word(l))
+        return alarm(w->column, alarm::kSkipFormat, std::string("G31 takes X Y Z and F only, not ") + l);
+    if (!any_axis) return alarm(g0_col, alarm::kSkipFormat, "G31 needs an end point (X, Y or Z)");
+    if (m.cutter != g::kG40) return alarm(g0_col, alarm::kSkipFormat, "G31 is not allowed under cutter compensation");
+    m.motion = g::kG01;
+  }
+  auto done = [&](bool ok) {
+    if (!skip_move) return ok;
+    m.motion = saved_motion;
+    return ok && finish_skip(p, g0_col);
+  };
+
+  // ---- motion of group 01 in the five-axis modes ----
+  if (m.tcp || m.tw || m.fixture) {
+    const ResolvedWord* iw5 = word('I');
+    const ResolvedWord* jw5 = word('J');
+    const ResolvedWord* kw5 = word('K');
+    bool any5 = any_axis || ((m.motion == g::kG02 || m.motion == g::kG03) && (iw5 || jw5 || kw5 || word('R'))) ||
+                (m.tcp == g::kG43_5 && (iw5 || jw5 || kw5));
+    if (!any5) return true;
+    int col5 = words.empty() ? 1 : words.front().column;
+    if (m.tcp) return done(plan_tcp(p, axis_word, iw5, jw5, kw5, col5));
+    if (m.tw) return done(plan_tw(p, axis_word, iw5, jw5, kw5, word('R'), col5));
+    return done(plan_fixture(p, axis_word, col5));
+  }
+
+  // ---- motion of group 01 ----
+  bool arc = m.motion == g::kG02 || m.motion == g::kG03;
+  const ResolvedWord* iw = word('I');
+  const ResolvedWord* jw = word('J');
+  const ResolvedWord* kw = word('K');
+  const ResolvedWord* rw = group_code[16] == g::kG68 ? nullptr : word('R');
+  bool arc_words = arc && (iw || jw || kw || rw);
+  if (!any_axis && !arc_words) return true;
+  if (m.cutter != g::kG40)
+    return alarm(group_col[7], alarm::kImproperGCode, "cutter compensation is not simulated");
+  kin::Joints prog = m.distance == g::kG91 ? incremental_base(m, p.q, p.frame) : program_position(m, p.q, p.frame);
+  for (int i = 0; i < machine.axis_count(); ++i) {
+    if (!axis_word[i]) continue;
+    double v = axis_value(i, *axis_word[i], m);
+    prog(i) = m.distance == g::kG91 ? prog(i) + v : v;
+  }
+  rotate(m, prog, 1.0);
+  kin::Joints target(prog.size());
+  for (int i = 0; i < prog.size(); ++i) target(i) = to_machine(i, prog(i), m, p.frame);
+  int col = words.empty() ? 1 : words.front().column;
+  if (arc && !iw && !jw && !kw && !rw)
+    return alarm(group_col[1] > 0 ? group_col[1] : col, alarm::kNoCircleRadius, "G02/G03 needs I/J/K or R; none given");
+  return done(plan_motion(p, m.motion, target, iw, jw, kw, rw, col));
+}
+
+}  // namespace pivot::interp

@@ -1,0 +1,179 @@
+// Motion planning: the target of G00/G01/G02/G03 in machine axes, arcs, soft
+// limits, feed and time; commit() applies a BlockPlan.
+
+#include "controller_impl.hpp"
+
+namespace pivot::interp {
+
+bool Controller::Impl::check_limits(const kin::Joints& q, int column) {
+  for (int i = 0; i < q.size(); ++i) {
+    const kin::Axis& a = machine.axes[static_cast<size_t>(i)];
+    if (a.continuous) continue;
+    bool rot = a.type == kin::AxisType::Rotary;
+    double s = rot ? 1.0 / kDeg : 1.0;
+    const char* unit = rot ? " deg" : " mm";
+    if (q(i) > a.max + 1e-9)
+      return alarm(column, alarm::kOvertravelPlus,
+                   "+ overtravel: " + a.name + " " + std::to_string(q(i) * s) + unit + " beyond limit " +
+                       std::to_string(a.max * s) + unit);
+    if (q(i) < a.min - 1e-9)
+      return alarm(column, alarm::kOvertravelMinus,
+                   "- overtravel: " + a.name + " " + std::to_string(q(i) * s) + unit + " beyond limit " +
+                       std::to_string(a.min * s) + unit);
+  }
+  return true;
+}
+
+bool Controller::Impl::plan_motion(BlockPlan& p, int kind, const kin::Joints& target,
+                                   const ResolvedWord* i_w, const ResolvedWord* j_w,
+                                   const ResolvedWord* k_w, const ResolvedWord* r_w, int column) {
+  if (!check_limits(target, column)) return false;
+  Motion& mo = p.motions[static_cast<size_t>(p.motion_count)];
+  const kin::Joints from = p.q;
+  note_dpp_motion(p, target, column);
+  MotionKind mk = kind == g::kG00 ? MotionKind::Rapid : kind == g::kG01 ? MotionKind::Linear
+                 : kind == g::kG02 ? MotionKind::ArcCw : MotionKind::ArcCcw;
+  fill_motion(mo, mk, from, target, p);
+  double lin2 = 0, rot2 = 0;
+  if (mk == MotionKind::ArcCw || mk == MotionKind::ArcCcw) {
+    int pa = p.modal.plane == g::kG17 ? ax : p.modal.plane == g::kG18 ? az : ay;
+    int pb = p.modal.plane == g::kG17 ? ay : p.modal.plane == g::kG18 ? ax : az;
+    if (pa < 0 || pb < 0)
+      return alarm(column, alarm::kIllegalPlaneAxis, "the selected plane's axes are not on this machine");
+    double sa = from(pa), sb = from(pb), ea = target(pa), eb = target(pb);
+    double ca, cb;
+    if (r_w) {
+      const double r = length_mm(*r_w, p.modal);
+      const kin::ArcCentre ac =
+          kin::arc_centre_from_radius({sa, sb}, {ea, eb}, r,
+                                      mk == MotionKind::ArcCcw ? kin::ArcDirection::Ccw : kin::ArcDirection::Cw,
+                                      options.arc_tolerance_mm);
+      if (ac.status == kin::ArcStatus::SamePoint) return true;  // R arc to its own start point: no motion (Fanuc)
+      if (ac.status == kin::ArcStatus::RadiusTooSmall)
+        return alarm(r_w->column, alarm::kArcRadiusTolerance,
+                     "R" + written(*r_w) + " (" + std::to_string(std::abs(r)) +
+                         " mm) is smaller than half the chord (" + std::to_string(ac.chord_mm / 2) + " mm)");
+      ca = ac.centre.x();
+      cb = ac.centre.y();
+    } else {
+      auto off = [&](int axis) -> double {
+        const ResolvedWord* w = axis == ax ? i_w : axis == ay ? j_w : k_w;
+        return w ? length_mm(*w, p.modal) : 0.0;
+      };
+      auto present = [&](int axis) {
+        return (axis == ax ? i_w : axis == ay ? j_w : k_w) != nullptr;
+      };
+      if (!present(pa) && !present(pb)) {
+        static constexpr const char* kPlane[] = {"G17", "G18", "G19"};
+        static constexpr const char* kLetters[] = {"I/J", "I/K", "J/K"};
+        static constexpr const char* kName[] = {"XY", "ZX", "YZ"};
+        int k = p.modal.plane == g::kG17 ? 0 : p.modal.plane == g::kG18 ? 1 : 2;
+        const ResolvedWord* stray = i_w ? i_w : j_w ? j_w : k_w;
+        return alarm(stray ? stray->column : column, alarm::kNoCircleRadius,
+                     std::string("G02/G03 in ") + kPlane[k] + " needs " + kLetters[k] + " or R; " +
+                         (stray ? std::string(1, stray->letter) + " is not in the " + kName[k] + " plane"
+                                : std::string("none given")));
+      }
+      double oa = off(pa), ob = off(pb);
+      if (p.modal.rotation == g::kG68) {  // offsets are in the rotated program frame
+        double cr = std::cos(p.modal.rot_angle), sr = std::sin(p.modal.rot_angle);
+        double ra = cr * oa - sr * ob, rb = sr * oa + cr * ob;
+        oa = ra;
+        ob = rb;
+      }
+      ca = sa + oa;
+      cb = sb + ob;
+    }
+    double rs = std::hypot(sa - ca, sb - cb), re = std::hypot(ea - ca, eb - cb);
+    if (std::abs(rs - re) > options.arc_tolerance_mm)
+      return alarm(column, alarm::kArcRadiusTolerance,
+                   "arc end point is not on the circle: start radius " + std::to_string(rs) +
+                       " mm, end radius " + std::to_string(re) + " mm (tolerance " +
+                       std::to_string(options.arc_tolerance_mm) + " mm, No. 3410)");
+    if (rs < 1e-9) return alarm(column, alarm::kArcRadiusTolerance, "arc radius is zero");
+    double a0 = std::atan2(sb - cb, sa - ca), a1 = std::atan2(eb - cb, ea - ca);
+    double sweep = a1 - a0;
+    bool same = std::hypot(ea - sa, eb - sb) < 1e-9;
+    if (mk == MotionKind::ArcCcw) {
+      while (sweep <= 1e-12) sweep += 2 * kPi;
+      if (same) sweep = 2 * kPi;
+    } else {
+      while (sweep >= -1e-12) sweep -= 2 * kPi;
+      if (same) sweep = -2 * kPi;
+    }
+    mo.plane_a = pa;
+    mo.plane_b = pb;
+    mo.center_a = ca;
+    mo.center_b = cb;
+    mo.radius_start = rs;
+    mo.radius_end = re;
+    mo.start_angle = a0;
+    mo.sweep = sweep;
+    double arc = 0.5 * (rs + re) * std::abs(sweep);
+    lin2 = arc * arc;
+    for (int i = 0; i < target.size(); ++i) {
+      if (i == pa || i == pb) continue;
+      double d = target(i) - from(i);
+      if (machine.axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary) rot2 += (d / kDeg) * (d / kDeg);
+      else lin2 += d * d;
+    }
+  } else {
+    for (int i = 0; i < target.size(); ++i) {
+      double d = target(i) - from(i);
+      if (machine.axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary) rot2 += (d / kDeg) * (d / kDeg);
+      else lin2 += d * d;
+    }
+  }
+  if (mk == MotionKind::Rapid) {
+    mo.duration_s = rapid_time(from, target);
+  } else {
+    // Fanuc composite feed: rotary degrees count like millimetres (G94).
+    double dist = std::sqrt(lin2 + rot2);
+    double f = p.modal.feed;
+    if (p.modal.feed_mode == g::kG93) {
+      if (f <= 0 || !feed_in_block) return alarm(column, alarm::kNoFeedrate, "G93 inverse-time feed needs F in every motion block");
+      mo.duration_s = 60.0 / f;
+      mo.feed_mm_per_min = dist * f;
+    } else {
+      double mm_min = p.modal.feed_mode == g::kG95 ? f * p.modal.spindle_rpm : f;
+      if (mm_min <= 0)
+        return alarm(column, alarm::kNoFeedrate,
+                     p.modal.feed_mode == g::kG95 ? "G95 feed per revolution needs F and S > 0"
+                                              : "cutting feed is zero: program F before G01/G02/G03");
+      mo.feed_mm_per_min = mm_min;
+      mo.duration_s = dist / mm_min * 60.0;
+    }
+  }
+  p.q = target;
+  ++p.motion_count;
+  return true;
+}
+
+void Controller::Impl::commit(BlockPlan& p, MotionSink& sink) {
+  for (int k = 0; k < p.work_write_count; ++k)
+    store.set_work(p.work_writes[static_cast<size_t>(k)].index, p.work_writes[static_cast<size_t>(k)].axis,
+                      p.work_writes[static_cast<size_t>(k)].value);
+  if (p.has_tool_write) {
+    offsets::ToolOffset& t = store.tool(p.tool_write.n);
+    double& dst = tool_field(t, p.tool_write.field);
+    dst = p.tool_write.value;
+  }
+  modal = p.modal;
+  q_machine = p.q;
+  if (p.skip_set) {
+    dev.skip_work = p.skip_work;
+    ++summary.skips;
+  }
+  frame = p.frame;
+  for (int k = 0; k < p.motion_count; ++k) {
+    Motion& mo = p.motions[static_cast<size_t>(k)];
+    mo.start_time_s = time_s;
+    time_s += mo.duration_s;
+    ++summary.motions;
+    sink.on_motion(mo);
+  }
+  summary.time_s = time_s;
+  if (p.m30) ++vars.parts;
+}
+
+}  // namespace pivot::interp

@@ -1,0 +1,32 @@
+// Words and units: evaluated words of a block, the G-code table.
+
+#include "controller_impl.hpp"
+
+namespace pivot::interp {
+
+// ------------------------------------------------------------------------
+// Block preparation
+
+bool Controller::Impl::resolve_words(const Block& b) {
+  words.clear();
+  for (const Word& w : b.words) {
+    if (w.expr < 0) {
+      words.push_back(ResolvedWord{w.letter, w.literal, w.has_decimal, false, w.column});
+      continue;
+    }
+    Value v;
+    if (!eval(b, w.expr, v)) return false;
+    if (v.null) continue;  // a word whose value is null is dropped (Fanuc)
+    words.push_back(ResolvedWord{w.letter, v.v, true, true, w.column});
+  }
+  return true;
+}
+
+std::string gcode_name(int code10) {
+  char buf[16];
+  if (code10 % 10 == 0) std::snprintf(buf, sizeof buf, "G%02d", code10 / 10);
+  else std::snprintf(buf, sizeof buf, "G%02d.%d", code10 / 10, code10 % 10);
+  return buf;
+}
+
+}  // namespace pivot::interp
