@@ -421,8 +421,13 @@ struct Controller::Impl {
     return store.work(m.work_index)[a] + store.work(offsets::kExternal)[a] + f.g52[a] + f.g92[a];
   }
   kin::Joints origins(const ModalState& m, const WorkFrame& f) const {
+    const offsets::AxisValues& w = store.work(m.work_index);
+    const offsets::AxisValues& e = store.work(offsets::kExternal);
     kin::Joints o(machine.axis_count());
-    for (int i = 0; i < o.size(); ++i) o(i) = origin(i, m, f);
+    for (int i = 0; i < o.size(); ++i) {
+      const size_t a = static_cast<size_t>(i);
+      o(i) = w[a] + e[a] + f.g52[a] + f.g92[a];
+    }
     return o;
   }
   /// The signed length offset G43 (+H) / G44 (-H) adds to Z; 0 under G49.
@@ -448,6 +453,12 @@ struct Controller::Impl {
                  const WorkFrame& f) const {
     return q - origin(axis, m, f) - tool_offset(axis, m);
   }
+  /// Program (work) coordinates of every axis -> machine coordinates.
+  kin::Joints to_machine(const kin::Joints& w, const ModalState& m, const WorkFrame& f) const {
+    kin::Joints q = w + origins(m, f);
+    if (az >= 0) q(az) += tool_offset(az, m);
+    return q;
+  }
   double to_machine(int axis, double w, const ModalState& m,
                     const WorkFrame& f) const {
     return w + origin(axis, m, f) + tool_offset(axis, m);
@@ -455,10 +466,9 @@ struct Controller::Impl {
   /// The workpiece frame's origin in the table frame (mm), where the
   /// commanded tip is measured from.
   Eigen::Vector3d work_origin(const ModalState& m, const WorkFrame& f) const {
-    Eigen::Vector3d o = Eigen::Vector3d::Zero();
-    if (ax >= 0) o.x() = origin(ax, m, f);
-    if (ay >= 0) o.y() = origin(ay, m, f);
-    if (az >= 0) o.z() = origin(az, m, f) + reference_shift(m);
+    const kin::Joints all = origins(m, f);
+    Eigen::Vector3d o = xyz(all);
+    if (az >= 0) o.z() += reference_shift(m);
     return o;
   }
   // G68: program frame -> work frame in the rotation plane
@@ -471,7 +481,9 @@ struct Controller::Impl {
   }
   kin::Joints program_position(const ModalState& m, const kin::Joints& q, const WorkFrame& f) const {
     kin::Joints p(q.size());
-    for (int i = 0; i < q.size(); ++i) p(i) = to_work(i, q(i), m, f);
+    const kin::Joints o = origins(m, f);
+    for (int i = 0; i < q.size(); ++i) p(i) = q(i) - o(i);
+    if (az >= 0) p(az) -= tool_offset(az, m);
     rotate(m, p, -1.0);
     if (m.tcp || m.tw || m.fixture) {
       if (ax >= 0) p(ax) = m.prog_tip.x();

@@ -20,18 +20,21 @@ bool Controller::Impl::prepare(const Block& b, BlockPlan& p) {
   Decoded& d = decoded;
   // STEPS 2-9 (decode -> check -> modal state -> one-shot codes); each may
   // end the block (Done) or raise its alarm (Alarm).
-  for (Step (Impl::*step)(const Block&, Decoded&, BlockPlan&) :
-       {&Impl::parameter_input, &Impl::decode, &Impl::modal_groups, &Impl::check_mode_refusals,
-        &Impl::five_axis_modes, &Impl::feed_spindle_tool_m, &Impl::plane_definitions, &Impl::group0}) {
-    const Step s = (this->*step)(b, d, p);
-    if (s != Step::Next) return s == Step::Done;
-  }
+  Step s = parameter_input(b, d, p);                      // STEP 2
+  if (s == Step::Next) s = decode(b, d, p);                // STEP 3
+  if (s == Step::Next) s = modal_groups(b, d, p);          // STEP 4
+  if (s == Step::Next) s = check_mode_refusals(b, d, p);   // STEP 5
+  if (s == Step::Next) s = five_axis_modes(b, d, p);       // STEP 6
+  if (s == Step::Next) s = feed_spindle_tool_m(b, d, p);   // STEP 7
+  if (s == Step::Next) s = plane_definitions(b, d, p);     // STEP 8
+  if (s == Step::Next) s = group0(b, d, p);                // STEP 9
+  if (s != Step::Next) return s == Step::Done;
   // STEP 10: motion.
   return plan_block_motion(b, d, p);
 }
 
 // STEP 2: under G10 L52 a block is "N<no> R<value>" parameter input until G11.
-Controller::Impl::Step Controller::Impl::parameter_input(const Block& b, Decoded& d, BlockPlan& p) {
+Controller::Impl::Step Controller::Impl::parameter_input([[maybe_unused]] const Block& b, Decoded& d, BlockPlan& p) {
   [[maybe_unused]] const ResolvedWord* (&by_letter)[26] = d.by_letter;
   [[maybe_unused]] const ResolvedWord* (&axis_word)[kin::kMaxAxes] = d.axis_word;
   [[maybe_unused]] int (&group_code)[24] = d.group_code;
@@ -45,7 +48,7 @@ Controller::Impl::Step Controller::Impl::parameter_input(const Block& b, Decoded
   [[maybe_unused]] bool& p_used = d.p_used;
   [[maybe_unused]] bool& any_axis = d.any_axis;
   [[maybe_unused]] ModalState& m = p.modal;
-  auto word = [&](char l) { return d.by_letter[l - 'A']; };
+  [[maybe_unused]] auto word = [&](char l) { return d.by_letter[l - 'A']; };
   if (modal.g10_l52) {
     // Programmable parameter input: "N<no> R<value>" (a bit parameter takes
     // Q<bit> R0/1, or R<byte>) until G11.
@@ -77,7 +80,7 @@ Controller::Impl::Step Controller::Impl::parameter_input(const Block& b, Decoded
 // STEP 3: decode the words: G codes by modal group (unknown / unsupported / two of
 // group 00 are alarms), up to three M codes, each address once, axes of this machine.
 // A G65 block stops here: its words are arguments.
-Controller::Impl::Step Controller::Impl::decode(const Block& b, Decoded& d, BlockPlan& p) {
+Controller::Impl::Step Controller::Impl::decode([[maybe_unused]] const Block& b, Decoded& d, BlockPlan& p) {
   [[maybe_unused]] const ResolvedWord* (&by_letter)[26] = d.by_letter;
   [[maybe_unused]] const ResolvedWord* (&axis_word)[kin::kMaxAxes] = d.axis_word;
   [[maybe_unused]] int (&group_code)[24] = d.group_code;
@@ -91,9 +94,14 @@ Controller::Impl::Step Controller::Impl::decode(const Block& b, Decoded& d, Bloc
   [[maybe_unused]] bool& p_used = d.p_used;
   [[maybe_unused]] bool& any_axis = d.any_axis;
   [[maybe_unused]] ModalState& m = p.modal;
-  auto word = [&](char l) { return d.by_letter[l - 'A']; };
-  d = Decoded{};
+  [[maybe_unused]] auto word = [&](char l) { return d.by_letter[l - 'A']; };
+  std::fill(std::begin(d.by_letter), std::end(d.by_letter), nullptr);
+  std::fill(std::begin(d.axis_word), std::end(d.axis_word), nullptr);
   std::fill(std::begin(group_code), std::end(group_code), -1);
+  std::fill(std::begin(group_col), std::end(group_col), 0);
+  d.g0 = -1;
+  d.g0_col = d.m_count = 0;
+  d.is_g65 = d.p_used = d.any_axis = false;
   for (const ResolvedWord& w : words)
     if (w.letter == 'G' && std::abs(w.value - 65.0) < 1e-9) is_g65 = true;
 
@@ -163,7 +171,7 @@ Controller::Impl::Step Controller::Impl::decode(const Block& b, Decoded& d, Bloc
 }
 
 // STEP 4: the modal groups of the block, the work coordinate system, H and D.
-Controller::Impl::Step Controller::Impl::modal_groups(const Block& b, Decoded& d, BlockPlan& p) {
+Controller::Impl::Step Controller::Impl::modal_groups([[maybe_unused]] const Block& b, Decoded& d, BlockPlan& p) {
   [[maybe_unused]] const ResolvedWord* (&by_letter)[26] = d.by_letter;
   [[maybe_unused]] const ResolvedWord* (&axis_word)[kin::kMaxAxes] = d.axis_word;
   [[maybe_unused]] int (&group_code)[24] = d.group_code;
@@ -177,7 +185,7 @@ Controller::Impl::Step Controller::Impl::modal_groups(const Block& b, Decoded& d
   [[maybe_unused]] bool& p_used = d.p_used;
   [[maybe_unused]] bool& any_axis = d.any_axis;
   [[maybe_unused]] ModalState& m = p.modal;
-  auto word = [&](char l) { return d.by_letter[l - 'A']; };
+  [[maybe_unused]] auto word = [&](char l) { return d.by_letter[l - 'A']; };
   if (group_code[6] >= 0) m.units = group_code[6];
   if (group_code[3] >= 0) m.distance = group_code[3];
   if (group_code[2] >= 0) m.plane = group_code[2];
@@ -220,7 +228,7 @@ Controller::Impl::Step Controller::Impl::modal_groups(const Block& b, Decoded& d
 
 // STEP 5: the block's checks against the active five-axis mode: codes a TCP
 // control refuses while G43.4/G43.5 is on [U].
-Controller::Impl::Step Controller::Impl::check_mode_refusals(const Block& b, Decoded& d, BlockPlan& p) {
+Controller::Impl::Step Controller::Impl::check_mode_refusals([[maybe_unused]] const Block& b, Decoded& d, BlockPlan& p) {
   [[maybe_unused]] const ResolvedWord* (&by_letter)[26] = d.by_letter;
   [[maybe_unused]] const ResolvedWord* (&axis_word)[kin::kMaxAxes] = d.axis_word;
   [[maybe_unused]] int (&group_code)[24] = d.group_code;
@@ -234,7 +242,7 @@ Controller::Impl::Step Controller::Impl::check_mode_refusals(const Block& b, Dec
   [[maybe_unused]] bool& p_used = d.p_used;
   [[maybe_unused]] bool& any_axis = d.any_axis;
   [[maybe_unused]] ModalState& m = p.modal;
-  auto word = [&](char l) { return d.by_letter[l - 'A']; };
+  [[maybe_unused]] auto word = [&](char l) { return d.by_letter[l - 'A']; };
   const bool tcp_before = modal.tcp != 0;
   if (tcp_before && group_code[8] != g::kG49) {
     // Codes a conservative TCP control refuses while G43.4/G43.5 is on [U].
@@ -255,7 +263,7 @@ Controller::Impl::Step Controller::Impl::check_mode_refusals(const Block& b, Dec
 
 // STEP 6: five-axis mode changes: G43/G44/G49/G43.4/G43.5 (group 08) and G54.2.
 // Mutual exclusion of the modes is checked here and in setup_tw (G68.2).
-Controller::Impl::Step Controller::Impl::five_axis_modes(const Block& b, Decoded& d, BlockPlan& p) {
+Controller::Impl::Step Controller::Impl::five_axis_modes([[maybe_unused]] const Block& b, Decoded& d, BlockPlan& p) {
   [[maybe_unused]] const ResolvedWord* (&by_letter)[26] = d.by_letter;
   [[maybe_unused]] const ResolvedWord* (&axis_word)[kin::kMaxAxes] = d.axis_word;
   [[maybe_unused]] int (&group_code)[24] = d.group_code;
@@ -269,7 +277,7 @@ Controller::Impl::Step Controller::Impl::five_axis_modes(const Block& b, Decoded
   [[maybe_unused]] bool& p_used = d.p_used;
   [[maybe_unused]] bool& any_axis = d.any_axis;
   [[maybe_unused]] ModalState& m = p.modal;
-  auto word = [&](char l) { return d.by_letter[l - 'A']; };
+  [[maybe_unused]] auto word = [&](char l) { return d.by_letter[l - 'A']; };
   if (group_code[8] >= 0) {
     int code = group_code[8];
     m.length = code;
@@ -331,7 +339,7 @@ Controller::Impl::Step Controller::Impl::five_axis_modes(const Block& b, Decoded
 }
 
 // STEP 7: F, S, T and the M codes that change state (M98/M99 are flow).
-Controller::Impl::Step Controller::Impl::feed_spindle_tool_m(const Block& b, Decoded& d, BlockPlan& p) {
+Controller::Impl::Step Controller::Impl::feed_spindle_tool_m([[maybe_unused]] const Block& b, Decoded& d, BlockPlan& p) {
   [[maybe_unused]] const ResolvedWord* (&by_letter)[26] = d.by_letter;
   [[maybe_unused]] const ResolvedWord* (&axis_word)[kin::kMaxAxes] = d.axis_word;
   [[maybe_unused]] int (&group_code)[24] = d.group_code;
@@ -345,7 +353,7 @@ Controller::Impl::Step Controller::Impl::feed_spindle_tool_m(const Block& b, Dec
   [[maybe_unused]] bool& p_used = d.p_used;
   [[maybe_unused]] bool& any_axis = d.any_axis;
   [[maybe_unused]] ModalState& m = p.modal;
-  auto word = [&](char l) { return d.by_letter[l - 'A']; };
+  [[maybe_unused]] auto word = [&](char l) { return d.by_letter[l - 'A']; };
   if (const ResolvedWord* fw = word('F')) {
     if (fw->value < 0) return done(alarm(fw->column, alarm::kIllegalNegative, "F cannot be negative"));
     // F without a decimal point is whole mm/min (not an increment).
@@ -382,7 +390,7 @@ Controller::Impl::Step Controller::Impl::feed_spindle_tool_m(const Block& b, Dec
 }
 
 // STEP 8: G68 rotation and the G68.2 family (a plane definition ends the block).
-Controller::Impl::Step Controller::Impl::plane_definitions(const Block& b, Decoded& d, BlockPlan& p) {
+Controller::Impl::Step Controller::Impl::plane_definitions([[maybe_unused]] const Block& b, Decoded& d, BlockPlan& p) {
   [[maybe_unused]] const ResolvedWord* (&by_letter)[26] = d.by_letter;
   [[maybe_unused]] const ResolvedWord* (&axis_word)[kin::kMaxAxes] = d.axis_word;
   [[maybe_unused]] int (&group_code)[24] = d.group_code;
@@ -396,7 +404,7 @@ Controller::Impl::Step Controller::Impl::plane_definitions(const Block& b, Decod
   [[maybe_unused]] bool& p_used = d.p_used;
   [[maybe_unused]] bool& any_axis = d.any_axis;
   [[maybe_unused]] ModalState& m = p.modal;
-  auto word = [&](char l) { return d.by_letter[l - 'A']; };
+  [[maybe_unused]] auto word = [&](char l) { return d.by_letter[l - 'A']; };
   if (group_code[16] == g::kG68_2 || group_code[16] == g::kG68_3 || group_code[16] == g::kG68_4) {
     if (!setup_tw(p, group_code[16], axis_word, by_letter, group_col[16])) return done(false);
     return done(true);  // the block only defines the plane
@@ -429,7 +437,7 @@ Controller::Impl::Step Controller::Impl::plane_definitions(const Block& b, Decod
 }
 
 // STEP 9: the one-shot codes of group 00 (G04, G10, G52, G92, G53, G28, G53.1).
-Controller::Impl::Step Controller::Impl::group0(const Block& b, Decoded& d, BlockPlan& p) {
+Controller::Impl::Step Controller::Impl::group0([[maybe_unused]] const Block& b, Decoded& d, BlockPlan& p) {
   [[maybe_unused]] const ResolvedWord* (&by_letter)[26] = d.by_letter;
   [[maybe_unused]] const ResolvedWord* (&axis_word)[kin::kMaxAxes] = d.axis_word;
   [[maybe_unused]] int (&group_code)[24] = d.group_code;
@@ -443,7 +451,7 @@ Controller::Impl::Step Controller::Impl::group0(const Block& b, Decoded& d, Bloc
   [[maybe_unused]] bool& p_used = d.p_used;
   [[maybe_unused]] bool& any_axis = d.any_axis;
   [[maybe_unused]] ModalState& m = p.modal;
-  auto word = [&](char l) { return d.by_letter[l - 'A']; };
+  [[maybe_unused]] auto word = [&](char l) { return d.by_letter[l - 'A']; };
   any_axis = false;
   for (int i = 0; i < machine.axis_count(); ++i) any_axis = any_axis || axis_word[i];
 
@@ -573,7 +581,7 @@ Controller::Impl::Step Controller::Impl::group0(const Block& b, Decoded& d, Bloc
 
 // STEP 10: the motion of the block: G31, a five-axis mode's planning, or
 // plan_motion (G00-G03).
-bool Controller::Impl::plan_block_motion(const Block& b, Decoded& d, BlockPlan& p) {
+bool Controller::Impl::plan_block_motion([[maybe_unused]] const Block& b, Decoded& d, BlockPlan& p) {
   [[maybe_unused]] const ResolvedWord* (&by_letter)[26] = d.by_letter;
   [[maybe_unused]] const ResolvedWord* (&axis_word)[kin::kMaxAxes] = d.axis_word;
   [[maybe_unused]] int (&group_code)[24] = d.group_code;
@@ -587,7 +595,7 @@ bool Controller::Impl::plan_block_motion(const Block& b, Decoded& d, BlockPlan& 
   [[maybe_unused]] bool& p_used = d.p_used;
   [[maybe_unused]] bool& any_axis = d.any_axis;
   [[maybe_unused]] ModalState& m = p.modal;
-  auto word = [&](char l) { return d.by_letter[l - 'A']; };
+  [[maybe_unused]] auto word = [&](char l) { return d.by_letter[l - 'A']; };
   // G31: a linear move at F in the current mode that stops where the skip
   // signal comes on; group 01 is not changed by it.
   const bool skip_move = g0 == g::kG31;
@@ -642,8 +650,7 @@ bool Controller::Impl::plan_block_motion(const Block& b, Decoded& d, BlockPlan& 
     prog(i) = m.distance == g::kG91 ? prog(i) + v : v;
   }
   rotate(m, prog, 1.0);
-  kin::Joints target(prog.size());
-  for (int i = 0; i < prog.size(); ++i) target(i) = to_machine(i, prog(i), m, p.frame);
+  const kin::Joints target = to_machine(prog, m, p.frame);
   int col = words.empty() ? 1 : words.front().column;
   if (arc && !iw && !jw && !kw && !rw)
     return alarm(group_col[1] > 0 ? group_col[1] : col, alarm::kNoCircleRadius, "G02/G03 needs I/J/K or R; none given");
