@@ -28,6 +28,10 @@ struct MachineConfig {
   kin::ErrorMotions error_motions;
   /// The `drives:` section (servo dynamics), when the file has one.
   std::optional<Drives> drives;
+  /// `tool_length_reference: table` (H measured from a reference surface)
+  /// and that surface's gauge-line machine Z; false / 0 for gauge_line.
+  bool tool_length_from_table = false;
+  double tool_reference_z_mm = 0.0;
 };
 
 struct LoadResult {
