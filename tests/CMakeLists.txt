@@ -17,6 +17,7 @@ endfunction()
 
 add_subdirectory(kinematics)
 add_subdirectory(calibration)
+add_subdirectory(hybrid)
 add_subdirectory(probing)
 add_subdirectory(offsets)
 add_subdirectory(params)

@@ -103,6 +103,7 @@
 // position. `config` is set only when there is no error (warnings allowed).
 
 #include "pivot/machines/config.hpp"
+#include "pivot/machines/hybrid.hpp"
 #include "pivot/machines/setup.hpp"
 
 #include <fmt/format.h>
@@ -1327,6 +1328,13 @@ LoadResult single_error(const std::string& file, std::string message) {
 
 LoadResult load_text(const std::string& text, const std::string& file) {
   try {
+    // kind: hybrid-tripod has its own loader (machines/hybrid.hpp).
+    if (text.find(kHybridKind) != std::string::npos) {
+      const YAML::Node root = YAML::Load(text);
+      if (root.IsMap() && root["kind"] && root["kind"].IsScalar() && root["kind"].Scalar() == kHybridKind)
+        return single_error(file, "kind: hybrid-tripod is a hybrid machine (machines::load_hybrid): use it with "
+                                  "pivot calibrate --aacmm or pivot aacmm-synth; serial-chain commands do not take it");
+    }
     return Loader(file).run(text);
   } catch (const std::exception& e) {
     return single_error(file,

@@ -14,3 +14,8 @@ add_executable(pivot_bench parse_bench.cpp)
 target_link_libraries(pivot_bench PRIVATE pivot_interpreter benchmark::benchmark)
 target_compile_definitions(pivot_bench PRIVATE
   PIVOT_SHARED_DIR="${PIVOT_SHARED_DIR}")
+
+# issue 12: hybrid machine FK/IK and the default-plan distance identification
+add_executable(pivot_hybrid_bench hybrid_bench.cpp)
+target_link_libraries(pivot_hybrid_bench PRIVATE pivot_calibration pivot_machines benchmark::benchmark)
+target_compile_definitions(pivot_hybrid_bench PRIVATE PIVOT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

@@ -584,6 +584,12 @@ CalibrateCli& cli_state() {
 
 }  // namespace
 
+// hybrid machines (tools/src/aacmm_cli.cpp): pivot calibrate --aacmm, pivot aacmm-synth
+void add_aacmm_commands(CLI::App& app, CLI::App* calibrate);
+bool aacmm_requested();
+int run_aacmm_command(const std::string& machine, const std::string& json, bool apply, std::ostream& out,
+                      std::ostream& err);
+
 void add_calibrate_commands(CLI::App& app) {
   CalibrateCli& s = cli_state();
   s = CalibrateCli{};
@@ -591,8 +597,7 @@ void add_calibrate_commands(CLI::App& app) {
       "calibrate",
       "fit the rotary pivots to measured sphere centres (probe-sphere v1 CSV), trace the residual to candidate "
       "effects, report before/after");
-  c->add_option("data", s.data, "probe-sphere v1 CSV (# key: value header, seq,t_s,b_deg,c_deg,x_mm,y_mm,z_mm)")
-      ->required();
+  c->add_option("data", s.data, "probe-sphere v1 CSV (# key: value header, seq,t_s,b_deg,c_deg,x_mm,y_mm,z_mm)");
   c->add_option("--machine,-m", s.machine, "machine YAML file or name (default: the data's '# machine:' header)");
   c->add_option("--json", s.json, "write the report (JSON, schema in tools/include/pivot/app/calibrate.hpp)");
   c->add_option("--plots", s.plots, "write residuals.svg (before/after, by measurement and by angle) into DIR");
@@ -622,21 +627,27 @@ void add_calibrate_commands(CLI::App& app) {
   g->add_option("-o,--output", s.output, "output CSV")->required();
   g->add_option("--seed", s.seed, "override the spec's noise seed")->check(CLI::NonNegativeNumber);
   s.synth = g;
+  add_aacmm_commands(app, c);
 }
 
 bool calibrate_command_parsed() {
   const CalibrateCli& s = cli_state();
-  return (s.calibrate && s.calibrate->parsed()) || (s.synth && s.synth->parsed());
+  return (s.calibrate && s.calibrate->parsed()) || (s.synth && s.synth->parsed()) || aacmm_requested();
 }
 
 int run_calibrate_command(std::ostream& out, std::ostream& err) {
   const CalibrateCli& s = cli_state();
+  if (aacmm_requested()) return run_aacmm_command(s.machine, s.json, s.apply, out, err);
   if (s.synth && s.synth->parsed()) {
     ProbeSynthRequest rq;
     rq.spec = s.spec;
     rq.output = s.output;
     if (s.seed >= 0) rq.seed = static_cast<std::uint64_t>(s.seed);
     return probe_synth_command(rq, out, err);
+  }
+  if (s.data.empty()) {
+    err << "error: calibrate: DATA (probe-sphere CSV) or --aacmm POINTS.csv is required\n";
+    return 2;
   }
   if (s.axis_track) {
     if (s.apply || !s.machine.empty() || !s.candidates.empty()) {
