@@ -128,7 +128,12 @@ HybridLoadResult load_hybrid_text(const std::string& text, const std::string& fi
     cfg.name = root["name"].Scalar();
   }
   if (!root["kind"] || !root["kind"].IsScalar() || root["kind"].Scalar() != kHybridKind)
-    c.error(root["kind"] ? root["kind"].Mark() : root.Mark(), std::string("kind: expected ") + kHybridKind);
+  {
+    c.error(root["kind"] ? root["kind"].Mark() : root.Mark(), std::string("kind: expected ") + kHybridKind +
+                                                                  " (this loader reads hybrid machines only)");
+    res.diagnostics = c.diags;
+    return res;
+  }
 
   hyb::Params nominal = hyb::nominal_params();
   if (root["nominal"]) params_map(c, root["nominal"], "nominal", false, nominal, true);

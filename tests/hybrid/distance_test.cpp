@@ -284,3 +284,34 @@ TEST(DistanceCalibration, TheEffectLoopFindsTheUndeclaredEffects) {
   for (const auto& pr : rep.parameters)
     if (pr.index == hyb::kC0) EXPECT_LT(std::abs(pr.value - 0.02), 4.0 * pr.sigma);
 }
+
+// Repeated trials (new noise and arm placement each): the spread of each
+// estimate must match the sigma the tool predicts from one trial (the
+// sandwich covariance; the naive sigma^2 (J^T J)^-1 is too small).
+TEST(DistanceCalibration, MonteCarloSpreadMatchesThePredictedSigma) {
+  const machines::HybridConfig c = exechon();
+  calib::AacmmPlan plan;
+  plan.poses = 60;
+  plan.distances = 1200;
+  plan.seed = 100;
+  calib::DistanceOptions opt;
+  opt.effect_loop = false;
+  const calib::MonteCarloResult mc = calib::monte_carlo(c.nominal, c.actual, plan, 8, opt);
+  ASSERT_EQ(mc.trials, 8);
+  calib::AacmmData d;
+  std::string err;
+  ASSERT_TRUE(calib::synthesize_aacmm(c.actual, plan, d, err)) << err;
+  calib::DistanceReport rep;
+  std::vector<pivot::Diagnostic> ds;
+  ASSERT_TRUE(calib::identify_distances(c.nominal, d, opt, rep, ds));
+  std::vector<double> ratio;
+  for (const auto& pr : rep.parameters)
+    if (pr.estimated && pr.index < hyb::kPaperParams) ratio.push_back(mc.stddev[static_cast<std::size_t>(pr.index)] / pr.sigma);
+  ASSERT_EQ(ratio.size(), 23u);
+  std::sort(ratio.begin(), ratio.end());
+  const double median = ratio[ratio.size() / 2];
+  std::printf("MC spread / predicted sigma: median %.3f (min %.3f, max %.3f); non-reproducing: %s\n", median,
+              ratio.front(), ratio.back(), names(mc.non_reproducing).c_str());
+  EXPECT_GT(median, 0.6);
+  EXPECT_LT(median, 1.6);
+}

@@ -306,7 +306,8 @@ int run_aacmm_command(const std::string& machine, const std::string& json, bool 
                        e.rms_after_um, e.delta_bic);
   out << fmt::format("unexplained residual: {}\n", r.unexplained ? "yes" : "no");
   if (before.ok && after.ok)
-    out << fmt::format("hole pitches (true machine): max |error| {:.4f} mm with the nominal model, {:.4f} mm identified\n",
+    out << fmt::format("hole pitches on the machine file's true_geometry: max |error| {:.4f} mm with the nominal model, {:.4f} mm "
+                       "identified\n",
                        before.max_abs_mm(), after.max_abs_mm());
   if (!json.empty() &&
       !write_atomic(json, report_json(r, data, cfg.name, before, after, s.monte_carlo > 0 ? &mc : nullptr), err))
