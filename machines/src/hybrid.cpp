@@ -116,25 +116,24 @@ HybridLoadResult load_hybrid_text(const std::string& text, const std::string& fi
   }
   HybridConfig cfg;
   cfg.source = file;
-  for (const auto& kv : root) {
-    const std::string key = kv.first.as<std::string>("");
-    if (key != "name" && key != "kind" && key != "nominal" && key != "strokes" && key != "true_geometry")
-      c.error(kv.first.Mark(), "unknown key '" + key + "' (known: name kind nominal strokes true_geometry)");
-  }
   if (!root["name"] || !root["name"].IsScalar() ||
       !std::regex_match(root["name"].Scalar(), std::regex("[a-z0-9-]+"))) {
     c.error(root["name"] ? root["name"].Mark() : root.Mark(), "name: required, [a-z0-9-]+");
   } else {
     cfg.name = root["name"].Scalar();
   }
-  if (!root["kind"] || !root["kind"].IsScalar() || root["kind"].Scalar() != kHybridKind)
-  {
+  if (!root["kind"] || !root["kind"].IsScalar() || root["kind"].Scalar() != kHybridKind) {
     c.error(root["kind"] ? root["kind"].Mark() : root.Mark(), std::string("kind: expected ") + kHybridKind +
                                                                   " (this loader reads hybrid machines only)");
     res.diagnostics = c.diags;
     return res;
   }
 
+  for (const auto& kv : root) {
+    const std::string key = kv.first.as<std::string>("");
+    if (key != "name" && key != "kind" && key != "nominal" && key != "strokes" && key != "true_geometry")
+      c.error(kv.first.Mark(), "unknown key '" + key + "' (known: name kind nominal strokes true_geometry)");
+  }
   hyb::Params nominal = hyb::nominal_params();
   if (root["nominal"]) params_map(c, root["nominal"], "nominal", false, nominal, true);
   hyb::Limits lim;

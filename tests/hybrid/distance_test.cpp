@@ -43,6 +43,11 @@ TEST(HybridMachineFile, LoadsTheShippedMachineWithTable3AsTruth) {
   EXPECT_FALSE(lr.config);
   ASSERT_FALSE(lr.diagnostics.empty());
   EXPECT_NE(lr.diagnostics[0].message.find("load_hybrid"), std::string::npos);
+  // ... and the hybrid loader refuses a serial machine with one error at its kind.
+  const machines::HybridLoadResult hr = machines::load_hybrid(std::string(PIVOT_SOURCE_DIR) + "/machines/bc-trunnion.yaml");
+  EXPECT_FALSE(hr.config);
+  ASSERT_EQ(hr.diagnostics.size(), 1u);
+  EXPECT_NE(pivot::format(hr.diagnostics[0]).find("error: kind: expected hybrid-tripod"), std::string::npos);
 }
 
 TEST(HybridMachineFile, BadValuesPointAtTheNode) {

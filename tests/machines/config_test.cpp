@@ -3,6 +3,7 @@
 // robustness against arbitrary input.
 
 #include "pivot/machines/config.hpp"
+#include "pivot/machines/hybrid.hpp"
 
 #include <gtest/gtest.h>
 
@@ -187,6 +188,11 @@ TEST(ShippedMachines, EveryYamlInMachinesLoads) {
   for (const fs::directory_entry& e : fs::directory_iterator(kRoot / "machines")) {
     if (e.path().extension() != ".yaml") continue;
     ++count;
+    if (machine_kind(e.path()) == kHybridKind) {  // hybrid machines: their own loader (machines/hybrid.hpp)
+      const HybridLoadResult h = load_hybrid(e.path());
+      EXPECT_TRUE(h.config.has_value() && h.diagnostics.empty()) << e.path();
+      continue;
+    }
     const LoadResult r = load(e.path());
     EXPECT_TRUE(r.config.has_value()) << e.path() << "\n" << all_messages(r);
     EXPECT_TRUE(r.diagnostics.empty()) << e.path() << "\n" << all_messages(r);
