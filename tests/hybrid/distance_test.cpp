@@ -226,6 +226,16 @@ TEST(DistanceCalibration, DefaultExperimentOnTheShippedMachine) {
   EXPECT_NEAR(rep.point_sigma_mm, 0.018 / std::sqrt(3.0), 0.1 * 0.018 / std::sqrt(3.0));
   EXPECT_GT(before.max_abs_mm(), 0.05);
   EXPECT_LT(after.max_abs_mm(), 0.2 * before.max_abs_mm());
+  // The figures of docs/hybrid.md (deterministic: seeded mt19937_64 + Box-Muller).
+  EXPECT_NEAR(rep.rms_before_um, 1102.376, 0.01);
+  EXPECT_NEAR(rep.rms_after_um, 13.400, 0.01);
+  EXPECT_NEAR(rep.condition_number, 1016.0, 1.0);
+  EXPECT_EQ(names(weak), "b1 b2 b3 f e B1X B1Y B1Z B2X B2Y B2Z B3X B3Z w2y w2z Rx");
+  EXPECT_NEAR(before.max_abs_mm(), 0.1176, 1e-4);
+  EXPECT_LT(after.max_abs_mm(), 0.001);
+  // The paper's non-reproducing list is inside pivot's weak set.
+  for (int i : {hyb::kB1, hyb::kB2, hyb::kB3, hyb::kF, hyb::kE, hyb::kB1Y, hyb::kB2X, hyb::kB2Z, hyb::kW2z})
+    EXPECT_TRUE(has(weak, i)) << hyb::kParamNames[static_cast<std::size_t>(i)];
 }
 
 TEST(DistanceCalibration, LevenbergMarquardtReachesTheSameMinimum) {
