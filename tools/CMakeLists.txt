@@ -1,6 +1,6 @@
 # CLI glue. pivot_app holds the command implementations (testable);
 # the pivot executable registers one subcommand per file of src/cli/.
-add_library(pivot_app STATIC src/check.cpp src/output.cpp src/svg_plot.cpp src/errormap.cpp src/params_cli.cpp src/post.cpp src/run.cpp src/axis_track_cli.cpp src/calibrate.cpp src/store_lock.cpp src/servo_cli.cpp src/robot_cli.cpp)
+add_library(pivot_app STATIC src/check.cpp src/output.cpp src/svg_plot.cpp src/errormap.cpp src/params_cli.cpp src/post.cpp src/run.cpp src/axis_track_cli.cpp src/calibrate.cpp src/store_lock.cpp src/servo_cli.cpp src/robot_cli.cpp src/aacmm_cli.cpp)
 target_include_directories(pivot_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(pivot_app PUBLIC pivot_servo pivot_sim pivot_post pivot_calibration pivot_probing pivot_interpreter pivot_machines pivot_offsets pivot_params pivot_kinematics fmt::fmt CLI11::CLI11)
 

@@ -24,3 +24,8 @@ target_compile_definitions(pivot_servo_bench PRIVATE PIVOT_SOURCE_DIR="${CMAKE_S
 add_executable(robot_bench robot_bench.cpp)
 target_link_libraries(robot_bench PRIVATE pivot_calibration pivot_machines benchmark::benchmark)
 target_compile_definitions(robot_bench PRIVATE PIVOT_SHARED_DIR="${PIVOT_SHARED_DIR}" PIVOT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+
+# issue 12: hybrid machine FK/IK and the default-plan distance identification
+add_executable(pivot_hybrid_bench hybrid_bench.cpp)
+target_link_libraries(pivot_hybrid_bench PRIVATE pivot_calibration pivot_machines benchmark::benchmark)
+target_compile_definitions(pivot_hybrid_bench PRIVATE PIVOT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

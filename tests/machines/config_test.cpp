@@ -4,6 +4,7 @@
 
 #include "pivot/machines/config.hpp"
 #include "pivot/machines/robot.hpp"
+#include "pivot/machines/hybrid.hpp"
 
 #include <gtest/gtest.h>
 
@@ -186,6 +187,11 @@ TEST(ShippedMachines, EveryYamlInMachinesLoads) {
     ++count;
     if (pivot::machines::is_robot_file(e.path())) {  // kind serial-robot: machines/robot.hpp
       EXPECT_TRUE(pivot::machines::load_robot(e.path()).config.has_value()) << e.path();
+      continue;
+    }
+    if (machine_kind(e.path()) == kHybridKind) {  // hybrid machines: their own loader (machines/hybrid.hpp)
+      const HybridLoadResult h = load_hybrid(e.path());
+      EXPECT_TRUE(h.config.has_value() && h.diagnostics.empty()) << e.path();
       continue;
     }
     const LoadResult r = load(e.path());
