@@ -171,6 +171,9 @@ TEST(LeastSquares, ManifoldStepsKeepTheStateOnTheSphere) {
   Eigen::VectorXd x = Eigen::Vector3d(0.2, 0.9, 0.1).normalized();  // far from the answer
   int calls = 0;
   lsq::Options o;
+  o.max_iterations = 100;
+  o.function_tolerance = 0.0;  // run until no step lowers the cost: rounding level
+  o.parameter_tolerance = 0.0;
   o.on_iteration = [&](const lsq::Iteration& it) {
     ++calls;
     EXPECT_GE(it.cost_drop, 0.0);
@@ -179,7 +182,10 @@ TEST(LeastSquares, ManifoldStepsKeepTheStateOnTheSphere) {
   EXPECT_EQ(s.termination, lsq::Termination::Converged);
   ASSERT_EQ(x.size(), 3);  // the state keeps its ambient size
   EXPECT_NEAR(x.norm(), 1.0, 1e-15);
-  EXPECT_LT((Eigen::Vector3d(x) - expected).norm(), 1e-9);
+  // Not rounding: the residual at the minimum is not zero (|u - d_i| ~ 0.2), so
+  // the central-difference Jacobian's O(h^2) error moves the fixed point by
+  // ~1e-11 (measured 4e-11).
+  EXPECT_LT((Eigen::Vector3d(x) - expected).norm(), 1e-10);
   EXPECT_EQ(calls, s.iterations);
 }
 
