@@ -26,7 +26,6 @@ Diagnostic make_diag(const std::string& file, int line, int column, std::string 
   return d;
 }
 
-
 // Splits one line (comment and CR already removed) into tokens.
 std::vector<Token> tokenize(std::string_view line) {
   std::vector<Token> out;
@@ -42,8 +41,7 @@ std::vector<Token> tokenize(std::string_view line) {
 }
 
 // Reads the whole file; false (and a diagnostic) on any I/O error.
-bool read_file(const std::filesystem::path& path, std::string& out,
-               std::vector<Diagnostic>& diags) {
+bool read_file(const std::filesystem::path& path, std::string& out, std::vector<Diagnostic>& diags) {
   const std::string file = path.string();
   int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
   if (fd < 0) {

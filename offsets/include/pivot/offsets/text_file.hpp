@@ -40,7 +40,6 @@ bool read_file(const std::filesystem::path& path, std::string& out, std::vector<
 /// Atomic write of `contents` to `path` (temp file in the same directory,
 /// fsync, rename, fsync of the directory). Shared by every writer of user
 /// data and output files.
-bool atomic_write(const std::filesystem::path& path, std::string_view contents,
-                  std::vector<Diagnostic>& diagnostics);
+bool atomic_write(const std::filesystem::path& path, std::string_view contents, std::vector<Diagnostic>& diagnostics);
 
 }  // namespace pivot::offsets
