@@ -14,6 +14,7 @@
 #include "pivot/app/calibrate.hpp"
 #include "pivot/app/robot_cli.hpp"
 #include "pivot/calibration/robot_calibrate.hpp"
+#include "../support/machines.hpp"  // machines/ by name from any working directory
 
 using namespace pivot;
 namespace fs = std::filesystem;
