@@ -521,6 +521,7 @@ struct Controller::Impl {
     bool is_g65 = false;
     bool p_used = false;      // P belongs to G54.1 / M98 / M99
     bool any_axis = false;    // an axis word is left for motion
+    const ResolvedWord* word(char letter) const { return by_letter[letter - 'A']; }
   };
   Decoded decoded;  // reused per block
   Step parameter_input(const Block& b, Decoded& d, BlockPlan& p);

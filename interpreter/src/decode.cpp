@@ -34,21 +34,7 @@ bool Controller::Impl::prepare(const Block& b, BlockPlan& p) {
 }
 
 // STEP 2: under G10 L52 a block is "N<no> R<value>" parameter input until G11.
-Controller::Impl::Step Controller::Impl::parameter_input([[maybe_unused]] const Block& b, Decoded& d, BlockPlan& p) {
-  [[maybe_unused]] const ResolvedWord* (&by_letter)[26] = d.by_letter;
-  [[maybe_unused]] const ResolvedWord* (&axis_word)[kin::kMaxAxes] = d.axis_word;
-  [[maybe_unused]] int (&group_code)[24] = d.group_code;
-  [[maybe_unused]] int (&group_col)[24] = d.group_col;
-  [[maybe_unused]] int& g0 = d.g0;
-  [[maybe_unused]] int& g0_col = d.g0_col;
-  [[maybe_unused]] int (&m_codes)[3] = d.m_codes;
-  [[maybe_unused]] int (&m_cols)[3] = d.m_cols;
-  [[maybe_unused]] int& m_count = d.m_count;
-  [[maybe_unused]] bool& is_g65 = d.is_g65;
-  [[maybe_unused]] bool& p_used = d.p_used;
-  [[maybe_unused]] bool& any_axis = d.any_axis;
-  [[maybe_unused]] ModalState& m = p.modal;
-  [[maybe_unused]] auto word = [&](char l) { return d.by_letter[l - 'A']; };
+Controller::Impl::Step Controller::Impl::parameter_input([[maybe_unused]] const Block& b, [[maybe_unused]] Decoded& d, BlockPlan& p) {
   if (modal.g10_l52) {
     // Programmable parameter input: "N<no> R<value>" (a bit parameter takes
     // Q<bit> R0/1, or R<byte>) until G11.
@@ -80,33 +66,19 @@ Controller::Impl::Step Controller::Impl::parameter_input([[maybe_unused]] const 
 // STEP 3: decode the words: G codes by modal group (unknown / unsupported / two of
 // group 00 are alarms), up to three M codes, each address once, axes of this machine.
 // A G65 block stops here: its words are arguments.
-Controller::Impl::Step Controller::Impl::decode([[maybe_unused]] const Block& b, Decoded& d, BlockPlan& p) {
-  [[maybe_unused]] const ResolvedWord* (&by_letter)[26] = d.by_letter;
-  [[maybe_unused]] const ResolvedWord* (&axis_word)[kin::kMaxAxes] = d.axis_word;
-  [[maybe_unused]] int (&group_code)[24] = d.group_code;
-  [[maybe_unused]] int (&group_col)[24] = d.group_col;
-  [[maybe_unused]] int& g0 = d.g0;
-  [[maybe_unused]] int& g0_col = d.g0_col;
-  [[maybe_unused]] int (&m_codes)[3] = d.m_codes;
-  [[maybe_unused]] int (&m_cols)[3] = d.m_cols;
-  [[maybe_unused]] int& m_count = d.m_count;
-  [[maybe_unused]] bool& is_g65 = d.is_g65;
-  [[maybe_unused]] bool& p_used = d.p_used;
-  [[maybe_unused]] bool& any_axis = d.any_axis;
-  [[maybe_unused]] ModalState& m = p.modal;
-  [[maybe_unused]] auto word = [&](char l) { return d.by_letter[l - 'A']; };
+Controller::Impl::Step Controller::Impl::decode([[maybe_unused]] const Block& b, Decoded& d, [[maybe_unused]] BlockPlan& p) {
   std::fill(std::begin(d.by_letter), std::end(d.by_letter), nullptr);
   std::fill(std::begin(d.axis_word), std::end(d.axis_word), nullptr);
-  std::fill(std::begin(group_code), std::end(group_code), -1);
-  std::fill(std::begin(group_col), std::end(group_col), 0);
+  std::fill(std::begin(d.group_code), std::end(d.group_code), -1);
+  std::fill(std::begin(d.group_col), std::end(d.group_col), 0);
   d.g0 = -1;
   d.g0_col = d.m_count = 0;
   d.is_g65 = d.p_used = d.any_axis = false;
   for (const ResolvedWord& w : words)
-    if (w.letter == 'G' && std::abs(w.value - 65.0) < 1e-9) is_g65 = true;
+    if (w.letter == 'G' && std::abs(w.value - 65.0) < 1e-9) d.is_g65 = true;
 
   for (const ResolvedWord& w : words) {
-    if (is_g65 && (w.letter == 'N' || w.letter == 'O' || (w.letter == 'G' && std::abs(w.value - 65.0) > 1e-9)))
+    if (d.is_g65 && (w.letter == 'N' || w.letter == 'O' || (w.letter == 'G' && std::abs(w.value - 65.0) > 1e-9)))
       return done(alarm(w.column, alarm::kIllegalArgument, std::string(1, w.letter) + " cannot be a G65 argument"));
     if (w.letter == 'G') {
       double tenth = w.value * 10.0;
@@ -119,14 +91,14 @@ Controller::Impl::Step Controller::Impl::decode([[maybe_unused]] const Block& b,
         return done(alarm(w.column, alarm::kImproperGCode,
                      gcode_name(code10) + " is not available: pivot does not simulate it (see README)"));
       if (g->group == 0) {
-        if (g0 >= 0 && g0 != code10)
+        if (d.g0 >= 0 && d.g0 != code10)
           return done(alarm(w.column, alarm::kImproperGCode,
-                       gcode_name(g0) + " and " + gcode_name(code10) + " cannot share a block"));
-        g0 = code10;
-        g0_col = w.column;
+                       gcode_name(d.g0) + " and " + gcode_name(code10) + " cannot share a block"));
+        d.g0 = code10;
+        d.g0_col = w.column;
       } else {
-        group_code[g->group] = code10;  // last one of a group is valid (Fanuc)
-        group_col[g->group] = w.column;
+        d.group_code[g->group] = code10;  // last one of a group is valid (Fanuc)
+        d.group_col[g->group] = w.column;
       }
       continue;
     }
@@ -134,9 +106,9 @@ Controller::Impl::Step Controller::Impl::decode([[maybe_unused]] const Block& b,
       if (w.has_decimal && !w.from_expr)
         return done(alarm(w.column, alarm::kIllegalDecimal, "M code takes no decimal point"));
       if (w.value < 0) return done(alarm(w.column, alarm::kIllegalNegative, "M code cannot be negative"));
-      if (m_count == 3) return done(alarm(w.column, alarm::kTooManyMCodes, "more than three M codes in one block"));
-      m_cols[m_count] = w.column;
-      m_codes[m_count++] = static_cast<int>(std::lround(w.value));
+      if (d.m_count == 3) return done(alarm(w.column, alarm::kTooManyMCodes, "more than three M codes in one block"));
+      d.m_cols[d.m_count] = w.column;
+      d.m_codes[d.m_count++] = static_cast<int>(std::lround(w.value));
       continue;
     }
     if (!is_known_letter(w.letter))
@@ -144,68 +116,55 @@ Controller::Impl::Step Controller::Impl::decode([[maybe_unused]] const Block& b,
     if (is_axis_letter(w.letter)) {
       int axis = axis_of_letter[static_cast<size_t>(w.letter - 'A')];
       if (axis >= 0) {
-        if (axis_word[axis] && !is_g65)
+        if (d.axis_word[axis] && !d.is_g65)
           return done(alarm(w.column, alarm::kDuplicateAddress,
                        std::string("address ") + w.letter + " appears twice in one block"));
-        axis_word[axis] = &w;
-      } else if (!is_g65 && w.letter != 'A' && w.letter != 'B' && w.letter != 'C') {
+        d.axis_word[axis] = &w;
+      } else if (!d.is_g65 && w.letter != 'A' && w.letter != 'B' && w.letter != 'C') {
         return done(alarm(w.column, alarm::kImproperAddress,
                      std::string("axis ") + w.letter + " is not on machine " + machine.name));
       }
     }
     int li = w.letter - 'A';
-    if (by_letter[li] && !is_g65)
+    if (d.by_letter[li] && !d.is_g65)
       return done(alarm(w.column, alarm::kDuplicateAddress,
                    std::string("address ") + w.letter + " appears twice in one block"));
-    by_letter[li] = &w;
+    d.by_letter[li] = &w;
   }
-  feed_in_block = word('F') != nullptr;
+  feed_in_block = d.word('F') != nullptr;
   // A B C on a machine without that rotary: improper address (G65 args excepted).
-  if (!is_g65)
+  if (!d.is_g65)
     for (char l : {'A', 'B', 'C'})
-      if (word(l) && axis_of_letter[static_cast<size_t>(l - 'A')] < 0)
-        return done(alarm(word(l)->column, alarm::kImproperAddress,
+      if (d.word(l) && axis_of_letter[static_cast<size_t>(l - 'A')] < 0)
+        return done(alarm(d.word(l)->column, alarm::kImproperAddress,
                      std::string("axis ") + l + " is not on machine " + machine.name));
-  if (is_g65) return done(true);  // arguments only; the flow layer performs the call
+  if (d.is_g65) return done(true);  // arguments only; the flow layer performs the call
   return Step::Next;
 }
 
 // STEP 4: the modal groups of the block, the work coordinate system, H and D.
 Controller::Impl::Step Controller::Impl::modal_groups([[maybe_unused]] const Block& b, Decoded& d, BlockPlan& p) {
-  [[maybe_unused]] const ResolvedWord* (&by_letter)[26] = d.by_letter;
-  [[maybe_unused]] const ResolvedWord* (&axis_word)[kin::kMaxAxes] = d.axis_word;
-  [[maybe_unused]] int (&group_code)[24] = d.group_code;
-  [[maybe_unused]] int (&group_col)[24] = d.group_col;
-  [[maybe_unused]] int& g0 = d.g0;
-  [[maybe_unused]] int& g0_col = d.g0_col;
-  [[maybe_unused]] int (&m_codes)[3] = d.m_codes;
-  [[maybe_unused]] int (&m_cols)[3] = d.m_cols;
-  [[maybe_unused]] int& m_count = d.m_count;
-  [[maybe_unused]] bool& is_g65 = d.is_g65;
-  [[maybe_unused]] bool& p_used = d.p_used;
-  [[maybe_unused]] bool& any_axis = d.any_axis;
-  [[maybe_unused]] ModalState& m = p.modal;
-  [[maybe_unused]] auto word = [&](char l) { return d.by_letter[l - 'A']; };
-  if (group_code[6] >= 0) m.units = group_code[6];
-  if (group_code[3] >= 0) m.distance = group_code[3];
-  if (group_code[2] >= 0) m.plane = group_code[2];
-  if (group_code[5] >= 0) m.feed_mode = group_code[5];
-  if (group_code[7] >= 0) m.cutter = group_code[7];
-  if (group_code[9] >= 0) m.canned = group_code[9];
-  if (group_code[10] >= 0) m.retract = group_code[10];
-  if (group_code[15] >= 0) m.path_mode = group_code[15];
-  if (group_code[1] >= 0) m.motion = group_code[1];
+  ModalState& m = p.modal;
+  if (d.group_code[6] >= 0) m.units = d.group_code[6];
+  if (d.group_code[3] >= 0) m.distance = d.group_code[3];
+  if (d.group_code[2] >= 0) m.plane = d.group_code[2];
+  if (d.group_code[5] >= 0) m.feed_mode = d.group_code[5];
+  if (d.group_code[7] >= 0) m.cutter = d.group_code[7];
+  if (d.group_code[9] >= 0) m.canned = d.group_code[9];
+  if (d.group_code[10] >= 0) m.retract = d.group_code[10];
+  if (d.group_code[15] >= 0) m.path_mode = d.group_code[15];
+  if (d.group_code[1] >= 0) m.motion = d.group_code[1];
 
-  p_used = false;
-  if (group_code[14] >= 0) {
-    int code = group_code[14];
-    const ResolvedWord* pw = word('P');
-    if (code == g::kG54 && pw && g0 != g::kG10 && g0 != g::kG04) code = g::kG54_1;  // G54 Pn alias of G54.1 Pn
+  d.p_used = false;
+  if (d.group_code[14] >= 0) {
+    int code = d.group_code[14];
+    const ResolvedWord* pw = d.word('P');
+    if (code == g::kG54 && pw && d.g0 != g::kG10 && d.g0 != g::kG04) code = g::kG54_1;  // G54 Pn alias of G54.1 Pn
     if (code == g::kG54_1) {
       long pn = 1;
-      if (pw && g0 != g::kG10 && g0 != g::kG04) {
+      if (pw && d.g0 != g::kG10 && d.g0 != g::kG04) {
         if (!int_word(pw, "G54.1 P", 1, offsets::kG541Count, pn)) return done(false);
-        p_used = true;
+        d.p_used = true;
       }
       m.work_index = offsets::g54_1(static_cast<int>(pn));
     } else {
@@ -213,12 +172,12 @@ Controller::Impl::Step Controller::Impl::modal_groups([[maybe_unused]] const Blo
     }
     m.work = code;
   }
-  if (const ResolvedWord* hw = word('H')) {
+  if (const ResolvedWord* hw = d.word('H')) {
     long h = 0;
     if (!int_word(hw, "H", 0, offsets::kMaxTools, h)) return done(false);
     m.h = static_cast<int>(h);
   }
-  if (const ResolvedWord* dw = word('D')) {
+  if (const ResolvedWord* dw = d.word('D')) {
     long d = 0;
     if (!int_word(dw, "D", 0, offsets::kMaxTools, d)) return done(false);
     m.d = static_cast<int>(d);
@@ -228,32 +187,18 @@ Controller::Impl::Step Controller::Impl::modal_groups([[maybe_unused]] const Blo
 
 // STEP 5: the block's checks against the active five-axis mode: codes a TCP
 // control refuses while G43.4/G43.5 is on [U].
-Controller::Impl::Step Controller::Impl::check_mode_refusals([[maybe_unused]] const Block& b, Decoded& d, BlockPlan& p) {
-  [[maybe_unused]] const ResolvedWord* (&by_letter)[26] = d.by_letter;
-  [[maybe_unused]] const ResolvedWord* (&axis_word)[kin::kMaxAxes] = d.axis_word;
-  [[maybe_unused]] int (&group_code)[24] = d.group_code;
-  [[maybe_unused]] int (&group_col)[24] = d.group_col;
-  [[maybe_unused]] int& g0 = d.g0;
-  [[maybe_unused]] int& g0_col = d.g0_col;
-  [[maybe_unused]] int (&m_codes)[3] = d.m_codes;
-  [[maybe_unused]] int (&m_cols)[3] = d.m_cols;
-  [[maybe_unused]] int& m_count = d.m_count;
-  [[maybe_unused]] bool& is_g65 = d.is_g65;
-  [[maybe_unused]] bool& p_used = d.p_used;
-  [[maybe_unused]] bool& any_axis = d.any_axis;
-  [[maybe_unused]] ModalState& m = p.modal;
-  [[maybe_unused]] auto word = [&](char l) { return d.by_letter[l - 'A']; };
+Controller::Impl::Step Controller::Impl::check_mode_refusals([[maybe_unused]] const Block& b, Decoded& d, [[maybe_unused]] BlockPlan& p) {
   const bool tcp_before = modal.tcp != 0;
-  if (tcp_before && group_code[8] != g::kG49) {
+  if (tcp_before && d.group_code[8] != g::kG49) {
     // Codes a conservative TCP control refuses while G43.4/G43.5 is on [U].
     int bad_col = 0;
     const char* what = nullptr;
-    if (group_code[14] >= 0) { bad_col = group_col[14]; what = "a work coordinate change"; }
-    if (group_code[16] >= 0) { bad_col = group_col[16]; what = "G68 / G68.2 / G69"; }
-    if (group_code[23] >= 0) { bad_col = group_col[23]; what = "G54.2"; }
-    if (g0 == g::kG52 || g0 == g::kG92 || g0 == g::kG10 || g0 == g::kG28 || g0 == g::kG53_1 || g0 == g::kG53_6) {
-      bad_col = g0_col;
-      what = g0 == g::kG52 ? "G52" : g0 == g::kG92 ? "G92" : g0 == g::kG10 ? "G10" : g0 == g::kG28 ? "G28" : "G53.1 / G53.6";
+    if (d.group_code[14] >= 0) { bad_col = d.group_col[14]; what = "a work coordinate change"; }
+    if (d.group_code[16] >= 0) { bad_col = d.group_col[16]; what = "G68 / G68.2 / G69"; }
+    if (d.group_code[23] >= 0) { bad_col = d.group_col[23]; what = "G54.2"; }
+    if (d.g0 == g::kG52 || d.g0 == g::kG92 || d.g0 == g::kG10 || d.g0 == g::kG28 || d.g0 == g::kG53_1 || d.g0 == g::kG53_6) {
+      bad_col = d.g0_col;
+      what = d.g0 == g::kG52 ? "G52" : d.g0 == g::kG92 ? "G92" : d.g0 == g::kG10 ? "G10" : d.g0 == g::kG28 ? "G28" : "G53.1 / G53.6";
     }
     if (what)
       return done(alarm(bad_col, alarm::kFiveAxisConflict, std::string(what) + " is not allowed while tool centre point control (G43.4/G43.5) is on; cancel with G49 first"));
@@ -264,33 +209,20 @@ Controller::Impl::Step Controller::Impl::check_mode_refusals([[maybe_unused]] co
 // STEP 6: five-axis mode changes: G43/G44/G49/G43.4/G43.5 (group 08) and G54.2.
 // Mutual exclusion of the modes is checked here and in setup_tw (G68.2).
 Controller::Impl::Step Controller::Impl::five_axis_modes([[maybe_unused]] const Block& b, Decoded& d, BlockPlan& p) {
-  [[maybe_unused]] const ResolvedWord* (&by_letter)[26] = d.by_letter;
-  [[maybe_unused]] const ResolvedWord* (&axis_word)[kin::kMaxAxes] = d.axis_word;
-  [[maybe_unused]] int (&group_code)[24] = d.group_code;
-  [[maybe_unused]] int (&group_col)[24] = d.group_col;
-  [[maybe_unused]] int& g0 = d.g0;
-  [[maybe_unused]] int& g0_col = d.g0_col;
-  [[maybe_unused]] int (&m_codes)[3] = d.m_codes;
-  [[maybe_unused]] int (&m_cols)[3] = d.m_cols;
-  [[maybe_unused]] int& m_count = d.m_count;
-  [[maybe_unused]] bool& is_g65 = d.is_g65;
-  [[maybe_unused]] bool& p_used = d.p_used;
-  [[maybe_unused]] bool& any_axis = d.any_axis;
-  [[maybe_unused]] ModalState& m = p.modal;
-  [[maybe_unused]] auto word = [&](char l) { return d.by_letter[l - 'A']; };
-  if (group_code[8] >= 0) {
-    int code = group_code[8];
+  ModalState& m = p.modal;
+  if (d.group_code[8] >= 0) {
+    int code = d.group_code[8];
     m.length = code;
     if (code == g::kG43_4 || code == g::kG43_5) {
-      if (m.tw || (group_code[16] >= 0 && group_code[16] != g::kG69))
-        return done(alarm(group_col[8], alarm::kFiveAxisConflict, "G43.4/G43.5 cannot start while a tilted working plane (G68.2) is on"));
+      if (m.tw || (d.group_code[16] >= 0 && d.group_code[16] != g::kG69))
+        return done(alarm(d.group_col[8], alarm::kFiveAxisConflict, "G43.4/G43.5 cannot start while a tilted working plane (G68.2) is on"));
       if (m.fixture)
-        return done(alarm(group_col[8], alarm::kFiveAxisConflict, "G43.4/G43.5 cannot start while G54.2 is on; cancel it with G54.2 P0"));
-      if (code == g::kG43_5 && (word('I') || word('J') || word('K')) && has_table_rotaries())
-        return done(alarm(group_col[8], alarm::kFiveAxisConflict, "I J K in the G43.5 block itself need a tool-rotation (head/head) machine"));
+        return done(alarm(d.group_col[8], alarm::kFiveAxisConflict, "G43.4/G43.5 cannot start while G54.2 is on; cancel it with G54.2 P0"));
+      if (code == g::kG43_5 && (d.word('I') || d.word('J') || d.word('K')) && has_table_rotaries())
+        return done(alarm(d.group_col[8], alarm::kFiveAxisConflict, "I J K in the G43.5 block itself need a tool-rotation (head/head) machine"));
       if (code == g::kG43_5 && five.params->bit(19696, 5))
-        return done(alarm(group_col[8], alarm::kFiveAxisFormat, "G43.5 is not allowed with No. 19696#5 WKP = 1"));
-      if (m.h == 0) return done(alarm(group_col[8], alarm::kIllegalOffsetNumber, "G43.4/G43.5 needs an H offset number (H1..)"));
+        return done(alarm(d.group_col[8], alarm::kFiveAxisFormat, "G43.5 is not allowed with No. 19696#5 WKP = 1"));
+      if (m.h == 0) return done(alarm(d.group_col[8], alarm::kIllegalOffsetNumber, "G43.4/G43.5 needs an H offset number (H1..)"));
       if (!modal.tcp) {
         m.tcp = code;
         m.tcp_length_mm = tcp_length(m);
@@ -308,15 +240,15 @@ Controller::Impl::Step Controller::Impl::five_axis_modes([[maybe_unused]] const 
     } else {
       m.tcp = 0;
     }
-  } else if (m.tcp && word('H')) {
+  } else if (m.tcp && d.word('H')) {
     m.tcp_length_mm = tcp_length(m);
   }
-  if (group_code[23] >= 0) {  // G54.2 Pn: rotary table dynamic fixture offset
-    const ResolvedWord* pw = word('P');
+  if (d.group_code[23] >= 0) {  // G54.2 Pn: rotary table dynamic fixture offset
+    const ResolvedWord* pw = d.word('P');
     long n = 0;
-    if (!pw) return done(alarm(group_col[23], alarm::kIllegalOffsetNumber, "G54.2 needs P0..P8"));
+    if (!pw) return done(alarm(d.group_col[23], alarm::kIllegalOffsetNumber, "G54.2 needs P0..P8"));
     if (!int_word(pw, "G54.2 P", 0, offsets::kFixtureCount, n)) return done(false);
-    if (m.tw) return done(alarm(group_col[23], alarm::kFiveAxisConflict, "G54.2 cannot be used while G68.2 is on"));
+    if (m.tw) return done(alarm(d.group_col[23], alarm::kFiveAxisConflict, "G54.2 cannot be used while G68.2 is on"));
     m.fixture = static_cast<int>(n);
     if (n > 0) {
       five.used_g54_mode = true;
@@ -340,30 +272,17 @@ Controller::Impl::Step Controller::Impl::five_axis_modes([[maybe_unused]] const 
 
 // STEP 7: F, S, T and the M codes that change state (M98/M99 are flow).
 Controller::Impl::Step Controller::Impl::feed_spindle_tool_m([[maybe_unused]] const Block& b, Decoded& d, BlockPlan& p) {
-  [[maybe_unused]] const ResolvedWord* (&by_letter)[26] = d.by_letter;
-  [[maybe_unused]] const ResolvedWord* (&axis_word)[kin::kMaxAxes] = d.axis_word;
-  [[maybe_unused]] int (&group_code)[24] = d.group_code;
-  [[maybe_unused]] int (&group_col)[24] = d.group_col;
-  [[maybe_unused]] int& g0 = d.g0;
-  [[maybe_unused]] int& g0_col = d.g0_col;
-  [[maybe_unused]] int (&m_codes)[3] = d.m_codes;
-  [[maybe_unused]] int (&m_cols)[3] = d.m_cols;
-  [[maybe_unused]] int& m_count = d.m_count;
-  [[maybe_unused]] bool& is_g65 = d.is_g65;
-  [[maybe_unused]] bool& p_used = d.p_used;
-  [[maybe_unused]] bool& any_axis = d.any_axis;
-  [[maybe_unused]] ModalState& m = p.modal;
-  [[maybe_unused]] auto word = [&](char l) { return d.by_letter[l - 'A']; };
-  if (const ResolvedWord* fw = word('F')) {
+  ModalState& m = p.modal;
+  if (const ResolvedWord* fw = d.word('F')) {
     if (fw->value < 0) return done(alarm(fw->column, alarm::kIllegalNegative, "F cannot be negative"));
     // F without a decimal point is whole mm/min (not an increment).
     m.feed = (m.feed_mode == g::kG93) ? fw->value : fw->value * unit_mm(m);
   }
-  if (const ResolvedWord* sw = word('S')) {
+  if (const ResolvedWord* sw = d.word('S')) {
     if (sw->value < 0) return done(alarm(sw->column, alarm::kIllegalNegative, "S cannot be negative"));
     m.spindle_rpm = sw->value;
   }
-  if (const ResolvedWord* tw = word('T')) {
+  if (const ResolvedWord* tw = d.word('T')) {
     long t = 0;
     if (!int_word(tw, "T", 0, 99999999, t)) return done(false);
     m.tool_selected = static_cast<int>(t);
@@ -371,8 +290,8 @@ Controller::Impl::Step Controller::Impl::feed_spindle_tool_m([[maybe_unused]] co
 
   // Program flow M codes are handled by the caller; others change state here.
   bool flow_m = false;
-  for (int k = 0; k < m_count; ++k) {
-    int mc = m_codes[k];
+  for (int k = 0; k < d.m_count; ++k) {
+    int mc = d.m_codes[k];
     m.last_m = mc;
     switch (mc) {
       case 2: case 30: p.end_program = true; p.m30 = mc == 30; break;
@@ -381,36 +300,23 @@ Controller::Impl::Step Controller::Impl::feed_spindle_tool_m([[maybe_unused]] co
       case 98: case 99: flow_m = true; break;
       default: break;  // M00/M01/M08/M09 and machine M codes: no motion effect
     }
-    (void)m_cols[k];
+    (void)d.m_cols[k];
   }
-  if (flow_m) p_used = true;  // P and L belong to M98/M99
-  (void)p_used;
+  if (flow_m) d.p_used = true;  // P and L belong to M98/M99
+  (void)d.p_used;
 
   return Step::Next;
 }
 
 // STEP 8: G68 rotation and the G68.2 family (a plane definition ends the block).
 Controller::Impl::Step Controller::Impl::plane_definitions([[maybe_unused]] const Block& b, Decoded& d, BlockPlan& p) {
-  [[maybe_unused]] const ResolvedWord* (&by_letter)[26] = d.by_letter;
-  [[maybe_unused]] const ResolvedWord* (&axis_word)[kin::kMaxAxes] = d.axis_word;
-  [[maybe_unused]] int (&group_code)[24] = d.group_code;
-  [[maybe_unused]] int (&group_col)[24] = d.group_col;
-  [[maybe_unused]] int& g0 = d.g0;
-  [[maybe_unused]] int& g0_col = d.g0_col;
-  [[maybe_unused]] int (&m_codes)[3] = d.m_codes;
-  [[maybe_unused]] int (&m_cols)[3] = d.m_cols;
-  [[maybe_unused]] int& m_count = d.m_count;
-  [[maybe_unused]] bool& is_g65 = d.is_g65;
-  [[maybe_unused]] bool& p_used = d.p_used;
-  [[maybe_unused]] bool& any_axis = d.any_axis;
-  [[maybe_unused]] ModalState& m = p.modal;
-  [[maybe_unused]] auto word = [&](char l) { return d.by_letter[l - 'A']; };
-  if (group_code[16] == g::kG68_2 || group_code[16] == g::kG68_3 || group_code[16] == g::kG68_4) {
-    if (!setup_tw(p, group_code[16], axis_word, by_letter, group_col[16])) return done(false);
+  ModalState& m = p.modal;
+  if (d.group_code[16] == g::kG68_2 || d.group_code[16] == g::kG68_3 || d.group_code[16] == g::kG68_4) {
+    if (!setup_tw(p, d.group_code[16], d.axis_word, d.by_letter, d.group_col[16])) return done(false);
     return done(true);  // the block only defines the plane
   }
-  if (group_code[16] >= 0) {
-    if (group_code[16] == g::kG69) {
+  if (d.group_code[16] >= 0) {
+    if (d.group_code[16] == g::kG69) {
       m.rotation = g::kG69;
       m.tw = 0;
       m.tw_rotation.setIdentity();
@@ -419,17 +325,17 @@ Controller::Impl::Step Controller::Impl::plane_definitions([[maybe_unused]] cons
       int pa = m.plane == g::kG17 ? ax : m.plane == g::kG18 ? az : ay;
       int pb = m.plane == g::kG17 ? ay : m.plane == g::kG18 ? ax : az;
       if (pa < 0 || pb < 0)
-        return done(alarm(group_col[16], alarm::kIllegalPlaneAxis, "G68 plane axes are not on this machine"));
-      const ResolvedWord* rw = word('R');
+        return done(alarm(d.group_col[16], alarm::kIllegalPlaneAxis, "G68 plane axes are not on this machine"));
+      const ResolvedWord* rw = d.word('R');
       kin::Joints cur = program_position(m, p.q, p.frame);
       m.rot_a = pa;
       m.rot_b = pb;
-      m.rot_ca = axis_word[pa] ? length_mm(*axis_word[pa], m) : cur(pa);
-      m.rot_cb = axis_word[pb] ? length_mm(*axis_word[pb], m) : cur(pb);
+      m.rot_ca = d.axis_word[pa] ? length_mm(*d.axis_word[pa], m) : cur(pa);
+      m.rot_cb = d.axis_word[pb] ? length_mm(*d.axis_word[pb], m) : cur(pb);
       // position the centre in the work frame of the current (unrotated) program frame
       m.rot_angle = rw ? angle_rad(*rw) : 0.0;
       m.rotation = g::kG68;
-      axis_word[pa] = axis_word[pb] = nullptr;  // the centre, not a motion
+      d.axis_word[pa] = d.axis_word[pb] = nullptr;  // the centre, not a motion
     }
   }
 
@@ -438,35 +344,22 @@ Controller::Impl::Step Controller::Impl::plane_definitions([[maybe_unused]] cons
 
 // STEP 9: the one-shot codes of group 00 (G04, G10, G52, G92, G53, G28, G53.1).
 Controller::Impl::Step Controller::Impl::group0([[maybe_unused]] const Block& b, Decoded& d, BlockPlan& p) {
-  [[maybe_unused]] const ResolvedWord* (&by_letter)[26] = d.by_letter;
-  [[maybe_unused]] const ResolvedWord* (&axis_word)[kin::kMaxAxes] = d.axis_word;
-  [[maybe_unused]] int (&group_code)[24] = d.group_code;
-  [[maybe_unused]] int (&group_col)[24] = d.group_col;
-  [[maybe_unused]] int& g0 = d.g0;
-  [[maybe_unused]] int& g0_col = d.g0_col;
-  [[maybe_unused]] int (&m_codes)[3] = d.m_codes;
-  [[maybe_unused]] int (&m_cols)[3] = d.m_cols;
-  [[maybe_unused]] int& m_count = d.m_count;
-  [[maybe_unused]] bool& is_g65 = d.is_g65;
-  [[maybe_unused]] bool& p_used = d.p_used;
-  [[maybe_unused]] bool& any_axis = d.any_axis;
-  [[maybe_unused]] ModalState& m = p.modal;
-  [[maybe_unused]] auto word = [&](char l) { return d.by_letter[l - 'A']; };
-  any_axis = false;
-  for (int i = 0; i < machine.axis_count(); ++i) any_axis = any_axis || axis_word[i];
+  ModalState& m = p.modal;
+  d.any_axis = false;
+  for (int i = 0; i < machine.axis_count(); ++i) d.any_axis = d.any_axis || d.axis_word[i];
 
   // ---- group 00 ----
-  switch (g0) {
+  switch (d.g0) {
     case g::kG04: {  // dwell: P ms (no decimal) or X/U seconds
       double s = 0.0;
-      if (const ResolvedWord* pw = word('P')) {
+      if (const ResolvedWord* pw = d.word('P')) {
         if (pw->has_decimal && !pw->from_expr)
           return done(alarm(pw->column, alarm::kIllegalDecimal, "G04 P is in milliseconds and takes no decimal point"));
         s = pw->value / 1000.0;
-      } else if (const ResolvedWord* xw = word('X') ? word('X') : word('U')) {
+      } else if (const ResolvedWord* xw = d.word('X') ? d.word('X') : d.word('U')) {
         s = (xw->has_decimal || options.pocket_calculator) ? xw->value : xw->value * 0.001;
       }
-      if (s < 0) return done(alarm(g0_col, alarm::kIllegalNegative, "dwell time cannot be negative"));
+      if (s < 0) return done(alarm(d.g0_col, alarm::kIllegalNegative, "dwell time cannot be negative"));
       Motion& mo = p.motions[0];
       fill_motion(mo, MotionKind::Dwell, p.q, p.q, p);
       mo.duration_s = s;
@@ -474,11 +367,11 @@ Controller::Impl::Step Controller::Impl::group0([[maybe_unused]] const Block& b,
       return done(true);
     }
     case g::kG09: case g::kG11: break;  // G09 exact stop, G11: no effect here
-    case g::kG53_1: case g::kG53_6: return done(plan_g53_1(p, g0 == g::kG53_6, g0_col));
+    case g::kG53_1: case g::kG53_6: return done(plan_g53_1(p, d.g0 == g::kG53_6, d.g0_col));
     case g::kG10: {
-      const ResolvedWord* lw = word('L');
-      const ResolvedWord* pw = word('P');
-      if (!lw) return done(alarm(g0_col, alarm::kIllegalG10, "G10 needs L (2, 20, 1, 10-13)"));
+      const ResolvedWord* lw = d.word('L');
+      const ResolvedWord* pw = d.word('P');
+      if (!lw) return done(alarm(d.g0_col, alarm::kIllegalG10, "G10 needs L (2, 20, 1, 10-13)"));
       long l = 0;
       if (!int_word(lw, "G10 L", 0, 99, l)) return done(false);
       bool inc = m.distance == g::kG91;
@@ -488,12 +381,12 @@ Controller::Impl::Step Controller::Impl::group0([[maybe_unused]] const Block& b,
       }
       if (l == 21) {  // G54.2 fixture offset data: vector (linear) + reference angles (rotary)
         long pn = 0;
-        if (!pw) return done(alarm(g0_col, alarm::kIllegalG10, "G10 L21 needs P1..P8 (fixture offset set)"));
+        if (!pw) return done(alarm(d.g0_col, alarm::kIllegalG10, "G10 L21 needs P1..P8 (fixture offset set)"));
         if (!int_word(pw, "G10 L21 P", 1, offsets::kFixtureCount, pn)) return done(false);
         int index = offsets::fixture(static_cast<int>(pn));
         for (int i = 0; i < machine.axis_count(); ++i) {
-          if (!axis_word[i]) continue;
-          double v = axis_value(i, *axis_word[i], m);
+          if (!d.axis_word[i]) continue;
+          double v = axis_value(i, *d.axis_word[i], m);
           if (inc) v += store.work(index)[static_cast<size_t>(i)];
           p.work_writes[static_cast<size_t>(p.work_write_count++)] = {index, i, v};
         }
@@ -501,15 +394,15 @@ Controller::Impl::Step Controller::Impl::group0([[maybe_unused]] const Block& b,
       }
       if (l == 2 || l == 20) {
         long pn = 0;
-        if (!pw) return done(alarm(g0_col, alarm::kIllegalG10, "G10 L" + std::to_string(l) + " needs P"));
+        if (!pw) return done(alarm(d.g0_col, alarm::kIllegalG10, "G10 L" + std::to_string(l) + " needs P"));
         if (l == 2 && !int_word(pw, "G10 L2 P", 0, 6, pn)) return done(false);
         if (l == 20 && !int_word(pw, "G10 L20 P", 1, offsets::kG541Count, pn)) return done(false);
         int index = l == 2 ? static_cast<int>(pn) : offsets::g54_1(static_cast<int>(pn));
         for (int i = 0; i < machine.axis_count(); ++i) {
-          if (!axis_word[i]) continue;
-          double v = axis_value(i, *axis_word[i], m);
+          if (!d.axis_word[i]) continue;
+          double v = axis_value(i, *d.axis_word[i], m);
           if (std::abs(v) > 99999.0)
-            return done(alarm(axis_word[i]->column, alarm::kIllegalOffsetValue, "work offset value out of range"));
+            return done(alarm(d.axis_word[i]->column, alarm::kIllegalOffsetValue, "work offset value out of range"));
           if (inc) v += store.work(index)[static_cast<size_t>(i)];
           p.work_writes[static_cast<size_t>(p.work_write_count++)] = {index, i, v};
         }
@@ -517,10 +410,10 @@ Controller::Impl::Step Controller::Impl::group0([[maybe_unused]] const Block& b,
       }
       if (l == 1 || (l >= 10 && l <= 13)) {
         long pn = 0;
-        if (!pw) return done(alarm(g0_col, alarm::kIllegalG10, "G10 L" + std::to_string(l) + " needs P (offset number)"));
+        if (!pw) return done(alarm(d.g0_col, alarm::kIllegalG10, "G10 L" + std::to_string(l) + " needs P (offset number)"));
         if (!int_word(pw, "offset number P", 1, offsets::kMaxTools, pn)) return done(false);
-        const ResolvedWord* rw = word('R');
-        if (!rw) return done(alarm(g0_col, alarm::kIllegalG10, "G10 L" + std::to_string(l) + " needs R (offset value)"));
+        const ResolvedWord* rw = d.word('R');
+        if (!rw) return done(alarm(d.g0_col, alarm::kIllegalG10, "G10 L" + std::to_string(l) + " needs R (offset value)"));
         double v = length_mm(*rw, m);
         if (std::abs(v) > 9999.0) return done(alarm(rw->column, alarm::kIllegalOffsetValue, "offset value out of range"));
         // L1 / L10 H geometry, L11 H wear, L12 D geometry, L13 D wear
@@ -538,41 +431,41 @@ Controller::Impl::Step Controller::Impl::group0([[maybe_unused]] const Block& b,
     }
     case g::kG52: {  // local coordinate system: always absolute values
       for (int i = 0; i < machine.axis_count(); ++i)
-        if (axis_word[i]) p.frame.g52[static_cast<size_t>(i)] = axis_value(i, *axis_word[i], m);
+        if (d.axis_word[i]) p.frame.g52[static_cast<size_t>(i)] = axis_value(i, *d.axis_word[i], m);
       return done(true);
     }
     case g::kG92: {
       for (int i = 0; i < machine.axis_count(); ++i) {
-        if (!axis_word[i]) continue;
+        if (!d.axis_word[i]) continue;
         double w = to_work(i, p.q(i), m, p.frame);
-        p.frame.g92[static_cast<size_t>(i)] += w - axis_value(i, *axis_word[i], m);
+        p.frame.g92[static_cast<size_t>(i)] += w - axis_value(i, *d.axis_word[i], m);
       }
       return done(true);
     }
     case g::kG53: {  // one-shot machine coordinates, rapid, absolute
-      if (!any_axis) return done(true);
+      if (!d.any_axis) return done(true);
       kin::Joints target = p.q;
       for (int i = 0; i < machine.axis_count(); ++i)
-        if (axis_word[i]) target(i) = axis_value(i, *axis_word[i], m);
-      return done(plan_motion(p, 0, target, nullptr, nullptr, nullptr, nullptr, g0_col));
+        if (d.axis_word[i]) target(i) = axis_value(i, *d.axis_word[i], m);
+      return done(plan_motion(p, 0, target, nullptr, nullptr, nullptr, nullptr, d.g0_col));
     }
     case g::kG28: {  // reference return via the intermediate point
-      if (!any_axis) return done(true);
+      if (!d.any_axis) return done(true);
       kin::Joints prog = m.distance == g::kG91 ? incremental_base(m, p.q, p.frame) : program_position(m, p.q, p.frame);
       for (int i = 0; i < machine.axis_count(); ++i)
-        if (axis_word[i]) {
-          double v = axis_value(i, *axis_word[i], m);
+        if (d.axis_word[i]) {
+          double v = axis_value(i, *d.axis_word[i], m);
           prog(i) = m.distance == g::kG91 ? prog(i) + v : v;
         }
       rotate(m, prog, 1.0);
       kin::Joints mid = p.q;
       for (int i = 0; i < machine.axis_count(); ++i)
-        if (axis_word[i]) mid(i) = to_machine(i, prog(i), m, p.frame);
-      if (!plan_motion(p, 0, mid, nullptr, nullptr, nullptr, nullptr, g0_col)) return done(false);
+        if (d.axis_word[i]) mid(i) = to_machine(i, prog(i), m, p.frame);
+      if (!plan_motion(p, 0, mid, nullptr, nullptr, nullptr, nullptr, d.g0_col)) return done(false);
       kin::Joints home = mid;
       for (int i = 0; i < machine.axis_count(); ++i)
-        if (axis_word[i]) home(i) = machine.axes[static_cast<size_t>(i)].home;
-      return done(plan_motion(p, 0, home, nullptr, nullptr, nullptr, nullptr, g0_col));
+        if (d.axis_word[i]) home(i) = machine.axes[static_cast<size_t>(i)].home;
+      return done(plan_motion(p, 0, home, nullptr, nullptr, nullptr, nullptr, d.g0_col));
     }
     default: break;
   }
@@ -582,78 +475,65 @@ Controller::Impl::Step Controller::Impl::group0([[maybe_unused]] const Block& b,
 // STEP 10: the motion of the block: G31, a five-axis mode's planning, or
 // plan_motion (G00-G03).
 bool Controller::Impl::plan_block_motion([[maybe_unused]] const Block& b, Decoded& d, BlockPlan& p) {
-  [[maybe_unused]] const ResolvedWord* (&by_letter)[26] = d.by_letter;
-  [[maybe_unused]] const ResolvedWord* (&axis_word)[kin::kMaxAxes] = d.axis_word;
-  [[maybe_unused]] int (&group_code)[24] = d.group_code;
-  [[maybe_unused]] int (&group_col)[24] = d.group_col;
-  [[maybe_unused]] int& g0 = d.g0;
-  [[maybe_unused]] int& g0_col = d.g0_col;
-  [[maybe_unused]] int (&m_codes)[3] = d.m_codes;
-  [[maybe_unused]] int (&m_cols)[3] = d.m_cols;
-  [[maybe_unused]] int& m_count = d.m_count;
-  [[maybe_unused]] bool& is_g65 = d.is_g65;
-  [[maybe_unused]] bool& p_used = d.p_used;
-  [[maybe_unused]] bool& any_axis = d.any_axis;
-  [[maybe_unused]] ModalState& m = p.modal;
-  [[maybe_unused]] auto word = [&](char l) { return d.by_letter[l - 'A']; };
+  ModalState& m = p.modal;
   // G31: a linear move at F in the current mode that stops where the skip
   // signal comes on; group 01 is not changed by it.
-  const bool skip_move = g0 == g::kG31;
+  const bool skip_move = d.g0 == g::kG31;
   const int saved_motion = m.motion;
   if (skip_move) {
     for (int i = 0; i < machine.axis_count(); ++i)
-      if (axis_word[i] && machine.axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary)
-        return alarm(axis_word[i]->column, alarm::kSkipFormat,
+      if (d.axis_word[i] && machine.axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary)
+        return alarm(d.axis_word[i]->column, alarm::kSkipFormat,
                      "G31 moves the linear axes only; " + machine.axes[static_cast<size_t>(i)].name +
                          " cannot move in a skip block");
     for (char l : {'I', 'J', 'K', 'R'})
-      if (const ResolvedWord* w = word(l))
+      if (const ResolvedWord* w = d.word(l))
         return alarm(w->column, alarm::kSkipFormat, std::string("G31 takes X Y Z and F only, not ") + l);
-    if (!any_axis) return alarm(g0_col, alarm::kSkipFormat, "G31 needs an end point (X, Y or Z)");
-    if (m.cutter != g::kG40) return alarm(g0_col, alarm::kSkipFormat, "G31 is not allowed under cutter compensation");
+    if (!d.any_axis) return alarm(d.g0_col, alarm::kSkipFormat, "G31 needs an end point (X, Y or Z)");
+    if (m.cutter != g::kG40) return alarm(d.g0_col, alarm::kSkipFormat, "G31 is not allowed under cutter compensation");
     m.motion = g::kG01;
   }
   auto done = [&](bool ok) {
     if (!skip_move) return ok;
     m.motion = saved_motion;
-    return ok && finish_skip(p, g0_col);
+    return ok && finish_skip(p, d.g0_col);
   };
 
   // ---- motion of group 01 in the five-axis modes ----
   if (m.tcp || m.tw || m.fixture) {
-    const ResolvedWord* iw5 = word('I');
-    const ResolvedWord* jw5 = word('J');
-    const ResolvedWord* kw5 = word('K');
-    bool any5 = any_axis || ((m.motion == g::kG02 || m.motion == g::kG03) && (iw5 || jw5 || kw5 || word('R'))) ||
+    const ResolvedWord* iw5 = d.word('I');
+    const ResolvedWord* jw5 = d.word('J');
+    const ResolvedWord* kw5 = d.word('K');
+    bool any5 = d.any_axis || ((m.motion == g::kG02 || m.motion == g::kG03) && (iw5 || jw5 || kw5 || d.word('R'))) ||
                 (m.tcp == g::kG43_5 && (iw5 || jw5 || kw5));
     if (!any5) return true;
     int col5 = words.empty() ? 1 : words.front().column;
-    if (m.tcp) return done(plan_tcp(p, axis_word, iw5, jw5, kw5, col5));
-    if (m.tw) return done(plan_tw(p, axis_word, iw5, jw5, kw5, word('R'), col5));
-    return done(plan_fixture(p, axis_word, col5));
+    if (m.tcp) return done(plan_tcp(p, d.axis_word, iw5, jw5, kw5, col5));
+    if (m.tw) return done(plan_tw(p, d.axis_word, iw5, jw5, kw5, d.word('R'), col5));
+    return done(plan_fixture(p, d.axis_word, col5));
   }
 
   // ---- motion of group 01 ----
   bool arc = m.motion == g::kG02 || m.motion == g::kG03;
-  const ResolvedWord* iw = word('I');
-  const ResolvedWord* jw = word('J');
-  const ResolvedWord* kw = word('K');
-  const ResolvedWord* rw = group_code[16] == g::kG68 ? nullptr : word('R');
+  const ResolvedWord* iw = d.word('I');
+  const ResolvedWord* jw = d.word('J');
+  const ResolvedWord* kw = d.word('K');
+  const ResolvedWord* rw = d.group_code[16] == g::kG68 ? nullptr : d.word('R');
   bool arc_words = arc && (iw || jw || kw || rw);
-  if (!any_axis && !arc_words) return true;
+  if (!d.any_axis && !arc_words) return true;
   if (m.cutter != g::kG40)
-    return alarm(group_col[7], alarm::kImproperGCode, "cutter compensation is not simulated");
+    return alarm(d.group_col[7], alarm::kImproperGCode, "cutter compensation is not simulated");
   kin::Joints prog = m.distance == g::kG91 ? incremental_base(m, p.q, p.frame) : program_position(m, p.q, p.frame);
   for (int i = 0; i < machine.axis_count(); ++i) {
-    if (!axis_word[i]) continue;
-    double v = axis_value(i, *axis_word[i], m);
+    if (!d.axis_word[i]) continue;
+    double v = axis_value(i, *d.axis_word[i], m);
     prog(i) = m.distance == g::kG91 ? prog(i) + v : v;
   }
   rotate(m, prog, 1.0);
   const kin::Joints target = to_machine(prog, m, p.frame);
   int col = words.empty() ? 1 : words.front().column;
   if (arc && !iw && !jw && !kw && !rw)
-    return alarm(group_col[1] > 0 ? group_col[1] : col, alarm::kNoCircleRadius, "G02/G03 needs I/J/K or R; none given");
+    return alarm(d.group_col[1] > 0 ? d.group_col[1] : col, alarm::kNoCircleRadius, "G02/G03 needs I/J/K or R; none given");
   return done(plan_motion(p, m.motion, target, iw, jw, kw, rw, col));
 }
 

@@ -32,6 +32,7 @@
 // is not attempted.
 
 #include "pivot/post/post.hpp"
+#include "pivot/kinematics/euler.hpp"
 
 #include <fmt/format.h>
 
@@ -373,26 +374,10 @@ bool parse_number(std::string_view s, double& v) { return parse_double(s, v); }
 
 Eigen::Matrix3d tw_frame(const Eigen::Vector3d& axis) { return kin::tool_axis_frame(axis); }
 
-Eigen::Vector3d euler_zxz_angles(const Eigen::Matrix3d& R) {
-  const double czz = std::clamp(R(2, 2), -1.0, 1.0);
-  const double s = std::hypot(R(0, 2), R(1, 2));  // sin b >= 0
-  if (s < 1e-12) {
-    // b = 0: R = Rz(a + c). b = pi: R = Rz(a) Rx(pi) Rz(c) = Rz(a - c) Rx(pi).
-    // Either way take a = 0 and give c the whole rotation phi = atan2(Ryx, Rxx).
-    const double phi = std::atan2(R(1, 0), R(0, 0));
-    return czz > 0 ? Eigen::Vector3d(0.0, 0.0, phi) : Eigen::Vector3d(0.0, std::numbers::pi, -phi);
-  }
-  const double b = std::atan2(s, czz);  // = acos(Rzz), better conditioned
-  const double a = std::atan2(R(0, 2), -R(1, 2));
-  const double c = std::atan2(R(2, 0), R(2, 1));
-  return Eigen::Vector3d(a, b, c);
-}
+// One Euler Z-X-Z for the project (kinematics/euler.hpp); post keeps its names.
+Eigen::Vector3d euler_zxz_angles(const Eigen::Matrix3d& R) { return kin::euler_zxz_angles(R); }
 
-Eigen::Matrix3d euler_zxz_matrix(const Eigen::Vector3d& abc) {
-  return (Eigen::AngleAxisd(abc(0), Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(abc(1), Eigen::Vector3d::UnitX()) *
-          Eigen::AngleAxisd(abc(2), Eigen::Vector3d::UnitZ()))
-      .toRotationMatrix();
-}
+Eigen::Matrix3d euler_zxz_matrix(const Eigen::Vector3d& abc) { return kin::euler_zxz_matrix(abc); }
 
 // ------------------------------------------------------------------ post
 

@@ -47,23 +47,8 @@ void print(std::ostream& err, const std::vector<Diagnostic>& ds) {
   for (const Diagnostic& d : ds) err << format(d) << "\n";
 }
 
-bool write_atomic(const fs::path& p, const std::string& text, std::ostream& err) {
-  const fs::path tmp = p.string() + ".tmp";
-  {
-    std::ofstream o(tmp, std::ios::binary | std::ios::trunc);
-    if (!o || !(o << text) || !o.flush()) {
-      err << p.string() << ": error: cannot write\n";
-      return false;
-    }
-  }
-  std::error_code ec;
-  fs::rename(tmp, p, ec);
-  if (ec) {
-    err << p.string() << ": error: cannot replace: " << ec.message() << "\n";
-    fs::remove(tmp, ec);
-    return false;
-  }
-  return true;
+bool write_atomic(const std::filesystem::path& p, const std::string& text, std::ostream& err) {
+  return write_output_file(p, text, err);  // output.hpp: one atomic output writer
 }
 
 std::string jnum(double v, int decimals = 6) {

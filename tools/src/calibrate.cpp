@@ -109,19 +109,8 @@ std::string plots_svg(const calib::CalibrationReport& r) {
   return plot::render_svg(charts, 2);
 }
 
-bool write_atomic(const fs::path& p, const std::string& text, std::ostream& err) {
-  AtomicOutput o;
-  std::string e;
-  if (!o.open(p, e)) {
-    err << p.string() << ": error: " << e << '\n';
-    return false;
-  }
-  o.write(text);
-  if (!o.commit(e)) {
-    err << p.string() << ": error: " << e << '\n';
-    return false;
-  }
-  return true;
+bool write_atomic(const std::filesystem::path& p, const std::string& text, std::ostream& err) {
+  return write_output_file(p, text, err);  // output.hpp: one atomic output writer
 }
 
 // ----------------------------------------------------------------- apply

@@ -1,5 +1,7 @@
 #include "pivot/app/output.hpp"
 
+#include <ostream>
+
 #include <fmt/format.h>
 
 #include <cmath>
@@ -138,6 +140,21 @@ std::string json_fixed(double v, int decimals) {
 std::string json_general(double v, int digits) {
   if (!std::isfinite(v)) return "null";
   return without_negative_zero(fmt::format("{:.{}g}", v, digits));
+}
+
+bool write_output_file(const std::filesystem::path& target, std::string_view text, std::ostream& err) {
+  AtomicOutput o;
+  std::string e;
+  if (!o.open(target, e)) {
+    err << target.string() << ": error: " << e << '\n';
+    return false;
+  }
+  o.write(text);
+  if (!o.commit(e)) {
+    err << target.string() << ": error: " << e << '\n';
+    return false;
+  }
+  return true;
 }
 
 }  // namespace pivot::app

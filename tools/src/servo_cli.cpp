@@ -44,18 +44,7 @@ struct ServoArgs {
 ServoArgs g_args;
 
 bool write_file(const std::filesystem::path& p, const std::string& text, std::ostream& err) {
-  AtomicOutput o;
-  std::string e;
-  if (!o.open(p, e)) {
-    err << p.string() << ": error: " << e << '\n';
-    return false;
-  }
-  o.write(text);
-  if (!o.commit(e)) {
-    err << p.string() << ": error: " << e << '\n';
-    return false;
-  }
-  return true;
+  return write_output_file(p, text, err);  // output.hpp: one atomic output writer
 }
 
 std::string num(double x) { return std::isfinite(x) ? fmt::format("{:.6g}", x) : "null"; }

@@ -5,6 +5,7 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <iosfwd>
 #include <string>
 #include <string_view>
 
@@ -51,5 +52,9 @@ class AtomicOutput : public sim::TextSink {
   std::filesystem::path target_, temp_;
   bool failed_ = false;
 };
+
+/// The whole of `text` into `target` through an AtomicOutput; on failure
+/// `target: error: ...` on `err` and false (the old file stays).
+bool write_output_file(const std::filesystem::path& target, std::string_view text, std::ostream& err);
 
 }  // namespace pivot::app
