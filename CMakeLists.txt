@@ -54,7 +54,7 @@ add_subdirectory(post)
 add_subdirectory(servo)
 add_subdirectory(tools)
 # Directories whose targets do not use pivot_library yet get the warnings here.
-foreach(dir IN ITEMS machines interpreter tools)
+foreach(dir IN ITEMS tools)
   pivot_directory_warnings(${dir})
 endforeach()
 

@@ -1,9 +1,8 @@
 # lex -> parse -> Block (spans) -> modal state -> Motion. Uses offsets, kinematics, diag.
-add_library(pivot_interpreter STATIC
+pivot_library(interpreter SOURCES
   src/parser.cpp src/source.cpp src/motion.cpp src/twp.cpp src/parameters.cpp
   src/words.cpp src/macro.cpp src/decode.cpp src/plan.cpp src/flow.cpp src/program_library.cpp
   src/devices.cpp src/controller.cpp
   src/modes/five_axis.cpp src/modes/dpp.cpp src/modes/fixture_offset.cpp src/modes/tcp.cpp
-  src/modes/tilted_plane.cpp)
-target_include_directories(pivot_interpreter PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(pivot_interpreter PUBLIC pivot_kinematics pivot_offsets pivot_diag)
+  src/modes/tilted_plane.cpp
+  PUBLIC pivot_kinematics pivot_offsets pivot_diag)

@@ -12,3 +12,10 @@ target_link_libraries(pivot PRIVATE pivot_app CLI11::CLI11)
 # The binary finds machines/ beside itself (no source path compiled in); in
 # the build tree that is a link to the source tree's machines/.
 file(CREATE_LINK "${PIVOT_SOURCE_DIR}/machines" "${CMAKE_CURRENT_BINARY_DIR}/machines" SYMBOLIC)
+
+# Installed: the binary and the shipped machines, which it finds in
+# ../share/pivot/machines relative to itself (docs/tools.md, search order).
+install(TARGETS pivot RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY ${PIVOT_SOURCE_DIR}/machines/ DESTINATION ${CMAKE_INSTALL_DATADIR}/pivot/machines
+  FILES_MATCHING PATTERN "*.yaml" PATTERN "*.params" PATTERN "*.params.log" PATTERN "*.offsets"
+  PATTERN "include" EXCLUDE PATTERN "src" EXCLUDE)

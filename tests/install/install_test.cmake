@@ -13,7 +13,8 @@ endfunction()
 
 run("install" ${CMAKE_COMMAND} --install "${PIVOT_BUILD_DIR}" --prefix "${prefix}")
 foreach(f lib/cmake/pivot/pivotConfig.cmake lib/cmake/pivot/pivotTargets.cmake
-          include/pivot/kinematics/kinematics.hpp include/pivot/kinematics/least_squares.hpp)
+          include/pivot/kinematics/kinematics.hpp include/pivot/kinematics/least_squares.hpp
+          include/pivot/interp/controller.hpp bin/pivot share/pivot/machines/bc-trunnion.yaml)
   if(NOT EXISTS "${prefix}/${f}")
     message(FATAL_ERROR "install did not write ${prefix}/${f}")
   endif()
@@ -27,6 +28,16 @@ foreach(f IN LISTS cmake_files)
     message(FATAL_ERROR "${f} names the build tree ${PIVOT_BUILD_DIR}")
   endif()
 endforeach()
+
+# The installed binary is relocatable: from a folder of its own it finds a
+# shipped machine by name in ../share/pivot/machines.
+file(MAKE_DIRECTORY "${WORK_DIR}/elsewhere")
+file(WRITE "${WORK_DIR}/elsewhere/p.nc" "G21 G90 G0 X1. Y2.\nM30\n")
+execute_process(COMMAND "${prefix}/bin/pivot" run p.nc --machine mill-3axis --no-save
+  WORKING_DIRECTORY "${WORK_DIR}/elsewhere" RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "installed pivot run by machine name failed (${rc}):\n${out}\n${err}")
+endif()
 
 run("consumer configure" ${CMAKE_COMMAND} -S "${CONSUMER_DIR}" -B "${WORK_DIR}/build"
     "-DCMAKE_PREFIX_PATH=${prefix}" "-DCMAKE_CXX_COMPILER=${CXX_COMPILER}" "-DCMAKE_BUILD_TYPE=${BUILD_TYPE}"

@@ -1,13 +1,19 @@
 // Uses pivot::kinematics (forward kinematics, the shared least-squares
-// solver, units) and pivot::params through the installed headers and checks
+// solver, units), pivot::params and pivot::interpreter (a two-block NC
+// program on a three-axis machine) through the installed headers and checks
 // the results against closed forms: exit 0 only if they agree.
 #include <cmath>
 #include <cstdio>
+#include <fstream>
+#include <string>
+#include <vector>
 
 #include "pivot/kinematics/kinematics.hpp"
 #include "pivot/kinematics/least_squares.hpp"
 #include "pivot/kinematics/units.hpp"
 #include "pivot/params/store.hpp"
+#include "pivot/interp/controller.hpp"
+#include "pivot/offsets/store.hpp"
 
 namespace {
 
@@ -18,6 +24,11 @@ struct Bowl {
     r << x(0) - 3.0, 10.0 * (x(1) - x(0) * x(0));
     return true;
   }
+};
+
+struct CountMotions : pivot::interp::MotionSink {
+  int n = 0;
+  void on_motion(const pivot::interp::Motion&) override { ++n; }
 };
 
 }  // namespace
@@ -49,6 +60,21 @@ int main() {
     ++failures;
   }
   if (std::abs(kin::units::rad_to_deg(kin::units::kPi) - 180.0) > 1e-12) ++failures;
+  // The interpreter: G0 to (1, 2, 3) then G91 G1 X5. F600 ends at (6, 2, 3).
+  {
+    std::ofstream("pivot_consumer.nc") << "G21 G90 G0 X1. Y2. Z3.\nG91 G1 X5. F600.\nM30\n";
+    offsets::Store off({"X", "Y", "Z"}, {false, false, false});
+    interp::Controller controller(m, off);
+    CountMotions sink;
+    std::vector<Diagnostic> diags;
+    const bool ok = controller.run_file("pivot_consumer.nc", sink, diags);
+    const kin::Joints& at = controller.machine_position();
+    if (!ok || sink.n != 2 || std::abs(at(0) - 6.0) > 1e-12 || std::abs(at(1) - 2.0) > 1e-12 ||
+        std::abs(at(2) - 3.0) > 1e-12) {
+      std::printf("interpreter: ok=%d motions=%d at %g %g %g\n", ok, sink.n, at(0), at(1), at(2));
+      ++failures;
+    }
+  }
   const params::Store store;  // defaults: parameter write enable off
   if (store.pwe()) ++failures;
   std::printf("pivot consumer: %s\n", failures == 0 ? "ok" : "FAILED");
