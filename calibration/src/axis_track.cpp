@@ -54,11 +54,16 @@ std::vector<Term> terms_of(EffectFamily f) {
 
 double basis_value(Basis b, double theta) {
   switch (b) {
-    case Basis::Theta: return theta;
-    case Basis::Theta2: return theta * theta;
-    case Basis::Sin: return std::sin(theta);
-    case Basis::Cos: return std::cos(theta);
-    case Basis::Gravity: return 0.0;  // needs the model; see predict()
+    case Basis::Theta:
+      return theta;
+    case Basis::Theta2:
+      return theta * theta;
+    case Basis::Sin:
+      return std::sin(theta);
+    case Basis::Cos:
+      return std::cos(theta);
+    case Basis::Gravity:
+      return 0.0;  // needs the model; see predict()
   }
   return 0.0;
 }
@@ -78,7 +83,7 @@ struct Model {
   Eigen::Vector3d p = Eigen::Vector3d::Zero();
   Eigen::Vector3d u = Eigen::Vector3d::UnitZ();
   std::vector<Eigen::Vector3d> s;
-  Eigen::VectorXd beta;  // one per term, internal units
+  Eigen::VectorXd beta;                           // one per term, internal units
   Eigen::Vector3d up = Eigen::Vector3d::UnitZ();  // constant, not fitted
 };
 
@@ -101,11 +106,21 @@ Eigen::Vector3d predict(const Model& m, const std::vector<Term>& terms, size_t k
     const double b = terms[j].basis == Basis::Gravity ? -m.up.dot(m.u.cross(rc)) : basis_value(terms[j].basis, theta);
     const double v = m.beta[static_cast<Eigen::Index>(j)] * b;
     switch (terms[j].component) {
-      case Component::Angle: d_ang += v; break;
-      case Component::Axial: t_ax += v; break;
-      case Component::RadialBody: t_rad += v * rc; break;
-      case Component::Tilt1: w += v * e1; break;
-      case Component::Tilt2: w += v * e2; break;
+      case Component::Angle:
+        d_ang += v;
+        break;
+      case Component::Axial:
+        t_ax += v;
+        break;
+      case Component::RadialBody:
+        t_rad += v * rc;
+        break;
+      case Component::Tilt1:
+        w += v * e1;
+        break;
+      case Component::Tilt2:
+        w += v * e2;
+        break;
     }
   }
   const Eigen::Vector3d q = Eigen::AngleAxisd(theta + d_ang, m.u) * (m.s[k] - m.p);
@@ -424,13 +439,20 @@ bool degenerate(const JointTrack& t) {
 
 std::string_view family_name(EffectFamily f) {
   switch (f) {
-    case EffectFamily::AngleScale: return "angle.scale";
-    case EffectFamily::AngleQuadratic: return "angle.quadratic";
-    case EffectFamily::AngleHarmonic1: return "angle.harmonic1";
-    case EffectFamily::AxialScale: return "axial.scale";
-    case EffectFamily::RadialScale: return "radial.scale";
-    case EffectFamily::TiltScale: return "tilt.scale";
-    case EffectFamily::AngleGravity: return "angle.gravity";
+    case EffectFamily::AngleScale:
+      return "angle.scale";
+    case EffectFamily::AngleQuadratic:
+      return "angle.quadratic";
+    case EffectFamily::AngleHarmonic1:
+      return "angle.harmonic1";
+    case EffectFamily::AxialScale:
+      return "axial.scale";
+    case EffectFamily::RadialScale:
+      return "radial.scale";
+    case EffectFamily::TiltScale:
+      return "tilt.scale";
+    case EffectFamily::AngleGravity:
+      return "angle.gravity";
   }
   return "?";
 }
@@ -442,26 +464,32 @@ ResidualComponent family_component(EffectFamily f) {
     case EffectFamily::AngleScale:
     case EffectFamily::AngleQuadratic:
     case EffectFamily::AngleHarmonic1:
-    case EffectFamily::AngleGravity: return ResidualComponent::Tangential;
-    case EffectFamily::RadialScale: return ResidualComponent::Radial;
+    case EffectFamily::AngleGravity:
+      return ResidualComponent::Tangential;
+    case EffectFamily::RadialScale:
+      return ResidualComponent::Radial;
     case EffectFamily::AxialScale:
-    case EffectFamily::TiltScale: return ResidualComponent::Axial;
+    case EffectFamily::TiltScale:
+      return ResidualComponent::Axial;
   }
   return ResidualComponent::Tangential;
 }
 
 std::string_view component_name(ResidualComponent c) {
   switch (c) {
-    case ResidualComponent::Radial: return "radial";
-    case ResidualComponent::Axial: return "axial";
-    case ResidualComponent::Tangential: return "tangential";
+    case ResidualComponent::Radial:
+      return "radial";
+    case ResidualComponent::Axial:
+      return "axial";
+    case ResidualComponent::Tangential:
+      return "tangential";
   }
   return "?";
 }
 
 std::vector<EffectFamily> all_families() {
-  return {EffectFamily::AngleScale, EffectFamily::AngleQuadratic, EffectFamily::AngleHarmonic1,
-          EffectFamily::AngleGravity, EffectFamily::AxialScale,   EffectFamily::RadialScale,
+  return {EffectFamily::AngleScale,   EffectFamily::AngleQuadratic, EffectFamily::AngleHarmonic1,
+          EffectFamily::AngleGravity, EffectFamily::AxialScale,     EffectFamily::RadialScale,
           EffectFamily::TiltScale};
 }
 

@@ -82,10 +82,10 @@ TrackReadResult parse_track(std::string_view text, std::string file, int smr_cou
       int column = static_cast<int>(fields.size()) > expected
                        ? fields[static_cast<size_t>(expected)].column
                        : static_cast<int>(line.size() - (!line.empty() && line.back() == '\r' ? 1 : 0)) + 1;
-      result.diagnostics.push_back(error_at(
-          file, line_no, column,
-          "expected " + std::to_string(expected) + " numbers (x y z of " + std::to_string(smr_count) +
-              " SMRs, 6 controller values, J1..J6), got " + std::to_string(fields.size())));
+      result.diagnostics.push_back(
+          error_at(file, line_no, column,
+                   "expected " + std::to_string(expected) + " numbers (x y z of " + std::to_string(smr_count) +
+                       " SMRs, 6 controller values, J1..J6), got " + std::to_string(fields.size())));
       continue;
     }
     TrackRow row;
@@ -153,16 +153,16 @@ std::vector<JointTrack> split_by_joint(const TrackData& data, const SplitOptions
     if (j >= n) {
       diagnostics.push_back(error_at(data.file, data.rows[i].line, 1,
                                      "no joint moves from this line to the end of the file; expected a "
-                                     "group of at least " + std::to_string(options.min_poses) + " poses"));
+                                     "group of at least " +
+                                         std::to_string(options.min_poses) + " poses"));
       break;
     }
     std::vector<int> moving = changed(i, j);
     if (moving.size() != 1) {
-      diagnostics.push_back(error_at(
-          data.file, data.rows[j].line, 1,
-          joint_list(moving) + " change at once (from line " + std::to_string(data.rows[i].line) +
-              "); expected one joint to move per group" +
-              (options.fanuc_j2_j3_coupling ? "" : " (FANUC J2/J3 coupling is off)")));
+      diagnostics.push_back(error_at(data.file, data.rows[j].line, 1,
+                                     joint_list(moving) + " change at once (from line " +
+                                         std::to_string(data.rows[i].line) + "); expected one joint to move per group" +
+                                         (options.fanuc_j2_j3_coupling ? "" : " (FANUC J2/J3 coupling is off)")));
       i = j;
       continue;
     }
@@ -181,11 +181,11 @@ std::vector<JointTrack> split_by_joint(const TrackData& data, const SplitOptions
       t.smr_mm.push_back(data.rows[k].smr_mm);
     }
     if (static_cast<int>(t.lines.size()) < options.min_poses) {
-      diagnostics.push_back(error_at(
-          data.file, t.lines.front(), 1,
-          "joint J" + std::to_string(joint) + " group (lines " + std::to_string(t.lines.front()) + "-" +
-              std::to_string(t.lines.back()) + ") has " + std::to_string(t.lines.size()) + " poses; at least " +
-              std::to_string(options.min_poses) + " needed for a leave-one-pose-out fit"));
+      diagnostics.push_back(error_at(data.file, t.lines.front(), 1,
+                                     "joint J" + std::to_string(joint) + " group (lines " +
+                                         std::to_string(t.lines.front()) + "-" + std::to_string(t.lines.back()) +
+                                         ") has " + std::to_string(t.lines.size()) + " poses; at least " +
+                                         std::to_string(options.min_poses) + " needed for a leave-one-pose-out fit"));
     } else {
       groups.push_back(std::move(t));
     }

@@ -74,10 +74,18 @@ class Problem {
     kin::Axis& b = located.axes[static_cast<size_t>(m_.b_axis)];
     kin::Axis& c = located.axes[static_cast<size_t>(m_.c_axis)];
     switch (which) {
-      case 0: b.errors.epsilon_rad.y() += v * 1e-6; break;
-      case 1: c.errors.epsilon_rad.z() += v * 1e-6; break;
-      case 2: b.errors.delta_mm.y() += v * 1e-3; break;
-      default: c.errors.delta_mm.z() += v * 1e-3; break;
+      case 0:
+        b.errors.epsilon_rad.y() += v * 1e-6;
+        break;
+      case 1:
+        c.errors.epsilon_rad.z() += v * 1e-6;
+        break;
+      case 2:
+        b.errors.delta_mm.y() += v * 1e-3;
+        break;
+      default:
+        c.errors.delta_mm.z() += v * 1e-3;
+        break;
     }
     const kin::ErrorMotions em = error_motions_from(theta);
     const Eigen::Vector3d s = sphere_of(m_, theta);
@@ -428,8 +436,8 @@ ResidualStudy study(const std::vector<Eigen::Vector3d>& r, const std::vector<Pro
       const double f = (pts[i].t_s - t0) / (t1 - t0);
       if ((f >= q * 0.25 && f < (q + 1) * 0.25) || (q == 3 && f >= 1.0)) idx.push_back(i);
     }
-    st.time.push_back(group_stat("t " + std::to_string(q * 25) + "-" + std::to_string((q + 1) * 25) + "%", r, idx,
-                                 sigma, dof_ratio));
+    st.time.push_back(
+        group_stat("t " + std::to_string(q * 25) + "-" + std::to_string((q + 1) * 25) + "%", r, idx, sigma, dof_ratio));
   }
   for (int c = 0; c < 3; ++c) {
     GroupStat g;
@@ -550,7 +558,8 @@ bool calibrate(const ProbeData& data, const kin::MachineModel& machine_nominal, 
   std::vector<int> selected;
   const Eigen::VectorXd r_before = pr.residual(cur.theta);
   double cur_bic = bic(cur.rss, n, static_cast<double>(cur.cols.size()));
-  rep.steps.push_back(SelectionStep{"base", "", cur_bic, std::sqrt(cur.rss / static_cast<double>(data.points.size())), "", 0});
+  rep.steps.push_back(
+      SelectionStep{"base", "", cur_bic, std::sqrt(cur.rss / static_cast<double>(data.points.size())), "", 0});
 
   // Step 3: forward selection with backward checks.
   std::set<int> rejected_unidentifiable;
@@ -592,8 +601,8 @@ bool calibrate(const ProbeData& data, const kin::MachineModel& machine_nominal, 
       const std::string& name = effect_catalogue()[static_cast<size_t>(k)].name;
       if (zero || u < kMinUniqueFraction) {
         note_not_identifiable(name, zero ? "the data does not depend on it"
-                                         : "in the span of the model (1-R^2 = " + fmt_num("%.1e", u) +
-                                               "), most like " + most_correlated(JA, cur.cols, JK.col(worst)));
+                                         : "in the span of the model (1-R^2 = " + fmt_num("%.1e", u) + "), most like " +
+                                               most_correlated(JA, cur.cols, JK.col(worst)));
         rejected_unidentifiable.insert(k);
         continue;
       }
@@ -667,10 +676,11 @@ bool calibrate(const ProbeData& data, const kin::MachineModel& machine_nominal, 
         const Fit f = fit(pr, t, active_columns(base, set), options.max_iterations);
         const double bb = bic(f.rss, n, static_cast<double>(f.cols.size()));
         if (bb < cur_bic - options.bic_margin) {
-          rep.steps.push_back(SelectionStep{"swap",
-                                            effect_catalogue()[static_cast<size_t>(selected[static_cast<size_t>(out_e)])].name +
-                                                " -> " + effect_catalogue()[static_cast<size_t>(in_k)].name,
-                                            bb, std::sqrt(f.rss / static_cast<double>(data.points.size())), "", bb - cur_bic});
+          rep.steps.push_back(
+              SelectionStep{"swap",
+                            effect_catalogue()[static_cast<size_t>(selected[static_cast<size_t>(out_e)])].name +
+                                " -> " + effect_catalogue()[static_cast<size_t>(in_k)].name,
+                            bb, std::sqrt(f.rss / static_cast<double>(data.points.size())), "", bb - cur_bic});
           selected = set;
           cur = f;
           cur_bic = bb;
@@ -819,7 +829,8 @@ bool calibrate(const ProbeData& data, const kin::MachineModel& machine_nominal, 
   const Eigen::MatrixXd cov = covariance(cur, n);
   auto sigma_of = [&](int col) {
     for (size_t k = 0; k < cur.cols.size(); ++k)
-      if (cur.cols[k] == col) return std::sqrt(std::max(0.0, cov(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(k))));
+      if (cur.cols[k] == col)
+        return std::sqrt(std::max(0.0, cov(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(k))));
     return 0.0;
   };
   for (const int k : selected) {
@@ -889,17 +900,22 @@ bool calibrate(const ProbeData& data, const kin::MachineModel& machine_nominal, 
   rep.sphere_mm = sphere_of(model, th);
   const char* meaning[kBaseCount] = {"B line position x (ISO 230-7 dx0b)", "B line position z (dz0b)",
                                      "C line position x (dx0c)",           "C line position y (dy0c)",
-                                     "sphere centre x, table frame",        "sphere centre y, table frame",
+                                     "sphere centre x, table frame",       "sphere centre y, table frame",
                                      "sphere centre z, table frame"};
   for (int c = 0; c < 4; ++c)
-    rep.parameters.push_back(ParameterResult{base_names()[static_cast<size_t>(c)], "um", meaning[c], th(c), sigma_of(c)});
+    rep.parameters.push_back(
+        ParameterResult{base_names()[static_cast<size_t>(c)], "um", meaning[c], th(c), sigma_of(c)});
   for (int c = 4; c < 7; ++c)
     rep.parameters.push_back(ParameterResult{std::string("sphere.") + static_cast<char>('x' + c - 4), "mm", meaning[c],
                                              rep.sphere_mm(c - 4), sigma_of(c) * 1e-3});
-  rep.parameters.push_back(ParameterResult{"b_pivot.x", "mm", "B line point x (machine frame)", rep.b_pivot_mm.x(), sigma_of(0) * 1e-3});
-  rep.parameters.push_back(ParameterResult{"b_pivot.z", "mm", "B line point z", rep.b_pivot_mm.z(), sigma_of(1) * 1e-3});
-  rep.parameters.push_back(ParameterResult{"c_pivot.x", "mm", "C line point x (B = 0)", rep.c_pivot_mm.x(), sigma_of(2) * 1e-3});
-  rep.parameters.push_back(ParameterResult{"c_pivot.y", "mm", "C line point y (B = 0)", rep.c_pivot_mm.y(), sigma_of(3) * 1e-3});
+  rep.parameters.push_back(
+      ParameterResult{"b_pivot.x", "mm", "B line point x (machine frame)", rep.b_pivot_mm.x(), sigma_of(0) * 1e-3});
+  rep.parameters.push_back(
+      ParameterResult{"b_pivot.z", "mm", "B line point z", rep.b_pivot_mm.z(), sigma_of(1) * 1e-3});
+  rep.parameters.push_back(
+      ParameterResult{"c_pivot.x", "mm", "C line point x (B = 0)", rep.c_pivot_mm.x(), sigma_of(2) * 1e-3});
+  rep.parameters.push_back(
+      ParameterResult{"c_pivot.y", "mm", "C line point y (B = 0)", rep.c_pivot_mm.y(), sigma_of(3) * 1e-3});
 
   // Step 4: unexplained?
   const bool chi2_fail = rep.sigma_used_um > 0 && rep.after.chi2_z > options.chi2_z_limit;
@@ -925,9 +941,8 @@ bool calibrate(const ProbeData& data, const kin::MachineModel& machine_nominal, 
                      [](const GroupStat* a, const GroupStat* b) { return a->rms_um > b->rms_um; });
     for (size_t i = 0; i < groups.size() && i < 8; ++i)
       rep.where.push_back(groups[i]->label + fmt_num(": rms %.2f um", groups[i]->rms_um) +
-                          fmt_num(", max %.2f um", groups[i]->max_um) + " over " +
-                          std::to_string(groups[i]->points) + " points" +
-                          (rep.sigma_used_um > 0 ? fmt_num(" (z = %.1f)", groups[i]->z) : std::string()));
+                          fmt_num(", max %.2f um", groups[i]->max_um) + " over " + std::to_string(groups[i]->points) +
+                          " points" + (rep.sigma_used_um > 0 ? fmt_num(" (z = %.1f)", groups[i]->z) : std::string()));
   }
   return true;
 }

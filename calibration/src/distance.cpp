@@ -342,9 +342,9 @@ bool identify_distances(const HybridModel& nominal, const AacmmData& data_in, co
               [](const auto& a, const auto& b) { return std::abs(a.first) > std::abs(b.first); });
     std::string reason = "tied: its tool-point motion is reproduced exactly (residual " + num(v.norm(), 9) + ") by ";
     if (partners.size() == 1 && std::abs(std::abs(partners[0].first) - 1.0) < 1e-3) {
-      reason = std::string(partners[0].first > 0 ? "redundant with " : "redundant against ") + name(partners[0].second) +
-               ": the same motion of every tool point (unit-scaled columns equal up to " + num(v.norm(), 9) +
-               "); only their combination is observable";
+      reason = std::string(partners[0].first > 0 ? "redundant with " : "redundant against ") +
+               name(partners[0].second) + ": the same motion of every tool point (unit-scaled columns equal up to " +
+               num(v.norm(), 9) + "); only their combination is observable";
     } else {
       for (std::size_t k = 0; k < partners.size(); ++k)
         reason += (k ? " + " : "") + num(partners[k].first, 3) + " " + name(partners[k].second);
@@ -454,7 +454,8 @@ bool identify_distances(const HybridModel& nominal, const AacmmData& data_in, co
   Eigen::MatrixXd QtB = Eigen::MatrixXd::Zero(n, 3 * np);
   for (Eigen::Index k = 0; k < m; ++k) {
     const auto [i, j] = data.pairs[static_cast<std::size_t>(k)];
-    const Eigen::Vector3d dv = data.poses[static_cast<std::size_t>(i)].point_mm - data.poses[static_cast<std::size_t>(j)].point_mm;
+    const Eigen::Vector3d dv =
+        data.poses[static_cast<std::size_t>(i)].point_mm - data.poses[static_cast<std::size_t>(j)].point_mm;
     const Eigen::Vector3d u = dv / std::max(dv.norm(), 1e-300);
     const Eigen::MatrixXd js = Js.row(k).transpose() * u.transpose();
     const Eigen::MatrixXd qs = Qj.row(k).transpose() * u.transpose();
@@ -498,7 +499,7 @@ bool identify_distances(const HybridModel& nominal, const AacmmData& data_in, co
     // Weak: known worse than the instrument measures, i.e. its 1-sigma
     // uncertainty moves a tool point by more than the arm's accuracy
     // (angles through the wrist lever kWeakLever_mm).
-    const double sig_mm = std::sqrt(cov(c, c)) * (hyb::param_unit(idx) == hyb::Unit::Deg ? kWeakLever_mm
+    const double sig_mm = std::sqrt(cov(c, c)) * (hyb::param_unit(idx) == hyb::Unit::Deg   ? kWeakLever_mm
                                                   : hyb::param_unit(idx) == hyb::Unit::Ppm ? 700.0
                                                                                            : 1.0);
     if (sig_mm > opt.accuracy_mm) {

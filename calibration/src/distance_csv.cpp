@@ -171,8 +171,8 @@ bool parse_aacmm_csv(const std::string& text, const std::string& file, AacmmData
     data.poses.push_back(p);
   }
   if (diags.size() == before && data.poses.size() < 2)
-    error(diags, file, static_cast<int>(lines.size()), 1, "need at least 2 poses, got " +
-                                                              std::to_string(data.poses.size()));
+    error(diags, file, static_cast<int>(lines.size()), 1,
+          "need at least 2 poses, got " + std::to_string(data.poses.size()));
   if (diags.size() == before) data.pairs = all_pairs(static_cast<int>(data.poses.size()));
   return diags.size() == before;
 }
@@ -206,8 +206,8 @@ bool parse_pairs_csv(const std::string& text, const std::string& file, AacmmData
     bool ok = true;
     for (int k = 0; k < 2; ++k) {
       if (!to_int(f[k].text, v[k])) {
-        error(diags, file, line, f[k].column, std::string(k ? "j" : "i") + ": expected a 0-based pose number, got '" +
-                                                  std::string(f[k].text) + "'");
+        error(diags, file, line, f[k].column,
+              std::string(k ? "j" : "i") + ": expected a 0-based pose number, got '" + std::string(f[k].text) + "'");
         ok = false;
         break;
       }

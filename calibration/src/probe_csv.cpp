@@ -133,13 +133,15 @@ class Parser {
     } else if (key == "probe_sigma_um") {
       const std::optional<double> n = to_number(value);
       if (!n || *n <= 0.0)
-        error(line, val_col, "header 'probe_sigma_um': expected a positive number (um), got '" + std::string(value) + "'");
+        error(line, val_col,
+              "header 'probe_sigma_um': expected a positive number (um), got '" + std::string(value) + "'");
       else
         h.probe_sigma_um = *n;
     } else if (is_unit_variant(key, {"nominal_b_pivot", "nominal_c_pivot", "sphere_nominal"}, "mm") ||
                is_unit_variant(key, {"probe_sigma"}, "um")) {
-      error(line, key_col, "header key '" + std::string(key_raw) + "': unit not supported (use " +
-                               key.substr(0, key.rfind('_')) + (key.rfind("probe_sigma", 0) == 0 ? "_um" : "_mm") + ")");
+      error(line, key_col,
+            "header key '" + std::string(key_raw) + "': unit not supported (use " + key.substr(0, key.rfind('_')) +
+                (key.rfind("probe_sigma", 0) == 0 ? "_um" : "_mm") + ")");
     } else {
       note(line, key_col, "header key '" + std::string(key_raw) + "' is not used by probe-sphere v1; ignored");
     }
@@ -177,8 +179,9 @@ class Parser {
         const std::string base = std::string(kBases[k]) + "_";
         if (k > 0 && name.rfind(base, 0) == 0) {
           const std::string want(kNames[k]);
-          error(line, f[i].column, "column '" + std::string(f[i].text) + "': unit '" + name.substr(base.size()) +
-                                       "' not supported; expected " + want);
+          error(line, f[i].column,
+                "column '" + std::string(f[i].text) + "': unit '" + name.substr(base.size()) +
+                    "' not supported; expected " + want);
           ok = false;
           known = true;
           break;
@@ -232,9 +235,9 @@ class Parser {
     if (!out_.points.empty()) {
       const ProbePoint& prev = out_.points.back();
       if (p.seq <= prev.seq) {
-        error(line, seq_f.column, "seq " + std::to_string(p.seq) + " does not follow seq " +
-                                      std::to_string(prev.seq) + " (line " + std::to_string(prev.line) +
-                                      "): rows must be in measurement order");
+        error(line, seq_f.column,
+              "seq " + std::to_string(p.seq) + " does not follow seq " + std::to_string(prev.seq) + " (line " +
+                  std::to_string(prev.line) + "): rows must be in measurement order");
         return;
       }
       if (p.t_s < prev.t_s) {
@@ -333,8 +336,8 @@ std::string write_probe_csv(const ProbeData& data, int decimals) {
   if (h.nominal_c_pivot_mm) s += "# nominal_c_pivot_mm: " + vec(*h.nominal_c_pivot_mm, decimals) + "\n";
   if (h.sphere_nominal_mm) s += "# sphere_nominal_mm: " + vec(*h.sphere_nominal_mm, decimals) + "\n";
   if (h.probe_sigma_um) s += "# probe_sigma_um: " + num(*h.probe_sigma_um, 4) + "\n";
-  static const std::array<const char*, 6> kKnown = {"format", "machine", "nominal_b_pivot_mm",
-                                                    "nominal_c_pivot_mm", "sphere_nominal_mm", "probe_sigma_um"};
+  static const std::array<const char*, 6> kKnown = {
+      "format", "machine", "nominal_b_pivot_mm", "nominal_c_pivot_mm", "sphere_nominal_mm", "probe_sigma_um"};
   for (const auto& [k, v] : h.extra) {
     const std::string l = lower(k);
     if (std::find(kKnown.begin(), kKnown.end(), l) == kKnown.end()) s += "# " + k + ": " + v + "\n";

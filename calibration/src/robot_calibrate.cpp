@@ -22,7 +22,8 @@ std::string robot_slot_name(int i) {
   if (i == re::kComplianceWrist + 1) return "compliance.J5";
   if (i >= re::kBacklash && i < re::kBacklash + 6) return "backlash.J" + std::to_string(i - re::kBacklash + 1);
   static const char* kXyz[3] = {"x", "y", "z"};
-  if (i >= re::kDriftLinear && i < re::kDriftLinear + 3) return std::string("drift.linear.") + kXyz[i - re::kDriftLinear];
+  if (i >= re::kDriftLinear && i < re::kDriftLinear + 3)
+    return std::string("drift.linear.") + kXyz[i - re::kDriftLinear];
   if (i >= re::kDriftSettling && i < re::kDriftSettling + 3)
     return std::string("drift.settling.") + kXyz[i - re::kDriftSettling];
   if (i == re::kDriftSettling + 3) return "drift.settling.tau";
@@ -34,8 +35,8 @@ const std::vector<RobotEffectInfo>& robot_effects() {
       {"compliance.J2", {re::kComplianceJ2}},
       {"compliance.J3", {re::kComplianceJ3}},
       {"compliance.wrist", {re::kComplianceWrist, re::kComplianceWrist + 1}},
-      {"backlash", {re::kBacklash, re::kBacklash + 1, re::kBacklash + 2, re::kBacklash + 3, re::kBacklash + 4,
-                    re::kBacklash + 5}},
+      {"backlash",
+       {re::kBacklash, re::kBacklash + 1, re::kBacklash + 2, re::kBacklash + 3, re::kBacklash + 4, re::kBacklash + 5}},
       {"drift.fixed", {}},
       {"drift.linear", {re::kDriftLinear, re::kDriftLinear + 1, re::kDriftLinear + 2}},
       {"drift.settling", {re::kDriftSettling, re::kDriftSettling + 1, re::kDriftSettling + 2, re::kDriftSettling + 3}},
@@ -296,7 +297,8 @@ Identifiability identify(const RobotModel& m, const PoseSet& s, double tol) {
   }
   {
     Eigen::BDCSVD<Eigen::MatrixXd> svd(J);
-    for (Eigen::Index k = 0; k < svd.singularValues().size(); ++k) id.singular_values.push_back(svd.singularValues()(k));
+    for (Eigen::Index k = 0; k < svd.singularValues().size(); ++k)
+      id.singular_values.push_back(svd.singularValues()(k));
   }
   // Greedy Gram-Schmidt in the order base, tool, J1..J6: keep a column when
   // what is left of it after projection on the kept ones is above tol.
@@ -326,7 +328,8 @@ Identifiability identify(const RobotModel& m, const PoseSet& s, double tol) {
     const Eigen::VectorXd beta = K.colPivHouseholderQr().solve(c);
     std::vector<std::pair<int, double>> by;
     for (size_t q = 0; q < kept_cols.size(); ++q) {
-      const double coef = beta(static_cast<Eigen::Index>(q)) * norms(static_cast<Eigen::Index>(j)) / norms(kept_cols[q]);
+      const double coef =
+          beta(static_cast<Eigen::Index>(q)) * norms(static_cast<Eigen::Index>(j)) / norms(kept_cols[q]);
       if (std::abs(beta(static_cast<Eigen::Index>(q))) > 1e-3) by.push_back({cand[kept_cols[q]], coef});
     }
     std::sort(by.begin(), by.end(), [&](const auto& a, const auto& b) {
@@ -342,15 +345,18 @@ Identifiability identify(const RobotModel& m, const PoseSet& s, double tol) {
     bool base = false, tool = false, joint = false;
     for (const auto& [slot, coef] : by) {
       (void)coef;
-      if (slot < rp::kLink) base = true;
-      else if (slot >= rp::kTool) tool = true;
-      else joint = true;
+      if (slot < rp::kLink)
+        base = true;
+      else if (slot >= rp::kTool)
+        tool = true;
+      else
+        joint = true;
     }
-    std::string why = base && !tool && !joint   ? "absorbed by the base registration"
-                      : tool && !base && !joint ? "absorbed by the tool reflector offsets"
+    std::string why = base && !tool && !joint    ? "absorbed by the base registration"
+                      : tool && !base && !joint  ? "absorbed by the tool reflector offsets"
                       : (base || tool) && !joint ? "absorbed by base and tool together"
-                      : !base && !tool          ? "a combination of kept joint parameters (parallel or intersecting axes)"
-                                                : "a combination of kept joint, base and tool parameters";
+                      : !base && !tool ? "a combination of kept joint parameters (parallel or intersecting axes)"
+                                       : "a combination of kept joint, base and tool parameters";
     id.dropped.push_back({cand[j], by, why});
   }
   id.rank = static_cast<int>(id.kept.size());
@@ -371,8 +377,7 @@ struct FitOutcome {
   std::vector<double> sigma;  // per free slot
 };
 
-FitOutcome fit(RobotModel& m, const PoseSet& s, const std::vector<int>& free, int max_iterations,
-               bool want_sigma) {
+FitOutcome fit(RobotModel& m, const PoseSet& s, const std::vector<int>& free, int max_iterations, bool want_sigma) {
   FitProblem prob{&m, &s, &free};
   Eigen::VectorXd x(static_cast<Eigen::Index>(free.size()));
   for (size_t j = 0; j < free.size(); ++j) x(static_cast<Eigen::Index>(j)) = m.p(free[j]);
@@ -511,13 +516,19 @@ std::vector<StudyFactor> study(const RobotModel& m, const PoseSet& s) {
     out.push_back(f);
   };
   for (int j = 0; j < 6; ++j)
-    factor("q" + std::to_string(j + 1) + "_deg", [&](size_t i) { return s.inputs[i].q_rad(j) * 180.0 / M_PI; }, 12);
-  factor("gravity.lever.J2_mm", [&](size_t i) { return s.inputs[i].lever_wrist_mm(1); }, 8);
-  factor("gravity.lever.J3_mm", [&](size_t i) { return s.inputs[i].lever_wrist_mm(2); }, 8);
-  factor("wrist.lever.J5_mm", [&](size_t i) { return s.inputs[i].lever_flange_mm(4); }, 8);
-  factor("seq", [&](size_t i) { return s.inputs[i].t + 1; }, 10);
+    factor(
+        "q" + std::to_string(j + 1) + "_deg", [&](size_t i) { return s.inputs[i].q_rad(j) * 180.0 / M_PI; }, 12);
+  factor(
+      "gravity.lever.J2_mm", [&](size_t i) { return s.inputs[i].lever_wrist_mm(1); }, 8);
+  factor(
+      "gravity.lever.J3_mm", [&](size_t i) { return s.inputs[i].lever_wrist_mm(2); }, 8);
+  factor(
+      "wrist.lever.J5_mm", [&](size_t i) { return s.inputs[i].lever_flange_mm(4); }, 8);
+  factor(
+      "seq", [&](size_t i) { return s.inputs[i].t + 1; }, 10);
   for (int j = 0; j < 6; ++j)
-    factor("approach.J" + std::to_string(j + 1), [&](size_t i) { return s.inputs[i].approach(j); }, 2);
+    factor(
+        "approach.J" + std::to_string(j + 1), [&](size_t i) { return s.inputs[i].approach(j); }, 2);
   return out;
 }
 
@@ -597,8 +608,10 @@ bool calibrate_robot(const RobotData& data, const kin::SerialRobot& robot, const
       for (size_t j = 0; j < 3; ++j)
         if (p.fixed_ok[j] && ref.fixed_ref_ok[j]) {
           const double d = (p.fixed_mm[j] - ref.fixed_ref_mm[j]).norm();
-          if (d > ref.fixed_gate_mm) ++rep.fixed_rejected;
-          else w.push_back(d * 1000);
+          if (d > ref.fixed_gate_mm)
+            ++rep.fixed_rejected;
+          else
+            w.push_back(d * 1000);
         }
     if (!w.empty()) {
       std::sort(w.begin(), w.end());
@@ -637,8 +650,10 @@ bool calibrate_robot(const RobotData& data, const kin::SerialRobot& robot, const
     return r;
   };
   std::vector<JointSource> sources;
-  if (o.joints) sources = {*o.joints};
-  else sources = {JointSource::Measured, JointSource::Commanded};
+  if (o.joints)
+    sources = {*o.joints};
+  else
+    sources = {JointSource::Measured, JointSource::Commanded};
   std::optional<SourceRun> best;
   for (JointSource js : sources) {
     SourceRun r = run_source(js);

@@ -102,9 +102,8 @@ bool read_robot_csv_text(const std::string& text, const std::string& file, Robot
       header_seen = true;
       if (line.substr(0, 4) == "seq,") {
         if (line != kHeader)
-          diagnostics.push_back(error_at(file, line_no, 1,
-                                         "column header differs from robot-lt v1 (expected " +
-                                             std::string(kHeader) + ")"));
+          diagnostics.push_back(error_at(
+              file, line_no, 1, "column header differs from robot-lt v1 (expected " + std::string(kHeader) + ")"));
         continue;
       }
     }
@@ -116,8 +115,8 @@ bool read_robot_csv_text(const std::string& text, const std::string& file, Robot
     bool too_many = false;
     while (true) {
       const size_t comma = line.find(',', start);
-      const std::string_view field = line.substr(start, comma == std::string_view::npos ? line.size() - start
-                                                                                          : comma - start);
+      const std::string_view field =
+          line.substr(start, comma == std::string_view::npos ? line.size() - start : comma - start);
       if (n < kRobotLtColumns) {
         f[static_cast<size_t>(n)] = field;
         col[static_cast<size_t>(n)] = static_cast<int>(start) + 1;
@@ -129,9 +128,9 @@ bool read_robot_csv_text(const std::string& text, const std::string& file, Robot
       start = comma + 1;
     }
     if (n != kRobotLtColumns || too_many) {
-      diagnostics.push_back(error_at(file, line_no, 1,
-                                     "expected " + std::to_string(kRobotLtColumns) + " comma-separated fields, got " +
-                                         std::to_string(n)));
+      diagnostics.push_back(error_at(
+          file, line_no, 1,
+          "expected " + std::to_string(kRobotLtColumns) + " comma-separated fields, got " + std::to_string(n)));
       continue;
     }
     RobotPose p;
@@ -177,7 +176,8 @@ bool read_robot_csv_text(const std::string& text, const std::string& file, Robot
         ++data.zero_readings;
       }
     };
-    for (int k = 0; k < 3; ++k) triple(13 + 3 * k, p.tool_mm[static_cast<size_t>(k)], p.tool_ok[static_cast<size_t>(k)]);
+    for (int k = 0; k < 3; ++k)
+      triple(13 + 3 * k, p.tool_mm[static_cast<size_t>(k)], p.tool_ok[static_cast<size_t>(k)]);
     for (int k = 0; k < 3; ++k)
       triple(22 + 3 * k, p.fixed_mm[static_cast<size_t>(k)], p.fixed_ok[static_cast<size_t>(k)]);
     if (!ok) continue;
@@ -188,20 +188,19 @@ bool read_robot_csv_text(const std::string& text, const std::string& file, Robot
     }
     data.poses.push_back(p);
   }
-  if (!format_seen)
-    diagnostics.push_back(error_at(file, 1, 1, "missing '# format: robot-lt v1' header line"));
-  const bool failed = diagnostics.size() > errors_before && has_error(std::vector<Diagnostic>(
-                                                                diagnostics.begin() + static_cast<long>(errors_before),
-                                                                diagnostics.end()));
+  if (!format_seen) diagnostics.push_back(error_at(file, 1, 1, "missing '# format: robot-lt v1' header line"));
+  const bool failed =
+      diagnostics.size() > errors_before &&
+      has_error(std::vector<Diagnostic>(diagnostics.begin() + static_cast<long>(errors_before), diagnostics.end()));
   if (!failed && data.poses.empty()) {
     diagnostics.push_back(error_at(file, 0, 0, "no pose with a tool reflector reading"));
     return false;
   }
   if (!failed && data.zero_readings > 0)
-    diagnostics.push_back(Diagnostic{SourceLocation{file, 0, 0},
-                                     std::to_string(data.zero_readings) +
-                                         " reflector reading(s) of (0, 0, 0) read as missing",
-                                     "", Severity::Warning});
+    diagnostics.push_back(
+        Diagnostic{SourceLocation{file, 0, 0},
+                   std::to_string(data.zero_readings) + " reflector reading(s) of (0, 0, 0) read as missing", "",
+                   Severity::Warning});
   if (!failed && data.skipped_poses > 0)
     diagnostics.push_back(Diagnostic{SourceLocation{file, 0, 0},
                                      std::to_string(data.skipped_poses) + " pose(s) without a tool reflector skipped",
@@ -276,9 +275,8 @@ bool read_table(const std::filesystem::path& p, int cols, std::vector<std::vecto
     }
     if (!ok) break;
     if (static_cast<int>(row.size()) != cols) {
-      diagnostics.push_back(error_at(p.string(), line_no, 1,
-                                     "expected " + std::to_string(cols) + " numbers, got " +
-                                         std::to_string(row.size())));
+      diagnostics.push_back(error_at(
+          p.string(), line_no, 1, "expected " + std::to_string(cols) + " numbers, got " + std::to_string(row.size())));
       ok = false;
       break;
     }
@@ -308,10 +306,10 @@ bool import_abb_lt(const std::filesystem::path& dir, int first_row, RobotData& d
     std::vector<int> lines;
     bool present = false;
   };
-  std::vector<Table> t = {{"measured_joints.txt", 6, true, {}, {}},   {"commanded_joints.txt", 6, false, {}, {}},
-                          {"measured_SMR_1.txt", 3, true, {}, {}},    {"measured_SMR_2.txt", 3, true, {}, {}},
-                          {"measured_SMR_3.txt", 3, true, {}, {}},    {"measured_base_1.txt", 3, false, {}, {}},
-                          {"measured_base_2.txt", 3, false, {}, {}},  {"measured_base_3.txt", 3, false, {}, {}}};
+  std::vector<Table> t = {{"measured_joints.txt", 6, true, {}, {}},  {"commanded_joints.txt", 6, false, {}, {}},
+                          {"measured_SMR_1.txt", 3, true, {}, {}},   {"measured_SMR_2.txt", 3, true, {}, {}},
+                          {"measured_SMR_3.txt", 3, true, {}, {}},   {"measured_base_1.txt", 3, false, {}, {}},
+                          {"measured_base_2.txt", 3, false, {}, {}}, {"measured_base_3.txt", 3, false, {}, {}}};
   bool ok = true;
   for (Table& tb : t) {
     const fs::path p = dir / tb.name;
@@ -331,9 +329,9 @@ bool import_abb_lt(const std::filesystem::path& dir, int first_row, RobotData& d
   for (const Table& tb : t)
     if (tb.present && tb.rows.size() != n) {
       const fs::path p = dir / tb.name;
-      diagnostics.push_back(error_at(p.string(), tb.lines.empty() ? 0 : tb.lines.back(), 0,
-                                     std::to_string(tb.rows.size()) + " rows, but measured_joints.txt has " +
-                                         std::to_string(n)));
+      diagnostics.push_back(
+          error_at(p.string(), tb.lines.empty() ? 0 : tb.lines.back(), 0,
+                   std::to_string(tb.rows.size()) + " rows, but measured_joints.txt has " + std::to_string(n)));
       ok = false;
     }
   if (!ok) return false;

@@ -70,7 +70,8 @@ std::string robot_model_json(const RobotModel& m, const RobotCalibrationReport* 
        ",\n  \"fixed_gate_mm\": " + num(m.fixed_gate_mm) + ",\n  \"fixed_reference_mm\": [";
   for (size_t j = 0; j < 3; ++j) {
     s += j ? ", " : "";
-    if (!m.fixed_ref_ok[j]) s += "null";
+    if (!m.fixed_ref_ok[j])
+      s += "null";
     else
       s += "[" + num(m.fixed_ref_mm[j].x()) + ", " + num(m.fixed_ref_mm[j].y()) + ", " + num(m.fixed_ref_mm[j].z()) +
            "]";
@@ -84,8 +85,9 @@ std::string robot_model_json(const RobotModel& m, const RobotCalibrationReport* 
          ",\n    \"all_rows\": " + stats_json(rep->final_fit) + ",\n    \"steps\": [";
     for (size_t i = 0; i < rep->steps.size(); ++i)
       s += std::string(i ? ",\n      " : "\n      ") + "{\"step\": " + quoted(rep->steps[i].name) +
-           ", \"parameters\": " + std::to_string(rep->steps[i].parameters) + ", \"fit\": " +
-           stats_json(rep->steps[i].fit) + ", \"validation\": " + stats_json(rep->steps[i].validation) + "}";
+           ", \"parameters\": " + std::to_string(rep->steps[i].parameters) +
+           ", \"fit\": " + stats_json(rep->steps[i].fit) + ", \"validation\": " + stats_json(rep->steps[i].validation) +
+           "}";
     s += "\n    ]\n  }";
   }
   s += "\n}\n";
@@ -133,12 +135,16 @@ bool read_robot_model(const std::string& text, const std::string& file, RobotMod
     err(f.Mark(), "format must be \"pivot-robot-model v1\"");
   if (YAML::Node n = need("machine")) m.robot.name = n.IsScalar() ? n.Scalar() : "";
   if (YAML::Node n = need("joints")) {
-    if (n.IsScalar() && n.Scalar() == "measured") m.joints = JointSource::Measured;
-    else if (n.IsScalar() && n.Scalar() == "commanded") m.joints = JointSource::Commanded;
-    else err(n.Mark(), "joints must be \"measured\" or \"commanded\"");
+    if (n.IsScalar() && n.Scalar() == "measured")
+      m.joints = JointSource::Measured;
+    else if (n.IsScalar() && n.Scalar() == "commanded")
+      m.joints = JointSource::Commanded;
+    else
+      err(n.Mark(), "joints must be \"measured\" or \"commanded\"");
   }
   if (YAML::Node n = need("dh")) {
-    if (!n.IsSequence() || n.size() != 6) err(n.Mark(), "dh: expected 6 links [d_mm, a_mm, alpha_deg, theta_offset_deg]");
+    if (!n.IsSequence() || n.size() != 6)
+      err(n.Mark(), "dh: expected 6 links [d_mm, a_mm, alpha_deg, theta_offset_deg]");
     else
       for (size_t i = 0; i < 6; ++i) {
         const YAML::Node L = n[i];
@@ -152,27 +158,34 @@ bool read_robot_model(const std::string& text, const std::string& file, RobotMod
       }
   }
   if (YAML::Node n = need("gravity_base")) {
-    if (!n.IsSequence() || n.size() != 3) err(n.Mark(), "gravity_base: expected [x, y, z]");
+    if (!n.IsSequence() || n.size() != 3)
+      err(n.Mark(), "gravity_base: expected [x, y, z]");
     else {
       for (size_t a = 0; a < 3; ++a) number(n[a], m.robot.gravity_base(static_cast<Eigen::Index>(a)));
-      if (m.robot.gravity_base.norm() < 1e-9) err(n.Mark(), "gravity_base must be non-zero");
-      else m.robot.gravity_base.normalize();
+      if (m.robot.gravity_base.norm() < 1e-9)
+        err(n.Mark(), "gravity_base must be non-zero");
+      else
+        m.robot.gravity_base.normalize();
     }
   }
   if (YAML::Node n = need("reflectors")) {
-    if (!n.IsSequence() || n.size() != 3) err(n.Mark(), "reflectors: expected [bool, bool, bool]");
+    if (!n.IsSequence() || n.size() != 3)
+      err(n.Mark(), "reflectors: expected [bool, bool, bool]");
     else
       for (size_t k = 0; k < 3; ++k) boolean(n[k], m.reflectors[k]);
   }
   if (YAML::Node n = need("effects")) {
-    if (!n.IsSequence()) err(n.Mark(), "effects: expected a list of names");
+    if (!n.IsSequence())
+      err(n.Mark(), "effects: expected a list of names");
     else
       for (const YAML::Node& e : n) {
         const std::string name = e.IsScalar() ? e.Scalar() : "";
         bool known = false;
         for (const RobotEffectInfo& info : robot_effects()) known = known || info.name == name;
-        if (!known) err(e.Mark(), "unknown effect '" + name + "'");
-        else m.effects.push_back(name);
+        if (!known)
+          err(e.Mark(), "unknown effect '" + name + "'");
+        else
+          m.effects.push_back(name);
       }
   }
   if (YAML::Node n = need("drift_fixed")) boolean(n, m.drift_fixed);
@@ -181,7 +194,8 @@ bool read_robot_model(const std::string& text, const std::string& file, RobotMod
     if (!(m.fixed_gate_mm > 0)) err(n.Mark(), "fixed_gate_mm must be > 0");
   }
   if (YAML::Node n = need("fixed_reference_mm")) {
-    if (!n.IsSequence() || n.size() != 3) err(n.Mark(), "fixed_reference_mm: expected 3 entries ([x, y, z] or null)");
+    if (!n.IsSequence() || n.size() != 3)
+      err(n.Mark(), "fixed_reference_mm: expected 3 entries ([x, y, z] or null)");
     else
       for (size_t j = 0; j < 3; ++j) {
         const YAML::Node r = n[j];
@@ -195,7 +209,8 @@ bool read_robot_model(const std::string& text, const std::string& file, RobotMod
       }
   }
   if (YAML::Node n = need("parameters")) {
-    if (!n.IsMap()) err(n.Mark(), "parameters: expected an object {name: value}");
+    if (!n.IsMap())
+      err(n.Mark(), "parameters: expected an object {name: value}");
     else {
       std::vector<bool> seen(robot_effect::kCount, false);
       for (const auto& kv : n) {

@@ -9,9 +9,9 @@
 namespace pivot::calib {
 namespace {
 
-constexpr double kUm = 1e-3;     // mm per um
-constexpr double kUrad = 1e-6;   // rad per urad
-constexpr double kPerM = 1e-6;   // ratio per um/m
+constexpr double kUm = 1e-3;    // mm per um
+constexpr double kUrad = 1e-6;  // rad per urad
+constexpr double kPerM = 1e-6;  // ratio per um/m
 constexpr double kPerHour = 1.0 / 3600.0;
 
 std::vector<EffectInfo> make_catalogue() {
@@ -166,8 +166,10 @@ bool make_sphere_model(const kin::MachineModel& machine_nominal, const ProbeData
     }
   out.b_axis = first;
   out.c_axis = second;
-  if (data.header.nominal_b_pivot_mm) out.nominal.axes[static_cast<size_t>(first)].point = *data.header.nominal_b_pivot_mm;
-  if (data.header.nominal_c_pivot_mm) out.nominal.axes[static_cast<size_t>(second)].point = *data.header.nominal_c_pivot_mm;
+  if (data.header.nominal_b_pivot_mm)
+    out.nominal.axes[static_cast<size_t>(first)].point = *data.header.nominal_b_pivot_mm;
+  if (data.header.nominal_c_pivot_mm)
+    out.nominal.axes[static_cast<size_t>(second)].point = *data.header.nominal_c_pivot_mm;
   if (data.header.sphere_nominal_mm) {
     out.sphere_start_mm = *data.header.sphere_nominal_mm;
   } else if (!data.points.empty()) {

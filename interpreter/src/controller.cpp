@@ -16,8 +16,8 @@ Controller::Controller(const kin::MachineModel& machine, offsets::Store& store, 
   impl_->five.params = parameters;
   impl_->five.g54_model = machine;
   if (store.axis_count() != machine.axis_count())
-    throw std::invalid_argument("offsets store has " + std::to_string(store.axis_count()) +
-                                " axes, machine has " + std::to_string(machine.axis_count()));
+    throw std::invalid_argument("offsets store has " + std::to_string(store.axis_count()) + " axes, machine has " +
+                                std::to_string(machine.axis_count()));
   kin::Joints& q = impl_->q_machine;
   q = kin::Joints::Zero(machine.axis_count());
   for (int i = 0; i < machine.axis_count(); ++i) q(i) = machine.axes[static_cast<size_t>(i)].home;
@@ -51,9 +51,7 @@ kin::Joints Controller::work_position() const {
 
 kin::Joints Controller::work_origin() const { return impl_->origins(impl_->modal, impl_->frame); }
 
-double Controller::tool_length_mm() const {
-  return impl_->length_for(impl_->modal);
-}
+double Controller::tool_length_mm() const { return impl_->length_for(impl_->modal); }
 
 bool Controller::execute(const Block& b, const std::string& file, MotionSink& sink,
                          std::vector<Diagnostic>& diagnostics) {

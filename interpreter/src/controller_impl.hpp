@@ -50,8 +50,22 @@ struct Value {
   bool null = false;
 };
 
-enum class Group : int8_t { None = -1, G00 = 0, G01 = 1, G02 = 2, G03 = 3, G05 = 5, G06 = 6,
-                            G07 = 7, G08 = 8, G09 = 9, G10 = 10, G14 = 14, G15 = 15, G16 = 16 };
+enum class Group : int8_t {
+  None = -1,
+  G00 = 0,
+  G01 = 1,
+  G02 = 2,
+  G03 = 3,
+  G05 = 5,
+  G06 = 6,
+  G07 = 7,
+  G08 = 8,
+  G09 = 9,
+  G10 = 10,
+  G14 = 14,
+  G15 = 15,
+  G16 = 16
+};
 
 struct GInfo {
   int code10;
@@ -62,27 +76,99 @@ struct GInfo {
 // Every G code pivot knows. Codes a real Fanuc M control has but pivot does
 // not simulate are listed as unsupported so that the alarm can say so.
 inline constexpr GInfo kGCodes[] = {
-    {0, 1, true},    {10, 1, true},   {20, 1, true},   {30, 1, true},   {40, 0, true},
-    {90, 0, true},   {100, 0, true},  {110, 0, true},  {170, 2, true},  {180, 2, true},
-    {190, 2, true},  {200, 6, true},  {210, 6, true},  {280, 0, true},  {520, 0, true},
-    {530, 0, true},  {650, 0, true},  {920, 0, true},  {900, 3, true},  {910, 3, true},
-    {930, 5, true},  {940, 5, true},  {950, 5, true},  {400, 7, true},  {430, 8, true},
-    {440, 8, true},  {490, 8, true},  {800, 9, true},  {980, 10, true}, {990, 10, true},
-    {540, 14, true}, {550, 14, true}, {560, 14, true}, {570, 14, true}, {580, 14, true},
-    {590, 14, true}, {541, 14, true}, {610, 15, true}, {620, 15, true}, {630, 15, true},
-    {640, 15, true}, {680, 16, true}, {690, 16, true},
-    {434, 8, true},  {435, 8, true},  {542, 23, true}, {682, 16, true}, {683, 16, true},
-    {684, 16, true}, {531, 0, true},  {536, 0, true},
+    {0, 1, true},
+    {10, 1, true},
+    {20, 1, true},
+    {30, 1, true},
+    {40, 0, true},
+    {90, 0, true},
+    {100, 0, true},
+    {110, 0, true},
+    {170, 2, true},
+    {180, 2, true},
+    {190, 2, true},
+    {200, 6, true},
+    {210, 6, true},
+    {280, 0, true},
+    {520, 0, true},
+    {530, 0, true},
+    {650, 0, true},
+    {920, 0, true},
+    {900, 3, true},
+    {910, 3, true},
+    {930, 5, true},
+    {940, 5, true},
+    {950, 5, true},
+    {400, 7, true},
+    {430, 8, true},
+    {440, 8, true},
+    {490, 8, true},
+    {800, 9, true},
+    {980, 10, true},
+    {990, 10, true},
+    {540, 14, true},
+    {550, 14, true},
+    {560, 14, true},
+    {570, 14, true},
+    {580, 14, true},
+    {590, 14, true},
+    {541, 14, true},
+    {610, 15, true},
+    {620, 15, true},
+    {630, 15, true},
+    {640, 15, true},
+    {680, 16, true},
+    {690, 16, true},
+    {434, 8, true},
+    {435, 8, true},
+    {542, 23, true},
+    {682, 16, true},
+    {683, 16, true},
+    {684, 16, true},
+    {531, 0, true},
+    {536, 0, true},
     // known Fanuc codes not simulated (yet)
-    {50, 0, false},  {51, 0, false},  {71, 0, false},  {101, 0, false}, {121, 0, false},
-    {130, 0, false}, {150, 0, false}, {160, 0, false}, {220, 0, false}, {230, 0, false},
-    {270, 0, false}, {290, 0, false}, {300, 0, false}, {310, 0, true}, {330, 0, false},
-    {410, 7, false}, {420, 7, false}, {431, 8, false},
-    {450, 0, false}, {460, 0, false}, {470, 0, false}, {480, 0, false}, {500, 0, false},
-    {510, 0, false}, {511, 0, false},
-    {600, 0, false}, {660, 0, false}, {661, 0, false}, {670, 0, false}, {730, 9, false}, {740, 9, false}, {760, 9, false},
-    {810, 9, false}, {820, 9, false}, {830, 9, false}, {840, 9, false}, {850, 9, false},
-    {860, 9, false}, {870, 9, false}, {880, 9, false}, {890, 9, false},
+    {50, 0, false},
+    {51, 0, false},
+    {71, 0, false},
+    {101, 0, false},
+    {121, 0, false},
+    {130, 0, false},
+    {150, 0, false},
+    {160, 0, false},
+    {220, 0, false},
+    {230, 0, false},
+    {270, 0, false},
+    {290, 0, false},
+    {300, 0, false},
+    {310, 0, true},
+    {330, 0, false},
+    {410, 7, false},
+    {420, 7, false},
+    {431, 8, false},
+    {450, 0, false},
+    {460, 0, false},
+    {470, 0, false},
+    {480, 0, false},
+    {500, 0, false},
+    {510, 0, false},
+    {511, 0, false},
+    {600, 0, false},
+    {660, 0, false},
+    {661, 0, false},
+    {670, 0, false},
+    {730, 9, false},
+    {740, 9, false},
+    {760, 9, false},
+    {810, 9, false},
+    {820, 9, false},
+    {830, 9, false},
+    {840, 9, false},
+    {850, 9, false},
+    {860, 9, false},
+    {870, 9, false},
+    {880, 9, false},
+    {890, 9, false},
 };
 
 inline const GInfo* find_g(int code10) {
@@ -92,21 +178,18 @@ inline const GInfo* find_g(int code10) {
 }
 
 inline bool is_axis_letter(char c) {
-  return c == 'X' || c == 'Y' || c == 'Z' || c == 'A' || c == 'B' || c == 'C' || c == 'U' ||
-         c == 'V' || c == 'W';
+  return c == 'X' || c == 'Y' || c == 'Z' || c == 'A' || c == 'B' || c == 'C' || c == 'U' || c == 'V' || c == 'W';
 }
 
 // Letters a Fanuc M control accepts at all (anything else is PS0009).
-inline bool is_known_letter(char c) {
-  return c >= 'A' && c <= 'Z' && c != 'G' && c != 'N' && c != 'O';
-}
+inline bool is_known_letter(char c) { return c >= 'A' && c <= 'Z' && c != 'G' && c != 'N' && c != 'O'; }
 
 inline double round_half_away(double v) { return v < 0 ? -std::floor(-v + 0.5) : std::floor(v + 0.5); }
 
 struct ResolvedWord {
   char letter;
-  double value;       // as written or evaluated; not unit-scaled
-  bool has_decimal;   // literal with '.', or an expression (counts as decimal)
+  double value;      // as written or evaluated; not unit-scaled
+  bool has_decimal;  // literal with '.', or an expression (counts as decimal)
   bool from_expr;
   int column;
 };
@@ -120,16 +203,19 @@ inline std::string written(const ResolvedWord& w) {
   return s;
 }
 
-
 /// One value of a tool offset (G10 L10-L13, #2001-, #10001-#13999): the
 /// one encoding both the G10 writer and the system variables use.
 enum class ToolField : uint8_t { HGeometry, HWear, DGeometry, DWear };
 inline double& tool_field(offsets::ToolOffset& t, ToolField f) {
   switch (f) {
-    case ToolField::HGeometry: return t.h_geometry_mm;
-    case ToolField::HWear: return t.h_wear_mm;
-    case ToolField::DGeometry: return t.d_geometry_mm;
-    case ToolField::DWear: break;
+    case ToolField::HGeometry:
+      return t.h_geometry_mm;
+    case ToolField::HWear:
+      return t.h_wear_mm;
+    case ToolField::DGeometry:
+      return t.d_geometry_mm;
+    case ToolField::DWear:
+      break;
   }
   return t.d_wear_mm;
 }
@@ -170,19 +256,26 @@ struct BlockPlan {
   int motion_count = 0;
   std::array<Motion, 2> motions;
   // deferred store writes (G10)
-  struct WorkWrite { int index; int axis; double value; };
+  struct WorkWrite {
+    int index;
+    int axis;
+    double value;
+  };
   std::array<WorkWrite, offsets::kMaxAxes> work_writes{};
   int work_write_count = 0;
-  struct ToolWrite { int n; ToolField field; double value; };
+  struct ToolWrite {
+    int n;
+    ToolField field;
+    double value;
+  };
   bool has_tool_write = false;
   ToolWrite tool_write{};
   bool end_program = false;  // M02 / M30
   bool m30 = false;
   double dwell_s = 0.0;
-  bool skip_set = false;     // G31: skip position to store
-  kin::Joints skip_work;     // in program coordinates (#5061-)
+  bool skip_set = false;  // G31: skip position to store
+  kin::Joints skip_work;  // in program coordinates (#5061-)
 };
-
 
 // ---- the Impl's state groups (values: a reset is an assignment) ----
 
@@ -205,8 +298,8 @@ struct Frame {
   const std::string* file = nullptr;
   SourcePosition program_start;  // first line after the O line (or file start)
   long program_number = -1;
-  long repeat = 1;               // remaining executions incl. the current one
-  bool macro = false;            // G65: owns a local-variable level
+  long repeat = 1;     // remaining executions incl. the current one
+  bool macro = false;  // G65: owns a local-variable level
   std::vector<Loop> loops;
 };
 // GOTO / M99 P targets, exact key: (file, program start, N)
@@ -225,7 +318,10 @@ struct SeqHash {
   }
 };
 // (calling file, -1, program number) -> where the call goes: found once per pair
-struct Found { const std::string* file; SourcePosition pos; };
+struct Found {
+  const std::string* file;
+  SourcePosition pos;
+};
 
 /// Program flow: the call stack of open programs, interned file names, the
 /// subprogram and sequence-number caches, the run guards.
@@ -277,8 +373,7 @@ using namespace detail;
 
 // ------------------------------------------------------------------------
 struct Controller::Impl {
-  Impl(const kin::MachineModel& m, offsets::Store& s, Options o)
-      : machine(m), store(s), options(std::move(o)) {}
+  Impl(const kin::MachineModel& m, offsets::Store& s, Options o) : machine(m), store(s), options(std::move(o)) {}
 
   // ---- description: fixed for the controller's life ----
   const kin::MachineModel& machine;
@@ -289,12 +384,12 @@ struct Controller::Impl {
   ModalState modal;
   kin::Joints q_machine;  // machine axis positions (mm, rad)
   RunSummary summary;
-  WorkFrame frame;        // G52 / G92; the work offsets are read from the store
-  double time_s = 0.0;    // program time at programmed feeds (#3001, Motion::start_time_s)
-  MacroState vars;        // Macro B locals, #3001 offset, #3901
-  FlowState flow;         // call stack, loops, file ids, caches, run guards
-  FiveAxisState five;     // beliefs of the five-axis modes
-  DeviceState dev;        // G31 skip position and sensor, DPRNT device
+  WorkFrame frame;      // G52 / G92; the work offsets are read from the store
+  double time_s = 0.0;  // program time at programmed feeds (#3001, Motion::start_time_s)
+  MacroState vars;      // Macro B locals, #3001 offset, #3901
+  FlowState flow;       // call stack, loops, file ids, caches, run guards
+  FiveAxisState five;   // beliefs of the five-axis modes
+  DeviceState dev;      // G31 skip position and sensor, DPRNT device
 
   // machine axis indices of X, Y, Z (-1 if absent) and of every letter
   int ax = -1, ay = -1, az = -1;
@@ -339,10 +434,10 @@ struct Controller::Impl {
       if (machine.axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary) return true;
     return false;
   }
-  bool plan_tcp(BlockPlan& p, const ResolvedWord* const* axis_word, const ResolvedWord* iw,
-                const ResolvedWord* jw, const ResolvedWord* kw, int column);
-  bool plan_tw(BlockPlan& p, const ResolvedWord* const* axis_word, const ResolvedWord* iw,
-               const ResolvedWord* jw, const ResolvedWord* kw, const ResolvedWord* rw, int column);
+  bool plan_tcp(BlockPlan& p, const ResolvedWord* const* axis_word, const ResolvedWord* iw, const ResolvedWord* jw,
+                const ResolvedWord* kw, int column);
+  bool plan_tw(BlockPlan& p, const ResolvedWord* const* axis_word, const ResolvedWord* iw, const ResolvedWord* jw,
+               const ResolvedWord* kw, const ResolvedWord* rw, int column);
   bool plan_fixture(BlockPlan& p, const ResolvedWord* const* axis_word, int column);
   bool setup_tw(BlockPlan& p, int code, const ResolvedWord* const* axis_word, const ResolvedWord* const* by_letter,
                 int column);
@@ -368,14 +463,12 @@ struct Controller::Impl {
 
   // ---- diagnostics ----
   bool alarm(int column, const char* code, std::string msg) {
-    diags->push_back(Diagnostic{SourceLocation{current_file ? *current_file : std::string(),
-                                               current_line, column},
+    diags->push_back(Diagnostic{SourceLocation{current_file ? *current_file : std::string(), current_line, column},
                                 std::move(msg), code, Severity::Error});
     return false;
   }
   void warn(int column, std::string msg) {
-    diags->push_back(Diagnostic{SourceLocation{current_file ? *current_file : std::string(),
-                                               current_line, column},
+    diags->push_back(Diagnostic{SourceLocation{current_file ? *current_file : std::string(), current_line, column},
                                 std::move(msg), "", Severity::Warning});
   }
 
@@ -398,8 +491,7 @@ struct Controller::Impl {
   /// Length word -> mm with the decimal-point rule.
   double length_mm(const ResolvedWord& w, const ModalState& m) const {
     double v = w.value;
-    if (!w.has_decimal && !options.pocket_calculator)
-      v *= inch(m) ? options.increment_inch : options.increment_mm;
+    if (!w.has_decimal && !options.pocket_calculator) v *= inch(m) ? options.increment_inch : options.increment_mm;
     return v * unit_mm(m);
   }
   double angle_rad(const ResolvedWord& w) const {
@@ -408,9 +500,7 @@ struct Controller::Impl {
     return v * kDeg;
   }
   double axis_value(int axis, const ResolvedWord& w, const ModalState& m) const {
-    return machine.axes[static_cast<size_t>(axis)].type == kin::AxisType::Rotary
-               ? angle_rad(w)
-               : length_mm(w, m);
+    return machine.axes[static_cast<size_t>(axis)].type == kin::AxisType::Rotary ? angle_rad(w) : length_mm(w, m);
   }
 
   // ---- frames ----
@@ -444,13 +534,11 @@ struct Controller::Impl {
   }
   /// Tool length from H for the TCP modes: H (+ No. 19666) less the reference part.
   double tcp_length(const ModalState& m) const {
-    const double ref = options.tool_length_reference == ToolLengthReference::Table
-                           ? options.tool_reference_z_mm : 0.0;
+    const double ref = options.tool_length_reference == ToolLengthReference::Table ? options.tool_reference_z_mm : 0.0;
     return store.tool(m.h).length_mm() - ref + five.params->value(19666);
   }
   // machine -> work (per axis, no rotation)
-  double to_work(int axis, double q, const ModalState& m,
-                 const WorkFrame& f) const {
+  double to_work(int axis, double q, const ModalState& m, const WorkFrame& f) const {
     return q - origin(axis, m, f) - tool_offset(axis, m);
   }
   /// Program (work) coordinates of every axis -> machine coordinates.
@@ -459,8 +547,7 @@ struct Controller::Impl {
     if (az >= 0) q(az) += tool_offset(az, m);
     return q;
   }
-  double to_machine(int axis, double w, const ModalState& m,
-                    const WorkFrame& f) const {
+  double to_machine(int axis, double w, const ModalState& m, const WorkFrame& f) const {
     return w + origin(axis, m, f) + tool_offset(axis, m);
   }
   /// The workpiece frame's origin in the table frame (mm), where the
@@ -519,8 +606,8 @@ struct Controller::Impl {
     int m_codes[3] = {}, m_cols[3] = {};
     int m_count = 0;
     bool is_g65 = false;
-    bool p_used = false;      // P belongs to G54.1 / M98 / M99
-    bool any_axis = false;    // an axis word is left for motion
+    bool p_used = false;    // P belongs to G54.1 / M98 / M99
+    bool any_axis = false;  // an axis word is left for motion
     const ResolvedWord* word(char letter) const { return by_letter[letter - 'A']; }
   };
   Decoded decoded;  // reused per block
@@ -540,17 +627,16 @@ struct Controller::Impl {
     double r = round_half_away(w->value);
     if (r < lo || r > hi)
       return alarm(w->column, alarm::kIllegalOffsetNumber,
-                   std::string(what) + std::to_string(static_cast<long>(r)) + " out of range " +
-                       std::to_string(lo) + ".." + std::to_string(hi));
+                   std::string(what) + std::to_string(static_cast<long>(r)) + " out of range " + std::to_string(lo) +
+                       ".." + std::to_string(hi));
     out = static_cast<long>(r);
     return true;
   }
   bool resolve_words(const Block& b);
   bool prepare(const Block& b, BlockPlan& plan);
   void commit(BlockPlan& plan, MotionSink& sink);
-  bool plan_motion(BlockPlan& p, int kind, const kin::Joints& target, const ResolvedWord* i_w,
-                   const ResolvedWord* j_w, const ResolvedWord* k_w, const ResolvedWord* r_w,
-                   int column);
+  bool plan_motion(BlockPlan& p, int kind, const kin::Joints& target, const ResolvedWord* i_w, const ResolvedWord* j_w,
+                   const ResolvedWord* k_w, const ResolvedWord* r_w, int column);
   bool check_limits(const kin::Joints& q, int column);
   double rapid_time(const kin::Joints& a, const kin::Joints& b) const {
     double t = 0.0;

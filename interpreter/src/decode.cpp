@@ -21,20 +21,21 @@ bool Controller::Impl::prepare(const Block& b, BlockPlan& p) {
   // STEPS 2-9 (decode -> check -> modal state -> one-shot codes); each may
   // end the block (Done) or raise its alarm (Alarm).
   Step s = parameter_input(b, d, p);                      // STEP 2
-  if (s == Step::Next) s = decode(b, d, p);                // STEP 3
-  if (s == Step::Next) s = modal_groups(b, d, p);          // STEP 4
-  if (s == Step::Next) s = check_mode_refusals(b, d, p);   // STEP 5
-  if (s == Step::Next) s = five_axis_modes(b, d, p);       // STEP 6
-  if (s == Step::Next) s = feed_spindle_tool_m(b, d, p);   // STEP 7
-  if (s == Step::Next) s = plane_definitions(b, d, p);     // STEP 8
-  if (s == Step::Next) s = group0(b, d, p);                // STEP 9
+  if (s == Step::Next) s = decode(b, d, p);               // STEP 3
+  if (s == Step::Next) s = modal_groups(b, d, p);         // STEP 4
+  if (s == Step::Next) s = check_mode_refusals(b, d, p);  // STEP 5
+  if (s == Step::Next) s = five_axis_modes(b, d, p);      // STEP 6
+  if (s == Step::Next) s = feed_spindle_tool_m(b, d, p);  // STEP 7
+  if (s == Step::Next) s = plane_definitions(b, d, p);    // STEP 8
+  if (s == Step::Next) s = group0(b, d, p);               // STEP 9
   if (s != Step::Next) return s == Step::Done;
   // STEP 10: motion.
   return plan_block_motion(b, d, p);
 }
 
 // STEP 2: under G10 L52 a block is "N<no> R<value>" parameter input until G11.
-Controller::Impl::Step Controller::Impl::parameter_input([[maybe_unused]] const Block& b, [[maybe_unused]] Decoded& d, BlockPlan& p) {
+Controller::Impl::Step Controller::Impl::parameter_input([[maybe_unused]] const Block& b, [[maybe_unused]] Decoded& d,
+                                                         BlockPlan& p) {
   if (modal.g10_l52) {
     // Programmable parameter input: "N<no> R<value>" (a bit parameter takes
     // Q<bit> R0/1, or R<byte>) until G11.
@@ -46,13 +47,17 @@ Controller::Impl::Step Controller::Impl::parameter_input([[maybe_unused]] const 
     const ResolvedWord* rw = nullptr;
     const ResolvedWord* qw = nullptr;
     for (const ResolvedWord& w : words) {
-      if (w.letter == 'R') rw = &w;
-      else if (w.letter == 'Q') qw = &w;
+      if (w.letter == 'R')
+        rw = &w;
+      else if (w.letter == 'Q')
+        qw = &w;
       else if (w.letter != 'P')
-        return done(alarm(w.column, alarm::kIllegalG10, std::string("parameter input (G10 L52) takes N, R, Q, P; not ") + w.letter));
+        return done(alarm(w.column, alarm::kIllegalG10,
+                          std::string("parameter input (G10 L52) takes N, R, Q, P; not ") + w.letter));
     }
     if (b.n_number < 0 || !rw)
-      return done(alarm(b.n_column > 0 ? b.n_column : 1, alarm::kIllegalG10, "parameter input needs N<number> R<value> (end with G11)"));
+      return done(alarm(b.n_column > 0 ? b.n_column : 1, alarm::kIllegalG10,
+                        "parameter input needs N<number> R<value> (end with G11)"));
     std::string src = (current_file ? *current_file : std::string()) + ":" + std::to_string(current_line);
     int bitno = qw ? static_cast<int>(std::lround(qw->value)) : -1;
     std::string err = five.params->write(static_cast<int>(b.n_number), rw->value, bitno, src);
@@ -66,7 +71,8 @@ Controller::Impl::Step Controller::Impl::parameter_input([[maybe_unused]] const 
 // STEP 3: decode the words: G codes by modal group (unknown / unsupported / two of
 // group 00 are alarms), up to three M codes, each address once, axes of this machine.
 // A G65 block stops here: its words are arguments.
-Controller::Impl::Step Controller::Impl::decode([[maybe_unused]] const Block& b, Decoded& d, [[maybe_unused]] BlockPlan& p) {
+Controller::Impl::Step Controller::Impl::decode([[maybe_unused]] const Block& b, Decoded& d,
+                                                [[maybe_unused]] BlockPlan& p) {
   std::fill(std::begin(d.by_letter), std::end(d.by_letter), nullptr);
   std::fill(std::begin(d.axis_word), std::end(d.axis_word), nullptr);
   std::fill(std::begin(d.group_code), std::end(d.group_code), -1);
@@ -86,14 +92,15 @@ Controller::Impl::Step Controller::Impl::decode([[maybe_unused]] const Block& b,
       if (w.value < 0 || std::abs(tenth - code10) > 1e-6)
         return done(alarm(w.column, alarm::kImproperGCode, "G" + std::to_string(w.value) + " is not a G code"));
       const GInfo* g = find_g(code10);
-      if (!g) return done(alarm(w.column, alarm::kImproperGCode, gcode_name(code10) + " is not a G code of this control"));
+      if (!g)
+        return done(alarm(w.column, alarm::kImproperGCode, gcode_name(code10) + " is not a G code of this control"));
       if (!g->supported)
         return done(alarm(w.column, alarm::kImproperGCode,
-                     gcode_name(code10) + " is not available: pivot does not simulate it (see README)"));
+                          gcode_name(code10) + " is not available: pivot does not simulate it (see README)"));
       if (g->group == 0) {
         if (d.g0 >= 0 && d.g0 != code10)
           return done(alarm(w.column, alarm::kImproperGCode,
-                       gcode_name(d.g0) + " and " + gcode_name(code10) + " cannot share a block"));
+                            gcode_name(d.g0) + " and " + gcode_name(code10) + " cannot share a block"));
         d.g0 = code10;
         d.g0_col = w.column;
       } else {
@@ -118,17 +125,17 @@ Controller::Impl::Step Controller::Impl::decode([[maybe_unused]] const Block& b,
       if (axis >= 0) {
         if (d.axis_word[axis] && !d.is_g65)
           return done(alarm(w.column, alarm::kDuplicateAddress,
-                       std::string("address ") + w.letter + " appears twice in one block"));
+                            std::string("address ") + w.letter + " appears twice in one block"));
         d.axis_word[axis] = &w;
       } else if (!d.is_g65 && w.letter != 'A' && w.letter != 'B' && w.letter != 'C') {
         return done(alarm(w.column, alarm::kImproperAddress,
-                     std::string("axis ") + w.letter + " is not on machine " + machine.name));
+                          std::string("axis ") + w.letter + " is not on machine " + machine.name));
       }
     }
     int li = w.letter - 'A';
     if (d.by_letter[li] && !d.is_g65)
       return done(alarm(w.column, alarm::kDuplicateAddress,
-                   std::string("address ") + w.letter + " appears twice in one block"));
+                        std::string("address ") + w.letter + " appears twice in one block"));
     d.by_letter[li] = &w;
   }
   feed_in_block = d.word('F') != nullptr;
@@ -137,7 +144,7 @@ Controller::Impl::Step Controller::Impl::decode([[maybe_unused]] const Block& b,
     for (char l : {'A', 'B', 'C'})
       if (d.word(l) && axis_of_letter[static_cast<size_t>(l - 'A')] < 0)
         return done(alarm(d.word(l)->column, alarm::kImproperAddress,
-                     std::string("axis ") + l + " is not on machine " + machine.name));
+                          std::string("axis ") + l + " is not on machine " + machine.name));
   if (d.is_g65) return done(true);  // arguments only; the flow layer performs the call
   return Step::Next;
 }
@@ -187,21 +194,39 @@ Controller::Impl::Step Controller::Impl::modal_groups([[maybe_unused]] const Blo
 
 // STEP 5: the block's checks against the active five-axis mode: codes a TCP
 // control refuses while G43.4/G43.5 is on [U].
-Controller::Impl::Step Controller::Impl::check_mode_refusals([[maybe_unused]] const Block& b, Decoded& d, [[maybe_unused]] BlockPlan& p) {
+Controller::Impl::Step Controller::Impl::check_mode_refusals([[maybe_unused]] const Block& b, Decoded& d,
+                                                             [[maybe_unused]] BlockPlan& p) {
   const bool tcp_before = modal.tcp != 0;
   if (tcp_before && d.group_code[8] != g::kG49) {
     // Codes a conservative TCP control refuses while G43.4/G43.5 is on [U].
     int bad_col = 0;
     const char* what = nullptr;
-    if (d.group_code[14] >= 0) { bad_col = d.group_col[14]; what = "a work coordinate change"; }
-    if (d.group_code[16] >= 0) { bad_col = d.group_col[16]; what = "G68 / G68.2 / G69"; }
-    if (d.group_code[23] >= 0) { bad_col = d.group_col[23]; what = "G54.2"; }
-    if (d.g0 == g::kG52 || d.g0 == g::kG92 || d.g0 == g::kG10 || d.g0 == g::kG28 || d.g0 == g::kG53_1 || d.g0 == g::kG53_6) {
+    if (d.group_code[14] >= 0) {
+      bad_col = d.group_col[14];
+      what = "a work coordinate change";
+    }
+    if (d.group_code[16] >= 0) {
+      bad_col = d.group_col[16];
+      what = "G68 / G68.2 / G69";
+    }
+    if (d.group_code[23] >= 0) {
+      bad_col = d.group_col[23];
+      what = "G54.2";
+    }
+    if (d.g0 == g::kG52 || d.g0 == g::kG92 || d.g0 == g::kG10 || d.g0 == g::kG28 || d.g0 == g::kG53_1 ||
+        d.g0 == g::kG53_6) {
       bad_col = d.g0_col;
-      what = d.g0 == g::kG52 ? "G52" : d.g0 == g::kG92 ? "G92" : d.g0 == g::kG10 ? "G10" : d.g0 == g::kG28 ? "G28" : "G53.1 / G53.6";
+      what = d.g0 == g::kG52   ? "G52"
+             : d.g0 == g::kG92 ? "G92"
+             : d.g0 == g::kG10 ? "G10"
+             : d.g0 == g::kG28 ? "G28"
+                               : "G53.1 / G53.6";
     }
     if (what)
-      return done(alarm(bad_col, alarm::kFiveAxisConflict, std::string(what) + " is not allowed while tool centre point control (G43.4/G43.5) is on; cancel with G49 first"));
+      return done(
+          alarm(bad_col, alarm::kFiveAxisConflict,
+                std::string(what) +
+                    " is not allowed while tool centre point control (G43.4/G43.5) is on; cancel with G49 first"));
   }
   return Step::Next;
 }
@@ -215,14 +240,18 @@ Controller::Impl::Step Controller::Impl::five_axis_modes([[maybe_unused]] const 
     m.length = code;
     if (code == g::kG43_4 || code == g::kG43_5) {
       if (m.tw || (d.group_code[16] >= 0 && d.group_code[16] != g::kG69))
-        return done(alarm(d.group_col[8], alarm::kFiveAxisConflict, "G43.4/G43.5 cannot start while a tilted working plane (G68.2) is on"));
+        return done(alarm(d.group_col[8], alarm::kFiveAxisConflict,
+                          "G43.4/G43.5 cannot start while a tilted working plane (G68.2) is on"));
       if (m.fixture)
-        return done(alarm(d.group_col[8], alarm::kFiveAxisConflict, "G43.4/G43.5 cannot start while G54.2 is on; cancel it with G54.2 P0"));
+        return done(alarm(d.group_col[8], alarm::kFiveAxisConflict,
+                          "G43.4/G43.5 cannot start while G54.2 is on; cancel it with G54.2 P0"));
       if (code == g::kG43_5 && (d.word('I') || d.word('J') || d.word('K')) && has_table_rotaries())
-        return done(alarm(d.group_col[8], alarm::kFiveAxisConflict, "I J K in the G43.5 block itself need a tool-rotation (head/head) machine"));
+        return done(alarm(d.group_col[8], alarm::kFiveAxisConflict,
+                          "I J K in the G43.5 block itself need a tool-rotation (head/head) machine"));
       if (code == g::kG43_5 && five.params->bit(19696, 5))
         return done(alarm(d.group_col[8], alarm::kFiveAxisFormat, "G43.5 is not allowed with No. 19696#5 WKP = 1"));
-      if (m.h == 0) return done(alarm(d.group_col[8], alarm::kIllegalOffsetNumber, "G43.4/G43.5 needs an H offset number (H1..)"));
+      if (m.h == 0)
+        return done(alarm(d.group_col[8], alarm::kIllegalOffsetNumber, "G43.4/G43.5 needs an H offset number (H1..)"));
       if (!modal.tcp) {
         m.tcp = code;
         m.tcp_length_mm = tcp_length(m);
@@ -260,10 +289,12 @@ Controller::Impl::Step Controller::Impl::five_axis_modes([[maybe_unused]] const 
       const offsets::AxisValues& fx = store.work(offsets::fixture(static_cast<int>(n)));
       probe.fixture_ref = kin::Joints::Zero(machine.axis_count());
       for (int i = 0; i < machine.axis_count(); ++i)
-        if (machine.axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary) probe.fixture_ref(i) = fx[static_cast<size_t>(i)];
-      probe.fixture_point = active_pivot(m) + xyz(kin::Joints(Eigen::Map<const Eigen::VectorXd>(fx.data(), machine.axis_count())));
-      const Eigen::Vector3d tip_machine = kin::machine_table<double>(five.g54_model, p.q) *
-                                          kin::tool_pose(five.g54_model, p.q, length_for(m)).tip;
+        if (machine.axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary)
+          probe.fixture_ref(i) = fx[static_cast<size_t>(i)];
+      probe.fixture_point =
+          active_pivot(m) + xyz(kin::Joints(Eigen::Map<const Eigen::VectorXd>(fx.data(), machine.axis_count())));
+      const Eigen::Vector3d tip_machine =
+          kin::machine_table<double>(five.g54_model, p.q) * kin::tool_pose(five.g54_model, p.q, length_for(m)).tip;
       m.prog_tip = tip_machine - fixture_origin(probe, p.q);
     }
   }
@@ -271,7 +302,8 @@ Controller::Impl::Step Controller::Impl::five_axis_modes([[maybe_unused]] const 
 }
 
 // STEP 7: F, S, T and the M codes that change state (M98/M99 are flow).
-Controller::Impl::Step Controller::Impl::feed_spindle_tool_m([[maybe_unused]] const Block& b, Decoded& d, BlockPlan& p) {
+Controller::Impl::Step Controller::Impl::feed_spindle_tool_m([[maybe_unused]] const Block& b, Decoded& d,
+                                                             BlockPlan& p) {
   ModalState& m = p.modal;
   if (const ResolvedWord* fw = d.word('F')) {
     if (fw->value < 0) return done(alarm(fw->column, alarm::kIllegalNegative, "F cannot be negative"));
@@ -294,11 +326,25 @@ Controller::Impl::Step Controller::Impl::feed_spindle_tool_m([[maybe_unused]] co
     int mc = d.m_codes[k];
     m.last_m = mc;
     switch (mc) {
-      case 2: case 30: p.end_program = true; p.m30 = mc == 30; break;
-      case 3: case 4: case 5: m.spindle = mc; break;
-      case 6: m.tool_active = m.tool_selected; break;
-      case 98: case 99: flow_m = true; break;
-      default: break;  // M00/M01/M08/M09 and machine M codes: no motion effect
+      case 2:
+      case 30:
+        p.end_program = true;
+        p.m30 = mc == 30;
+        break;
+      case 3:
+      case 4:
+      case 5:
+        m.spindle = mc;
+        break;
+      case 6:
+        m.tool_active = m.tool_selected;
+        break;
+      case 98:
+      case 99:
+        flow_m = true;
+        break;
+      default:
+        break;  // M00/M01/M08/M09 and machine M codes: no motion effect
     }
     (void)d.m_cols[k];
   }
@@ -366,8 +412,12 @@ Controller::Impl::Step Controller::Impl::group0([[maybe_unused]] const Block& b,
       p.motion_count = 1;
       return done(true);
     }
-    case g::kG09: case g::kG11: break;  // G09 exact stop, G11: no effect here
-    case g::kG53_1: case g::kG53_6: return done(plan_g53_1(p, d.g0 == g::kG53_6, d.g0_col));
+    case g::kG09:
+    case g::kG11:
+      break;  // G09 exact stop, G11: no effect here
+    case g::kG53_1:
+    case g::kG53_6:
+      return done(plan_g53_1(p, d.g0 == g::kG53_6, d.g0_col));
     case g::kG10: {
       const ResolvedWord* lw = d.word('L');
       const ResolvedWord* pw = d.word('P');
@@ -410,12 +460,15 @@ Controller::Impl::Step Controller::Impl::group0([[maybe_unused]] const Block& b,
       }
       if (l == 1 || (l >= 10 && l <= 13)) {
         long pn = 0;
-        if (!pw) return done(alarm(d.g0_col, alarm::kIllegalG10, "G10 L" + std::to_string(l) + " needs P (offset number)"));
+        if (!pw)
+          return done(alarm(d.g0_col, alarm::kIllegalG10, "G10 L" + std::to_string(l) + " needs P (offset number)"));
         if (!int_word(pw, "offset number P", 1, offsets::kMaxTools, pn)) return done(false);
         const ResolvedWord* rw = d.word('R');
-        if (!rw) return done(alarm(d.g0_col, alarm::kIllegalG10, "G10 L" + std::to_string(l) + " needs R (offset value)"));
+        if (!rw)
+          return done(alarm(d.g0_col, alarm::kIllegalG10, "G10 L" + std::to_string(l) + " needs R (offset value)"));
         double v = length_mm(*rw, m);
-        if (std::abs(v) > 9999.0) return done(alarm(rw->column, alarm::kIllegalOffsetValue, "offset value out of range"));
+        if (std::abs(v) > 9999.0)
+          return done(alarm(rw->column, alarm::kIllegalOffsetValue, "offset value out of range"));
         // L1 / L10 H geometry, L11 H wear, L12 D geometry, L13 D wear
         static constexpr ToolField kByL[] = {ToolField::HGeometry, ToolField::HWear, ToolField::DGeometry,
                                              ToolField::DWear};
@@ -427,7 +480,7 @@ Controller::Impl::Step Controller::Impl::group0([[maybe_unused]] const Block& b,
         return done(true);
       }
       return done(alarm(lw->column, alarm::kIllegalG10,
-                   "G10 L" + std::to_string(l) + " is not supported (L2, L20, L1, L10-L13)"));
+                        "G10 L" + std::to_string(l) + " is not supported (L2, L20, L1, L10-L13)"));
     }
     case g::kG52: {  // local coordinate system: always absolute values
       for (int i = 0; i < machine.axis_count(); ++i)
@@ -467,7 +520,8 @@ Controller::Impl::Step Controller::Impl::group0([[maybe_unused]] const Block& b,
         if (d.axis_word[i]) home(i) = machine.axes[static_cast<size_t>(i)].home;
       return done(plan_motion(p, 0, home, nullptr, nullptr, nullptr, nullptr, d.g0_col));
     }
-    default: break;
+    default:
+      break;
   }
   return Step::Next;
 }
@@ -521,8 +575,7 @@ bool Controller::Impl::plan_block_motion([[maybe_unused]] const Block& b, Decode
   const ResolvedWord* rw = d.group_code[16] == g::kG68 ? nullptr : d.word('R');
   bool arc_words = arc && (iw || jw || kw || rw);
   if (!d.any_axis && !arc_words) return true;
-  if (m.cutter != g::kG40)
-    return alarm(d.group_col[7], alarm::kImproperGCode, "cutter compensation is not simulated");
+  if (m.cutter != g::kG40) return alarm(d.group_col[7], alarm::kImproperGCode, "cutter compensation is not simulated");
   kin::Joints prog = m.distance == g::kG91 ? incremental_base(m, p.q, p.frame) : program_position(m, p.q, p.frame);
   for (int i = 0; i < machine.axis_count(); ++i) {
     if (!d.axis_word[i]) continue;
@@ -533,7 +586,8 @@ bool Controller::Impl::plan_block_motion([[maybe_unused]] const Block& b, Decode
   const kin::Joints target = to_machine(prog, m, p.frame);
   int col = words.empty() ? 1 : words.front().column;
   if (arc && !iw && !jw && !kw && !rw)
-    return alarm(d.group_col[1] > 0 ? d.group_col[1] : col, alarm::kNoCircleRadius, "G02/G03 needs I/J/K or R; none given");
+    return alarm(d.group_col[1] > 0 ? d.group_col[1] : col, alarm::kNoCircleRadius,
+                 "G02/G03 needs I/J/K or R; none given");
   return done(plan_motion(p, m.motion, target, iw, jw, kw, rw, col));
 }
 

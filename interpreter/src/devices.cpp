@@ -13,7 +13,7 @@ bool Controller::Impl::finish_skip(BlockPlan& p, int column) {
     if (options.skip_alarm_without_signal)
       return alarm(column, alarm::kNoSkipSignal,
                    dev.skip_sensor ? "G31 reached its end point without a skip signal (no contact)"
-                               : "G31 without a skip signal source (pivot run --setup with a probe and artefacts)");
+                                   : "G31 without a skip signal source (pivot run --setup with a probe and artefacts)");
   } else {
     const double t = std::clamp(*u, 0.0, 1.0);
     const kin::Joints q0 = mo.start;
@@ -35,7 +35,8 @@ bool Controller::Impl::finish_skip(BlockPlan& p, int column) {
 // with more integer digits than a is alarm PV0012 rather than a silently
 // cut number.
 bool Controller::Impl::dprnt(const Block& b) {
-  if (!dev.print_open) return alarm(b.statement_column, alarm::kDprnt, "DPRNT before POPEN: the output device is not open");
+  if (!dev.print_open)
+    return alarm(b.statement_column, alarm::kDprnt, "DPRNT before POPEN: the output device is not open");
   std::string line;
   for (const PrintItem& it : b.print_items) {
     if (!it.is_var) {
@@ -52,9 +53,9 @@ bool Controller::Impl::dprnt(const Block& b) {
     const char* dot = std::strchr(buf, '.');
     size_t int_len = dot ? static_cast<size_t>(dot - buf) : std::strlen(buf);
     if (!std::isfinite(x) || int_len > it.int_digits)
-      return alarm(it.column, alarm::kDprnt,
-                   "DPRNT value " + std::string(buf) + " needs more than " + std::to_string(it.int_digits) +
-                       " integer digits");
+      return alarm(
+          it.column, alarm::kDprnt,
+          "DPRNT value " + std::string(buf) + " needs more than " + std::to_string(it.int_digits) + " integer digits");
     if (x < 0 && r != 0.0) line += '-';
     line += buf;
   }

@@ -82,7 +82,7 @@ bool Controller::Impl::call(const Block&, long program, long repeat, bool macro,
   for (Value& a : args) a = Value{0, true};
   if (macro) {
     // Argument specification I (letter -> #n) and II (I J K triples from #4).
-    static constexpr int kSpecI[26] = {1, 2, 3, 7, 8, 9, 0, 11, 4, 5, 6, 0, 13,
+    static constexpr int kSpecI[26] = {1, 2, 3, 7,  8,  9,  0,  11, 4,  5,  6,  0,  13,
                                        0, 0, 0, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26};
     int triple = 0, last_ijk = -1;
     for (const ResolvedWord& w : words) {
@@ -165,8 +165,8 @@ bool Controller::Impl::skip_to_end(Frame& f, int id, int column) {
   for (;;) {
     LineReader::Status st = f.reader->next(line);
     if (st != LineReader::Status::Ok) break;
-    if (parse_block(line, f.reader->last_position().line, *f.file, b, scratch) &&
-        b.kind == StatementKind::End && b.loop_id == id)
+    if (parse_block(line, f.reader->last_position().line, *f.file, b, scratch) && b.kind == StatementKind::End &&
+        b.loop_id == id)
       return true;
     LineLabel lab = scan_label(line);
     if (lab.o >= 0 || lab.tape_mark) break;
@@ -177,10 +177,12 @@ bool Controller::Impl::skip_to_end(Frame& f, int id, int column) {
 bool Controller::Impl::flow_goto(long n, int column) {
   Frame& f = flow.frames.back();
   if (n < 1 || n > 99999999)
-    return alarm(column, alarm::kIllegalSequenceNumber, "GOTO " + std::to_string(n) + ": sequence number out of range 1..99999999");
+    return alarm(column, alarm::kIllegalSequenceNumber,
+                 "GOTO " + std::to_string(n) + ": sequence number out of range 1..99999999");
   SourcePosition target;
   if (!find_sequence(f, n, target))
-    return alarm(column, alarm::kSequenceNotFound, "sequence number N" + std::to_string(n) + " not found in this program");
+    return alarm(column, alarm::kSequenceNotFound,
+                 "sequence number N" + std::to_string(n) + " not found in this program");
   if (target.offset <= f.reader->last_position().offset && !count_loop(column)) return false;
   // Leaving a loop drops it; jumping within the loop body keeps it.
   while (!f.loops.empty()) {
@@ -231,7 +233,8 @@ bool Controller::Impl::ret(long seq, int column) {
     Frame& caller = flow.frames.back();
     SourcePosition target;
     if (!find_sequence(caller, seq, target))
-      return alarm(column, alarm::kSequenceNotFound, "M99 P" + std::to_string(seq) + ": N" + std::to_string(seq) + " not found in the calling program");
+      return alarm(column, alarm::kSequenceNotFound,
+                   "M99 P" + std::to_string(seq) + ": N" + std::to_string(seq) + " not found in the calling program");
     caller.loops.clear();
     caller.reader->seek(target);
   }
@@ -284,11 +287,12 @@ bool Controller::run_file(const std::string& path, MotionSink& sink, std::vector
     if (!end_of_program) {
       if (!parse_block(line, I.current_line, *f.file, block, diagnostics)) return false;
       if (block.tape_mark) {
-        end_of_program = I.flow.frames.size() == 1 ? seen_content : f.reader->last_position().offset > f.program_start.offset;
+        end_of_program =
+            I.flow.frames.size() == 1 ? seen_content : f.reader->last_position().offset > f.program_start.offset;
         if (!end_of_program) continue;
       } else if (block.program_number >= 0) {
-        bool own_header = f.reader->position().offset == f.program_start.offset ||
-                          (I.flow.frames.size() == 1 && !seen_content);
+        bool own_header =
+            f.reader->position().offset == f.program_start.offset || (I.flow.frames.size() == 1 && !seen_content);
         if (own_header) {
           I.current_o = block.program_number;
           if (I.flow.frames.size() == 1) f.program_start = f.reader->position();
@@ -300,8 +304,7 @@ bool Controller::run_file(const std::string& path, MotionSink& sink, std::vector
     }
     if (end_of_program) {
       if (I.flow.frames.size() == 1) {
-        if (!I.summary.ended_by_m30)
-          I.warn(0, "program ended without M02/M30");
+        if (!I.summary.ended_by_m30) I.warn(0, "program ended without M02/M30");
         break;
       }
       std::string msg = "O";
@@ -358,8 +361,9 @@ bool Controller::run_file(const std::string& path, MotionSink& sink, std::vector
       case StatementKind::While: {
         for (const Loop& l : f.loops)
           if (l.id == block.loop_id && l.start.offset != f.reader->last_position().offset)
-            return I.alarm(block.statement_column, alarm::kIllegalLoopNumber,
-                           "DO" + std::to_string(block.loop_id) + " is already open (nested loops need different numbers)");
+            return I.alarm(
+                block.statement_column, alarm::kIllegalLoopNumber,
+                "DO" + std::to_string(block.loop_id) + " is already open (nested loops need different numbers)");
         bool go = true;
         if (block.cond >= 0) {
           Value cond;
@@ -380,7 +384,8 @@ bool Controller::run_file(const std::string& path, MotionSink& sink, std::vector
       case StatementKind::End: {
         if (f.loops.empty() || f.loops.back().id != block.loop_id)
           return I.alarm(block.statement_column, alarm::kMissingEnd,
-                         "END" + std::to_string(block.loop_id) + " without a matching WHILE ... DO" + std::to_string(block.loop_id));
+                         "END" + std::to_string(block.loop_id) + " without a matching WHILE ... DO" +
+                             std::to_string(block.loop_id));
         f.loops.back().end_offset = f.reader->last_position().offset;
         if (!I.count_loop(block.statement_column)) return false;
         f.reader->seek(f.loops.back().start);
@@ -397,7 +402,8 @@ bool Controller::run_file(const std::string& path, MotionSink& sink, std::vector
       case StatementKind::Dprnt:
         if (!I.dprnt(block)) return false;
         continue;
-      case StatementKind::Nc: break;
+      case StatementKind::Nc:
+        break;
     }
     // NC block: G65 / M98 / M99 are program flow, the rest is a transaction.
     if (!I.prepare(block, plan)) return false;
@@ -412,18 +418,34 @@ bool Controller::run_file(const std::string& path, MotionSink& sink, std::vector
     for (const ResolvedWord& w : I.words) {
       if (w.letter == 'P') pw = &w;
       if (w.letter == 'L') lw = &w;
-      if (w.letter == 'G' && std::abs(w.value - 65.0) < 1e-9) { g65 = true; flow_col = w.column; }
-      if (w.letter == 'M' && std::lround(w.value) == 98) { m98 = true; flow_col = w.column; }
-      if (w.letter == 'M' && std::lround(w.value) == 99) { m99 = true; flow_col = w.column; }
+      if (w.letter == 'G' && std::abs(w.value - 65.0) < 1e-9) {
+        g65 = true;
+        flow_col = w.column;
+      }
+      if (w.letter == 'M' && std::lround(w.value) == 98) {
+        m98 = true;
+        flow_col = w.column;
+      }
+      if (w.letter == 'M' && std::lround(w.value) == 99) {
+        m99 = true;
+        flow_col = w.column;
+      }
     }
     if (g65 || m98) {
-      if (!pw) return I.alarm(flow_col, alarm::kProgramNotFound, std::string(g65 ? "G65" : "M98") + " needs P (program number)");
+      if (!pw)
+        return I.alarm(flow_col, alarm::kProgramNotFound,
+                       std::string(g65 ? "G65" : "M98") + " needs P (program number)");
       long prog = std::lround(pw->value), repeat = 1;
-      if (lw) repeat = std::lround(lw->value);
-      else if (m98 && prog > 9999 && !pw->from_expr) { repeat = prog / 10000; prog %= 10000; }  // M98 P LLLLPPPP
+      if (lw)
+        repeat = std::lround(lw->value);
+      else if (m98 && prog > 9999 && !pw->from_expr) {
+        repeat = prog / 10000;
+        prog %= 10000;
+      }  // M98 P LLLLPPPP
       if (prog < 1 || prog > 99999999 || (pw->has_decimal && !pw->from_expr))
         return I.alarm(pw->column, alarm::kProgramNotFound, "bad program number P");
-      if (repeat < 0 || repeat > 9999) return I.alarm(lw ? lw->column : pw->column, alarm::kIllegalArgument, "repeat count L out of range 0..9999");
+      if (repeat < 0 || repeat > 9999)
+        return I.alarm(lw ? lw->column : pw->column, alarm::kIllegalArgument, "repeat count L out of range 0..9999");
       I.commit(plan, sink);
       if (repeat == 0) continue;
       if (!I.call(block, prog, repeat, g65, flow_col)) return false;
@@ -440,7 +462,8 @@ bool Controller::run_file(const std::string& path, MotionSink& sink, std::vector
       break;
     }
   }
-  if (I.options.progress) I.options.progress(I.flow.frames.front().reader->size(), I.flow.frames.front().reader->size());
+  if (I.options.progress)
+    I.options.progress(I.flow.frames.front().reader->size(), I.flow.frames.front().reader->size());
   return true;
 }
 

@@ -17,8 +17,7 @@ Value Controller::Impl::read_var(int n, int column, bool& ok) {
     return std::nullopt;
   };
   auto in_units = [&](int axis, double v) {
-    return machine.axes[static_cast<size_t>(axis)].type == kin::AxisType::Rotary ? v / kDeg
-                                                                                   : v / unit_mm(m);
+    return machine.axes[static_cast<size_t>(axis)].type == kin::AxisType::Rotary ? v / kDeg : v / unit_mm(m);
   };
   if (n == 0) return Value{0, true};
   if (n >= 1 && n <= 33) return vars.locals[static_cast<size_t>(vars.level)][static_cast<size_t>(n - 1)];
@@ -37,35 +36,69 @@ Value Controller::Impl::read_var(int n, int column, bool& ok) {
     int g = n - 4000;
     int code = -1;
     switch (g) {
-      case 1: code = m.motion; break;
-      case 2: code = m.plane; break;
-      case 3: code = m.distance; break;
-      case 5: code = m.feed_mode; break;
-      case 6: code = m.units; break;
-      case 7: code = m.cutter; break;
-      case 8: code = m.length; break;
-      case 9: code = m.canned; break;
-      case 10: code = m.retract; break;
-      case 14: code = m.work; break;
-      case 15: code = m.path_mode; break;
-      case 16: code = m.rotation; break;
-      default: break;
+      case 1:
+        code = m.motion;
+        break;
+      case 2:
+        code = m.plane;
+        break;
+      case 3:
+        code = m.distance;
+        break;
+      case 5:
+        code = m.feed_mode;
+        break;
+      case 6:
+        code = m.units;
+        break;
+      case 7:
+        code = m.cutter;
+        break;
+      case 8:
+        code = m.length;
+        break;
+      case 9:
+        code = m.canned;
+        break;
+      case 10:
+        code = m.retract;
+        break;
+      case 14:
+        code = m.work;
+        break;
+      case 15:
+        code = m.path_mode;
+        break;
+      case 16:
+        code = m.rotation;
+        break;
+      default:
+        break;
     }
     if (code < 0) return Value{0, true};
     return Value{code / 10.0, false};
   }
   switch (n) {
-    case 4107: return Value{static_cast<double>(m.d), false};
-    case 4109: return Value{inch(m) && m.feed_mode == g::kG94 ? m.feed / kInch : m.feed, false};
-    case 4111: return Value{static_cast<double>(m.h), false};
-    case 4113: return m.last_m < 0 ? Value{0, true} : Value{static_cast<double>(m.last_m), false};
-    case 4114: return current_n < 0 ? Value{0, true} : Value{static_cast<double>(current_n), false};
-    case 4115: return current_o < 0 ? Value{0, true} : Value{static_cast<double>(current_o), false};
-    case 4119: return Value{m.spindle_rpm, false};
-    case 4120: return Value{static_cast<double>(m.tool_selected), false};
+    case 4107:
+      return Value{static_cast<double>(m.d), false};
+    case 4109:
+      return Value{inch(m) && m.feed_mode == g::kG94 ? m.feed / kInch : m.feed, false};
+    case 4111:
+      return Value{static_cast<double>(m.h), false};
+    case 4113:
+      return m.last_m < 0 ? Value{0, true} : Value{static_cast<double>(m.last_m), false};
+    case 4114:
+      return current_n < 0 ? Value{0, true} : Value{static_cast<double>(current_n), false};
+    case 4115:
+      return current_o < 0 ? Value{0, true} : Value{static_cast<double>(current_o), false};
+    case 4119:
+      return Value{m.spindle_rpm, false};
+    case 4120:
+      return Value{static_cast<double>(m.tool_selected), false};
     case 4130:
       return Value{m.work == g::kG54_1 ? static_cast<double>(m.work_index - offsets::kG541First + 1) : 0.0, false};
-    default: break;
+    default:
+      break;
   }
   kin::Joints wp = program_position(m, q_machine, frame);
   if (auto v = axis_var(5000, [&](int a) { return in_units(a, wp(a)); })) return *v;
@@ -123,8 +156,7 @@ bool Controller::Impl::write_var(int n, Value v, int column) {
   if (work_write(5201, offsets::kExternal, 7) || work_write(7001, offsets::kG541First, offsets::kG541Count))
     return true;
   bool read_only = (n > 3001 && n < 3100) || (n > 4000 && n < 5200);
-  if (read_only)
-    return alarm(column, alarm::kWriteProtected, "variable #" + std::to_string(n) + " is read-only");
+  if (read_only) return alarm(column, alarm::kWriteProtected, "variable #" + std::to_string(n) + " is read-only");
   return alarm(column, alarm::kVariableOutOfRange, "variable #" + std::to_string(n) + " does not exist");
 }
 
@@ -133,7 +165,9 @@ bool Controller::Impl::eval(const Block& b, int32_t idx, Value& out) {
   Value x, y;
   auto arg = [&](int32_t i, Value& v) { return eval(b, i, v); };
   switch (nd.op) {
-    case Op::Number: out = Value{nd.number, false}; return true;
+    case Op::Number:
+      out = Value{nd.number, false};
+      return true;
     case Op::Var: {
       int n = 0;
       if (!eval_index(b, nd.a, nd.column, n)) return false;
@@ -146,7 +180,8 @@ bool Controller::Impl::eval(const Block& b, int32_t idx, Value& out) {
       out = Value{-x.v, false};
       if (x.null) out = Value{0, false};
       return true;
-    default: break;
+    default:
+      break;
   }
   if (!arg(nd.a, x)) return false;
   bool binary = nd.b >= 0;
@@ -158,9 +193,15 @@ bool Controller::Impl::eval(const Block& b, int32_t idx, Value& out) {
   auto ival = [](double v) { return static_cast<long long>(std::llround(v)); };
   double r = 0.0;
   switch (nd.op) {
-    case Op::Add: r = a + bb; break;
-    case Op::Sub: r = a - bb; break;
-    case Op::Mul: r = a * bb; break;
+    case Op::Add:
+      r = a + bb;
+      break;
+    case Op::Sub:
+      r = a - bb;
+      break;
+    case Op::Mul:
+      r = a * bb;
+      break;
     case Op::Div:
       if (bb == 0.0) return alarm(nd.column, alarm::kDivideByZero, "division by zero");
       r = a / bb;
@@ -169,17 +210,39 @@ bool Controller::Impl::eval(const Block& b, int32_t idx, Value& out) {
       if (bb == 0.0) return alarm(nd.column, alarm::kDivideByZero, "MOD by zero");
       r = std::fmod(a, bb);
       break;
-    case Op::And: r = static_cast<double>(ival(a) & ival(bb)); break;
-    case Op::Or: r = static_cast<double>(ival(a) | ival(bb)); break;
-    case Op::Xor: r = static_cast<double>(ival(a) ^ ival(bb)); break;
-    case Op::Eq: r = (x.null || y.null) ? (x.null == y.null) : (a == bb); break;
-    case Op::Ne: r = (x.null || y.null) ? (x.null != y.null) : (a != bb); break;
-    case Op::Gt: r = a > bb; break;
-    case Op::Ge: r = a >= bb; break;
-    case Op::Lt: r = a < bb; break;
-    case Op::Le: r = a <= bb; break;
-    case Op::Sin: r = std::sin(a * kDeg); break;
-    case Op::Cos: r = std::cos(a * kDeg); break;
+    case Op::And:
+      r = static_cast<double>(ival(a) & ival(bb));
+      break;
+    case Op::Or:
+      r = static_cast<double>(ival(a) | ival(bb));
+      break;
+    case Op::Xor:
+      r = static_cast<double>(ival(a) ^ ival(bb));
+      break;
+    case Op::Eq:
+      r = (x.null || y.null) ? (x.null == y.null) : (a == bb);
+      break;
+    case Op::Ne:
+      r = (x.null || y.null) ? (x.null != y.null) : (a != bb);
+      break;
+    case Op::Gt:
+      r = a > bb;
+      break;
+    case Op::Ge:
+      r = a >= bb;
+      break;
+    case Op::Lt:
+      r = a < bb;
+      break;
+    case Op::Le:
+      r = a <= bb;
+      break;
+    case Op::Sin:
+      r = std::sin(a * kDeg);
+      break;
+    case Op::Cos:
+      r = std::cos(a * kDeg);
+      break;
     case Op::Tan:
       if (std::abs(std::cos(a * kDeg)) < 1e-15) return domain("TAN");
       r = std::tan(a * kDeg);
@@ -205,15 +268,25 @@ bool Controller::Impl::eval(const Block& b, int32_t idx, Value& out) {
       if (a < 0) return domain("SQRT (negative)");
       r = std::sqrt(a);
       break;
-    case Op::Abs: r = std::abs(a); break;
-    case Op::Round: r = round_half_away(a); break;
-    case Op::Fix: r = a < 0 ? -std::floor(-a) : std::floor(a); break;
-    case Op::Fup: r = a < 0 ? -std::ceil(-a) : std::ceil(a); break;
+    case Op::Abs:
+      r = std::abs(a);
+      break;
+    case Op::Round:
+      r = round_half_away(a);
+      break;
+    case Op::Fix:
+      r = a < 0 ? -std::floor(-a) : std::floor(a);
+      break;
+    case Op::Fup:
+      r = a < 0 ? -std::ceil(-a) : std::ceil(a);
+      break;
     case Op::Ln:
       if (a <= 0) return domain("LN (x <= 0)");
       r = std::log(a);
       break;
-    case Op::Exp: r = std::exp(a); break;
+    case Op::Exp:
+      r = std::exp(a);
+      break;
     case Op::Pow:
       if (a < 0 && bb != std::floor(bb)) return domain("POW (negative base with a non-integer exponent)");
       if (a == 0 && bb < 0) return alarm(nd.column, alarm::kDivideByZero, "POW[0, negative] divides by zero");
@@ -221,18 +294,27 @@ bool Controller::Impl::eval(const Block& b, int32_t idx, Value& out) {
       break;
     case Op::Bin: {  // BCD -> binary
       long long v = ival(a), out_v = 0, mul = 1;
-      while (v > 0) { out_v += (v & 0xF) * mul; mul *= 10; v >>= 4; }
+      while (v > 0) {
+        out_v += (v & 0xF) * mul;
+        mul *= 10;
+        v >>= 4;
+      }
       r = static_cast<double>(out_v);
       break;
     }
     case Op::Bcd: {  // binary -> BCD
       long long v = ival(a), out_v = 0;
       int shift = 0;
-      while (v > 0) { out_v |= (v % 10) << shift; shift += 4; v /= 10; }
+      while (v > 0) {
+        out_v |= (v % 10) << shift;
+        shift += 4;
+        v /= 10;
+      }
       r = static_cast<double>(out_v);
       break;
     }
-    default: return alarm(nd.column, alarm::kIllegalExpression, "bad expression");
+    default:
+      return alarm(nd.column, alarm::kIllegalExpression, "bad expression");
   }
   if (!std::isfinite(r)) return alarm(nd.column, alarm::kOverflow, "calculated value overflows");
   out = Value{r, false};

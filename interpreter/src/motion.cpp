@@ -9,11 +9,16 @@ namespace pivot::interp {
 
 const char* motion_kind_name(MotionKind k) {
   switch (k) {
-    case MotionKind::Rapid: return "G00";
-    case MotionKind::Linear: return "G01";
-    case MotionKind::ArcCw: return "G02";
-    case MotionKind::ArcCcw: return "G03";
-    case MotionKind::Dwell: return "G04";
+    case MotionKind::Rapid:
+      return "G00";
+    case MotionKind::Linear:
+      return "G01";
+    case MotionKind::ArcCw:
+      return "G02";
+    case MotionKind::ArcCcw:
+      return "G03";
+    case MotionKind::Dwell:
+      return "G04";
   }
   return "?";
 }
@@ -31,7 +36,8 @@ void interpolate(const Motion& m, double u, kin::Joints& q) {
     return;
   }
   switch (m.path) {
-    case PathMode::Joint: break;
+    case PathMode::Joint:
+      break;
     case PathMode::TipLinear: {
       const Eigen::Vector3d tip = m.tip_start + u * (m.tip_end - m.tip_start);
       kin::place_tip(*m.belief, tip, m.tool_length_mm, q);
@@ -58,8 +64,7 @@ void interpolate(const Motion& m, double u, kin::Joints& q) {
       return;
     }
   }
-  if ((m.kind == MotionKind::ArcCw || m.kind == MotionKind::ArcCcw) && m.plane_a >= 0 &&
-      m.path == PathMode::Joint) {
+  if ((m.kind == MotionKind::ArcCw || m.kind == MotionKind::ArcCcw) && m.plane_a >= 0 && m.path == PathMode::Joint) {
     double ang = m.start_angle + u * m.sweep;
     double r = m.radius_start + u * (m.radius_end - m.radius_start);
     if (u >= 1.0) {
@@ -85,7 +90,8 @@ int subdivisions(const Motion& m, const kin::MachineModel& model, double step_mm
   }
   double lin = std::sqrt(lin2);
   if (m.path == PathMode::TipLinear || m.path == PathMode::FixtureOffset || m.path == PathMode::MachineLinear) {
-    lin = std::max(lin, (m.path == PathMode::TipLinear ? (m.tip_end - m.tip_start) : (m.prog_end - m.prog_start)).norm());
+    lin =
+        std::max(lin, (m.path == PathMode::TipLinear ? (m.tip_end - m.tip_start) : (m.prog_end - m.prog_start)).norm());
   } else if (m.path == PathMode::TipArc) {
     lin = std::hypot(std::max(m.radius_start, m.radius_end) * std::abs(m.sweep), m.rise);
   } else if (m.plane_a >= 0) {

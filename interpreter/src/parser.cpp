@@ -22,8 +22,7 @@ inline bool is_alpha(char c) { return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <
 
 class Lexer {
  public:
-  Lexer(std::string_view text, int line, const std::string& file, Block& out,
-        std::vector<Diagnostic>& diags)
+  Lexer(std::string_view text, int line, const std::string& file, Block& out, std::vector<Diagnostic>& diags)
       : s_(text), line_(line), file_(file), b_(out), diags_(diags) {}
 
   bool run();
@@ -55,8 +54,7 @@ class Lexer {
   }
   bool error(int column, const char* code, std::string msg) {
     if (!failed_)
-      diags_.push_back(Diagnostic{SourceLocation{file_, line_, column}, std::move(msg), code,
-                                  Severity::Error});
+      diags_.push_back(Diagnostic{SourceLocation{file_, line_, column}, std::move(msg), code, Severity::Error});
     failed_ = true;
     return false;
   }
@@ -84,17 +82,16 @@ class Lexer {
   // Guards the recursive descent: unary signs and '#' indirections nest
   // without brackets, so they are counted here.
   bool enter(int column) {
-    if (++nest_ > kMaxNesting)
-      return error(column, alarm::kTooManyBrackets, "expression nested too deeply");
+    if (++nest_ > kMaxNesting) return error(column, alarm::kTooManyBrackets, "expression nested too deeply");
     return true;
   }
-  bool expr(int32_t& out);        // comparison level
-  bool sum(int32_t& out);         // + - OR XOR
-  bool term(int32_t& out);        // * / AND MOD
+  bool expr(int32_t& out);  // comparison level
+  bool sum(int32_t& out);   // + - OR XOR
+  bool term(int32_t& out);  // * / AND MOD
   bool unary(int32_t& out);
   bool primary(int32_t& out);
-  bool variable(int32_t& out);    // at '#'
-  bool bracket(int32_t& out);     // at '['
+  bool variable(int32_t& out);  // at '#'
+  bool bracket(int32_t& out);   // at '['
   bool function(Op op, size_t name_len, int32_t& out);
 
   std::string_view s_;
@@ -114,8 +111,7 @@ bool Lexer::comment() {
   size_t close = s_.find(')', i_ + 1);
   if (close == std::string_view::npos)
     return error(start, alarm::kUnclosedComment, "comment '(' is not closed by ')' on this line");
-  if (b_.first_comment.empty() && close > i_ + 1)
-    b_.first_comment.assign(s_.data() + i_ + 1, close - i_ - 1);
+  if (b_.first_comment.empty() && close > i_ + 1) b_.first_comment.assign(s_.data() + i_ + 1, close - i_ - 1);
   i_ = close + 1;
   return true;
 }
@@ -129,8 +125,7 @@ bool Lexer::integer(long& value, int max_digits) {
     ++digits;
     ++i_;
     if (digits > max_digits)
-      return error(start, alarm::kTooManyDigits, "too many digits (at most " +
-                                                     std::to_string(max_digits) + ")");
+      return error(start, alarm::kTooManyDigits, "too many digits (at most " + std::to_string(max_digits) + ")");
   }
   if (digits == 0) return error(start, alarm::kNoDataAfterAddress, "expected a number");
   value = v;
@@ -162,11 +157,10 @@ bool Lexer::number(double& value, bool& has_decimal, bool allow_sign) {
     return error(start_col, alarm::kNoDataAfterAddress, "expected a number");
   }
   if (digits > kMaxDigits)
-    return error(start_col, alarm::kTooManyDigits,
-                 "too many digits (at most " + std::to_string(kMaxDigits) + ")");
+    return error(start_col, alarm::kTooManyDigits, "too many digits (at most " + std::to_string(kMaxDigits) + ")");
   // At most 15 digits: the mantissa is exact in a double and one division
   // by an exact power of ten is correctly rounded, so this equals strtod.
-  static constexpr double kPow10[] = {1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7,
+  static constexpr double kPow10[] = {1e0, 1e1, 1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
                                       1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15};
   uint64_t mant = 0;
   int frac = 0;
@@ -210,8 +204,7 @@ bool Lexer::variable(int32_t& out) {
 
 bool Lexer::bracket(int32_t& out) {
   int c = col();
-  if (++depth_ > kMaxBracketDepth)
-    return error(c, alarm::kTooManyBrackets, "brackets nested deeper than 5 levels");
+  if (++depth_ > kMaxBracketDepth) return error(c, alarm::kTooManyBrackets, "brackets nested deeper than 5 levels");
   ++i_;  // '['
   if (!expr(out)) return false;
   skip_blanks();
@@ -225,8 +218,7 @@ bool Lexer::function(Op op, size_t name_len, int32_t& out) {
   int c = col();
   i_ += name_len;
   skip_blanks();
-  if (peek() != '[')
-    return error(col(), alarm::kIllegalExpression, "function needs its argument in [ ]");
+  if (peek() != '[') return error(col(), alarm::kIllegalExpression, "function needs its argument in [ ]");
   if (op == Op::Pow || op == Op::Atan) {
     // POW[a,b]; ATAN[a,b] (30i) or ATAN[a]/[b] (classic).
     if (++depth_ > kMaxBracketDepth)
@@ -289,18 +281,19 @@ bool Lexer::primary(int32_t& out) {
     out = node(Op::Number, c, -1, -1, v);
     return true;
   }
-  struct Fn { const char* name; Op op; };
-  static constexpr Fn kFns[] = {
-      {"ASIN", Op::Asin}, {"ACOS", Op::Acos}, {"ATAN", Op::Atan}, {"SIN", Op::Sin},
-      {"COS", Op::Cos},   {"TAN", Op::Tan},   {"SQRT", Op::Sqrt}, {"SQR", Op::Sqrt},
-      {"ABS", Op::Abs},   {"ROUND", Op::Round}, {"RND", Op::Round}, {"FIX", Op::Fix},
-      {"FUP", Op::Fup},   {"LN", Op::Ln},     {"EXP", Op::Exp},   {"POW", Op::Pow},
-      {"BIN", Op::Bin},   {"BCD", Op::Bcd}};
+  struct Fn {
+    const char* name;
+    Op op;
+  };
+  static constexpr Fn kFns[] = {{"ASIN", Op::Asin}, {"ACOS", Op::Acos},   {"ATAN", Op::Atan}, {"SIN", Op::Sin},
+                                {"COS", Op::Cos},   {"TAN", Op::Tan},     {"SQRT", Op::Sqrt}, {"SQR", Op::Sqrt},
+                                {"ABS", Op::Abs},   {"ROUND", Op::Round}, {"RND", Op::Round}, {"FIX", Op::Fix},
+                                {"FUP", Op::Fup},   {"LN", Op::Ln},       {"EXP", Op::Exp},   {"POW", Op::Pow},
+                                {"BIN", Op::Bin},   {"BCD", Op::Bcd}};
   for (const Fn& f : kFns)
     if (keyword(f.name)) return function(f.op, std::strlen(f.name), out);
   if (at_end()) return error(col(), alarm::kIllegalExpression, "expression ends too early");
-  return error(col(), alarm::kIllegalExpression,
-               std::string("unexpected '") + ch + "' in expression");
+  return error(col(), alarm::kIllegalExpression, std::string("unexpected '") + ch + "' in expression");
 }
 
 bool Lexer::unary(int32_t& out) {
@@ -325,11 +318,18 @@ bool Lexer::term(int32_t& out) {
     skip_blanks();
     Op op;
     size_t len = 1;
-    if (peek() == '*') op = Op::Mul;
-    else if (peek() == '/') op = Op::Div;
-    else if (keyword("AND")) { op = Op::And; len = 3; }
-    else if (keyword("MOD")) { op = Op::Mod; len = 3; }
-    else return true;
+    if (peek() == '*')
+      op = Op::Mul;
+    else if (peek() == '/')
+      op = Op::Div;
+    else if (keyword("AND")) {
+      op = Op::And;
+      len = 3;
+    } else if (keyword("MOD")) {
+      op = Op::Mod;
+      len = 3;
+    } else
+      return true;
     int c = col();
     i_ += len;
     int32_t rhs = -1;
@@ -344,11 +344,18 @@ bool Lexer::sum(int32_t& out) {
     skip_blanks();
     Op op;
     size_t len = 1;
-    if (peek() == '+') op = Op::Add;
-    else if (peek() == '-') op = Op::Sub;
-    else if (keyword("OR")) { op = Op::Or; len = 2; }
-    else if (keyword("XOR")) { op = Op::Xor; len = 3; }
-    else return true;
+    if (peek() == '+')
+      op = Op::Add;
+    else if (peek() == '-')
+      op = Op::Sub;
+    else if (keyword("OR")) {
+      op = Op::Or;
+      len = 2;
+    } else if (keyword("XOR")) {
+      op = Op::Xor;
+      len = 3;
+    } else
+      return true;
     int c = col();
     i_ += len;
     int32_t rhs = -1;
@@ -360,7 +367,10 @@ bool Lexer::sum(int32_t& out) {
 bool Lexer::expr(int32_t& out) {
   if (!sum(out)) return false;
   skip_blanks();
-  struct Cmp { const char* name; Op op; };
+  struct Cmp {
+    const char* name;
+    Op op;
+  };
   static constexpr Cmp kCmps[] = {{"EQ", Op::Eq}, {"NE", Op::Ne}, {"GT", Op::Gt},
                                   {"GE", Op::Ge}, {"LT", Op::Lt}, {"LE", Op::Le}};
   for (const Cmp& k : kCmps) {
@@ -378,8 +388,7 @@ bool Lexer::expr(int32_t& out) {
 
 bool Lexer::bracket_condition(int32_t& out) {
   skip_blanks();
-  if (peek() != '[')
-    return error(col(), alarm::kMacroFormat, "condition must be in [ ], e.g. IF [#1 GT 0]");
+  if (peek() != '[') return error(col(), alarm::kMacroFormat, "condition must be in [ ], e.g. IF [#1 GT 0]");
   return bracket(out);
 }
 
@@ -391,8 +400,7 @@ bool Lexer::assignment(int32_t& lhs, int32_t& rhs) {
   if (!variable(var)) return false;
   lhs = b_.nodes[static_cast<size_t>(var)].a;  // the variable-number expression
   skip_blanks();
-  if (peek() != '=')
-    return error(col(), alarm::kMacroFormat, "expected '=' after the variable");
+  if (peek() != '=') return error(col(), alarm::kMacroFormat, "expected '=' after the variable");
   ++i_;
   skip_blanks();
   if (at_end()) return error(col(), alarm::kIllegalExpression, "nothing after '='");
@@ -455,8 +463,7 @@ bool Lexer::statement() {
     i_ += 2;
     b_.kind = StatementKind::While;  // bare DOm: endless loop
   } else {
-    return error(c, alarm::kImproperAddress,
-                 std::string("unknown word '") + up(peek()) + up(peek(1)) + "...'");
+    return error(c, alarm::kImproperAddress, std::string("unknown word '") + up(peek()) + up(peek(1)) + "...'");
   }
   skip_blanks();
   int mc = col();
@@ -478,7 +485,8 @@ bool Lexer::dprnt() {
   ++i_;
   auto flush_text = [&](uint32_t begin) {
     if (b_.print_text.size() > begin)
-      b_.print_items.push_back(PrintItem{false, -1, 0, 0, begin, static_cast<uint32_t>(b_.print_text.size() - begin), 0});
+      b_.print_items.push_back(
+          PrintItem{false, -1, 0, 0, begin, static_cast<uint32_t>(b_.print_text.size() - begin), 0});
   };
   uint32_t text_begin = 0;
   for (;;) {
@@ -497,11 +505,13 @@ bool Lexer::dprnt() {
       if (!variable(var)) return false;
       while (peek() == ' ' || peek() == '\t') ++i_;
       if (peek() != '[')
-        return error(col(), alarm::kMacroFormat, "DPRNT variable needs its digits, e.g. #100[53] (3 integer, 3 decimal)");
+        return error(col(), alarm::kMacroFormat,
+                     "DPRNT variable needs its digits, e.g. #100[53] (3 integer, 3 decimal)");
       ++i_;
       int dc = col();
       if (!is_digit(peek()) || !is_digit(peek(1)) || peek(2) != ']' || peek() == '0')
-        return error(dc, alarm::kMacroFormat, "DPRNT digits must be two digits [ab]: a = 1-9 integer, b = 0-9 decimal digits");
+        return error(dc, alarm::kMacroFormat,
+                     "DPRNT digits must be two digits [ab]: a = 1-9 integer, b = 0-9 decimal digits");
       PrintItem it;
       it.is_var = true;
       it.expr = var;
@@ -548,8 +558,7 @@ bool Lexer::word(char letter, int column) {
     if (!number(w.literal, w.has_decimal, true)) return false;
   } else {
     if (at_end() || ch == ';' || ch == ' ')
-      return error(column, alarm::kNoDataAfterAddress,
-                   std::string("address ") + letter + " has no value");
+      return error(column, alarm::kNoDataAfterAddress, std::string("address ") + letter + " has no value");
     return error(column, alarm::kNoDataAfterAddress,
                  std::string("address ") + letter + " must be followed by a number, # or [");
   }
@@ -663,7 +672,9 @@ ParseResult parse(std::string_view text, const std::string& file) {
 LineLabel scan_label(std::string_view text) {
   LineLabel lab;
   size_t i = 0;
-  auto blanks = [&] { while (i < text.size() && (text[i] == ' ' || text[i] == '\t')) ++i; };
+  auto blanks = [&] {
+    while (i < text.size() && (text[i] == ' ' || text[i] == '\t')) ++i;
+  };
   blanks();
   if (i < text.size() && text[i] == '%') {
     lab.tape_mark = true;

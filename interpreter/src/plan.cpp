@@ -24,15 +24,17 @@ bool Controller::Impl::check_limits(const kin::Joints& q, int column) {
   return true;
 }
 
-bool Controller::Impl::plan_motion(BlockPlan& p, int kind, const kin::Joints& target,
-                                   const ResolvedWord* i_w, const ResolvedWord* j_w,
-                                   const ResolvedWord* k_w, const ResolvedWord* r_w, int column) {
+bool Controller::Impl::plan_motion(BlockPlan& p, int kind, const kin::Joints& target, const ResolvedWord* i_w,
+                                   const ResolvedWord* j_w, const ResolvedWord* k_w, const ResolvedWord* r_w,
+                                   int column) {
   if (!check_limits(target, column)) return false;
   Motion& mo = p.motions[static_cast<size_t>(p.motion_count)];
   const kin::Joints from = p.q;
   note_dpp_motion(p, target, column);
-  MotionKind mk = kind == g::kG00 ? MotionKind::Rapid : kind == g::kG01 ? MotionKind::Linear
-                 : kind == g::kG02 ? MotionKind::ArcCw : MotionKind::ArcCcw;
+  MotionKind mk = kind == g::kG00   ? MotionKind::Rapid
+                  : kind == g::kG01 ? MotionKind::Linear
+                  : kind == g::kG02 ? MotionKind::ArcCw
+                                    : MotionKind::ArcCcw;
   fill_motion(mo, mk, from, target, p);
   double lin2 = 0, rot2 = 0;
   if (mk == MotionKind::ArcCw || mk == MotionKind::ArcCcw) {
@@ -44,10 +46,9 @@ bool Controller::Impl::plan_motion(BlockPlan& p, int kind, const kin::Joints& ta
     double ca, cb;
     if (r_w) {
       const double r = length_mm(*r_w, p.modal);
-      const kin::ArcCentre ac =
-          kin::arc_centre_from_radius({sa, sb}, {ea, eb}, r,
-                                      mk == MotionKind::ArcCcw ? kin::ArcDirection::Ccw : kin::ArcDirection::Cw,
-                                      options.arc_tolerance_mm);
+      const kin::ArcCentre ac = kin::arc_centre_from_radius(
+          {sa, sb}, {ea, eb}, r, mk == MotionKind::ArcCcw ? kin::ArcDirection::Ccw : kin::ArcDirection::Cw,
+          options.arc_tolerance_mm);
       if (ac.status == kin::ArcStatus::SamePoint) return true;  // R arc to its own start point: no motion (Fanuc)
       if (ac.status == kin::ArcStatus::RadiusTooSmall)
         return alarm(r_w->column, alarm::kArcRadiusTolerance,
@@ -60,9 +61,7 @@ bool Controller::Impl::plan_motion(BlockPlan& p, int kind, const kin::Joints& ta
         const ResolvedWord* w = axis == ax ? i_w : axis == ay ? j_w : k_w;
         return w ? length_mm(*w, p.modal) : 0.0;
       };
-      auto present = [&](int axis) {
-        return (axis == ax ? i_w : axis == ay ? j_w : k_w) != nullptr;
-      };
+      auto present = [&](int axis) { return (axis == ax ? i_w : axis == ay ? j_w : k_w) != nullptr; };
       if (!present(pa) && !present(pb)) {
         static constexpr const char* kPlane[] = {"G17", "G18", "G19"};
         static constexpr const char* kLetters[] = {"I/J", "I/K", "J/K"};
@@ -87,9 +86,9 @@ bool Controller::Impl::plan_motion(BlockPlan& p, int kind, const kin::Joints& ta
     double rs = std::hypot(sa - ca, sb - cb), re = std::hypot(ea - ca, eb - cb);
     if (std::abs(rs - re) > options.arc_tolerance_mm)
       return alarm(column, alarm::kArcRadiusTolerance,
-                   "arc end point is not on the circle: start radius " + std::to_string(rs) +
-                       " mm, end radius " + std::to_string(re) + " mm (tolerance " +
-                       std::to_string(options.arc_tolerance_mm) + " mm, No. 3410)");
+                   "arc end point is not on the circle: start radius " + std::to_string(rs) + " mm, end radius " +
+                       std::to_string(re) + " mm (tolerance " + std::to_string(options.arc_tolerance_mm) +
+                       " mm, No. 3410)");
     if (rs < 1e-9) return alarm(column, alarm::kArcRadiusTolerance, "arc radius is zero");
     double a0 = std::atan2(sb - cb, sa - ca), a1 = std::atan2(eb - cb, ea - ca);
     double sweep = a1 - a0;
@@ -114,14 +113,18 @@ bool Controller::Impl::plan_motion(BlockPlan& p, int kind, const kin::Joints& ta
     for (int i = 0; i < target.size(); ++i) {
       if (i == pa || i == pb) continue;
       double d = target(i) - from(i);
-      if (machine.axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary) rot2 += (d / kDeg) * (d / kDeg);
-      else lin2 += d * d;
+      if (machine.axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary)
+        rot2 += (d / kDeg) * (d / kDeg);
+      else
+        lin2 += d * d;
     }
   } else {
     for (int i = 0; i < target.size(); ++i) {
       double d = target(i) - from(i);
-      if (machine.axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary) rot2 += (d / kDeg) * (d / kDeg);
-      else lin2 += d * d;
+      if (machine.axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary)
+        rot2 += (d / kDeg) * (d / kDeg);
+      else
+        lin2 += d * d;
     }
   }
   if (mk == MotionKind::Rapid) {
@@ -131,7 +134,8 @@ bool Controller::Impl::plan_motion(BlockPlan& p, int kind, const kin::Joints& ta
     double dist = std::sqrt(lin2 + rot2);
     double f = p.modal.feed;
     if (p.modal.feed_mode == g::kG93) {
-      if (f <= 0 || !feed_in_block) return alarm(column, alarm::kNoFeedrate, "G93 inverse-time feed needs F in every motion block");
+      if (f <= 0 || !feed_in_block)
+        return alarm(column, alarm::kNoFeedrate, "G93 inverse-time feed needs F in every motion block");
       mo.duration_s = 60.0 / f;
       mo.feed_mm_per_min = dist * f;
     } else {
@@ -139,7 +143,7 @@ bool Controller::Impl::plan_motion(BlockPlan& p, int kind, const kin::Joints& ta
       if (mm_min <= 0)
         return alarm(column, alarm::kNoFeedrate,
                      p.modal.feed_mode == g::kG95 ? "G95 feed per revolution needs F and S > 0"
-                                              : "cutting feed is zero: program F before G01/G02/G03");
+                                                  : "cutting feed is zero: program F before G01/G02/G03");
       mo.feed_mm_per_min = mm_min;
       mo.duration_s = dist / mm_min * 60.0;
     }
@@ -152,7 +156,7 @@ bool Controller::Impl::plan_motion(BlockPlan& p, int kind, const kin::Joints& ta
 void Controller::Impl::commit(BlockPlan& p, MotionSink& sink) {
   for (int k = 0; k < p.work_write_count; ++k)
     store.set_work(p.work_writes[static_cast<size_t>(k)].index, p.work_writes[static_cast<size_t>(k)].axis,
-                      p.work_writes[static_cast<size_t>(k)].value);
+                   p.work_writes[static_cast<size_t>(k)].value);
   if (p.has_tool_write) {
     offsets::ToolOffset& t = store.tool(p.tool_write.n);
     double& dst = tool_field(t, p.tool_write.field);

@@ -10,9 +10,7 @@
 namespace pivot::interp::twp {
 namespace {
 
-Eigen::Matrix3d rot(int axis, double a) {
-  return Eigen::AngleAxisd(a, Eigen::Vector3d::Unit(axis)).toRotationMatrix();
-}
+Eigen::Matrix3d rot(int axis, double a) { return Eigen::AngleAxisd(a, Eigen::Vector3d::Unit(axis)).toRotationMatrix(); }
 
 }  // namespace
 
@@ -37,8 +35,7 @@ bool roll_pitch_yaw(int order, double i, double j, double k, Eigen::Matrix3d& R,
 
 bool three_points(const Eigen::Vector3d& p1, const Eigen::Vector3d& p2, const Eigen::Vector3d& p3,
                   double min_distance_mm, Eigen::Matrix3d& R, std::string& error) {
-  if ((p2 - p1).norm() < min_distance_mm || (p3 - p1).norm() < min_distance_mm ||
-      (p3 - p2).norm() < min_distance_mm) {
+  if ((p2 - p1).norm() < min_distance_mm || (p3 - p1).norm() < min_distance_mm || (p3 - p2).norm() < min_distance_mm) {
     error = "G68.2 P2: two of the three points are closer than " + std::to_string(min_distance_mm) + " mm";
     return false;
   }
@@ -73,8 +70,8 @@ bool two_vectors(const Eigen::Vector3d& x_dir, const Eigen::Vector3d& z_dir, Eig
   return true;
 }
 
-bool from_tool_axis(const Eigen::Vector3d& tool_axis, int vertical_axis, int reference_axis,
-                    double parallel_tol_rad, Eigen::Matrix3d& R, std::string& error) {
+bool from_tool_axis(const Eigen::Vector3d& tool_axis, int vertical_axis, int reference_axis, double parallel_tol_rad,
+                    Eigen::Matrix3d& R, std::string& error) {
   int p = vertical_axis == 0 ? reference_axis : vertical_axis;
   if (p < 1 || p > 3) {
     error = "G68.3: No. 12321 / No. 19697 must name X, Y or Z (1..3)";

@@ -24,8 +24,10 @@ bool Controller::Impl::resolve_words(const Block& b) {
 
 std::string gcode_name(int code10) {
   char buf[16];
-  if (code10 % 10 == 0) std::snprintf(buf, sizeof buf, "G%02d", code10 / 10);
-  else std::snprintf(buf, sizeof buf, "G%02d.%d", code10 / 10, code10 % 10);
+  if (code10 % 10 == 0)
+    std::snprintf(buf, sizeof buf, "G%02d", code10 / 10);
+  else
+    std::snprintf(buf, sizeof buf, "G%02d.%d", code10 / 10, code10 % 10);
   return buf;
 }
 

@@ -69,9 +69,8 @@ Eigen::Transform<S, 3, Eigen::Isometry> link_transform_impl(const Axis& a, const
   // Rodrigues: R = c I + s [d]x + (1 - c) d d^T
   const S dx = S(d.x()), dy = S(d.y()), dz = S(d.z());
   Eigen::Matrix<S, 3, 3> R;
-  R << c + v * dx * dx, v * dx * dy - sn * dz, v * dx * dz + sn * dy,
-       v * dy * dx + sn * dz, c + v * dy * dy, v * dy * dz - sn * dx,
-       v * dz * dx - sn * dy, v * dz * dy + sn * dx, c + v * dz * dz;
+  R << c + v * dx * dx, v * dx * dy - sn * dz, v * dx * dz + sn * dy, v * dy * dx + sn * dz, c + v * dy * dy,
+      v * dy * dz - sn * dx, v * dz * dx - sn * dy, v * dz * dy + sn * dx, c + v * dz * dz;
   T.linear() = R;
   const Eigen::Matrix<S, 3, 1> ps = p.cast<S>();
   T.translation() = ps - R * ps;
@@ -79,9 +78,8 @@ Eigen::Transform<S, 3, Eigen::Isometry> link_transform_impl(const Axis& a, const
 }
 
 template <typename S>
-Eigen::Transform<S, 3, Eigen::Isometry> chain_product(
-    const MachineModel& m, const std::vector<int>& chain,
-    const Eigen::Matrix<S, Eigen::Dynamic, 1, 0, kMaxAxes, 1>& q) {
+Eigen::Transform<S, 3, Eigen::Isometry> chain_product(const MachineModel& m, const std::vector<int>& chain,
+                                                      const Eigen::Matrix<S, Eigen::Dynamic, 1, 0, kMaxAxes, 1>& q) {
   assert(q.size() == m.axis_count());
   using Iso = Eigen::Transform<S, 3, Eigen::Isometry>;
   Iso T = Iso::Identity();
@@ -109,14 +107,14 @@ Eigen::Transform<S, 3, Eigen::Isometry> link_transform(const Axis& a, const S& q
 }
 
 template <typename S>
-Eigen::Transform<S, 3, Eigen::Isometry> machine_spindle(
-    const MachineModel& m, const Eigen::Matrix<S, Eigen::Dynamic, 1, 0, kMaxAxes, 1>& q) {
+Eigen::Transform<S, 3, Eigen::Isometry> machine_spindle(const MachineModel& m,
+                                                        const Eigen::Matrix<S, Eigen::Dynamic, 1, 0, kMaxAxes, 1>& q) {
   return detail::chain_product<S>(m, m.tool_chain, q);
 }
 
 template <typename S>
-Eigen::Transform<S, 3, Eigen::Isometry> machine_table(
-    const MachineModel& m, const Eigen::Matrix<S, Eigen::Dynamic, 1, 0, kMaxAxes, 1>& q) {
+Eigen::Transform<S, 3, Eigen::Isometry> machine_table(const MachineModel& m,
+                                                      const Eigen::Matrix<S, Eigen::Dynamic, 1, 0, kMaxAxes, 1>& q) {
   return detail::chain_product<S>(m, m.table_chain, q);
 }
 

@@ -32,11 +32,16 @@ Params nominal_params() {
 
 const char* status_name(HybridStatus s) {
   switch (s) {
-    case HybridStatus::Ok: return "ok";
-    case HybridStatus::NotConverged: return "closure did not converge";
-    case HybridStatus::JointLimit: return "joint outside its stroke";
-    case HybridStatus::PassiveLimit: return "passive joint beyond its range";
-    case HybridStatus::Unreachable: return "target unreachable";
+    case HybridStatus::Ok:
+      return "ok";
+    case HybridStatus::NotConverged:
+      return "closure did not converge";
+    case HybridStatus::JointLimit:
+      return "joint outside its stroke";
+    case HybridStatus::PassiveLimit:
+      return "passive joint beyond its range";
+    case HybridStatus::Unreachable:
+      return "target unreachable";
   }
   return "?";
 }

@@ -60,8 +60,8 @@ using Vector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxAxes, 1>;
 
 void check_joint_count(const MachineModel& m, const Joints& q, const char* what) {
   if (q.size() != m.axis_count())
-    throw std::invalid_argument(std::string(what) + ": expected " + std::to_string(m.axis_count()) +
-                                " joints, got " + std::to_string(q.size()));
+    throw std::invalid_argument(std::string(what) + ": expected " + std::to_string(m.axis_count()) + " joints, got " +
+                                std::to_string(q.size()));
 }
 
 /// R_spindle_tool: z = tool direction; x is the spindle x axis made
@@ -109,8 +109,7 @@ double reduce_rotary(const Axis& a, double theta, double reference) {
 
 /// Paden-Kahan subproblem 1: the angle θ with Rot(w, θ) u = v, for unit w.
 /// False when u or v lies on the line of w (θ is then free).
-bool rotation_angle(const Eigen::Vector3d& w, const Eigen::Vector3d& u, const Eigen::Vector3d& v,
-                    double& theta) {
+bool rotation_angle(const Eigen::Vector3d& w, const Eigen::Vector3d& u, const Eigen::Vector3d& v, double& theta) {
   const Eigen::Vector3d u_perp = u - w * w.dot(u);
   const Eigen::Vector3d v_perp = v - w * w.dot(v);
   if (u_perp.norm() < kParallelTol || v_perp.norm() < kParallelTol) return false;
@@ -202,9 +201,8 @@ double nearest_equivalent(double angle, double reference) {
   return angle + kTwoPi * std::round((reference - angle) / kTwoPi);
 }
 
-int inverse_table_table(const MachineModel& m, const Eigen::Vector3d& tip_table,
-                        const Eigen::Vector3d& axis_table, double tool_length_mm,
-                        const Joints& seed, std::array<IkResult, 2>& out) {
+int inverse_table_table(const MachineModel& m, const Eigen::Vector3d& tip_table, const Eigen::Vector3d& axis_table,
+                        double tool_length_mm, const Joints& seed, std::array<IkResult, 2>& out) {
   check_joint_count(m, seed, "inverse_table_table");
   int first = -1, second = -1;
   if (!table_table_rotaries(m, first, second)) return 0;
@@ -216,8 +214,7 @@ int inverse_table_table(const MachineModel& m, const Eigen::Vector3d& tip_table,
   // directions and φ = sense θ + zero-position error (linear links do not
   // rotate) must map the table-frame tool axis p onto the machine tool axis
   // r: the standard subproblem 2.
-  const Eigen::Vector3d r =
-      machine_spindle<double>(m, seed).linear() * m.tool_direction.normalized();
+  const Eigen::Vector3d r = machine_spindle<double>(m, seed).linear() * m.tool_direction.normalized();
   double along1 = 0.0, along2 = 0.0;
   const Eigen::Vector3d w1 = detail::true_rotary_direction(a1, along1);
   const Eigen::Vector3d w2 = detail::true_rotary_direction(a2, along2);
@@ -247,8 +244,7 @@ int inverse_table_table(const MachineModel& m, const Eigen::Vector3d& tip_table,
     const double den = d * d - 1.0;
     const double alpha = (d * w2.dot(p) - w1.dot(r)) / den;
     const double beta = (d * w1.dot(r) - w2.dot(p)) / den;
-    const double gamma2 = (p.squaredNorm() - alpha * alpha - beta * beta - 2.0 * alpha * beta * d) /
-                          w12.squaredNorm();
+    const double gamma2 = (p.squaredNorm() - alpha * alpha - beta * beta - 2.0 * alpha * beta * d) / w12.squaredNorm();
     if (gamma2 < -kReachTol) return 0;
     const double gamma = std::sqrt(std::max(gamma2, 0.0));
     const int branches = gamma > 0.0 ? 2 : 1;
@@ -273,9 +269,7 @@ int inverse_table_table(const MachineModel& m, const Eigen::Vector3d& tip_table,
     q(second) = c.free2 ? seed(second) : reduce_rotary(a2, (c.phi2 - along2) / a2.sense, seed(second));
     if (solve_linear_joints(m, q, tip_spindle, tip_table) > kTipAcceptMm) continue;
     const ToolPose pose = tool_pose(m, q, tool_length_mm);
-    if ((pose.tip - tip_table).norm() > kTipAcceptMm ||
-        (pose.axis - axis_unit).norm() > kAxisAccept)
-      continue;
+    if ((pose.tip - tip_table).norm() > kTipAcceptMm || (pose.axis - axis_unit).norm() > kAxisAccept) continue;
     IkResult& result = out[static_cast<size_t>(count++)];
     result.q = q;
     result.status = !within_limits(m, q)   ? IkStatus::OutOfLimits
@@ -285,8 +279,8 @@ int inverse_table_table(const MachineModel& m, const Eigen::Vector3d& tip_table,
   return count;
 }
 
-IkResult inverse(const MachineModel& m, const Eigen::Vector3d& tip_table,
-                 const Eigen::Vector3d& axis_table, double tool_length_mm, const Joints& seed) {
+IkResult inverse(const MachineModel& m, const Eigen::Vector3d& tip_table, const Eigen::Vector3d& axis_table,
+                 double tool_length_mm, const Joints& seed) {
   check_joint_count(m, seed, "inverse");
   int first = -1, second = -1;
   if (!table_table_rotaries(m, first, second)) {
@@ -309,7 +303,9 @@ IkResult inverse(const MachineModel& m, const Eigen::Vector3d& tip_table,
     auto reduce = [&](Joints& q) {
       for (int k = 0; k < nrot; ++k) {
         const Axis& a = m.axes[static_cast<size_t>(rot[static_cast<size_t>(k)])];
-        if (a.continuous) q(rot[static_cast<size_t>(k)]) = nearest_equivalent(q(rot[static_cast<size_t>(k)]), seed(rot[static_cast<size_t>(k)]));
+        if (a.continuous)
+          q(rot[static_cast<size_t>(k)]) =
+              nearest_equivalent(q(rot[static_cast<size_t>(k)]), seed(rot[static_cast<size_t>(k)]));
       }
     };
     auto better = [&](const Joints& x, const Joints& y) {
@@ -347,22 +343,19 @@ IkResult inverse(const MachineModel& m, const Eigen::Vector3d& tip_table,
   const int count = inverse_table_table(m, tip_table, axis_table, tool_length_mm, seed, solutions);
   if (count == 0) return IkResult{IkStatus::Unreachable, seed};
   // Solutions outside the limits only compete when nothing else is left.
-  const bool any_in_limits =
-      std::any_of(solutions.begin(), solutions.begin() + count,
-                  [](const IkResult& s) { return s.status != IkStatus::OutOfLimits; });
+  const bool any_in_limits = std::any_of(solutions.begin(), solutions.begin() + count,
+                                         [](const IkResult& s) { return s.status != IkStatus::OutOfLimits; });
   int best = -1;
   for (int k = 0; k < count; ++k) {
     const IkResult& s = solutions[static_cast<size_t>(k)];
     if (any_in_limits && s.status == IkStatus::OutOfLimits) continue;
-    if (best < 0 || preferred(s.q, solutions[static_cast<size_t>(best)].q, seed, first, second))
-      best = k;
+    if (best < 0 || preferred(s.q, solutions[static_cast<size_t>(best)].q, seed, first, second)) best = k;
   }
   return solutions[static_cast<size_t>(best)];
 }
 
-IkResult inverse_numeric(const MachineModel& m, const Eigen::Vector3d& tip_table,
-                         const Eigen::Vector3d& axis_table, double tool_length_mm,
-                         const Joints& seed) {
+IkResult inverse_numeric(const MachineModel& m, const Eigen::Vector3d& tip_table, const Eigen::Vector3d& axis_table,
+                         double tool_length_mm, const Joints& seed) {
   check_joint_count(m, seed, "inverse_numeric");
   const int n = m.axis_count();
   if (!(axis_table.norm() > 1e-12) || n == 0) return IkResult{IkStatus::Unreachable, seed};
@@ -433,9 +426,8 @@ IkResult inverse_numeric(const MachineModel& m, const Eigen::Vector3d& tip_table
   // chain do nothing and are not counted.
   int driven = 0;
   for (int i = 0; i < n; ++i) {
-    const bool on_chain =
-        std::find(m.tool_chain.begin(), m.tool_chain.end(), i) != m.tool_chain.end() ||
-        std::find(m.table_chain.begin(), m.table_chain.end(), i) != m.table_chain.end();
+    const bool on_chain = std::find(m.tool_chain.begin(), m.tool_chain.end(), i) != m.tool_chain.end() ||
+                          std::find(m.table_chain.begin(), m.table_chain.end(), i) != m.table_chain.end();
     if (on_chain) ++driven;
   }
   const int expected_rank = std::min(driven, 5);
@@ -444,8 +436,7 @@ IkResult inverse_numeric(const MachineModel& m, const Eigen::Vector3d& tip_table
     problem.jacobian(q, J);
     const Eigen::JacobiSVD<Jacobian> svd(J);
     const Eigen::JacobiSVD<Jacobian>::SingularValuesType& sigma = svd.singularValues();
-    if (sigma(expected_rank - 1) < kSingularRatio * sigma(0))
-      return IkResult{IkStatus::NearSingular, q};
+    if (sigma(expected_rank - 1) < kSingularRatio * sigma(0)) return IkResult{IkStatus::NearSingular, q};
   }
   return IkResult{IkStatus::Ok, q};
 }

@@ -147,27 +147,31 @@ constexpr double kMinDirectionNorm = 1e-12;
 constexpr std::size_t kMaxFileBytes = 16u << 20;  // machine files are a few kB
 constexpr std::size_t kMaxEchoChars = 40;
 
-constexpr std::array<std::string_view, 9> kTopKeys = {"name",           "kind",   "axes",
-                                                      "tool_direction", "chains", "true_geometry",
-                                                      "tool_length_reference", "tool_reference_z_mm", "drives"};
+constexpr std::array<std::string_view, 9> kTopKeys = {"name",
+                                                      "kind",
+                                                      "axes",
+                                                      "tool_direction",
+                                                      "chains",
+                                                      "true_geometry",
+                                                      "tool_length_reference",
+                                                      "tool_reference_z_mm",
+                                                      "drives"};
 constexpr std::array<std::string_view, 7> kLinearKeys = {
     "name", "type", "direction", "limits_mm", "rapid_mm_per_min", "home_mm", "sense"};
 constexpr std::array<std::string_view, 9> kRotaryKeys = {
-    "name",       "type",       "direction",         "point_mm", "sense",
-    "limits_deg", "continuous", "rapid_deg_per_min", "home_deg"};
+    "name", "type", "direction", "point_mm", "sense", "limits_deg", "continuous", "rapid_deg_per_min", "home_deg"};
 constexpr std::array<std::string_view, 12> kAnyAxisKeys = {
     "name",  "type",     "direction",  "limits_mm",  "rapid_mm_per_min",  "home_mm",
     "sense", "point_mm", "limits_deg", "continuous", "rapid_deg_per_min", "home_deg"};
 constexpr std::array<std::string_view, 2> kChainKeys = {"tool", "table"};
 constexpr std::array<std::string_view, 2> kErrorKeys = {"delta_um", "epsilon_urad"};
 constexpr std::array<std::string_view, 19> kMotionKeys = {
-    "EA0B_urad",   "EC0B_urad",    "EA0C_urad",    "EB0C_urad",       "EXX_um_per_m",    "EYY_um_per_m",
-    "EZZ_um_per_m", "EC0Y_urad",   "EB0Z_urad",    "EA0Z_urad",       "EBB_urad",        "ECC_urad",
-    "EXC_um",      "EYC_um",       "EZC_um",       "reversal_B_urad", "reversal_C_urad", "thermal_drift_um_per_h",
+    "EA0B_urad",    "EC0B_urad", "EA0C_urad", "EB0C_urad",       "EXX_um_per_m",    "EYY_um_per_m",
+    "EZZ_um_per_m", "EC0Y_urad", "EB0Z_urad", "EA0Z_urad",       "EBB_urad",        "ECC_urad",
+    "EXC_um",       "EYC_um",    "EZC_um",    "reversal_B_urad", "reversal_C_urad", "thermal_drift_um_per_h",
     "load_sag_um"};
 constexpr std::array<std::string_view, 2> kHarmonicKeys = {"cos", "sin"};
-constexpr std::array<std::string_view, 9> kAxisLetters = {"X", "Y", "Z", "U", "V",
-                                                          "W", "A", "B", "C"};
+constexpr std::array<std::string_view, 9> kAxisLetters = {"X", "Y", "Z", "U", "V", "W", "A", "B", "C"};
 
 struct KindName {
   std::string_view name;
@@ -241,20 +245,15 @@ class Reporter {
  public:
   explicit Reporter(std::string file) : file_(std::move(file)) {}
 
-  void error(const YAML::Mark& m, std::string message) {
-    add(m, std::move(message), Severity::Error);
-  }
-  void warning(const YAML::Mark& m, std::string message) {
-    add(m, std::move(message), Severity::Warning);
-  }
+  void error(const YAML::Mark& m, std::string message) { add(m, std::move(message), Severity::Error); }
+  void warning(const YAML::Mark& m, std::string message) { add(m, std::move(message), Severity::Warning); }
   int error_count() const { return errors_; }
   const std::string& file() const { return file_; }
 
   std::vector<Diagnostic> take() {
-    std::stable_sort(
-        diagnostics_.begin(), diagnostics_.end(), [](const Diagnostic& a, const Diagnostic& b) {
-          return std::pair(a.where.line, a.where.column) < std::pair(b.where.line, b.where.column);
-        });
+    std::stable_sort(diagnostics_.begin(), diagnostics_.end(), [](const Diagnostic& a, const Diagnostic& b) {
+      return std::pair(a.where.line, a.where.column) < std::pair(b.where.line, b.where.column);
+    });
     return std::move(diagnostics_);
   }
 
@@ -289,23 +288,17 @@ struct Entry {
   YAML::Node value;
 
   /// Where to point at the value; an empty value points at its key.
-  YAML::Mark value_mark() const {
-    return value.IsNull() ? key_node.Mark() : mark_or(value, key_node.Mark());
-  }
+  YAML::Mark value_mark() const { return value.IsNull() ? key_node.Mark() : mark_or(value, key_node.Mark()); }
 };
 
 /// True when `got` is a near miss of `want`: at most two single-character
 /// edits (insert, delete, substitute) or one swap of neighbours apart.
 bool is_typo_of(std::string_view got, std::string_view want) {
-  if (got == want || want.size() <= 3 || got.size() > want.size() + 2 ||
-      want.size() > got.size() + 2)
-    return false;
+  if (got == want || want.size() <= 3 || got.size() > want.size() + 2 || want.size() > got.size() + 2) return false;
   if (got.size() == want.size()) {
     for (std::size_t i = 0; i + 1 < got.size(); ++i) {
       if (got[i] != want[i]) {
-        if (got[i] == want[i + 1] && got[i + 1] == want[i] &&
-            got.substr(i + 2) == want.substr(i + 2))
-          return true;
+        if (got[i] == want[i + 1] && got[i + 1] == want[i] && got.substr(i + 2) == want.substr(i + 2)) return true;
         break;
       }
     }
@@ -331,8 +324,7 @@ class Fields {
     for (auto it = map.begin(); it != map.end(); ++it) {
       const YAML::Node key = it->first;
       if (!key.IsScalar()) {
-        reporter_.error(mark_or(key, mark_),
-                        fmt::format("expected a plain key name, got {}", describe(key)));
+        reporter_.error(mark_or(key, mark_), fmt::format("expected a plain key name, got {}", describe(key)));
         continue;
       }
       entries_.push_back(Entry{key.Scalar(), key, it->second});
@@ -343,8 +335,7 @@ class Fields {
   /// map ("axis B"); `why` says why a known key does not apply here ("not
   /// used by a rotary axis").
   template <std::size_t N>
-  void check_keys(const std::array<std::string_view, N>& allowed, std::string_view where,
-                  std::string_view why = "") {
+  void check_keys(const std::array<std::string_view, N>& allowed, std::string_view where, std::string_view why = "") {
     check_duplicates(where);
     for (const Entry& e : entries_) {
       if (std::find(allowed.begin(), allowed.end(), e.key) != allowed.end()) continue;
@@ -356,9 +347,8 @@ class Fields {
         }
       }
       if (hint.empty() && !why.empty()) hint = fmt::format("{}; ", why);
-      reporter_.error(e.key_node.Mark(),
-                      fmt::format("unknown key '{}' in {} ({}expected one of {})", echo(e.key),
-                                  where, hint, join(allowed, ", ")));
+      reporter_.error(e.key_node.Mark(), fmt::format("unknown key '{}' in {} ({}expected one of {})", echo(e.key),
+                                                     where, hint, join(allowed, ", ")));
     }
   }
 
@@ -366,10 +356,9 @@ class Fields {
     for (std::size_t i = 0; i < entries_.size(); ++i) {
       for (std::size_t j = 0; j < i; ++j) {
         if (entries_[i].key != entries_[j].key) continue;
-        reporter_.error(
-            entries_[i].key_node.Mark(),
-            fmt::format("duplicate key '{}' in {} (first given on line {})", echo(entries_[i].key),
-                        where, entries_[j].key_node.Mark().line + 1));
+        reporter_.error(entries_[i].key_node.Mark(),
+                        fmt::format("duplicate key '{}' in {} (first given on line {})", echo(entries_[i].key), where,
+                                    entries_[j].key_node.Mark().line + 1));
         break;
       }
     }
@@ -387,10 +376,9 @@ class Fields {
   const Entry* require(std::string_view key, std::string_view where, std::string_view hint = "") {
     const Entry* e = find(key);
     if (e) return e;
-    const bool misspelt = std::any_of(entries_.begin(), entries_.end(),
-                                      [&](const Entry& x) { return is_typo_of(x.key, key); });
-    if (!misspelt)
-      reporter_.error(mark_, fmt::format("missing required key '{}' in {}{}", key, where, hint));
+    const bool misspelt =
+        std::any_of(entries_.begin(), entries_.end(), [&](const Entry& x) { return is_typo_of(x.key, key); });
+    if (!misspelt) reporter_.error(mark_, fmt::format("missing required key '{}' in {}{}", key, where, hint));
     return nullptr;
   }
 
@@ -409,8 +397,8 @@ std::optional<double> parse_number(std::string_view s, bool& non_finite) {
   non_finite = false;
   std::string lower;
   for (char ch : s) lower += static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
-  for (std::string_view special : {".inf", "+.inf", "-.inf", ".nan", "inf", "+inf", "-inf", "nan",
-                                   "infinity", "+infinity", "-infinity"}) {
+  for (std::string_view special :
+       {".inf", "+.inf", "-.inf", ".nan", "inf", "+inf", "-inf", "nan", "infinity", "+infinity", "-infinity"}) {
     if (lower == special) {
       non_finite = true;
       return std::nullopt;
@@ -446,8 +434,8 @@ class Reader {
     bool non_finite = false;
     const std::optional<double> v = parse_number(n.Scalar(), non_finite);
     if (!v) {
-      reporter_.error(at, fmt::format("{}: expected a {}number, got {}", what,
-                                      non_finite ? "finite " : "", describe(n)));
+      reporter_.error(at,
+                      fmt::format("{}: expected a {}number, got {}", what, non_finite ? "finite " : "", describe(n)));
     }
     return v;
   }
@@ -459,8 +447,8 @@ class Reader {
   std::optional<double> positive(const Entry& e, std::string_view where) {
     const std::optional<double> v = number(e, where);
     if (v && !(*v > 0.0)) {
-      reporter_.error(e.value_mark(), fmt::format("{}: expected a number > 0, got {}",
-                                                  key_in(e, where), describe(e.value)));
+      reporter_.error(e.value_mark(),
+                      fmt::format("{}: expected a number > 0, got {}", key_in(e, where), describe(e.value)));
       return std::nullopt;
     }
     return v;
@@ -471,8 +459,8 @@ class Reader {
   std::optional<std::array<double, N>> numbers(const Entry& e, std::string_view where) {
     const std::string what = key_in(e, where);
     if (!e.value.IsSequence() || e.value.size() != N) {
-      reporter_.error(e.value_mark(), fmt::format("{}: expected a list of {} numbers, got {}", what,
-                                                  N, describe(e.value)));
+      reporter_.error(e.value_mark(),
+                      fmt::format("{}: expected a list of {} numbers, got {}", what, N, describe(e.value)));
       return std::nullopt;
     }
     std::array<double, N> out{};
@@ -501,9 +489,8 @@ class Reader {
     const std::optional<Eigen::Vector3d> v = vector3(e, where);
     if (!v) return std::nullopt;
     if (!(v->norm() > kMinDirectionNorm)) {
-      reporter_.error(e.value_mark(),
-                      fmt::format("{}: expected a non-zero direction vector, got [{}, {}, {}]",
-                                  key_in(e, where), v->x(), v->y(), v->z()));
+      reporter_.error(e.value_mark(), fmt::format("{}: expected a non-zero direction vector, got [{}, {}, {}]",
+                                                  key_in(e, where), v->x(), v->y(), v->z()));
       return std::nullopt;
     }
     return v->normalized();
@@ -514,9 +501,8 @@ class Reader {
     const std::optional<std::array<double, 2>> v = numbers<2>(e, where);
     if (!v) return std::nullopt;
     if (!((*v)[0] < (*v)[1])) {
-      reporter_.error(e.value_mark(),
-                      fmt::format("{}: expected [min, max] with min < max, got [{}, {}]",
-                                  key_in(e, where), (*v)[0], (*v)[1]));
+      reporter_.error(e.value_mark(), fmt::format("{}: expected [min, max] with min < max, got [{}, {}]",
+                                                  key_in(e, where), (*v)[0], (*v)[1]));
       return std::nullopt;
     }
     return v;
@@ -528,16 +514,15 @@ class Reader {
       if (s == "true" || s == "True" || s == "TRUE") return true;
       if (s == "false" || s == "False" || s == "FALSE") return false;
     }
-    reporter_.error(e.value_mark(), fmt::format("{}: expected true or false, got {}",
-                                                key_in(e, where), describe(e.value)));
+    reporter_.error(e.value_mark(),
+                    fmt::format("{}: expected true or false, got {}", key_in(e, where), describe(e.value)));
     return std::nullopt;
   }
 
   /// A scalar as text (plain or quoted).
   std::optional<std::string> text(const Entry& e, std::string_view where) {
     if (e.value.IsScalar()) return e.value.Scalar();
-    reporter_.error(e.value_mark(), fmt::format("{}: expected a name, got {}", key_in(e, where),
-                                                describe(e.value)));
+    reporter_.error(e.value_mark(), fmt::format("{}: expected a name, got {}", key_in(e, where), describe(e.value)));
     return std::nullopt;
   }
 
@@ -551,9 +536,8 @@ class Reader {
 
 bool is_machine_name(std::string_view s) {
   if (s.empty()) return false;
-  return std::all_of(s.begin(), s.end(), [](char ch) {
-    return (ch >= 'a' && ch <= 'z') || (ch >= '0' && ch <= '9') || ch == '-';
-  });
+  return std::all_of(s.begin(), s.end(),
+                     [](char ch) { return (ch >= 'a' && ch <= 'z') || (ch >= '0' && ch <= '9') || ch == '-'; });
 }
 
 /// One axis as read, with the marks later checks point at.
@@ -571,13 +555,10 @@ class DocumentStarts : public YAML::EventHandler {
   void OnDocumentEnd() override {}
   void OnNull(const YAML::Mark&, YAML::anchor_t) override {}
   void OnAlias(const YAML::Mark&, YAML::anchor_t) override {}
-  void OnScalar(const YAML::Mark&, const std::string&, YAML::anchor_t,
-                const std::string&) override {}
-  void OnSequenceStart(const YAML::Mark&, const std::string&, YAML::anchor_t,
-                       YAML::EmitterStyle::value) override {}
+  void OnScalar(const YAML::Mark&, const std::string&, YAML::anchor_t, const std::string&) override {}
+  void OnSequenceStart(const YAML::Mark&, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {}
   void OnSequenceEnd() override {}
-  void OnMapStart(const YAML::Mark&, const std::string&, YAML::anchor_t,
-                  YAML::EmitterStyle::value) override {}
+  void OnMapStart(const YAML::Mark&, const std::string&, YAML::anchor_t, YAML::EmitterStyle::value) override {}
   void OnMapEnd() override {}
 
   std::vector<YAML::Mark> marks;
@@ -603,8 +584,7 @@ std::optional<YAML::Node> one_document(const std::string& text, Reporter& report
       if (second.pos == starts.marks[0].pos) {
         // The parser made no progress: a token no document can start with.
         const std::size_t pos = static_cast<std::size_t>(std::max(second.pos, 0));
-        reporter_.error(
-            second, fmt::format("YAML syntax error: unexpected '{}'", echo(text.substr(pos, 1))));
+        reporter_.error(second, fmt::format("YAML syntax error: unexpected '{}'", echo(text.substr(pos, 1))));
       } else {
         reporter_.error(second,
                         "expected a single YAML document, got more than one (a "
@@ -642,9 +622,8 @@ class Loader {
   void machine(const YAML::Node& root, LoadResult& result) {
     const YAML::Mark origin;
     if (!root.IsMap()) {
-      reporter_.error(mark_or(root, origin),
-                      fmt::format("expected a map with keys {} at the top level, got {}",
-                                  join(kTopKeys, ", "), describe(root)));
+      reporter_.error(mark_or(root, origin), fmt::format("expected a map with keys {} at the top level, got {}",
+                                                         join(kTopKeys, ", "), describe(root)));
       return;
     }
     Fields top(root, reporter_);
@@ -658,10 +637,9 @@ class Loader {
         if (is_machine_name(*s))
           name = *s;
         else
-          reporter_.error(e->value_mark(),
-                          fmt::format("key 'name' in the machine file: expected lower-case "
-                                      "letters, digits and '-' ([a-z0-9-]+), got '{}'",
-                                      echo(*s)));
+          reporter_.error(e->value_mark(), fmt::format("key 'name' in the machine file: expected lower-case "
+                                                       "letters, digits and '-' ([a-z0-9-]+), got '{}'",
+                                                       echo(*s)));
       }
     }
     model.name = name;
@@ -677,22 +655,21 @@ class Loader {
           }
         }
         if (!kind_ok && *s == "serial-robot") {  // robot.cpp: machines::load_robot
-          reporter_.error(kind_entry->value_mark(), "kind 'serial-robot' is a serial robot (dh links), loaded by "
-                                                    "machines::load_robot, not as a machine tool");
+          reporter_.error(kind_entry->value_mark(),
+                          "kind 'serial-robot' is a serial robot (dh links), loaded by "
+                          "machines::load_robot, not as a machine tool");
         } else if (!kind_ok) {
           std::array<std::string_view, kKinds.size()> names{};
           for (std::size_t i = 0; i < kKinds.size(); ++i) names[i] = kKinds[i].name;
-          reporter_.error(kind_entry->value_mark(),
-                          fmt::format("key 'kind' in the machine file: expected one of {}, "
-                                      "got '{}'",
-                                      join(names, ", "), echo(*s)));
+          reporter_.error(kind_entry->value_mark(), fmt::format("key 'kind' in the machine file: expected one of {}, "
+                                                                "got '{}'",
+                                                                join(names, ", "), echo(*s)));
         }
       }
     }
 
     if (const Entry* e = top.find("tool_direction")) {
-      if (std::optional<Eigen::Vector3d> d = read_.direction(*e, "the machine file"))
-        model.tool_direction = *d;
+      if (std::optional<Eigen::Vector3d> d = read_.direction(*e, "the machine file")) model.tool_direction = *d;
     }
 
     std::vector<ParsedAxis> axes;
@@ -724,19 +701,21 @@ class Loader {
     double reference_z_mm = 0.0;
     if (const Entry* e = top.find("tool_length_reference")) {
       if (std::optional<std::string> s = read_.text(*e, "the machine file")) {
-        if (*s == "table") from_table = true;
+        if (*s == "table")
+          from_table = true;
         else if (*s != "gauge_line")
           reporter_.error(e->value_mark(), fmt::format("key 'tool_length_reference' in the machine file: expected "
-                                                       "one of gauge_line, table, got '{}'", echo(*s)));
+                                                       "one of gauge_line, table, got '{}'",
+                                                       echo(*s)));
       }
     }
     if (const Entry* e = top.find("tool_reference_z_mm")) {
       if (std::optional<double> z = read_.number(*e, "the machine file")) reference_z_mm = *z;
-      if (!from_table)
-        reporter_.error(e->value_mark(), "key 'tool_reference_z_mm' needs tool_length_reference: table");
+      if (!from_table) reporter_.error(e->value_mark(), "key 'tool_reference_z_mm' needs tool_length_reference: table");
     } else if (from_table) {
-      reporter_.error(kind_mark, "tool_length_reference: table needs tool_reference_z_mm (machine Z of the gauge "
-                                 "line on the reference surface)");
+      reporter_.error(kind_mark,
+                      "tool_length_reference: table needs tool_reference_z_mm (machine Z of the gauge "
+                      "line on the reference surface)");
     }
 
     // Kind consistency only makes sense once axes and chains are known to be
@@ -761,18 +740,16 @@ class Loader {
   /// False when the list itself is unusable or any axis has an error.
   bool read_axes(const Entry& e, std::vector<ParsedAxis>& axes) {
     if (!e.value.IsSequence()) {
-      reporter_.error(e.value_mark(),
-                      fmt::format("key 'axes' in the machine file: expected a list of axes, "
-                                  "got {}",
-                                  describe(e.value)));
+      reporter_.error(e.value_mark(), fmt::format("key 'axes' in the machine file: expected a list of axes, "
+                                                  "got {}",
+                                                  describe(e.value)));
       return false;
     }
     const std::size_t n = e.value.size();
     bool ok = true;
     if (n < 1 || n > static_cast<std::size_t>(kin::kMaxAxes)) {
       reporter_.error(e.value_mark(),
-                      fmt::format("key 'axes' in the machine file: expected 1 to {} axes, got {}",
-                                  kin::kMaxAxes, n));
+                      fmt::format("key 'axes' in the machine file: expected 1 to {} axes, got {}", kin::kMaxAxes, n));
       ok = false;
     }
     for (std::size_t i = 0; i < n; ++i) {
@@ -782,9 +759,8 @@ class Loader {
       if (p.name_ok) {
         for (const ParsedAxis& q : axes) {
           if (q.name_ok && q.axis.name == p.axis.name) {
-            reporter_.error(p.name_mark,
-                            fmt::format("duplicate axis name '{}' (first defined on line {})",
-                                        p.axis.name, q.name_mark.line + 1));
+            reporter_.error(p.name_mark, fmt::format("duplicate axis name '{}' (first defined on line {})", p.axis.name,
+                                                     q.name_mark.line + 1));
             p.name_ok = false;
             ok = false;
             break;
@@ -800,8 +776,8 @@ class Loader {
     ParsedAxis p;
     p.name_mark = at;
     if (!node.IsMap()) {
-      reporter_.error(at, fmt::format("axis #{}: expected a map with keys {}, got {}", number,
-                                      join(kAnyAxisKeys, ", "), describe(node)));
+      reporter_.error(at, fmt::format("axis #{}: expected a map with keys {}, got {}", number, join(kAnyAxisKeys, ", "),
+                                      describe(node)));
       return p;
     }
     const int errors_before = reporter_.error_count();
@@ -816,9 +792,8 @@ class Loader {
           p.name_ok = true;
           where = fmt::format("axis {}", *s);
         } else {
-          reporter_.error(e->value_mark(),
-                          fmt::format("key 'name' in {}: expected one of {}, got '{}'", where,
-                                      join(kAxisLetters, " "), echo(*s)));
+          reporter_.error(e->value_mark(), fmt::format("key 'name' in {}: expected one of {}, got '{}'", where,
+                                                       join(kAxisLetters, " "), echo(*s)));
         }
       }
     }
@@ -832,8 +807,7 @@ class Loader {
           type = AxisType::Rotary;
         else
           reporter_.error(e->value_mark(),
-                          fmt::format("key 'type' in {}: expected linear or rotary, got '{}'",
-                                      where, echo(*s)));
+                          fmt::format("key 'type' in {}: expected linear or rotary, got '{}'", where, echo(*s)));
       }
     }
     if (!type)
@@ -853,8 +827,7 @@ class Loader {
           a.sense = *s;
         else
           reporter_.error(e->value_mark(),
-                          fmt::format("key 'sense' in {}: expected 1 or -1, got {}", where,
-                                      describe(e->value)));
+                          fmt::format("key 'sense' in {}: expected 1 or -1, got {}", where, describe(e->value)));
       }
     }
 
@@ -868,8 +841,7 @@ class Loader {
     a.rapid_per_s = (rotary ? kDefaultRapidDegPerMin * kRadPerDeg : kDefaultRapidMmPerMin) / 60.0;
     if (type) {
       if (rotary) {
-        if (const Entry* e =
-                f.require("point_mm", where, " (a rotary axis needs a point on its axis line, mm)"))
+        if (const Entry* e = f.require("point_mm", where, " (a rotary axis needs a point on its axis line, mm)"))
           if (std::optional<Eigen::Vector3d> v = read_.vector3(*e, where)) a.point = *v;
         if (const Entry* e = f.find("continuous"))
           if (std::optional<bool> c = read_.boolean(*e, where)) a.continuous = *c;
@@ -894,11 +866,10 @@ class Loader {
         if (std::optional<double> h = read_.number(*e, where)) {
           a.home = *h * scale;
           if (*h < limits_user[0] || *h > limits_user[1])
-            reporter_.error(
-                e->value_mark(),
-                fmt::format("key '{}' in {}: expected a value within {} [{}, {}], "
-                            "got {}",
-                            home_key, where, limits_key, limits_user[0], limits_user[1], *h));
+            reporter_.error(e->value_mark(),
+                            fmt::format("key '{}' in {}: expected a value within {} [{}, {}], "
+                                        "got {}",
+                                        home_key, where, limits_key, limits_user[0], limits_user[1], *h));
         }
       }
     }
@@ -907,13 +878,11 @@ class Loader {
   }
 
   /// Resolves chains.tool / chains.table into axis indices.
-  bool read_chains(const Entry& e, const std::vector<ParsedAxis>& axes, bool resolve,
-                   MachineModel& model) {
+  bool read_chains(const Entry& e, const std::vector<ParsedAxis>& axes, bool resolve, MachineModel& model) {
     if (!e.value.IsMap()) {
-      reporter_.error(e.value_mark(),
-                      fmt::format("key 'chains' in the machine file: expected a map with keys "
-                                  "tool and table, got {}",
-                                  describe(e.value)));
+      reporter_.error(e.value_mark(), fmt::format("key 'chains' in the machine file: expected a map with keys "
+                                                  "tool and table, got {}",
+                                                  describe(e.value)));
       return false;
     }
     Fields f(e.value, reporter_);
@@ -942,8 +911,7 @@ class Loader {
         const YAML::Node item = c->value[i];
         const YAML::Mark at = mark_or(item, c->value_mark());
         if (!item.IsScalar()) {
-          reporter_.error(at,
-                          fmt::format("{}: expected an axis name, got {}", where, describe(item)));
+          reporter_.error(at, fmt::format("{}: expected an axis name, got {}", where, describe(item)));
           continue;
         }
         if (!resolve) continue;
@@ -952,8 +920,8 @@ class Loader {
         for (std::size_t k = 0; k < axes.size(); ++k)
           if (axes[k].name_ok && axes[k].axis.name == name) index = static_cast<int>(k);
         if (index < 0) {
-          reporter_.error(at, fmt::format("{}: unknown axis '{}' (defined axes: {})", where,
-                                          echo(name), join(defined, ", ")));
+          reporter_.error(
+              at, fmt::format("{}: unknown axis '{}' (defined axes: {})", where, echo(name), join(defined, ", ")));
           continue;
         }
         std::string& seen = chain_of[static_cast<std::size_t>(index)];
@@ -973,9 +941,8 @@ class Loader {
     }
     for (std::size_t k = 0; k < axes.size(); ++k) {
       if (axes[k].name_ok && chain_of[k].empty())
-        reporter_.error(
-            axes[k].name_mark,
-            fmt::format("axis {} is in neither chains.tool nor chains.table", axes[k].axis.name));
+        reporter_.error(axes[k].name_mark,
+                        fmt::format("axis {} is in neither chains.tool nor chains.table", axes[k].axis.name));
     }
     return reporter_.error_count() == errors_before;
   }
@@ -983,10 +950,9 @@ class Loader {
   void read_true_geometry(const Entry& e, std::vector<ParsedAxis>& axes, bool resolve) {
     if (e.value.IsNull()) return;  // `true_geometry:` with nothing: no errors
     if (!e.value.IsMap()) {
-      reporter_.error(e.value_mark(),
-                      fmt::format("key 'true_geometry' in the machine file: expected a map from "
-                                  "axis name to delta_um / epsilon_urad, got {}",
-                                  describe(e.value)));
+      reporter_.error(e.value_mark(), fmt::format("key 'true_geometry' in the machine file: expected a map from "
+                                                  "axis name to delta_um / epsilon_urad, got {}",
+                                                  describe(e.value)));
       return;
     }
     Fields f(e.value, reporter_);
@@ -1004,17 +970,15 @@ class Loader {
         if (p.name_ok && p.axis.name == entry.key) target = &p;
       if (!target) {
         if (!resolve) continue;
-        reporter_.error(entry.key_node.Mark(),
-                        fmt::format("true_geometry: unknown axis '{}' (defined axes: {})",
-                                    echo(entry.key), join(defined, ", ")));
+        reporter_.error(entry.key_node.Mark(), fmt::format("true_geometry: unknown axis '{}' (defined axes: {})",
+                                                           echo(entry.key), join(defined, ", ")));
         continue;
       }
       const std::string where = fmt::format("true_geometry.{}", entry.key);
       if (!entry.value.IsMap()) {
-        reporter_.error(entry.value_mark(),
-                        fmt::format("{}: expected a map with keys delta_um and/or epsilon_urad, "
-                                    "got {}",
-                                    where, describe(entry.value)));
+        reporter_.error(entry.value_mark(), fmt::format("{}: expected a map with keys delta_um and/or epsilon_urad, "
+                                                        "got {}",
+                                                        where, describe(entry.value)));
         continue;
       }
       Fields g(entry.value, reporter_);
@@ -1024,19 +988,17 @@ class Loader {
         if (std::optional<Eigen::Vector3d> v = read_.vector3(*d, where)) {
           if (target->axis.type == AxisType::Linear) {
             if (!v->isZero(0.0))
-              reporter_.warning(d->key_node.Mark(),
-                                fmt::format("key 'delta_um' in {}: has no effect on linear axis "
-                                            "{} (only epsilon_urad, its squareness, is "
-                                            "modelled); ignored",
-                                            where, entry.key));
+              reporter_.warning(d->key_node.Mark(), fmt::format("key 'delta_um' in {}: has no effect on linear axis "
+                                                                "{} (only epsilon_urad, its squareness, is "
+                                                                "modelled); ignored",
+                                                                where, entry.key));
           } else {
             errors.delta_mm = *v * kMmPerUm;
           }
         }
       }
       if (const Entry* d = g.find("epsilon_urad"))
-        if (std::optional<Eigen::Vector3d> v = read_.vector3(*d, where))
-          errors.epsilon_rad = *v * kRadPerUrad;
+        if (std::optional<Eigen::Vector3d> v = read_.vector3(*d, where)) errors.epsilon_rad = *v * kRadPerUrad;
     }
   }
 
@@ -1050,9 +1012,11 @@ class Loader {
     const std::string w = where + "." + e.key;
     g.check_keys(kHarmonicKeys, w);
     if (const Entry* c = g.find("cos"))
-      if (std::optional<std::array<double, 2>> v = read_.numbers<2>(*c, w)) h.cos_coef = {(*v)[0] * scale, (*v)[1] * scale};
+      if (std::optional<std::array<double, 2>> v = read_.numbers<2>(*c, w))
+        h.cos_coef = {(*v)[0] * scale, (*v)[1] * scale};
     if (const Entry* c = g.find("sin"))
-      if (std::optional<std::array<double, 2>> v = read_.numbers<2>(*c, w)) h.sin_coef = {(*v)[0] * scale, (*v)[1] * scale};
+      if (std::optional<std::array<double, 2>> v = read_.numbers<2>(*c, w))
+        h.sin_coef = {(*v)[0] * scale, (*v)[1] * scale};
   }
 
   void read_error_motions(const Entry& e) {
@@ -1102,8 +1066,8 @@ class Loader {
     };
     const std::vector<std::string> tool = rotaries_in(model.tool_chain);
     const std::vector<std::string> table = rotaries_in(model.table_chain);
-    const std::string got = fmt::format("found rotary axes: chains.tool [{}], chains.table [{}]",
-                                        join(tool, ", "), join(table, ", "));
+    const std::string got =
+        fmt::format("found rotary axes: chains.tool [{}], chains.table [{}]", join(tool, ", "), join(table, ", "));
     switch (kind) {
       case MachineKind::ThreeAxis:
         if (!tool.empty() || !table.empty())
@@ -1138,14 +1102,13 @@ class Loader {
   kin::ErrorMotions error_motions_;
 };
 
-
 constexpr std::array<std::string_view, 7> kSetupKeys = {"machine", "true_pivots_mm", "stored_before", "test_change",
-                                                        "probe", "spheres", "programs"};
+                                                        "probe",   "spheres",        "programs"};
 constexpr std::array<std::string_view, 2> kStoredKeys = {"p1970x_mm", "g54_mm"};
 constexpr std::array<std::string_view, 2> kChangeKeys = {"inflate_mm", "g54_extra_mm"};
-constexpr std::array<std::string_view, 9> kProbeKeys = {"tool", "length_mm", "ball_radius_mm", "pretravel_um",
-                                                        "repeatability_um", "seed", "feed_mm_per_min",
-                                                        "calibrated_radius_mm", "lobing_um"};
+constexpr std::array<std::string_view, 9> kProbeKeys = {
+    "tool", "length_mm",       "ball_radius_mm",       "pretravel_um", "repeatability_um",
+    "seed", "feed_mm_per_min", "calibrated_radius_mm", "lobing_um"};
 constexpr std::array<std::string_view, 3> kSphereKeys = {"name", "centre_mm", "radius_mm"};
 
 class SetupLoader {
@@ -1155,7 +1118,8 @@ class SetupLoader {
 
   SetupLoadResult run(const std::string& text) {
     SetupLoadResult result;
-    if (std::optional<YAML::Node> root = one_document(text, reporter_, "empty setup file: expected a map with keys machine, probe, spheres, ..."))
+    if (std::optional<YAML::Node> root =
+            one_document(text, reporter_, "empty setup file: expected a map with keys machine, probe, spheres, ..."))
       setup(*root, result);
     result.diagnostics = reporter_.take();
     std::vector<Diagnostic> extra = std::move(machine_diags_);
@@ -1168,7 +1132,8 @@ class SetupLoader {
   std::optional<double> non_negative(const Entry& e, std::string_view where) {
     std::optional<double> v = read_.number(e, where);
     if (v && *v < 0) {
-      reporter_.error(e.value_mark(), fmt::format("{}: expected a number >= 0, got {}", Reader::key_in(e, where), describe(e.value)));
+      reporter_.error(e.value_mark(),
+                      fmt::format("{}: expected a number >= 0, got {}", Reader::key_in(e, where), describe(e.value)));
       return std::nullopt;
     }
     return v;
@@ -1178,7 +1143,8 @@ class SetupLoader {
               std::vector<std::pair<std::string, Eigen::Vector3d>>& out) {
     const std::string what = Reader::key_in(e, where);
     if (!e.value.IsMap()) {
-      reporter_.error(e.value_mark(), fmt::format("{}: expected a map from rotary axis name to [x, y, z], got {}", what, describe(e.value)));
+      reporter_.error(e.value_mark(), fmt::format("{}: expected a map from rotary axis name to [x, y, z], got {}", what,
+                                                  describe(e.value)));
       return false;
     }
     Fields f(e.value, reporter_);
@@ -1188,7 +1154,8 @@ class SetupLoader {
       if (m) {
         int i = m->find_axis(a.key);
         if (i < 0 || m->axes[static_cast<std::size_t>(i)].type != AxisType::Rotary) {
-          reporter_.error(a.key_node.Mark(), fmt::format("{}: '{}' is not a rotary axis of machine '{}'", what, echo(a.key), m->name));
+          reporter_.error(a.key_node.Mark(),
+                          fmt::format("{}: '{}' is not a rotary axis of machine '{}'", what, echo(a.key), m->name));
           ok = false;
           continue;
         }
@@ -1204,7 +1171,8 @@ class SetupLoader {
   void setup(const YAML::Node& root, SetupLoadResult& result) {
     const YAML::Mark origin;
     if (!root.IsMap()) {
-      reporter_.error(mark_or(root, origin), fmt::format("expected a map with keys {} at the top level, got {}", join(kSetupKeys, ", "), describe(root)));
+      reporter_.error(mark_or(root, origin), fmt::format("expected a map with keys {} at the top level, got {}",
+                                                         join(kSetupKeys, ", "), describe(root)));
       return;
     }
     Fields top(root, reporter_);
@@ -1244,17 +1212,23 @@ class SetupLoader {
     }
     if (const Entry* e = top.find("stored_before")) {
       if (!e->value.IsMap()) {
-        reporter_.error(e->value_mark(), fmt::format("key 'stored_before': expected a map with keys p1970x_mm, g54_mm, got {}", describe(e->value)));
+        reporter_.error(
+            e->value_mark(),
+            fmt::format("key 'stored_before': expected a map with keys p1970x_mm, g54_mm, got {}", describe(e->value)));
       } else {
         Fields f(e->value, reporter_);
         f.check_keys(kStoredKeys, "stored_before");
         StoredPivots sp;
         bool ok = true;
-        if (const Entry* p = f.require("p1970x_mm", "stored_before")) ok = pivots(*p, "stored_before", model, sp.p1970x_mm) && ok;
-        else ok = false;
+        if (const Entry* p = f.require("p1970x_mm", "stored_before"))
+          ok = pivots(*p, "stored_before", model, sp.p1970x_mm) && ok;
+        else
+          ok = false;
         if (const Entry* g = f.require("g54_mm", "stored_before")) {
-          if (std::optional<Eigen::Vector3d> v = read_.vector3(*g, "stored_before")) sp.g54_mm = *v;
-          else ok = false;
+          if (std::optional<Eigen::Vector3d> v = read_.vector3(*g, "stored_before"))
+            sp.g54_mm = *v;
+          else
+            ok = false;
         } else {
           ok = false;
         }
@@ -1263,7 +1237,9 @@ class SetupLoader {
     }
     if (const Entry* e = top.find("test_change")) {
       if (!e->value.IsMap()) {
-        reporter_.error(e->value_mark(), fmt::format("key 'test_change': expected a map with keys inflate_mm, g54_extra_mm, got {}", describe(e->value)));
+        reporter_.error(e->value_mark(),
+                        fmt::format("key 'test_change': expected a map with keys inflate_mm, g54_extra_mm, got {}",
+                                    describe(e->value)));
       } else {
         Fields f(e->value, reporter_);
         f.check_keys(kChangeKeys, "test_change");
@@ -1277,7 +1253,8 @@ class SetupLoader {
     }
     if (const Entry* e = top.require("probe", "the setup file")) {
       if (!e->value.IsMap()) {
-        reporter_.error(e->value_mark(), fmt::format("key 'probe': expected a map with keys {}, got {}", join(kProbeKeys, ", "), describe(e->value)));
+        reporter_.error(e->value_mark(), fmt::format("key 'probe': expected a map with keys {}, got {}",
+                                                     join(kProbeKeys, ", "), describe(e->value)));
       } else {
         Fields f(e->value, reporter_);
         f.check_keys(kProbeKeys, "probe");
@@ -1285,7 +1262,8 @@ class SetupLoader {
         if (const Entry* x = f.find("tool")) {
           if (std::optional<double> v = read_.number(*x, "probe")) {
             if (*v != std::floor(*v) || *v < 1 || *v > 400)
-              reporter_.error(x->value_mark(), fmt::format("key 'tool' in probe: expected a tool number 1..400, got {}", describe(x->value)));
+              reporter_.error(x->value_mark(), fmt::format("key 'tool' in probe: expected a tool number 1..400, got {}",
+                                                           describe(x->value)));
             else
               p.tool = static_cast<int>(*v);
           }
@@ -1303,7 +1281,8 @@ class SetupLoader {
         if (const Entry* x = f.find("seed")) {
           if (std::optional<double> v = non_negative(*x, "probe")) {
             if (*v != std::floor(*v) || *v > 9.0e15)
-              reporter_.error(x->value_mark(), fmt::format("key 'seed' in probe: expected an integer >= 0, got {}", describe(x->value)));
+              reporter_.error(x->value_mark(),
+                              fmt::format("key 'seed' in probe: expected an integer >= 0, got {}", describe(x->value)));
             else
               p.seed = static_cast<std::uint64_t>(*v);
           }
@@ -1319,13 +1298,18 @@ class SetupLoader {
     }
     if (const Entry* e = top.require("spheres", "the setup file")) {
       if (!e->value.IsSequence() || e->value.size() == 0) {
-        reporter_.error(e->value_mark(), fmt::format("key 'spheres': expected a list of at least one sphere (name, centre_mm, radius_mm), got {}", describe(e->value)));
+        reporter_.error(
+            e->value_mark(),
+            fmt::format("key 'spheres': expected a list of at least one sphere (name, centre_mm, radius_mm), got {}",
+                        describe(e->value)));
       } else {
         for (std::size_t i = 0; i < e->value.size(); ++i) {
           const YAML::Node n = e->value[i];
           const std::string where = fmt::format("spheres, item {}", i + 1);
           if (!n.IsMap()) {
-            reporter_.error(mark_or(n, e->value_mark()), fmt::format("{}: expected a map with keys name, centre_mm, radius_mm, got {}", where, describe(n)));
+            reporter_.error(
+                mark_or(n, e->value_mark()),
+                fmt::format("{}: expected a map with keys name, centre_mm, radius_mm, got {}", where, describe(n)));
             continue;
           }
           Fields f(n, reporter_);
@@ -1333,14 +1317,26 @@ class SetupLoader {
           SphereSpec sp;
           bool ok = true;
           if (const Entry* x = f.require("name", where)) {
-            if (std::optional<std::string> v = read_.text(*x, where)) sp.name = *v; else ok = false;
-          } else ok = false;
+            if (std::optional<std::string> v = read_.text(*x, where))
+              sp.name = *v;
+            else
+              ok = false;
+          } else
+            ok = false;
           if (const Entry* x = f.require("centre_mm", where)) {
-            if (std::optional<Eigen::Vector3d> v = read_.vector3(*x, where)) sp.centre_mm = *v; else ok = false;
-          } else ok = false;
+            if (std::optional<Eigen::Vector3d> v = read_.vector3(*x, where))
+              sp.centre_mm = *v;
+            else
+              ok = false;
+          } else
+            ok = false;
           if (const Entry* x = f.require("radius_mm", where)) {
-            if (std::optional<double> v = read_.positive(*x, where)) sp.radius_mm = *v; else ok = false;
-          } else ok = false;
+            if (std::optional<double> v = read_.positive(*x, where))
+              sp.radius_mm = *v;
+            else
+              ok = false;
+          } else
+            ok = false;
           if (ok) st.spheres.push_back(sp);
         }
       }
@@ -1372,13 +1368,13 @@ LoadResult load_text(const std::string& text, const std::string& file) {
     if (text.find(kHybridKind) != std::string::npos) {
       const YAML::Node root = YAML::Load(text);
       if (root.IsMap() && root["kind"] && root["kind"].IsScalar() && root["kind"].Scalar() == kHybridKind)
-        return single_error(file, "kind: hybrid-tripod is a hybrid machine (machines::load_hybrid): use it with "
-                                  "pivot calibrate --aacmm or pivot aacmm-synth; serial-chain commands do not take it");
+        return single_error(file,
+                            "kind: hybrid-tripod is a hybrid machine (machines::load_hybrid): use it with "
+                            "pivot calibrate --aacmm or pivot aacmm-synth; serial-chain commands do not take it");
     }
     return Loader(file).run(text);
   } catch (const std::exception& e) {
-    return single_error(file,
-                        fmt::format("internal error while reading the machine file: {}", e.what()));
+    return single_error(file, fmt::format("internal error while reading the machine file: {}", e.what()));
   } catch (...) {
     return single_error(file, "internal error while reading the machine file");
   }
@@ -1390,10 +1386,8 @@ LoadResult load(const std::filesystem::path& yaml) {
     file = yaml.string();
     std::error_code ec;
     const std::filesystem::file_status st = std::filesystem::status(yaml, ec);
-    if (ec || !std::filesystem::exists(st))
-      return single_error(file, "cannot open machine file: no such file");
-    if (std::filesystem::is_directory(st))
-      return single_error(file, "cannot open machine file: it is a directory");
+    if (ec || !std::filesystem::exists(st)) return single_error(file, "cannot open machine file: no such file");
+    if (std::filesystem::is_directory(st)) return single_error(file, "cannot open machine file: it is a directory");
     std::ifstream in(yaml, std::ios::binary);
     if (!in) return single_error(file, "cannot open machine file");
     std::string text;
@@ -1445,7 +1439,9 @@ SetupLoadResult load_setup(const std::filesystem::path& yaml) {
     return SetupLoader(file, yaml).run(text);
   } catch (const std::exception& e) {
     r.setup.reset();
-    r.diagnostics.push_back(Diagnostic{SourceLocation{file, 0, 0}, fmt::format("internal error while reading the setup file: {}", e.what()), "", Severity::Error});
+    r.diagnostics.push_back(Diagnostic{SourceLocation{file, 0, 0},
+                                       fmt::format("internal error while reading the setup file: {}", e.what()), "",
+                                       Severity::Error});
   }
   return r;
 }

@@ -107,23 +107,32 @@ std::optional<Drives> read_drives(const YAML::Node& node, const YAML::Mark& key_
       positive(d.period_s, kMaxPeriodS);
     } else if (key == "controller") {
       if (auto s = r.word(k, v, where)) {
-        if (*s == "smc") d.controller = ServoController::Smc;
-        else if (*s == "ppi") d.controller = ServoController::Ppi;
-        else r.fail(v.Mark(), fmt::format("{}: expected smc or ppi, got '{}'", where, *s));
+        if (*s == "smc")
+          d.controller = ServoController::Smc;
+        else if (*s == "ppi")
+          d.controller = ServoController::Ppi;
+        else
+          r.fail(v.Mark(), fmt::format("{}: expected smc or ppi, got '{}'", where, *s));
       }
     } else if (key == "ks_policy") {
       if (auto s = r.word(k, v, where)) {
-        if (*s == "printed") d.ks_policy = KsPolicy::Printed;
-        else if (*s == "clamp") d.ks_policy = KsPolicy::Clamp;
-        else r.fail(v.Mark(), fmt::format("{}: expected printed or clamp, got '{}'", where, *s));
+        if (*s == "printed")
+          d.ks_policy = KsPolicy::Printed;
+        else if (*s == "clamp")
+          d.ks_policy = KsPolicy::Clamp;
+        else
+          r.fail(v.Mark(), fmt::format("{}: expected printed or clamp, got '{}'", where, *s));
       }
     } else if (key == "ks_clamp_ratio") {
       positive(d.ks_clamp_ratio, 2.0);
     } else if (key == "encoder_quantisation") {
       if (auto s = r.word(k, v, where)) {
-        if (*s == "true") d.encoder_quantisation = true;
-        else if (*s == "false") d.encoder_quantisation = false;
-        else r.fail(v.Mark(), fmt::format("{}: expected true or false, got '{}'", where, *s));
+        if (*s == "true")
+          d.encoder_quantisation = true;
+        else if (*s == "false")
+          d.encoder_quantisation = false;
+        else
+          r.fail(v.Mark(), fmt::format("{}: expected true or false, got '{}'", where, *s));
       }
     } else if (key == "feed_mm_per_s") {
       positive(d.feed_mm_per_s, 1e5);
@@ -133,9 +142,12 @@ std::optional<Drives> read_drives(const YAML::Node& node, const YAML::Mark& key_
       positive(d.jerk_mm_per_s3, 1e10);
     } else if (key == "profile") {
       if (auto s = r.word(k, v, where)) {
-        if (*s == "cubic") d.profile = FeedProfile::Cubic;
-        else if (*s == "scurve") d.profile = FeedProfile::SCurve;
-        else r.fail(v.Mark(), fmt::format("{}: expected cubic or scurve, got '{}'", where, *s));
+        if (*s == "cubic")
+          d.profile = FeedProfile::Cubic;
+        else if (*s == "scurve")
+          d.profile = FeedProfile::SCurve;
+        else
+          r.fail(v.Mark(), fmt::format("{}: expected cubic or scurve, got '{}'", where, *s));
       }
     } else if (key == "friction_tune_peak_um") {
       double x = 0.0;
@@ -190,12 +202,18 @@ std::optional<Drives> read_drives(const YAML::Node& node, const YAML::Mark& key_
             double lo;
             bool open;  // lo excluded
           };
-          const Field fields[] = {{"m", &a.m, 0.0, true},           {"c", &a.c, 0.0, false},
-                                  {"coulomb_V", &a.coulomb_V, 0.0, false}, {"bias_V", &a.bias_V, -1e9, false},
-                                  {"encoder", &a.encoder, 0.0, true}, {"wn", &a.wn, 0.0, true},
-                                  {"ks", &a.ks, 0.0, true},         {"gamma", &a.gamma, 0.0, false},
-                                  {"kp", &a.kp, 0.0, true},         {"kv", &a.kv, 0.0, true},
-                                  {"ki", &a.ki, 0.0, false},        {"vmax", &a.vmax, 0.0, true},
+          const Field fields[] = {{"m", &a.m, 0.0, true},
+                                  {"c", &a.c, 0.0, false},
+                                  {"coulomb_V", &a.coulomb_V, 0.0, false},
+                                  {"bias_V", &a.bias_V, -1e9, false},
+                                  {"encoder", &a.encoder, 0.0, true},
+                                  {"wn", &a.wn, 0.0, true},
+                                  {"ks", &a.ks, 0.0, true},
+                                  {"gamma", &a.gamma, 0.0, false},
+                                  {"kp", &a.kp, 0.0, true},
+                                  {"kv", &a.kv, 0.0, true},
+                                  {"ki", &a.ki, 0.0, false},
+                                  {"vmax", &a.vmax, 0.0, true},
                                   {"amax", &a.amax, 0.0, true}};
           const Field* hit = nullptr;
           for (const Field& fd : fields)
@@ -210,9 +228,9 @@ std::optional<Drives> read_drives(const YAML::Node& node, const YAML::Mark& key_
           if (auto x = r.number(f->first, f->second, fw)) {
             const bool bad = hit->open ? !(*x > hit->lo) : !(*x >= hit->lo);
             if (bad) {
-              r.fail(f->second.Mark(), fmt::format("{}: expected a number {} {}, got {}{}", fw, hit->open ? ">" : ">=",
-                                                   hit->lo, *x,
-                                                   fk == "m" ? fmt::format(" (an inertia in V s^2/{} must be positive)", unit) : ""));
+              r.fail(f->second.Mark(),
+                     fmt::format("{}: expected a number {} {}, got {}{}", fw, hit->open ? ">" : ">=", hit->lo, *x,
+                                 fk == "m" ? fmt::format(" (an inertia in V s^2/{} must be positive)", unit) : ""));
             } else {
               *hit->out = *x;
             }
@@ -246,7 +264,8 @@ std::optional<Drives> read_drives(const YAML::Node& node, const YAML::Mark& key_
         YAML::Mark m;
         m.line = a.where.line - 1;
         m.column = a.where.column - 1;
-        r.fail(m, fmt::format("drives.axes.{}: encoder_quantisation is on but 'encoder' (resolution) is not given", a.axis));
+        r.fail(m, fmt::format("drives.axes.{}: encoder_quantisation is on but 'encoder' (resolution) is not given",
+                              a.axis));
       }
   }
   if (r.errors != 0) return std::nullopt;

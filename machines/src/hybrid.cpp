@@ -61,8 +61,7 @@ std::optional<std::pair<double, double>> range(Ctx& c, const YAML::Node& n, cons
 
 // A map of parameter names -> values in file units; `extras` admits the
 // effects beyond the 26.
-void params_map(Ctx& c, const YAML::Node& n, const std::string& section, bool extras, hyb::Params& out,
-                bool absolute) {
+void params_map(Ctx& c, const YAML::Node& n, const std::string& section, bool extras, hyb::Params& out, bool absolute) {
   if (!n.IsMap()) {
     c.error(n.Mark(), section + ": expected a map of parameter names to values");
     return;
@@ -116,15 +115,14 @@ HybridLoadResult load_hybrid_text(const std::string& text, const std::string& fi
   }
   HybridConfig cfg;
   cfg.source = file;
-  if (!root["name"] || !root["name"].IsScalar() ||
-      !std::regex_match(root["name"].Scalar(), std::regex("[a-z0-9-]+"))) {
+  if (!root["name"] || !root["name"].IsScalar() || !std::regex_match(root["name"].Scalar(), std::regex("[a-z0-9-]+"))) {
     c.error(root["name"] ? root["name"].Mark() : root.Mark(), "name: required, [a-z0-9-]+");
   } else {
     cfg.name = root["name"].Scalar();
   }
   if (!root["kind"] || !root["kind"].IsScalar() || root["kind"].Scalar() != kHybridKind) {
-    c.error(root["kind"] ? root["kind"].Mark() : root.Mark(), std::string("kind: expected ") + kHybridKind +
-                                                                  " (this loader reads hybrid machines only)");
+    c.error(root["kind"] ? root["kind"].Mark() : root.Mark(),
+            std::string("kind: expected ") + kHybridKind + " (this loader reads hybrid machines only)");
     res.diagnostics = c.diags;
     return res;
   }

@@ -71,7 +71,8 @@ RobotLoadResult load_robot_text(const std::string& text, const std::string& file
     for (char ch : c.robot.name) ok = ok && ((ch >= 'a' && ch <= 'z') || (ch >= '0' && ch <= '9') || ch == '-');
     if (!ok) rd.error(n.Mark(), "key 'name': expected [a-z0-9-]+, got '" + c.robot.name + "'");
   }
-  if (const YAML::Node n = root["kind"]; !n || !n.IsScalar()) rd.error(root.Mark(), "missing key 'kind'");
+  if (const YAML::Node n = root["kind"]; !n || !n.IsScalar())
+    rd.error(root.Mark(), "missing key 'kind'");
   else if (n.Scalar() != "serial-robot")
     rd.error(n.Mark(), "key 'kind': a robot file has kind 'serial-robot', got '" + n.Scalar() + "'");
   if (const YAML::Node n = root["source"]) c.source = n.IsScalar() ? n.Scalar() : "";
@@ -93,24 +94,30 @@ RobotLoadResult load_robot_text(const std::string& text, const std::string& file
       const char* names[4] = {"d_mm", "a_mm", "alpha_deg", "theta_offset_deg"};
       for (int q = 0; q < 4; ++q) {
         const YAML::Node x = L[names[q]];
-        if (!x) rd.error(L.Mark(), where + ": missing key '" + names[q] + "'");
-        else rd.number(x, where + " " + names[q], v[q]);
+        if (!x)
+          rd.error(L.Mark(), where + ": missing key '" + names[q] + "'");
+        else
+          rd.number(x, where + " " + names[q], v[q]);
       }
       c.robot.links[i] = {v[0], v[1], v[2] * M_PI / 180.0, v[3] * M_PI / 180.0};
     }
   }
   if (const YAML::Node n = root["gravity_base"]) {
-    if (!n.IsSequence() || n.size() != 3) rd.error(n.Mark(), "key 'gravity_base': expected [x, y, z]");
+    if (!n.IsSequence() || n.size() != 3)
+      rd.error(n.Mark(), "key 'gravity_base': expected [x, y, z]");
     else {
       Eigen::Vector3d g;
       bool ok = true;
       for (size_t a = 0; a < 3; ++a) ok = rd.number(n[a], "gravity_base", g(static_cast<Eigen::Index>(a))) && ok;
-      if (ok && g.norm() < 1e-12) rd.error(n.Mark(), "key 'gravity_base': must be non-zero");
-      else if (ok) c.robot.gravity_base = g.normalized();
+      if (ok && g.norm() < 1e-12)
+        rd.error(n.Mark(), "key 'gravity_base': must be non-zero");
+      else if (ok)
+        c.robot.gravity_base = g.normalized();
     }
   }
   if (const YAML::Node n = root["limits_deg"]) {
-    if (!n.IsSequence() || n.size() != 6) rd.error(n.Mark(), "key 'limits_deg': expected 6 [min, max] pairs");
+    if (!n.IsSequence() || n.size() != 6)
+      rd.error(n.Mark(), "key 'limits_deg': expected 6 [min, max] pairs");
     else
       for (size_t i = 0; i < 6; ++i) {
         const YAML::Node l = n[i];

@@ -104,7 +104,6 @@ bool ascii_iequal(std::string_view a, std::string_view b) {
   return true;
 }
 
-
 // Parses a whole token as a plain decimal integer (no sign, no junk).
 std::optional<int> parse_uint(std::string_view s) {
   if (s.empty() || s.size() > 9) return std::nullopt;
@@ -165,8 +164,7 @@ std::string format_degrees(double rad) {
   char buf[512];
   auto fmt = [&](std::chars_format f, int precision) {
     auto [p, ec] = std::to_chars(buf, buf + sizeof buf, deg, f, precision);
-    return ec == std::errc() ? std::string_view(buf, static_cast<size_t>(p - buf))
-                             : std::string_view();
+    return ec == std::errc() ? std::string_view(buf, static_cast<size_t>(p - buf)) : std::string_view();
   };
   // Fixed notation reads best for the usual range (0.001 deg .. huge
   // multiples of 360); more decimals only when the value needs them.
@@ -187,7 +185,6 @@ std::string format_degrees(double rad) {
 
 // ---- parsing ---------------------------------------------------------------
 
-
 class Parser {
  public:
   Parser(std::string file, Store& into, std::vector<Diagnostic>& diags)
@@ -200,8 +197,7 @@ class Parser {
     size_t pos = 0;
     while (pos < text.size() && !stop_) {
       size_t nl = text.find('\n', pos);
-      std::string_view line =
-          text.substr(pos, nl == std::string_view::npos ? std::string_view::npos : nl - pos);
+      std::string_view line = text.substr(pos, nl == std::string_view::npos ? std::string_view::npos : nl - pos);
       pos = nl == std::string_view::npos ? text.size() : nl + 1;
       ++line_no;
       if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
@@ -216,8 +212,7 @@ class Parser {
     }
     if (!stop_) {
       if (state_ == State::Header) {
-        error(last_line, last_col,
-              "missing header: expected 'pivot-offsets 1' as the first record");
+        error(last_line, last_col, "missing header: expected 'pivot-offsets 1' as the first record");
       } else if (state_ != State::Done) {
         error(last_line, last_col, "file ends without an 'end' record (truncated?)");
       }
@@ -245,8 +240,7 @@ class Parser {
   // Reports trailing tokens after a fixed-arity record.
   bool no_more(const std::vector<Token>& toks, size_t from, std::string_view what) {
     if (toks.size() <= from) return true;
-    error(toks[from],
-          "unexpected '" + std::string(toks[from].text) + "' after " + std::string(what));
+    error(toks[from], "unexpected '" + std::string(toks[from].text) + "' after " + std::string(what));
     return false;
   }
 
@@ -258,8 +252,7 @@ class Parser {
         return;
       case State::Axes:
         if (kw.text != "axes") {
-          error(kw,
-                "expected the 'axes' record after the header, got '" + std::string(kw.text) + "'");
+          error(kw, "expected the 'axes' record after the header, got '" + std::string(kw.text) + "'");
           stop_ = true;  // records cannot be checked without knowing the axes
           return;
         }
@@ -303,8 +296,7 @@ class Parser {
       return;
     }
     if (*v != kFormatVersion) {
-      error(toks[1], "unsupported offsets file version " + std::to_string(*v) +
-                         " (this build reads version 1)");
+      error(toks[1], "unsupported offsets file version " + std::to_string(*v) + " (this build reads version 1)");
       return;
     }
     if (!no_more(toks, 2, "the format version")) return;
@@ -329,8 +321,8 @@ class Parser {
       file_axes += toks[k].text;
     }
     error(line_, column,
-          "offsets file is for axes " + (file_axes.empty() ? std::string("(none)") : file_axes) +
-              ", machine has " + axis_list(names));
+          "offsets file is for axes " + (file_axes.empty() ? std::string("(none)") : file_axes) + ", machine has " +
+              axis_list(names));
     stop_ = true;  // every work record would be misread
   }
 
@@ -357,8 +349,7 @@ class Parser {
   bool key_value(const Token& tok, std::string_view expected, std::string_view& key, Token& value) {
     size_t eq = tok.text.find('=');
     if (eq == std::string_view::npos || eq == 0 || eq + 1 == tok.text.size()) {
-      error(tok,
-            "expected " + std::string(expected) + "=value, got '" + std::string(tok.text) + "'");
+      error(tok, "expected " + std::string(expected) + "=value, got '" + std::string(tok.text) + "'");
       return false;
     }
     key = tok.text.substr(0, eq);
@@ -368,8 +359,7 @@ class Parser {
 
   bool not_seen(int& seen_line, const Token& id, std::string_view what) {
     if (seen_line != 0) {
-      error(id, "duplicate record: " + std::string(what) + " already given at line " +
-                    std::to_string(seen_line));
+      error(id, "duplicate record: " + std::string(what) + " already given at line " + std::to_string(seen_line));
       return false;
     }
     seen_line = line_;
@@ -382,11 +372,10 @@ class Parser {
     // The file form has no space ("G54.1P7"); tokens never contain one.
     std::optional<int> index = Store::parse_work_name(name.text);
     if (!index) {
-      return error(name, "unknown work offset '" + std::string(name.text) +
-                             "' (expected EXT, G54..G59 or G54.1P1..G54.1P48)");
+      return error(
+          name, "unknown work offset '" + std::string(name.text) + "' (expected EXT, G54..G59 or G54.1P1..G54.1P48)");
     }
-    if (!not_seen(work_seen_[static_cast<size_t>(*index)], name, "work " + std::string(name.text)))
-      return;
+    if (!not_seen(work_seen_[static_cast<size_t>(*index)], name, "work " + std::string(name.text))) return;
     std::array<bool, kMaxAxes> given{};
     for (size_t i = 2; i < toks.size(); ++i) {
       std::string_view key;
@@ -396,8 +385,8 @@ class Parser {
       for (int a = 0; a < store_.axis_count(); ++a)
         if (store_.axis_names()[static_cast<size_t>(a)] == key) axis = a;
       if (axis < 0) {
-        error(toks[i], "unknown axis '" + std::string(key) +
-                           "' (machine axes: " + axis_list(store_.axis_names()) + ")");
+        error(toks[i],
+              "unknown axis '" + std::string(key) + "' (machine axes: " + axis_list(store_.axis_names()) + ")");
         continue;
       }
       if (given[static_cast<size_t>(axis)]) {
@@ -428,11 +417,9 @@ class Parser {
     std::optional<int> n = parse_uint(id.text);
     if (!n) return error(id, "bad tool offset number '" + std::string(id.text) + "'");
     if (*n < 1 || *n > kMaxTools) {
-      return error(id, "tool offset number " + std::to_string(*n) + " out of range 1.." +
-                           std::to_string(kMaxTools));
+      return error(id, "tool offset number " + std::to_string(*n) + " out of range 1.." + std::to_string(kMaxTools));
     }
-    if (!not_seen(tool_seen_[static_cast<size_t>(*n - 1)], id, "tool " + std::to_string(*n)))
-      return;
+    if (!not_seen(tool_seen_[static_cast<size_t>(*n - 1)], id, "tool " + std::to_string(*n))) return;
     ToolOffset& t = store_.tool(*n);
     std::array<bool, 4> given{};
     for (size_t i = 2; i < toks.size(); ++i) {
@@ -470,15 +457,12 @@ class Parser {
     std::optional<int> n = parse_uint(digits);
     if (!n) return error(id, "bad variable number '" + std::string(id.text) + "'");
     if (*n >= kCommonFirst && *n <= kCommonLast) {
-      return error(id, "variable #" + std::to_string(*n) +
-                           " is volatile (#100-#199) and cannot be loaded from a file");
+      return error(id, "variable #" + std::to_string(*n) + " is volatile (#100-#199) and cannot be loaded from a file");
     }
     if (*n < kPersistFirst || *n > kPersistLast) {
       return error(id, "variable #" + std::to_string(*n) + " out of range #500..#999");
     }
-    if (!not_seen(var_seen_[static_cast<size_t>(*n - kPersistFirst)], id,
-                  "var " + std::to_string(*n)))
-      return;
+    if (!not_seen(var_seen_[static_cast<size_t>(*n - kPersistFirst)], id, "var " + std::to_string(*n))) return;
     if (toks.size() < 3) return error_at_end("'var " + std::to_string(*n) + "' needs a value");
     double v = 0;
     if (!number(toks[2], toks[2].text, v)) return;
@@ -499,7 +483,6 @@ class Parser {
   std::array<int, kMaxTools> tool_seen_{};
   std::array<int, kPersistLast - kPersistFirst + 1> var_seen_{};
 };
-
 
 bool is_zero(const AxisValues& v, int count) {
   for (int a = 0; a < count; ++a)
@@ -528,44 +511,41 @@ std::atomic<unsigned> temp_counter{0};
 Store::Store(std::vector<std::string> axis_names, std::vector<bool> rotary)
     : axis_names_(std::move(axis_names)), rotary_(std::move(rotary)), tools_(kMaxTools) {
   if (axis_names_.size() != rotary_.size()) {
-    throw std::invalid_argument("offsets::Store: " + std::to_string(axis_names_.size()) +
-                                " axis names but " + std::to_string(rotary_.size()) +
-                                " rotary flags");
+    throw std::invalid_argument("offsets::Store: " + std::to_string(axis_names_.size()) + " axis names but " +
+                                std::to_string(rotary_.size()) + " rotary flags");
   }
   if (axis_names_.size() > static_cast<size_t>(kMaxAxes)) {
-    throw std::invalid_argument("offsets::Store: " + std::to_string(axis_names_.size()) +
-                                " axes, at most " + std::to_string(kMaxAxes) + " supported");
+    throw std::invalid_argument("offsets::Store: " + std::to_string(axis_names_.size()) + " axes, at most " +
+                                std::to_string(kMaxAxes) + " supported");
   }
   for (size_t i = 0; i < axis_names_.size(); ++i) {
     const std::string& n = axis_names_[i];
     // Names appear as `NAME=value` tokens in the file; these would not parse.
     if (n.empty() || n.find_first_of(" \t\r\n=;") != std::string::npos) {
-      throw std::invalid_argument("offsets::Store: axis name '" + n +
-                                  "' is empty or contains a space, '=' or ';'");
+      throw std::invalid_argument("offsets::Store: axis name '" + n + "' is empty or contains a space, '=' or ';'");
     }
     for (size_t j = 0; j < i; ++j) {
-      if (axis_names_[j] == n)
-        throw std::invalid_argument("offsets::Store: axis name '" + n + "' repeats");
+      if (axis_names_[j] == n) throw std::invalid_argument("offsets::Store: axis name '" + n + "' repeats");
     }
   }
 }
 
 const AxisValues& Store::work(int index) const {
   if (index < 0 || index >= kWorkCount) {
-    throw std::out_of_range("offsets::Store::work: index " + std::to_string(index) +
-                            " outside 0.." + std::to_string(kWorkCount - 1));
+    throw std::out_of_range("offsets::Store::work: index " + std::to_string(index) + " outside 0.." +
+                            std::to_string(kWorkCount - 1));
   }
   return work_[static_cast<size_t>(index)];
 }
 
 void Store::set_work(int index, int axis, double value) {
   if (index < 0 || index >= kWorkCount) {
-    throw std::out_of_range("offsets::Store::set_work: index " + std::to_string(index) +
-                            " outside 0.." + std::to_string(kWorkCount - 1));
+    throw std::out_of_range("offsets::Store::set_work: index " + std::to_string(index) + " outside 0.." +
+                            std::to_string(kWorkCount - 1));
   }
   if (axis < 0 || axis >= axis_count()) {
-    throw std::out_of_range("offsets::Store::set_work: axis " + std::to_string(axis) +
-                            " outside 0.." + std::to_string(axis_count() - 1));
+    throw std::out_of_range("offsets::Store::set_work: axis " + std::to_string(axis) + " outside 0.." +
+                            std::to_string(axis_count() - 1));
   }
   work_[static_cast<size_t>(index)][static_cast<size_t>(axis)] = value;
 }
@@ -578,15 +558,11 @@ const ToolOffset& Store::tool(int n) const {
   return tools_[static_cast<size_t>(n - 1)];
 }
 
-ToolOffset& Store::tool(int n) {
-  return const_cast<ToolOffset&>(static_cast<const Store&>(*this).tool(n));
-}
+ToolOffset& Store::tool(int n) { return const_cast<ToolOffset&>(static_cast<const Store&>(*this).tool(n)); }
 
 MacroValue Store::common(int n) const {
-  if (n >= kCommonFirst && n <= kCommonLast)
-    return volatile_[static_cast<size_t>(n - kCommonFirst)];
-  if (n >= kPersistFirst && n <= kPersistLast)
-    return persistent_[static_cast<size_t>(n - kPersistFirst)];
+  if (n >= kCommonFirst && n <= kCommonLast) return volatile_[static_cast<size_t>(n - kCommonFirst)];
+  if (n >= kPersistFirst && n <= kPersistLast) return persistent_[static_cast<size_t>(n - kPersistFirst)];
   throw std::out_of_range("offsets::Store::common: #" + std::to_string(n) +
                           " is not a common variable (#100-#199, #500-#999)");
 }
@@ -609,17 +585,15 @@ void Store::clear_volatile() { volatile_.fill(MacroValue{}); }
 std::string Store::work_name(int index) {
   if (index == kExternal) return "EXT";
   if (index >= kG54 && index <= kG59) return "G" + std::to_string(53 + index);
-  if (index >= kG541First && index < kFixtureFirst)
-    return "G54.1 P" + std::to_string(index - kG541First + 1);
+  if (index >= kG541First && index < kFixtureFirst) return "G54.1 P" + std::to_string(index - kG541First + 1);
   if (index >= kFixtureFirst && index < kWorkCount) return "FIX" + std::to_string(index - kFixtureFirst + 1);
-  throw std::out_of_range("offsets::Store::work_name: index " + std::to_string(index) +
-                          " outside 0.." + std::to_string(kWorkCount - 1));
+  throw std::out_of_range("offsets::Store::work_name: index " + std::to_string(index) + " outside 0.." +
+                          std::to_string(kWorkCount - 1));
 }
 
 std::optional<int> Store::parse_work_name(std::string_view s) {
   if (ascii_iequal(s, "EXT")) return kExternal;
-  if (s.size() == 4 && ascii_iequal(s.substr(0, 3), "FIX") && s[3] >= '1' && s[3] <= '8')
-    return fixture(s[3] - '0');
+  if (s.size() == 4 && ascii_iequal(s.substr(0, 3), "FIX") && s[3] >= '1' && s[3] <= '8') return fixture(s[3] - '0');
   auto p_number = [](std::string_view rest) -> std::optional<int> {
     if (rest.empty() || (rest[0] != 'P' && rest[0] != 'p')) return std::nullopt;
     std::optional<int> p = parse_uint(rest.substr(1));
@@ -649,8 +623,8 @@ bool Store::operator==(const Store& o) const {
   for (size_t i = 0; i < tools_.size(); ++i) {
     const ToolOffset& a = tools_[i];
     const ToolOffset& b = o.tools_[i];
-    if (a.h_geometry_mm != b.h_geometry_mm || a.h_wear_mm != b.h_wear_mm ||
-        a.d_geometry_mm != b.d_geometry_mm || a.d_wear_mm != b.d_wear_mm)
+    if (a.h_geometry_mm != b.h_geometry_mm || a.h_wear_mm != b.h_wear_mm || a.d_geometry_mm != b.d_geometry_mm ||
+        a.d_wear_mm != b.d_wear_mm)
       return false;
   }
   auto same = [](const MacroValue& a, const MacroValue& b) {
@@ -689,8 +663,10 @@ bool Store::apply_record(std::string_view record, const std::string& file, int l
   Parser parser(file, scratch, local);
   bool ok = parser.run(text);
   for (Diagnostic& d : local) {
-    if (d.where.line == 3) d.where.line = line;
-    else d.where.column = 0;
+    if (d.where.line == 3)
+      d.where.line = line;
+    else
+      d.where.column = 0;
     d.where.file = file;
     diagnostics.push_back(std::move(d));
   }
@@ -752,8 +728,7 @@ bool Store::to_text(std::string& out, const std::string& file, std::vector<Diagn
   // A non-finite value would make a file that load() refuses; fail now, while
   // the old file is still good.
   auto refuse = [&](const std::string& what) {
-    diagnostics.push_back(
-        make_diag(file, 0, 0, "cannot save: " + what + " is not a finite number"));
+    diagnostics.push_back(make_diag(file, 0, 0, "cannot save: " + what + " is not a finite number"));
     return false;
   };
   out.clear();
@@ -769,8 +744,7 @@ bool Store::to_text(std::string& out, const std::string& file, std::vector<Diagn
     out += "work " + file_work_name(i);
     for (int a = 0; a < axis_count(); ++a) {
       double v = w[static_cast<size_t>(a)];
-      if (!std::isfinite(v))
-        return refuse("work " + file_work_name(i) + " " + axis_names_[static_cast<size_t>(a)]);
+      if (!std::isfinite(v)) return refuse("work " + file_work_name(i) + " " + axis_names_[static_cast<size_t>(a)]);
       out += ' ' + axis_names_[static_cast<size_t>(a)] + '=';
       out += is_rotary(a) ? format_degrees(v) : format_double(v);
     }
@@ -861,8 +835,7 @@ bool atomic_write(const std::filesystem::path& requested, std::string_view conte
   int fd = -1;
   int err = 0;
   for (int attempt = 0; attempt < 100 && fd < 0; ++attempt) {
-    tmp = file + ".tmp." + std::to_string(::getpid()) + "." +
-          std::to_string(temp_counter.fetch_add(1));
+    tmp = file + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(temp_counter.fetch_add(1));
     fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
     err = errno;
     // EEXIST: a stale temp file of an earlier process that had our pid.
@@ -920,10 +893,9 @@ bool atomic_write(const std::filesystem::path& requested, std::string_view conte
   }
   // Some file systems cannot fsync a directory at all; nothing to report then.
   if (derr != 0 && derr != EINVAL && derr != ENOTSUP) {
-    diagnostics.push_back(
-        make_diag(file, 0, 0,
-                  "saved, but fsync of directory " + dir.string() + " failed: " + errno_text(derr),
-                  Severity::Warning));
+    diagnostics.push_back(make_diag(file, 0, 0,
+                                    "saved, but fsync of directory " + dir.string() + " failed: " + errno_text(derr),
+                                    Severity::Warning));
   }
   remove_stale_temps(path);
   return true;

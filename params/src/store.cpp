@@ -184,8 +184,8 @@ Definition int_param(int n, int lo, int hi, bool prot, int def, const char* name
   return d;
 }
 
-Definition real_param(int n, const char* unit, double lo, double hi, bool prot, double def,
-                      const char* name, const char* fact) {
+Definition real_param(int n, const char* unit, double lo, double hi, bool prot, double def, const char* name,
+                      const char* fact) {
   Definition d;
   d.number = n;
   d.type = Type::Real;
@@ -276,9 +276,6 @@ using offsets::read_file;
 using offsets::Token;
 using offsets::tokenize;
 
-
-
-
 std::string format_double(double v) {
   char buf[64];
   auto [p, ec] = std::to_chars(buf, buf + sizeof buf, v);
@@ -356,8 +353,7 @@ struct Rotaries {
 
 void rotaries_in(const kin::MachineModel& m, const std::vector<int>& chain, std::vector<int>& out) {
   for (int i : chain)
-    if (i >= 0 && i < m.axis_count() && m.axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary)
-      out.push_back(i);
+    if (i >= 0 && i < m.axis_count() && m.axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary) out.push_back(i);
 }
 
 Rotaries rotaries_of(const kin::MachineModel& m) {
@@ -387,18 +383,20 @@ Rotaries rotaries_of(const kin::MachineModel& m) {
 
 int mechanism_code(kin::MachineKind k) {
   switch (k) {
-    case kin::MachineKind::TableTable: return 12;
-    case kin::MachineKind::HeadHead: return 2;
-    case kin::MachineKind::HeadTable: return 21;
+    case kin::MachineKind::TableTable:
+      return 12;
+    case kin::MachineKind::HeadHead:
+      return 2;
+    case kin::MachineKind::HeadTable:
+      return 21;
     case kin::MachineKind::ThreeAxis:
-    case kin::MachineKind::Other: return 0;
+    case kin::MachineKind::Other:
+      return 0;
   }
   return 0;
 }
 
-Eigen::Vector3d triple(const Store& p, int first) {
-  return {p.value(first), p.value(first + 1), p.value(first + 2)};
-}
+Eigen::Vector3d triple(const Store& p, int first) { return {p.value(first), p.value(first + 1), p.value(first + 2)}; }
 
 // D: the control point with every axis at 0 (gauge point at the origin).
 Eigen::Vector3d control_point(const Store& p, const kin::MachineModel& m) {
@@ -406,7 +404,6 @@ Eigen::Vector3d control_point(const Store& p, const kin::MachineModel& m) {
 }
 
 // ---- files -----------------------------------------------------------------
-
 
 bool write_all(int fd, std::string_view data, int& err) {
   const char* p = data.data();
@@ -446,9 +443,7 @@ bool append_log(const std::string& log, std::string_view text, std::vector<Diagn
   return true;
 }
 
-
 // ---- parsing ---------------------------------------------------------------
-
 
 bool is_number_record(std::string_view t) {
   return !t.empty() && (t[0] == 'N' || t[0] == 'n') && (t.size() == 1 || (t[1] >= '0' && t[1] <= '9'));
@@ -602,11 +597,14 @@ class Parser {
       v = *byte;
     } else {
       switch (parse_number(text, v)) {
-        case NumError::None: break;
-        case NumError::Bad: return error(value, "bad number '" + std::string(text) + "'");
+        case NumError::None:
+          break;
+        case NumError::Bad:
+          return error(value, "bad number '" + std::string(text) + "'");
         case NumError::Range:
           return error(value, "number '" + std::string(text) + "' is out of range of a double");
-        case NumError::NonFinite: return error(value, "non-finite value '" + std::string(text) + "'");
+        case NumError::NonFinite:
+          return error(value, "non-finite value '" + std::string(text) + "'");
       }
     }
     if (!in_range(*d, v))
@@ -648,8 +646,7 @@ const std::vector<Definition>& definitions() {
 
 const Definition* find(int number) {
   const std::vector<Definition>& defs = definitions();
-  auto it = std::lower_bound(defs.begin(), defs.end(), number,
-                             [](const Definition& d, int n) { return d.number < n; });
+  auto it = std::lower_bound(defs.begin(), defs.end(), number, [](const Definition& d, int n) { return d.number < n; });
   return it != defs.end() && it->number == number ? &*it : nullptr;
 }
 
@@ -662,21 +659,25 @@ bool in_range(const Definition& d, double value) {
 std::string range_text(const Definition& d) {
   if (d.number == 19680) return "0, 2, 12 or 21";
   switch (d.type) {
-    case Type::Bit: return "8 bits, #0 first";
-    case Type::Int: return "integer " + format_double(d.min) + ".." + format_double(d.max);
-    case Type::Real: break;
+    case Type::Bit:
+      return "8 bits, #0 first";
+    case Type::Int:
+      return "integer " + format_double(d.min) + ".." + format_double(d.max);
+    case Type::Real:
+      break;
   }
   return format_double(d.min) + ".." + format_double(d.max);
 }
 
 std::string format_value(const Definition& d, double value) {
   switch (d.type) {
-    case Type::Bit: return format_bits(static_cast<int>(value) & 0xff);
+    case Type::Bit:
+      return format_bits(static_cast<int>(value) & 0xff);
     case Type::Int:
-      if (std::floor(value) == value && std::abs(value) < 1e15)
-        return std::to_string(static_cast<long long>(value));
+      if (std::floor(value) == value && std::abs(value) < 1e15) return std::to_string(static_cast<long long>(value));
       break;
-    case Type::Real: break;
+    case Type::Real:
+      break;
   }
   return format_double(value + 0.0);
 }
@@ -894,7 +895,8 @@ std::string Store::log_line(const AuditEntry& e) {
     }
   }
   if (e.status == WriteStatus::Locked) out += " refused: parameter write enable is off";
-  if (e.status == WriteStatus::OperatorOnly) out += " refused: parameter write enable is switched only by an operator (params unlock / lock)";
+  if (e.status == WriteStatus::OperatorOnly)
+    out += " refused: parameter write enable is switched only by an operator (params unlock / lock)";
   return out;
 }
 
@@ -924,8 +926,7 @@ bool read_pending(const std::filesystem::path& path, std::string& seal, std::str
 /// Finish or drop the journal of an interrupted save: when the file's seal
 /// is the journal's, the rename happened and the log lines are appended now;
 /// otherwise the save never reached the file and the journal goes.
-bool settle_pending(const std::filesystem::path& path, const std::string& file_seal,
-                    std::vector<Diagnostic>& diags) {
+bool settle_pending(const std::filesystem::path& path, const std::string& file_seal, std::vector<Diagnostic>& diags) {
   std::string seal, lines;
   if (!read_pending(path, seal, lines)) return true;
   if (seal == file_seal) {
@@ -938,8 +939,7 @@ bool settle_pending(const std::filesystem::path& path, const std::string& file_s
 
 }  // namespace
 
-bool Store::load(const std::filesystem::path& path, std::vector<Diagnostic>& diagnostics,
-                 const LoadOptions& options) {
+bool Store::load(const std::filesystem::path& path, std::vector<Diagnostic>& diagnostics, const LoadOptions& options) {
   std::string text;
   if (!read_file(path, text, diagnostics)) return false;
   Store parsed;
@@ -957,9 +957,9 @@ bool Store::load(const std::filesystem::path& path, std::vector<Diagnostic>& dia
       diagnostics.push_back(make_diag(
           path.string(), 0, 0,
           "the protected page (No. 19700-19714, PWE and the other protected parameters) was changed outside "
-          "pivot: it does not match its seal " + seal_path(path) +
-              "; review it (pivot params show) and accept it with `pivot params accept --params " + path.string() +
-              "` (logged)"));
+          "pivot: it does not match its seal " +
+              seal_path(path) + "; review it (pivot params show) and accept it with `pivot params accept --params " +
+              path.string() + "` (logged)"));
       return false;
     }
     AuditEntry e{kAcceptEdit, 0, 0, options.accepted_by};
@@ -1008,8 +1008,8 @@ bool Store::save(const std::filesystem::path& path, std::vector<Diagnostic>& dia
     return false;
   }
   if (!lines.empty() && !append_log(log, lines, diagnostics)) {
-    diagnostics.back().message += " (the file is saved; the entries stay in " + pending_path(path) +
-                                  " and are logged by the next load or save)";
+    diagnostics.back().message +=
+        " (the file is saved; the entries stay in " + pending_path(path) + " and are logged by the next load or save)";
     return false;
   }
   audit_saved_ = audit_.size();
@@ -1034,13 +1034,15 @@ std::string Store::explain(WriteStatus s, int number) {
   const Definition* d = find(number);
   const std::string no = number_text(number);
   switch (s) {
-    case WriteStatus::Ok: return no + " written";
+    case WriteStatus::Ok:
+      return no + " written";
     case WriteStatus::Locked:
       return no + " is protected: turn parameter write enable on (pivot params unlock) first";
     case WriteStatus::OperatorOnly:
       return "No. 8000#0 (parameter write enable) is switched only by an operator, as its own step: `pivot params "
              "unlock` / `pivot params lock`; never by an NC program (G10 L52), `params set` or a pivot tool";
-    case WriteStatus::UnknownNumber: return no + " is not a parameter pivot knows";
+    case WriteStatus::UnknownNumber:
+      return no + " is not a parameter pivot knows";
     case WriteStatus::OutOfRange:
       if (!d) return no + ": value out of range";
       if (d->type == Type::Bit) return no + ": a bit is 0 or 1, a whole value 8 bits (0..255)";
@@ -1084,15 +1086,20 @@ std::vector<std::string> machine_mismatches(const Store& p, const kin::MachineMo
   const Store expect = Store::from_machine(nominal);
   const Rotaries r = rotaries_of(nominal);
   std::vector<std::string> out;
-  auto axis_name = [&](int axis) { return axis >= 0 ? nominal.axes[static_cast<size_t>(axis)].name : std::string("-"); };
+  auto axis_name = [&](int axis) {
+    return axis >= 0 ? nominal.axes[static_cast<size_t>(axis)].name : std::string("-");
+  };
   const struct {
     int number;
     const char* what;
     int axis;
   } checks[] = {
-      {19680, "mechanism type", -1},          {19681, "1st rotary axis number", r.first},
-      {19682, "1st rotary direction", r.first}, {19684, "1st rotary sense", r.first},
-      {19686, "2nd rotary axis number", r.second}, {19687, "2nd rotary direction", r.second},
+      {19680, "mechanism type", -1},
+      {19681, "1st rotary axis number", r.first},
+      {19682, "1st rotary direction", r.first},
+      {19684, "1st rotary sense", r.first},
+      {19686, "2nd rotary axis number", r.second},
+      {19687, "2nd rotary direction", r.second},
       {19689, "2nd rotary sense", r.second},
   };
   for (const auto& c : checks) {

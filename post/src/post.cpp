@@ -132,8 +132,8 @@ bool parse_cl(std::string_view text, const std::string& file, ClData& out, std::
     if (errors < kMaxClErrors)
       diags.push_back(Diagnostic{SourceLocation{file, line, column}, std::move(msg), "", Severity::Error});
     else if (errors == kMaxClErrors)
-      diags.push_back(Diagnostic{SourceLocation{file, line, column}, "too many errors, giving up", "",
-                                 Severity::Error});
+      diags.push_back(
+          Diagnostic{SourceLocation{file, line, column}, "too many errors, giving up", "", Severity::Error});
     ++errors;
   };
 
@@ -199,8 +199,8 @@ bool parse_cl(std::string_view text, const std::string& file, ClData& out, std::
       const size_t f = static_cast<size_t>(index[c]);
       if (f >= fields.size()) {
         error(line_no, eol,
-              fmt::format("missing column '{}' (field {} of the header; this line has {} fields)", kClColumns[c],
-                          f + 1, fields.size()));
+              fmt::format("missing column '{}' (field {} of the header; this line has {} fields)", kClColumns[c], f + 1,
+                          fields.size()));
         ok = false;
         break;
       }
@@ -284,8 +284,9 @@ struct Layout {
 bool table_table_layout(const kin::MachineModel& m, Layout& l, std::string& error) {
   const std::string what = fmt::format("machine '{}' ({})", m.name, machine_kind_name(m.kind));
   if (m.kind != kin::MachineKind::TableTable) {
-    error = what + ": pivot post supports table-table machines only (two rotaries on the table chain, "
-                   "X Y Z on the tool chain); " +
+    error = what +
+            ": pivot post supports table-table machines only (two rotaries on the table chain, "
+            "X Y Z on the tool chain); " +
             machine_kind_name(m.kind) + " is not supported yet";
     return false;
   }
@@ -297,9 +298,10 @@ bool table_table_layout(const kin::MachineModel& m, Layout& l, std::string& erro
     if (i < 0 || m.axes[static_cast<size_t>(i)].type != kin::AxisType::Linear || !on_tool ||
         (m.axes[static_cast<size_t>(i)].direction.normalized() - Eigen::Vector3d::Unit(k)).norm() > 1e-12 ||
         m.axes[static_cast<size_t>(i)].sense != 1.0) {
-      error = what + fmt::format(": needs a linear axis {} along machine +{} on the tool chain; "
-                                 "this layout is not supported yet",
-                                 names[static_cast<size_t>(k)], names[static_cast<size_t>(k)]);
+      error = what + fmt::format(
+                         ": needs a linear axis {} along machine +{} on the tool chain; "
+                         "this layout is not supported yet",
+                         names[static_cast<size_t>(k)], names[static_cast<size_t>(k)]);
       return false;
     }
     *slots[static_cast<size_t>(k)] = i;
@@ -335,8 +337,8 @@ std::string limit_violation(const kin::MachineModel& m, const kin::Joints& q) {
     const double f = a.type == kin::AxisType::Rotary ? kRadToDeg : 1.0;
     const char* u = a.type == kin::AxisType::Rotary ? "deg" : "mm";
     if (q(i) < a.min - 1e-9 || q(i) > a.max + 1e-9)
-      return fmt::format("{} = {:.6f} {} is beyond the soft limits {:g} .. {:g} {}", a.name, q(i) * f, u,
-                         a.min * f, a.max * f, u);
+      return fmt::format("{} = {:.6f} {} is beyond the soft limits {:g} .. {:g} {}", a.name, q(i) * f, u, a.min * f,
+                         a.max * f, u);
   }
   return "a joint is beyond its soft limits";
 }
@@ -360,15 +362,19 @@ std::string nc_number(double v) { return num(v); }
 
 const char* machine_kind_name(kin::MachineKind k) {
   switch (k) {
-    case kin::MachineKind::ThreeAxis: return "three-axis";
-    case kin::MachineKind::TableTable: return "table-table";
-    case kin::MachineKind::HeadHead: return "head-head";
-    case kin::MachineKind::HeadTable: return "head-table";
-    case kin::MachineKind::Other: return "other";
+    case kin::MachineKind::ThreeAxis:
+      return "three-axis";
+    case kin::MachineKind::TableTable:
+      return "table-table";
+    case kin::MachineKind::HeadHead:
+      return "head-head";
+    case kin::MachineKind::HeadTable:
+      return "head-table";
+    case kin::MachineKind::Other:
+      return "other";
   }
   return "?";
 }
-
 
 bool parse_number(std::string_view s, double& v) { return parse_double(s, v); }
 
@@ -406,9 +412,8 @@ class Writer {
 // point, down to it; rtcp: the same points in the table-fixed frame.
 template <class RotaryWords, class XyzWords>
 bool probe_program(const machines::MachineConfig& mc, const ClData& cl, const PostOptions& o, double safe,
-                   PostResult& r, const std::vector<Eigen::Matrix3d>& rot,
-                   const std::vector<Eigen::Matrix3d>& frames, const RotaryWords& rotary_words,
-                   const XyzWords& xyz_words) {
+                   PostResult& r, const std::vector<Eigen::Matrix3d>& rot, const std::vector<Eigen::Matrix3d>& frames,
+                   const RotaryWords& rotary_words, const XyzWords& xyz_words) {
   const size_t n = cl.points.size();
   double rmax = 0.0;
   for (const ClPoint& p : cl.points) rmax = std::max(rmax, p.tip.norm());
@@ -421,12 +426,13 @@ bool probe_program(const machines::MachineConfig& mc, const ClData& cl, const Po
   w.line("%");
   w.line(fmt::format("O{:04d} ({})", o.program_number, comment_text(title)));
   w.line(fmt::format("(MACHINE {})", mc.name));
-  w.line("(" + comment_text(fmt::format("CL {}, {} probing targets, posted by pivot post --mode {} --probe {}",
-                                        std::filesystem::path(cl.file).filename().string(), n, mode, o.probe_macro)) +
+  w.line("(" +
+         comment_text(fmt::format("CL {}, {} probing targets, posted by pivot post --mode {} --probe {}",
+                                  std::filesystem::path(cl.file).filename().string(), n, mode, o.probe_macro)) +
          ")");
   w.line("(RUNS AGAINST THE STORED G54, TOOL 1 / H1 AND - FOR RTCP AND TW - THE P1970X PAGE: NO G10 HERE)");
-  const std::string call_tail = fmt::format(" R{} Q{} F{}", num(o.probe_radius_mm), num(o.probe_clearance_mm),
-                                            num(o.probe_feed_mm_per_min));
+  const std::string call_tail =
+      fmt::format(" R{} Q{} F{}", num(o.probe_radius_mm), num(o.probe_clearance_mm), num(o.probe_feed_mm_per_min));
   // U V W: the touch pattern's reference direction, the table's X normal to
   // the probe axis, in the program frame: the nine touches land on the same
   // table points in every mode.
@@ -528,8 +534,8 @@ bool postprocess(const machines::MachineConfig& mc, const ClData& cl, const Post
   r = PostResult{};
   const kin::MachineModel& nominal = mc.nominal;
   auto fail = [&](int line, int column, std::string msg) {
-    diags.push_back(Diagnostic{SourceLocation{line > 0 ? cl.file : mc.source.string(), line, column},
-                               std::move(msg), "", Severity::Error});
+    diags.push_back(Diagnostic{SourceLocation{line > 0 ? cl.file : mc.source.string(), line, column}, std::move(msg),
+                               "", Severity::Error});
     return false;
   };
   std::string error;
@@ -561,9 +567,7 @@ bool postprocess(const machines::MachineConfig& mc, const ClData& cl, const Post
   const int rw1 = std::min(L.first, L.second), rw2 = std::max(L.first, L.second);
   const std::string& n1 = nominal.axes[static_cast<size_t>(rw1)].name;
   const std::string& n2 = nominal.axes[static_cast<size_t>(rw2)].name;
-  auto rotary_words = [&](const kin::Joints& q) {
-    return fmt::format("{}{} {}{}", n1, deg(q(rw1)), n2, deg(q(rw2)));
-  };
+  auto rotary_words = [&](const kin::Joints& q) { return fmt::format("{}{} {}{}", n1, deg(q(rw1)), n2, deg(q(rw2))); };
   auto xyz_words = [&](const Eigen::Vector3d& p) {
     return fmt::format("X{} Y{} Z{}", num(p.x()), num(p.y()), num(p.z()));
   };
@@ -609,7 +613,8 @@ bool postprocess(const machines::MachineConfig& mc, const ClData& cl, const Post
     bool given = false;
     for (const int ri : {L.first, L.second}) {
       const std::string& an = nominal.axes[static_cast<size_t>(ri)].name;
-      if (an.size() == 1 && an[0] >= 'A' && an[0] <= 'C' && std::isfinite(p.rotary_deg[static_cast<size_t>(an[0] - 'A')]))
+      if (an.size() == 1 && an[0] >= 'A' && an[0] <= 'C' &&
+          std::isfinite(p.rotary_deg[static_cast<size_t>(an[0] - 'A')]))
         given = true;
     }
     if (given) {
@@ -619,9 +624,10 @@ bool postprocess(const machines::MachineConfig& mc, const ClData& cl, const Post
       for (const int ri : {L.first, L.second}) {
         const std::string& an = nominal.axes[static_cast<size_t>(ri)].name;
         const double d = an.size() == 1 && an[0] >= 'A' && an[0] <= 'C' ? p.rotary_deg[static_cast<size_t>(an[0] - 'A')]
-                                                                         : std::numeric_limits<double>::quiet_NaN();
+                                                                        : std::numeric_limits<double>::quiet_NaN();
         if (!std::isfinite(d))
-          return fail(p.line, 1, fmt::format("rotary angle of {} missing: give all or none of the rotary angle columns", an));
+          return fail(p.line, 1,
+                      fmt::format("rotary angle of {} missing: give all or none of the rotary angle columns", an));
         q(ri) = d / kRadToDeg;
       }
       const double miss = kin::place_tip(ik_model, pivot + p.tip, H, q);
@@ -667,8 +673,12 @@ bool postprocess(const machines::MachineConfig& mc, const ClData& cl, const Post
         r.xyz[k] = Eigen::Vector3d(q(L.x), q(L.y), q(L.z)) - pivot - Eigen::Vector3d(0, 0, H);
         break;
       }
-      case ProgrammingMode::Rtdfo: r.xyz[k] = rot[k] * p.tip; break;
-      case ProgrammingMode::Rtcp: r.xyz[k] = p.tip; break;
+      case ProgrammingMode::Rtdfo:
+        r.xyz[k] = rot[k] * p.tip;
+        break;
+      case ProgrammingMode::Rtcp:
+        r.xyz[k] = p.tip;
+        break;
       case ProgrammingMode::Tw: {
         frames[k] = tw_frame(p.axis);
         r.euler[k] = euler_zxz_angles(frames[k]);
@@ -704,16 +714,15 @@ bool postprocess(const machines::MachineConfig& mc, const ClData& cl, const Post
       break;
     case ProgrammingMode::Rtdfo:
       w.line("(RTDFO - ROTARY TABLE DYNAMIC FIXTURE OFFSET, G54.2 P1: X Y Z ARE THE TOOL TIP IN A FRAME)");
-      w.line("(PARALLEL TO THE MACHINE AXES WHOSE ORIGIN RIDES WITH THE TABLE - FIXTURE OFFSET 1 = VECTOR 0 AT " +
-             n1 + "0 " + n2 + "0,)");
+      w.line("(PARALLEL TO THE MACHINE AXES WHOSE ORIGIN RIDES WITH THE TABLE - FIXTURE OFFSET 1 = VECTOR 0 AT " + n1 +
+             "0 " + n2 + "0,)");
       w.line("(SO THE ORIGIN IS THE G54 PIVOT " + pv + " MM. " + rnames +
              " FROM THE POSTPROCESSOR; THE CONTROL TURNS THE)");
       w.line("(FIXTURE VECTOR WITH THE TABLE AND ADDS " + h + " ALONG Z)");
       break;
     case ProgrammingMode::Rtcp:
       w.line("(RTCP - TOOL CENTRE POINT CONTROL, G43.4 TYPE 1: X Y Z ARE THE TOOL TIP IN THE WORKPIECE FRAME)");
-      w.line("(FIXED TO THE TABLE, ORIGIN G54 = " + pv + " MM, AND " + rnames +
-             " THE ROTARY POSITIONS. THE CONTROL)");
+      w.line("(FIXED TO THE TABLE, ORIGIN G54 = " + pv + " MM, AND " + rnames + " THE ROTARY POSITIONS. THE CONTROL)");
       w.line("(SOLVES THE LINEAR AXES WITH ITS OWN PER-AXIS PIVOTS - P1970X - AND " + h +
              ", TIP ON THE PROGRAMMED LINE)");
       break;
@@ -721,8 +730,7 @@ bool postprocess(const machines::MachineConfig& mc, const ClData& cl, const Post
       w.line("(TW - TILTED WORKING PLANE, 3+2: PER CUTTER LOCATION G68.2 SETS A FEATURE FRAME AT THE WORKPIECE)");
       w.line("(ORIGIN G54 = " + pv + " MM WHOSE Z IS THE TOOL AXIS - EULER Z-X-Z I J K - AND G53.1 TURNS " + rnames +
              ")");
-      w.line("(SO THAT THE TOOL LIES ALONG FEATURE +Z. X Y Z ARE THE TIP IN THAT FRAME, " + h +
-             ". NO SIMULTANEOUS)");
+      w.line("(SO THAT THE TOOL LIES ALONG FEATURE +Z. X Y Z ARE THE TIP IN THAT FRAME, " + h + ". NO SIMULTANEOUS)");
       w.line("(LINEAR AND ROTARY MOTION - THE PER-AXIS PIVOTS P1970X OF THE CONTROL DO THE KINEMATICS)");
       break;
   }

@@ -26,8 +26,8 @@ Eigen::Vector3d mean_of(const std::vector<Eigen::Vector3d>& pts) {
 /// sum (|x_i - c| - r)^2 from (c, r). Step halving keeps the cost falling.
 /// Returns false on a degenerate configuration (a point at the centre).
 template <int D>
-bool refine(const Eigen::Matrix<double, D, Eigen::Dynamic>& x, Eigen::Matrix<double, D, 1>& c,
-            double& r, int& iterations, double& rms) {
+bool refine(const Eigen::Matrix<double, D, Eigen::Dynamic>& x, Eigen::Matrix<double, D, 1>& c, double& r,
+            int& iterations, double& rms) {
   using Vec = Eigen::Matrix<double, D, 1>;
   const Eigen::Index n = x.cols();
   auto residuals = [&](const Vec& cc, double rr, Eigen::VectorXd& f) {
@@ -169,12 +169,10 @@ CircleFit fit_circle(const std::vector<Eigen::Vector3d>& pts, const Eigen::Vecto
   return out;
 }
 
-LocationEstimate estimate_bc_location(const std::vector<double>& b_rad,
-                                      const std::vector<double>& c_rad,
+LocationEstimate estimate_bc_location(const std::vector<double>& b_rad, const std::vector<double>& c_rad,
                                       const std::vector<Eigen::Vector3d>& e) {
   if (b_rad.size() != e.size() || c_rad.size() != e.size())
-    throw std::invalid_argument("estimate_bc_location: sizes differ: b " +
-                                std::to_string(b_rad.size()) + ", c " +
+    throw std::invalid_argument("estimate_bc_location: sizes differ: b " + std::to_string(b_rad.size()) + ", c " +
                                 std::to_string(c_rad.size()) + ", e " + std::to_string(e.size()));
   LocationEstimate out;
   if (e.empty()) return out;
@@ -219,8 +217,7 @@ LocationEstimate estimate_bc_location(const std::vector<double>& b_rad,
   const Eigen::VectorXd res = y - A * x;
   const double rss = res.squaredNorm();
   out.residual_rms_mm = std::sqrt(rss / static_cast<double>(3 * n));
-  const std::optional<double> sigma2 =
-      out.dof > 0 ? std::optional<double>(rss / out.dof) : std::nullopt;
+  const std::optional<double> sigma2 = out.dof > 0 ? std::optional<double>(rss / out.dof) : std::nullopt;
 
   auto estimate = [&](int j) -> std::optional<Estimated> {
     if (norms(j) == 0.0) return std::nullopt;

@@ -14,7 +14,7 @@ std::optional<double> segment_sphere_entry(const Eigen::Vector3d& p0, const Eige
   const double a = dir.squaredNorm();
   const double b = 2.0 * w.dot(dir);
   const double c = w.squaredNorm() - d * d;
-  if (c < 0.0) return 0.0;  // already inside: deflected at the start
+  if (c < 0.0) return 0.0;                        // already inside: deflected at the start
   if (a == 0.0 || b >= 0.0) return std::nullopt;  // no motion, or not approaching
   const double disc = b * b - 4.0 * a * c;
   if (!(disc > 0.0)) return std::nullopt;  // misses, or only grazes (tangent)
@@ -25,16 +25,16 @@ std::optional<double> segment_sphere_entry(const Eigen::Vector3d& p0, const Eige
   return u;
 }
 
-ProbeSimulator::ProbeSimulator(const kin::MachineModel& actual,
-                               std::vector<SphereArtefact> artefacts, ProbeTool tool)
-    : actual_(actual), artefacts_(std::move(artefacts)), tool_(tool), rng_(tool.seed),
+ProbeSimulator::ProbeSimulator(const kin::MachineModel& actual, std::vector<SphereArtefact> artefacts, ProbeTool tool)
+    : actual_(actual),
+      artefacts_(std::move(artefacts)),
+      tool_(tool),
+      rng_(tool.seed),
       shift_(artefacts_.size(), Eigen::Vector3d::Zero()) {
   if (!(tool_.ball_radius_mm >= 0.0))
-    throw std::invalid_argument("probe: ball radius must be >= 0 mm, got " +
-                                std::to_string(tool_.ball_radius_mm));
+    throw std::invalid_argument("probe: ball radius must be >= 0 mm, got " + std::to_string(tool_.ball_radius_mm));
   if (!(tool_.sigma_mm >= 0.0))
-    throw std::invalid_argument("probe: sigma must be >= 0 mm, got " +
-                                std::to_string(tool_.sigma_mm));
+    throw std::invalid_argument("probe: sigma must be >= 0 mm, got " + std::to_string(tool_.sigma_mm));
   for (const SphereArtefact& s : artefacts_)
     if (!(s.radius_mm > 0.0))
       throw std::invalid_argument("probe: artefact '" + s.name + "' radius must be > 0 mm, got " +
@@ -48,20 +48,18 @@ void ProbeSimulator::reseed(std::uint64_t seed) {
 
 double ProbeSimulator::draw_normal() { return standard_normal(rng_); }
 
-std::optional<double> ProbeSimulator::trigger(const kin::Joints& q0, const kin::Joints& q1,
-                                              double tool_length_mm) {
+std::optional<double> ProbeSimulator::trigger(const kin::Joints& q0, const kin::Joints& q1, double tool_length_mm) {
   const std::optional<TriggerHit> hit = trigger_hit(q0, q1, tool_length_mm);
   if (!hit) return std::nullopt;
   return hit->u;
 }
 
-std::optional<TriggerHit> ProbeSimulator::trigger_hit(const kin::Joints& q0,
-                                                      const kin::Joints& q1,
+std::optional<TriggerHit> ProbeSimulator::trigger_hit(const kin::Joints& q0, const kin::Joints& q1,
                                                       double tool_length_mm) {
   const Eigen::Index n = actual_.axis_count();
   if (q0.size() != n || q1.size() != n)
-    throw std::invalid_argument("probe: joints: expected " + std::to_string(n) + ", got " +
-                                std::to_string(q0.size()) + " and " + std::to_string(q1.size()));
+    throw std::invalid_argument("probe: joints: expected " + std::to_string(n) + ", got " + std::to_string(q0.size()) +
+                                " and " + std::to_string(q1.size()));
   const Eigen::Isometry3d T0 = kin::forward(actual_, q0, tool_length_mm);
   const Eigen::Vector3d p0 = T0.translation();
   const Eigen::Vector3d p1 = kin::forward(actual_, q1, tool_length_mm).translation();

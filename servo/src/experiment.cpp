@@ -52,8 +52,8 @@ void run_experiment(const machines::Drives& d, const RunOptions& opt, std::vecto
   for (int i = 0; i < kAxes; ++i) {
     ax[static_cast<std::size_t>(i)] = d.axes[static_cast<std::size_t>(i)];
     ks[static_cast<std::size_t>(i)] = used_ks(ax[static_cast<std::size_t>(i)], d);
-    fc[static_cast<std::size_t>(i)] = (is_rotary(i) && opt.rotary_coulomb_V >= 0) ? opt.rotary_coulomb_V
-                                                                                   : ax[static_cast<std::size_t>(i)].coulomb_V;
+    fc[static_cast<std::size_t>(i)] =
+        (is_rotary(i) && opt.rotary_coulomb_V >= 0) ? opt.rotary_coulomb_V : ax[static_cast<std::size_t>(i)].coulomb_V;
   }
   std::array<PlantState, kAxes> plant{};
   std::array<SmcState, kAxes> smc{};
@@ -182,7 +182,8 @@ Summary summarise(const machines::Drives& d, const RunOptions& opt, const std::v
   s.a_reversals_s = reversal_times(t, va);
   s.c_reversals_s = reversal_times(t, vc);
   s.linear_friction_V = d.axes.empty() ? 0.0 : d.axes[0].coulomb_V;
-  s.rotary_friction_V = opt.rotary_coulomb_V >= 0 ? opt.rotary_coulomb_V : (d.axes.size() > 3 ? d.axes[3].coulomb_V : 0.0);
+  s.rotary_friction_V =
+      opt.rotary_coulomb_V >= 0 ? opt.rotary_coulomb_V : (d.axes.size() > 3 ? d.axes[3].coulomb_V : 0.0);
   s.stable = check_stability(d);
   s.duration_s = run.empty() ? 0.0 : run.back().ref.t;
   const HelixPath path;

@@ -12,9 +12,15 @@ Eigen::Matrix3d rx(double t, int deriv) {
   const double s = std::sin(t), c = std::cos(t);
   Eigen::Matrix3d r = Eigen::Matrix3d::Zero();
   switch (deriv) {
-    case 0: r << 1, 0, 0, 0, c, -s, 0, s, c; break;
-    case 1: r << 0, 0, 0, 0, -s, -c, 0, c, -s; break;
-    default: r << 0, 0, 0, 0, -c, s, 0, -s, -c; break;
+    case 0:
+      r << 1, 0, 0, 0, c, -s, 0, s, c;
+      break;
+    case 1:
+      r << 0, 0, 0, 0, -s, -c, 0, c, -s;
+      break;
+    default:
+      r << 0, 0, 0, 0, -c, s, 0, -s, -c;
+      break;
   }
   return r;
 }
@@ -22,9 +28,15 @@ Eigen::Matrix3d rz(double t, int deriv) {
   const double s = std::sin(t), c = std::cos(t);
   Eigen::Matrix3d r = Eigen::Matrix3d::Zero();
   switch (deriv) {
-    case 0: r << c, -s, 0, s, c, 0, 0, 0, 1; break;
-    case 1: r << -s, -c, 0, c, -s, 0, 0, 0, 0; break;
-    default: r << -c, s, 0, -s, -c, 0, 0, 0, 0; break;
+    case 0:
+      r << c, -s, 0, s, c, 0, 0, 0, 1;
+      break;
+    case 1:
+      r << -s, -c, 0, c, -s, 0, 0, 0, 0;
+      break;
+    default:
+      r << -c, s, 0, -s, -c, 0, 0, 0, 0;
+      break;
   }
   return r;
 }
@@ -37,9 +49,12 @@ Eigen::Matrix3d a_der(double a, double c, int i, int j) {
 Eigen::Vector3d origin(const AcGeometry& g, double a, int deriv) {
   const double s = std::sin(a), c = std::cos(a);
   switch (deriv) {
-    case 0: return {0.0, g.d4_mm * s, g.d4_mm * c - g.a2_mm};
-    case 1: return {0.0, g.d4_mm * c, -g.d4_mm * s};
-    default: return {0.0, -g.d4_mm * s, -g.d4_mm * c};
+    case 0:
+      return {0.0, g.d4_mm * s, g.d4_mm * c - g.a2_mm};
+    case 1:
+      return {0.0, g.d4_mm * c, -g.d4_mm * s};
+    default:
+      return {0.0, -g.d4_mm * s, -g.d4_mm * c};
   }
 }
 

@@ -89,9 +89,9 @@ std::vector<size_t> motion_ends(const std::vector<TraceRow>& rows) {
   std::vector<size_t> out;
   for (size_t k = 0; k < rows.size(); ++k) {
     const bool last = k + 1 == rows.size();
-    const bool ends = last || (rows[k].motion >= 0 ? rows[k + 1].motion != rows[k].motion
-                                                   : rows[k + 1].source != rows[k].source ||
-                                                         rows[k + 1].kind != rows[k].kind);
+    const bool ends =
+        last || (rows[k].motion >= 0 ? rows[k + 1].motion != rows[k].motion
+                                     : rows[k + 1].source != rows[k].source || rows[k + 1].kind != rows[k].kind);
     if (ends) out.push_back(k);
   }
   return out;
@@ -149,7 +149,7 @@ class Polyline {
  private:
   struct Node {
     Eigen::Vector3d lo, hi;
-    size_t begin, end;       // range of order_ (leaves)
+    size_t begin, end;  // range of order_ (leaves)
     int left = -1, right = -1;
   };
   const Eigen::Vector3d& a_of(size_t s) const { return p_[s].tip; }
@@ -169,10 +169,9 @@ class Polyline {
       (n.hi - n.lo).maxCoeff(&axis);
       const size_t mid = begin + (end - begin) / 2;
       auto centre = [&](size_t s) { return a_of(s)(axis) + b_of(s)(axis); };
-      std::nth_element(order_.begin() + static_cast<std::ptrdiff_t>(begin),
-                       order_.begin() + static_cast<std::ptrdiff_t>(mid),
-                       order_.begin() + static_cast<std::ptrdiff_t>(end),
-                       [&](size_t u, size_t v) { return centre(u) < centre(v); });
+      std::nth_element(
+          order_.begin() + static_cast<std::ptrdiff_t>(begin), order_.begin() + static_cast<std::ptrdiff_t>(mid),
+          order_.begin() + static_cast<std::ptrdiff_t>(end), [&](size_t u, size_t v) { return centre(u) < centre(v); });
       const int l = build(begin, mid);
       const int r = build(mid, end);
       nodes_[static_cast<size_t>(id)].left = l;
@@ -243,8 +242,9 @@ void align_arclength(const std::vector<Point>& a, const std::vector<Point>& b, S
   for (size_t k = 0; k < a.size(); ++k) {
     if (k > 0) sa += (a[k].tip - a[k - 1].tip).norm();
     // fraction of A's length (of the sample count when A does not move)
-    const double f = r.length_a_mm > 0 ? sa / r.length_a_mm
-                                       : (a.size() > 1 ? static_cast<double>(k) / static_cast<double>(a.size() - 1) : 0.0);
+    const double f = r.length_a_mm > 0
+                         ? sa / r.length_a_mm
+                         : (a.size() > 1 ? static_cast<double>(k) / static_cast<double>(a.size() - 1) : 0.0);
     Point y = b.back();
     if (r.length_b_mm > 0) {
       const double s = f * r.length_b_mm;
@@ -267,19 +267,25 @@ void align_arclength(const std::vector<Point>& a, const std::vector<Point>& b, S
 
 const char* diff_align_name(DiffAlign a) {
   switch (a) {
-    case DiffAlign::Sample: return "sample";
-    case DiffAlign::Line: return "line";
-    case DiffAlign::N: return "n";
-    case DiffAlign::Ends: return "ends";
-    case DiffAlign::Path: return "path";
-    case DiffAlign::ArcLength: return "arclength";
+    case DiffAlign::Sample:
+      return "sample";
+    case DiffAlign::Line:
+      return "line";
+    case DiffAlign::N:
+      return "n";
+    case DiffAlign::Ends:
+      return "ends";
+    case DiffAlign::Path:
+      return "path";
+    case DiffAlign::ArcLength:
+      return "arclength";
   }
   return "?";
 }
 
 bool parse_diff_align(const std::string& name, DiffAlign& out) {
-  for (DiffAlign a : {DiffAlign::Sample, DiffAlign::Line, DiffAlign::N, DiffAlign::Ends, DiffAlign::Path,
-                      DiffAlign::ArcLength})
+  for (DiffAlign a :
+       {DiffAlign::Sample, DiffAlign::Line, DiffAlign::N, DiffAlign::Ends, DiffAlign::Path, DiffAlign::ArcLength})
     if (name == diff_align_name(a)) {
       out = a;
       return true;
@@ -299,9 +305,12 @@ DiffResult diff_rows(const std::vector<TraceRow>& ra, const std::vector<TraceRow
     return i;
   };
   switch (o.align) {
-    case DiffAlign::Sample: align_in_order(a, b, all(a), all(b), st, r); break;
+    case DiffAlign::Sample:
+      align_in_order(a, b, all(a), all(b), st, r);
+      break;
     case DiffAlign::Line:
-      align_by_key(a, b, all(a), all(b), [](const TraceRow& x) { return x.line; }, st, r);
+      align_by_key(
+          a, b, all(a), all(b), [](const TraceRow& x) { return x.line; }, st, r);
       break;
     case DiffAlign::N: {
       auto numbered = [](const std::vector<TraceRow>& rows) {
@@ -310,7 +319,8 @@ DiffResult diff_rows(const std::vector<TraceRow>& ra, const std::vector<TraceRow
           if (rows[k].n >= 0) out.push_back(k);
         return out;
       };
-      align_by_key(a, b, numbered(ra), numbered(rb), [](const TraceRow& x) { return x.n; }, st, r);
+      align_by_key(
+          a, b, numbered(ra), numbered(rb), [](const TraceRow& x) { return x.n; }, st, r);
       break;
     }
     case DiffAlign::Ends: {
@@ -323,15 +333,19 @@ DiffResult diff_rows(const std::vector<TraceRow>& ra, const std::vector<TraceRow
       align_in_order(a, b, ends(ra), ends(rb), st, r);
       break;
     }
-    case DiffAlign::Path: align_path(a, b, st); break;
-    case DiffAlign::ArcLength: align_arclength(a, b, st, r); break;
+    case DiffAlign::Path:
+      align_path(a, b, st);
+      break;
+    case DiffAlign::ArcLength:
+      align_arclength(a, b, st, r);
+      break;
   }
   st.finish();
   return r;
 }
 
-bool diff_traces(const std::filesystem::path& a, const std::filesystem::path& b, const DiffOptions& o,
-                 DiffResult& res, std::vector<Diagnostic>& diags) {
+bool diff_traces(const std::filesystem::path& a, const std::filesystem::path& b, const DiffOptions& o, DiffResult& res,
+                 std::vector<Diagnostic>& diags) {
   std::vector<TraceRow> ra, rb;
   const bool ok_a = read_trace(a, ra, diags);
   const bool ok_b = read_trace(b, rb, diags);

@@ -13,8 +13,9 @@ namespace {
 // is printed as "0.0000" so that traces diff cleanly.
 void put_fixed(fmt::memory_buffer& b, double v, int decimals) {
   static constexpr double kPow10[] = {1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12};
-  static constexpr long long kIPow10[] = {1, 10, 100, 1000, 10000, 100000, 1000000, 10000000, 100000000,
-                                          1000000000, 10000000000LL, 100000000000LL, 1000000000000LL};
+  static constexpr long long kIPow10[] = {
+      1,        10,        100,        1000,          10000,          100000,         1000000,
+      10000000, 100000000, 1000000000, 10000000000LL, 100000000000LL, 1000000000000LL};
   const double scaled = v * kPow10[decimals];
   if (!(std::abs(scaled) < 9.0e15)) {
     fmt::format_to(std::back_inserter(b), "{:.{}f}", v, decimals);
@@ -43,8 +44,8 @@ void put_fixed(fmt::memory_buffer& b, double v, int decimals) {
 
 }  // namespace
 
-TipSample evaluate_tip(const kin::MachineModel& nominal, const kin::MachineModel& actual,
-                       const interp::Motion& m, const kin::Joints& q) {
+TipSample evaluate_tip(const kin::MachineModel& nominal, const kin::MachineModel& actual, const interp::Motion& m,
+                       const kin::Joints& q) {
   // The commanded tip is where the controller believes the tip is: FK of the
   // model it computes with in this mode (G54 pivot or P1970x page).
   kin::ToolPose c = kin::tool_pose(m.belief ? *m.belief : nominal, q, m.tool_length_mm);
@@ -65,8 +66,8 @@ void SummarySink::on_motion(const interp::Motion& m) {
   end_time_s = m.start_time_s + m.duration_s;
 }
 
-TraceWriter::TraceWriter(const kin::MachineModel& nominal, const kin::MachineModel& actual,
-                         const TraceOptions& options, TextSink& out, interp::MotionSink* next)
+TraceWriter::TraceWriter(const kin::MachineModel& nominal, const kin::MachineModel& actual, const TraceOptions& options,
+                         TextSink& out, interp::MotionSink* next)
     : nominal_(nominal), actual_(actual), options_(options), out_(out), next_(next) {
   q_ = kin::Joints::Zero(nominal.axis_count());
 }

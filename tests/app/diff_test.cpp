@@ -90,8 +90,12 @@ std::vector<pivot::test::TraceRow> feed_ends(const fs::path& trace) {
   return out;
 }
 
-Eigen::Matrix3d Ry(double deg) { return Eigen::AngleAxisd(deg * std::numbers::pi / 180, Eigen::Vector3d::UnitY()).toRotationMatrix(); }
-Eigen::Matrix3d Rz(double deg) { return Eigen::AngleAxisd(deg * std::numbers::pi / 180, Eigen::Vector3d::UnitZ()).toRotationMatrix(); }
+Eigen::Matrix3d Ry(double deg) {
+  return Eigen::AngleAxisd(deg * std::numbers::pi / 180, Eigen::Vector3d::UnitY()).toRotationMatrix();
+}
+Eigen::Matrix3d Rz(double deg) {
+  return Eigen::AngleAxisd(deg * std::numbers::pi / 180, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+}
 
 /// SCIENCE.md section 1: the controller, believing pivots (bB, bC), puts the
 /// tip at machine point m = bB + Ry(b)[(bC - bB) + Rz(c)(s - bC)] for the
@@ -132,7 +136,8 @@ TEST(DiffModes, ProgramsTwentyToTwentyThreeAgreeOnAnErrorFreeMachine) {
 TEST(DiffModes, OnBcSeedTheG54ModesAndTheP1970xModesDifferByTheClosedForm) {
   TempDir d("pivot-diff-seed");
   std::array<fs::path, 4> t;
-  for (int k = 0; k < 4; ++k) t[static_cast<size_t>(k)] = trace_of(d, k, "machines/bc-seed.yaml", "machines/bc-seed.params");
+  for (int k = 0; k < 4; ++k)
+    t[static_cast<size_t>(k)] = trace_of(d, k, "machines/bc-seed.yaml", "machines/bc-seed.params");
 
   // SCIENCE.md section 1 and the programs: true B line through
   // (-300, -200, -450), true C line through (-299.996, -200.006); the
@@ -159,8 +164,7 @@ TEST(DiffModes, OnBcSeedTheG54ModesAndTheP1970xModesDifferByTheClosedForm) {
         EXPECT_NEAR(std::remainder(c - 75.0 * static_cast<double>(i), 360.0), 0.0, 1e-9) << kPrograms[k];
       }
       const bool g54_mode = k < 2;
-      const Eigen::Vector3d e =
-          true_table_point(s, b, c, g54_mode ? g54 : bB, g54_mode ? g54 : bC, pB, pC) - g54;
+      const Eigen::Vector3d e = true_table_point(s, b, c, g54_mode ? g54 : bB, g54_mode ? g54 : bC, pB, pC) - g54;
       expected[k].push_back(e);
       const Eigen::Vector3d act(visits[i].v.at("act_x"), visits[i].v.at("act_y"), visits[i].v.at("act_z"));
       EXPECT_LT((act - e).norm(), 1e-6) << kPrograms[k] << " visit " << i << ": " << act.transpose() << " vs "
@@ -208,11 +212,13 @@ TEST(DiffModes, CliVerdictsAndExitCodes) {
   pivot::test::SpawnResult path = pivot::test::run_pivot("diff --align path --tol 1" + ab);
   EXPECT_EQ(path.code, 3) << path;
   EXPECT_TRUE(pivot::test::contains(path.out, "Hausdorff")) << path;
-  pivot::test::SpawnResult self = pivot::test::run_pivot("diff --align path " + pivot::test::quote(a.string()) + " " + pivot::test::quote(a.string()));
+  pivot::test::SpawnResult self = pivot::test::run_pivot("diff --align path " + pivot::test::quote(a.string()) + " " +
+                                                         pivot::test::quote(a.string()));
   EXPECT_EQ(self.code, 0) << self;
   pivot::test::SpawnResult usage = pivot::test::run_pivot("diff --align bogus" + ab);
   EXPECT_EQ(usage.code, 2) << usage;
-  pivot::test::SpawnResult bad = pivot::test::run_pivot("diff --align ends programs/20_sphere_dpp.nc " + pivot::test::quote(b.string()));
+  pivot::test::SpawnResult bad =
+      pivot::test::run_pivot("diff --align ends programs/20_sphere_dpp.nc " + pivot::test::quote(b.string()));
   EXPECT_EQ(bad.code, 1) << bad;
 }
 

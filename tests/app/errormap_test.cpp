@@ -100,7 +100,8 @@ fs::path edited_copy(const std::string& tag, const std::string& from, const std:
     if (e.is_regular_file()) fs::copy_file(e.path(), d / e.path().filename());
   std::string s = read_file(kDir / "setup.yaml");
   const std::string machine = "machine: ../../machines/bc-trunnion.yaml";
-  s.replace(s.find(machine), machine.size(), "machine: " + (fs::path(PIVOT_SOURCE_DIR) / "machines/bc-trunnion.yaml").string());
+  s.replace(s.find(machine), machine.size(),
+            "machine: " + (fs::path(PIVOT_SOURCE_DIR) / "machines/bc-trunnion.yaml").string());
   if (!from.empty()) {
     size_t at = s.find(from);
     EXPECT_NE(at, std::string::npos) << from;
@@ -191,9 +192,7 @@ TEST(Errormap, WithTheSeedsProbeRepeatabilityRadiiStayWithinTheSpread) {
 }
 
 TEST(Errormap, SweepingInflationAndMismatchMovesTheMapsByTheClosedForm) {
-  const struct {
-    double inflate, extra;
-  } cases[] = {{0.0, 0.0}, {0.100, 0.057}, {0.250, 0.0}, {0.250, 0.120}};
+  const struct { double inflate, extra; } cases[] = {{0.0, 0.0}, {0.100, 0.057}, {0.250, 0.0}, {0.250, 0.120}};
   for (const auto& c : cases) {
     const std::string tag = "sweep-" + std::to_string(static_cast<int>(c.inflate * 1000)) + "-" +
                             std::to_string(static_cast<int>(c.extra * 1000));
@@ -271,7 +270,7 @@ TEST(Errormap, ShippedProgramsAreWhatPivotPostWrites) {
   ASSERT_TRUE(lr.config);
   const char* names[] = {"dpp", "rtdfo", "rtcp", "tw"};
   const pivot::kin::ProgrammingMode modes[] = {pivot::kin::ProgrammingMode::Dpp, pivot::kin::ProgrammingMode::Rtdfo,
-                                        pivot::kin::ProgrammingMode::Rtcp, pivot::kin::ProgrammingMode::Tw};
+                                               pivot::kin::ProgrammingMode::Rtcp, pivot::kin::ProgrammingMode::Tw};
   for (int map = 1; map <= 4; ++map) {
     pivot::post::ClData cl;
     std::vector<pivot::Diagnostic> diags;
@@ -336,7 +335,8 @@ TEST(Errormap, ProbeDataFeedsCalibrateEndToEnd) {
   const std::string effects = j.substr(ea, j.find("\n  ]", ea) - ea);
   EXPECT_NE(effects.find("{\"name\": \"load.sag\""), std::string::npos) << effects;
   size_t added = 0;  // one delta_bic per added effect
-  for (size_t p = effects.find("\"delta_bic\""); p != std::string::npos; p = effects.find("\"delta_bic\"", p + 1)) ++added;
+  for (size_t p = effects.find("\"delta_bic\""); p != std::string::npos; p = effects.find("\"delta_bic\"", p + 1))
+    ++added;
   EXPECT_EQ(added, 1u) << effects;
   auto field = [&](const std::string& text, const std::string& key) {
     const size_t k = text.find("\"" + key + "\": ");
@@ -348,7 +348,7 @@ TEST(Errormap, ProbeDataFeedsCalibrateEndToEnd) {
   EXPECT_LT(sigma, 0.5);
   EXPECT_EQ(j.find("\"unexplained\": true"), std::string::npos);
   EXPECT_LT(field(j, "rms_after_um"), 0.5 * std::sqrt(3.0) * 1.3);  // noise floor 0.5 um per coordinate
-  EXPECT_GT(field(j, "rms_before_um"), 2.0);                       // the sag showed before
+  EXPECT_GT(field(j, "rms_before_um"), 2.0);                        // the sag showed before
 }
 
 TEST(Errormap, ProbeLogsRoundTripAndBadLogsGiveFileLine) {
@@ -374,7 +374,8 @@ TEST(Errormap, ProbeLogsRoundTripAndBadLogsGiveFileLine) {
   std::ofstream(d / "logs" / "map2_rtcp.log") << log;
   std::ostringstream err2;
   EXPECT_EQ(pivot::app::errormap_command(back, out, err2), 1);
-  EXPECT_NE(err2.str().find("map2_rtcp.log:2:17: error: field 3 'abc' is not a number"), std::string::npos) << err2.str();
+  EXPECT_NE(err2.str().find("map2_rtcp.log:2:17: error: field 3 'abc' is not a number"), std::string::npos)
+      << err2.str();
 }
 
 }  // namespace

@@ -110,8 +110,8 @@ TEST(Modes, MismatchedG54FollowsTheClosedFormPerMode) {
   const Eigen::Vector3d g54(-300.0, -200.0 + 0.057, -450.0);
   const std::string g54_line = "G10 L2 P1 X-300. Y-199.943 Z-450.";
   for (const char* name : kModes) {
-    const bool g54_mode = std::string(name).find("dpp") != std::string::npos ||
-                          std::string(name).find("rtdfo") != std::string::npos;
+    const bool g54_mode =
+        std::string(name).find("dpp") != std::string::npos || std::string(name).find("rtdfo") != std::string::npos;
     const Eigen::Vector3d believed = g54_mode ? g54 : p1970x;
     const Eigen::Vector3d dB = pB_true - believed, dC = pC_true - believed;
     std::vector<Row> rows = centre_rows(name, "bc-trunnion", g54_line);
@@ -119,14 +119,13 @@ TEST(Modes, MismatchedG54FollowsTheClosedFormPerMode) {
     for (const Row& r : rows) {
       const double b = r.v.at("B") * kDeg, c = r.v.at("C") * kDeg;
       // dB has no y part that matters for Ry; dC's z is along the C line.
-      const Eigen::Vector3d e = (Eigen::Matrix3d::Identity() - ry(b)) * dB +
-                                ry(b) * (Eigen::Matrix3d::Identity() - rz(c)) * dC;
+      const Eigen::Vector3d e =
+          (Eigen::Matrix3d::Identity() - ry(b)) * dB + ry(b) * (Eigen::Matrix3d::Identity() - rz(c)) * dC;
       const Eigen::Vector3d expected = -(ry(b) * rz(c)).transpose() * e;
       const Eigen::Vector3d got(r.v.at("act_x") - r.v.at("cmd_x"), r.v.at("act_y") - r.v.at("cmd_y"),
                                 r.v.at("act_z") - r.v.at("cmd_z"));
-      EXPECT_LT((got - expected).norm(), 2e-7) << name << " B " << r.v.at("B") << " C " << r.v.at("C")
-                                               << "\n got " << got.transpose() << "\n expected "
-                                               << expected.transpose();
+      EXPECT_LT((got - expected).norm(), 2e-7) << name << " B " << r.v.at("B") << " C " << r.v.at("C") << "\n got "
+                                               << got.transpose() << "\n expected " << expected.transpose();
     }
   }
 }

@@ -124,15 +124,16 @@ TEST(ParamsRun, RtcpBelievesTheParameterPageDppTheG54) {
       // f: X Y Z B C cmd_x cmd_y cmd_z cmd_i cmd_j cmd_k act_x act_y act_z ...
       double b = f[3] * M_PI / 180, c = f[4] * M_PI / 180;
       Eigen::Vector3d got(f[11] - f[5], f[12] - f[6], f[13] - f[7]);
-      Eigen::Vector3d dB = std::string(name) == "22_sphere_rtcp" ? Eigen::Vector3d(0, 0, 0.010) : Eigen::Vector3d::Zero();
-      Eigen::Vector3d dC(0.004, -0.006, 0.0);  // the machine's true C line error
+      Eigen::Vector3d dB =
+          std::string(name) == "22_sphere_rtcp" ? Eigen::Vector3d(0, 0, 0.010) : Eigen::Vector3d::Zero();
+      Eigen::Vector3d dC(0.004, -0.006, 0.0);                                         // the machine's true C line error
       if (std::string(name) == "22_sphere_rtcp") dC += Eigen::Vector3d(0, 0, 0.010);  // C pivot rides on the stored B
       Eigen::Matrix3d Ry = Eigen::AngleAxisd(b, Eigen::Vector3d::UnitY()).toRotationMatrix();
       Eigen::Matrix3d Rz = Eigen::AngleAxisd(c, Eigen::Vector3d::UnitZ()).toRotationMatrix();
       Eigen::Vector3d e = (Eigen::Matrix3d::Identity() - Ry) * dB + Ry * (Eigen::Matrix3d::Identity() - Rz) * dC;
       Eigen::Vector3d expected = -(Ry * Rz).transpose() * e;
-      EXPECT_LT((got - expected).norm(), 1e-7) << name << " B " << f[3] << " C " << f[4] << " got "
-                                               << got.transpose() << " expected " << expected.transpose();
+      EXPECT_LT((got - expected).norm(), 1e-7) << name << " B " << f[3] << " C " << f[4] << " got " << got.transpose()
+                                               << " expected " << expected.transpose();
       ++checked;
     }
     EXPECT_GE(checked, 4) << name;
@@ -196,8 +197,8 @@ TEST(ParamsRun, Wkp1ProgramsTheTipInTheNonRotatingFrame) {
     return std::stod(x);
   };
   // machine X Y Z = work point + G54 + tool length along the (vertical) tool
-  EXPECT_NEAR(field(rows[2], 8), 30.0, 1e-9);     // B turned ...
-  EXPECT_NEAR(field(rows[2], 5), -300.0, 1e-9);   // ... with the linear axes held
+  EXPECT_NEAR(field(rows[2], 8), 30.0, 1e-9);    // B turned ...
+  EXPECT_NEAR(field(rows[2], 5), -300.0, 1e-9);  // ... with the linear axes held
   EXPECT_NEAR(field(rows[2], 7), -450.0 + 150.0 + 100.0, 1e-9);
   EXPECT_NEAR(field(rows[3], 5), -300.0 + 10.0, 1e-9);
   EXPECT_NEAR(field(rows[3], 6), -200.0 + 5.0, 1e-9);

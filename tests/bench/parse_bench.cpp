@@ -56,8 +56,7 @@ const Program& program() {
       p.text = ss.str();
     } else {
       const char* blocks = std::getenv("PIVOT_BENCH_BLOCKS");
-      std::string cmd = std::string("python3 '") + PIVOT_SHARED_DIR +
-                        "/bench/gen_program.py' --seed 1 --blocks " +
+      std::string cmd = std::string("python3 '") + PIVOT_SHARED_DIR + "/bench/gen_program.py' --seed 1 --blocks " +
                         (blocks ? blocks : "100000") + " 2>/dev/null";
       bool ok = false;
       p.text = read_command(cmd, ok);

@@ -280,8 +280,7 @@ TEST(AxisTrackCpa, RealDataGivesPhysicallySensibleResults) {
   EXPECT_GT(std::abs(reps[1].before.line.direction.dot(reps[2].before.line.direction)), 0.9999);
   EXPECT_GT(std::abs(reps[1].before.line.direction.dot(reps[4].before.line.direction)), 0.9999);
   EXPECT_GT(std::abs(reps[3].before.line.direction.dot(reps[5].before.line.direction)), 0.9999);
-  EXPECT_LT(line_distance_mm(reps[3].before.line.point_mm, reps[3].before.line.direction,
-                             reps[5].before.line.point_mm),
+  EXPECT_LT(line_distance_mm(reps[3].before.line.point_mm, reps[3].before.line.direction, reps[5].before.line.point_mm),
             0.5);
   // N1 sits ~1.7 mm from the J4/J6 axes: low leverage there, not elsewhere.
   EXPECT_TRUE(reps[3].before.circles[0].low_leverage);
@@ -317,7 +316,8 @@ TEST(AxisTrackCli, WritesJsonAndPlots) {
   EXPECT_NE(json.find("\"format\": \"pivot-axis-track-report v1\""), std::string::npos);
   EXPECT_NE(json.find("\"effects_added\""), std::string::npos);
   EXPECT_NE(json.find("\"unexplained\""), std::string::npos);
-  for (int j = 1; j <= 6; ++j) EXPECT_TRUE(std::filesystem::exists(dir / "plots" / ("axis_track_J" + std::to_string(j) + ".svg")));
+  for (int j = 1; j <= 6; ++j)
+    EXPECT_TRUE(std::filesystem::exists(dir / "plots" / ("axis_track_J" + std::to_string(j) + ".svg")));
 }
 
 TEST(AxisTrackCli, BadInputIsExitOne) {

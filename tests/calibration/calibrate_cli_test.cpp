@@ -44,15 +44,16 @@ TEST_F(CalibrateCli, SynthCalibrateApplyAgree) {
   // --apply goes through the P1970x lock: refused (and logged) while the
   // page is locked, written after an operator's unlock.
   ASSERT_EQ(pivot("params show --params " + at("p.params") + " --machine bc-trunnion").code, 0);
-  const std::string apply = "calibrate " + at("d.csv") + " --machine bc-trunnion --json " + at("r.json") +
-                            " --plots " + at("plots") + " --apply --params " + at("p.params") + " --offsets " +
-                            at("o.offsets") + " --time 2026-01-01T00:00:00Z";
+  const std::string apply = "calibrate " + at("d.csv") + " --machine bc-trunnion --json " + at("r.json") + " --plots " +
+                            at("plots") + " --apply --params " + at("p.params") + " --offsets " + at("o.offsets") +
+                            " --time 2026-01-01T00:00:00Z";
   const std::string page_before = read_file(at("p.params"));
   Result refused = pivot(apply);
   EXPECT_EQ(refused.code, 1) << refused.out << refused.err;
-  EXPECT_NE(refused.err.find("the P1970x page is locked (parameter write enable off): run `pivot params unlock --params " +
-                             at("p.params")),
-            std::string::npos)
+  EXPECT_NE(
+      refused.err.find("the P1970x page is locked (parameter write enable off): run `pivot params unlock --params " +
+                       at("p.params")),
+      std::string::npos)
       << refused.err;
   EXPECT_EQ(read_file(at("p.params")), page_before);
   EXPECT_FALSE(fs::exists(at("o.offsets")));

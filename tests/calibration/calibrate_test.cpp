@@ -53,26 +53,46 @@ kin::ErrorMotions to_motions(const Truth& t) {
     return x;
   };
   for (const auto& [name, v] : t) {
-    if (name == "EA0B") em.ea0b_rad = v[0] * 1e-6;
-    else if (name == "EC0B") em.ec0b_rad = v[0] * 1e-6;
-    else if (name == "EA0C") em.ea0c_rad = v[0] * 1e-6;
-    else if (name == "EB0C") em.eb0c_rad = v[0] * 1e-6;
-    else if (name == "EXX") em.exx = v[0] * 1e-6;
-    else if (name == "EYY") em.eyy = v[0] * 1e-6;
-    else if (name == "EZZ") em.ezz = v[0] * 1e-6;
-    else if (name == "EC0Y") em.ec0y_rad = v[0] * 1e-6;
-    else if (name == "EB0Z") em.eb0z_rad = v[0] * 1e-6;
-    else if (name == "EA0Z") em.ea0z_rad = v[0] * 1e-6;
-    else if (name == "ECC") em.ecc_rad = h(v, 1e-6);
-    else if (name == "EBB") em.ebb_rad = h(v, 1e-6);
-    else if (name == "EXC") em.exc_mm = h(v, 1e-3);
-    else if (name == "EYC") em.eyc_mm = h(v, 1e-3);
-    else if (name == "EZC") em.ezc_mm = h(v, 1e-3);
-    else if (name == "reversal.B") em.reversal_b_rad = v[0] * 1e-6;
-    else if (name == "reversal.C") em.reversal_c_rad = v[0] * 1e-6;
-    else if (name == "thermal.drift") em.drift_mm_per_s = Eigen::Vector3d(v[0], v[1], v[2]) * 1e-3 / 3600.0;
-    else if (name == "load.sag") em.sag_mm = v[0] * 1e-3;
-    else ADD_FAILURE() << "unknown truth " << name;
+    if (name == "EA0B")
+      em.ea0b_rad = v[0] * 1e-6;
+    else if (name == "EC0B")
+      em.ec0b_rad = v[0] * 1e-6;
+    else if (name == "EA0C")
+      em.ea0c_rad = v[0] * 1e-6;
+    else if (name == "EB0C")
+      em.eb0c_rad = v[0] * 1e-6;
+    else if (name == "EXX")
+      em.exx = v[0] * 1e-6;
+    else if (name == "EYY")
+      em.eyy = v[0] * 1e-6;
+    else if (name == "EZZ")
+      em.ezz = v[0] * 1e-6;
+    else if (name == "EC0Y")
+      em.ec0y_rad = v[0] * 1e-6;
+    else if (name == "EB0Z")
+      em.eb0z_rad = v[0] * 1e-6;
+    else if (name == "EA0Z")
+      em.ea0z_rad = v[0] * 1e-6;
+    else if (name == "ECC")
+      em.ecc_rad = h(v, 1e-6);
+    else if (name == "EBB")
+      em.ebb_rad = h(v, 1e-6);
+    else if (name == "EXC")
+      em.exc_mm = h(v, 1e-3);
+    else if (name == "EYC")
+      em.eyc_mm = h(v, 1e-3);
+    else if (name == "EZC")
+      em.ezc_mm = h(v, 1e-3);
+    else if (name == "reversal.B")
+      em.reversal_b_rad = v[0] * 1e-6;
+    else if (name == "reversal.C")
+      em.reversal_c_rad = v[0] * 1e-6;
+    else if (name == "thermal.drift")
+      em.drift_mm_per_s = Eigen::Vector3d(v[0], v[1], v[2]) * 1e-3 / 3600.0;
+    else if (name == "load.sag")
+      em.sag_mm = v[0] * 1e-3;
+    else
+      ADD_FAILURE() << "unknown truth " << name;
   }
   return em;
 }
@@ -139,8 +159,10 @@ std::string describe(const CalibrationReport& r) {
   for (const std::string& w : r.where) s += "\n  where: " + w;
   for (const SelectionStep& st : r.steps)
     s += "\n  step " + st.action + " " + st.effect + " bic " + std::to_string(st.bic) + " rms " +
-         std::to_string(st.rms_um) + (st.best_rejected.empty() ? "" : " best rejected " + st.best_rejected + " " +
-                                                                          std::to_string(st.best_rejected_delta_bic));
+         std::to_string(st.rms_um) +
+         (st.best_rejected.empty()
+              ? ""
+              : " best rejected " + st.best_rejected + " " + std::to_string(st.best_rejected_delta_bic));
   return s;
 }
 
@@ -189,7 +211,8 @@ void expect_recovered(const Truth& truth, std::uint64_t seed) {
     const int j = (i + 1) % 3;
     EXPECT_NEAR(scale_got(i) - scale_got(j), scale_truth(i) - scale_truth(j),
                 kSigmas * std::hypot(scale_sigma(i), scale_sigma(j)) + 1e-9)
-        << scales[i] << " - " << scales[j] << "\n" << describe(r);
+        << scales[i] << " - " << scales[j] << "\n"
+        << describe(r);
   }
   for (const EffectResult& e : r.effects_added) {
     const auto it = truth.find(e.name);
@@ -277,10 +300,22 @@ INSTANTIATE_TEST_SUITE_P(Calibrate, Single, ::testing::ValuesIn(single_names()),
 // other (same axis, same harmonic content, or the same coordinate).
 using Pair = std::pair<std::string, std::string>;
 const std::vector<Pair> kPairs = {
-    {"load.sag", "thermal.drift"}, {"load.sag", "reversal.C"},  {"EA0C", "EB0C"},      {"EA0B", "EC0B"},
-    {"EXX", "EZZ"},                {"EC0Y", "EA0Z"},           {"EB0Z", "EB0C"},      {"ECC", "EXC"},
-    {"EXC", "EYC"},                {"EZC", "EA0C"},            {"EBB", "load.sag"},   {"reversal.B", "reversal.C"},
-    {"reversal.C", "ECC"},         {"thermal.drift", "EZZ"},   {"EYY", "EC0Y"},       {"EBB", "EC0B"},
+    {"load.sag", "thermal.drift"},
+    {"load.sag", "reversal.C"},
+    {"EA0C", "EB0C"},
+    {"EA0B", "EC0B"},
+    {"EXX", "EZZ"},
+    {"EC0Y", "EA0Z"},
+    {"EB0Z", "EB0C"},
+    {"ECC", "EXC"},
+    {"EXC", "EYC"},
+    {"EZC", "EA0C"},
+    {"EBB", "load.sag"},
+    {"reversal.B", "reversal.C"},
+    {"reversal.C", "ECC"},
+    {"thermal.drift", "EZZ"},
+    {"EYY", "EC0Y"},
+    {"EBB", "EC0B"},
 };
 
 class Pairs : public ::testing::TestWithParam<Pair> {};

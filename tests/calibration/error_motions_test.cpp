@@ -33,17 +33,16 @@ Joints joints(double b, double c) {
 
 const Eigen::Vector3d kSphere(-180.0, -200.0, -350.0);
 
-Eigen::Vector3d rigid(double b, double c) {
-  return machine_table<double>(machine().actual, joints(b, c)) * kSphere;
-}
+Eigen::Vector3d rigid(double b, double c) { return machine_table<double>(machine().actual, joints(b, c)) * kSphere; }
 
 Eigen::Matrix3d ry(double a) { return Eigen::AngleAxisd(a, Eigen::Vector3d::UnitY()).toRotationMatrix(); }
 
 TEST(ErrorMotions, ZeroIsTheRigidMachine) {
   for (double b : {-1.2, 0.0, 0.7})
     for (double c : {0.0, 1.0, 4.0})
-      EXPECT_LT((table_point_in_machine(machine().actual, ErrorMotions{}, joints(b, c), kSphere, {}) - rigid(b, c)).norm(),
-                1e-12);
+      EXPECT_LT(
+          (table_point_in_machine(machine().actual, ErrorMotions{}, joints(b, c), kSphere, {}) - rigid(b, c)).norm(),
+          1e-12);
 }
 
 TEST(ErrorMotions, SagFollowsGravityNormalToTheStand) {
@@ -99,7 +98,8 @@ TEST(ErrorMotions, DriftGrowsWithTime) {
   ErrorMotions em;
   em.drift_mm_per_s = Eigen::Vector3d(1e-6, -2e-6, 3e-6);
   const Eigen::Vector3d d =
-      table_point_in_machine(machine().actual, em, joints(0.2, 0.1), kSphere, MotionContext{1000.0, 0, 0}) - rigid(0.2, 0.1);
+      table_point_in_machine(machine().actual, em, joints(0.2, 0.1), kSphere, MotionContext{1000.0, 0, 0}) -
+      rigid(0.2, 0.1);
   EXPECT_LT((d - Eigen::Vector3d(1e-3, -2e-3, 3e-3)).norm(), 1e-12);
 }
 

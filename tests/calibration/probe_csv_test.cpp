@@ -98,29 +98,34 @@ TEST(ProbeCsv, BadInputIsReportedAtFileLineColumn) {
   EXPECT_EQ(errors_of(cols + "1,0,0,0,1,abc,3\n"),
             std::vector<std::string>{"d.csv:2:11: error: y_mm: 'abc' is not a number"});
   EXPECT_EQ(errors_of(cols + "1,0,0,0,1,2\n"), std::vector<std::string>{"d.csv:2:1: error: expected 7 fields, got 6"});
-  EXPECT_EQ(errors_of(cols + "1,0,0,0,1,2,\n"), std::vector<std::string>{"d.csv:2:13: error: z_mm: empty is not a number"});
+  EXPECT_EQ(errors_of(cols + "1,0,0,0,1,2,\n"),
+            std::vector<std::string>{"d.csv:2:13: error: z_mm: empty is not a number"});
   EXPECT_EQ(errors_of(cols + "2,0,0,0,1,2,3\n1,5,0,0,1,2,3\n"),
             std::vector<std::string>{
                 "d.csv:3:1: error: seq 1 does not follow seq 2 (line 2): rows must be in measurement order"});
   EXPECT_EQ(errors_of(cols + "1,9,0,0,1,2,3\n2,5,0,0,1,2,3\n"),
             std::vector<std::string>{"d.csv:3:3: error: t_s decreases (line 2 has a later time)"});
-  EXPECT_EQ(errors_of(cols + "1.5,0,0,0,1,2,3\n"), std::vector<std::string>{"d.csv:2:1: error: seq: '1.5' is not an integer"});
+  EXPECT_EQ(errors_of(cols + "1.5,0,0,0,1,2,3\n"),
+            std::vector<std::string>{"d.csv:2:1: error: seq: '1.5' is not an integer"});
   EXPECT_EQ(errors_of("seq,t_s,b_rad,c_deg,x_mm,y_mm,z_mm\n1,0,0,0,1,2,3\n"),
             std::vector<std::string>{"d.csv:1:9: error: column 'b_rad': unit 'rad' not supported; expected b_deg"});
   EXPECT_EQ(errors_of("seq,t_s,b_deg,c_deg,x_in,y_mm,z_mm\n"),
             std::vector<std::string>{"d.csv:1:21: error: column 'x_in': unit 'in' not supported; expected x_mm"});
-  EXPECT_EQ(errors_of("seq,t_s,b_deg,x_mm,y_mm,z_mm\n"),
-            std::vector<std::string>{
-                "d.csv:1:1: error: missing column 'c_deg' (need seq,t_s,b_deg,c_deg,x_mm,y_mm,z_mm)"});
+  EXPECT_EQ(
+      errors_of("seq,t_s,b_deg,x_mm,y_mm,z_mm\n"),
+      std::vector<std::string>{"d.csv:1:1: error: missing column 'c_deg' (need seq,t_s,b_deg,c_deg,x_mm,y_mm,z_mm)"});
   EXPECT_EQ(errors_of("# probe_sigma_um: -1\n" + cols + "1,0,0,0,1,2,3\n"),
-            std::vector<std::string>{"d.csv:1:19: error: header 'probe_sigma_um': expected a positive number (um), got '-1'"});
+            std::vector<std::string>{
+                "d.csv:1:19: error: header 'probe_sigma_um': expected a positive number (um), got '-1'"});
   EXPECT_EQ(errors_of("# sphere_nominal_mm: 1, 2\n" + cols + "1,0,0,0,1,2,3\n"),
             std::vector<std::string>{
                 "d.csv:1:22: error: header 'sphere_nominal_mm': expected 3 numbers x, y, z (mm), got '1, 2'"});
   EXPECT_EQ(errors_of("# probe_sigma_mm: 0.001\n" + cols + "1,0,0,0,1,2,3\n"),
-            std::vector<std::string>{"d.csv:1:3: error: header key 'probe_sigma_mm': unit not supported (use probe_sigma_um)"});
+            std::vector<std::string>{
+                "d.csv:1:3: error: header key 'probe_sigma_mm': unit not supported (use probe_sigma_um)"});
   EXPECT_EQ(errors_of("# format: probe-sphere v2\n" + cols + "1,0,0,0,1,2,3\n"),
-            std::vector<std::string>{"d.csv:1:11: error: format 'probe-sphere v2' is not supported; expected 'probe-sphere v1'"});
+            std::vector<std::string>{
+                "d.csv:1:11: error: format 'probe-sphere v2' is not supported; expected 'probe-sphere v1'"});
   EXPECT_EQ(errors_of(cols), std::vector<std::string>{"d.csv:2: error: no measurements"});
   EXPECT_EQ(errors_of("# only a header\n"),
             std::vector<std::string>{"d.csv:2: error: no column line (seq,t_s,b_deg,c_deg,x_mm,y_mm,z_mm) found"});

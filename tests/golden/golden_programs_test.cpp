@@ -23,8 +23,8 @@ using pivot::test::read_file;
 
 struct Case {
   std::string name;
-  fs::path program;      // relative to the source dir
-  std::string machine;   // empty: from the program's (MACHINE ..) comment
+  fs::path program;     // relative to the source dir
+  std::string machine;  // empty: from the program's (MACHINE ..) comment
   fs::path expected_dir;
 };
 
@@ -42,8 +42,8 @@ std::vector<Case> discover() {
     if (!e.is_directory() || !fs::exists(e.path() / "input.nc") || e.path().filename().string()[0] == '_') continue;
     std::string name = e.path().filename().string();
     fs::path rel = fs::path("tests/golden/programs") / name;
-    cases.push_back({name, rel / "input.nc", fs::exists(e.path() / "machine.yaml") ? (rel / "machine.yaml").string() : "",
-                     e.path()});
+    cases.push_back({name, rel / "input.nc",
+                     fs::exists(e.path() / "machine.yaml") ? (rel / "machine.yaml").string() : "", e.path()});
   }
   std::sort(cases.begin(), cases.end(), [](const Case& a, const Case& b) { return a.name < b.name; });
   return cases;
@@ -89,14 +89,14 @@ TEST_P(GoldenProgram, TraceAndStateMatch) {
   rq.machine = c.machine;
   rq.trace = tmp / "trace.csv";
   rq.state_json = tmp / "state.json";
-  rq.trace_options.step_mm = 5.0;   // coarse: enough for a regression, small files
+  rq.trace_options.step_mm = 5.0;  // coarse: enough for a regression, small files
   rq.trace_options.step_deg = 5.0;
   rq.quiet = true;
   std::ostringstream out, err;
   ASSERT_EQ(pivot::app::run_program(rq, out, err), 0) << err.str();
   bool update = std::getenv("PIVOT_UPDATE_GOLDEN") && std::string(std::getenv("PIVOT_UPDATE_GOLDEN")) == "1";
-  for (const auto& [got, name] : {std::pair{tmp / "trace.csv", "expected.trace"},
-                                  std::pair{tmp / "state.json", "expected.state.json"}}) {
+  for (const auto& [got, name] :
+       {std::pair{tmp / "trace.csv", "expected.trace"}, std::pair{tmp / "state.json", "expected.state.json"}}) {
     fs::path want = c.expected_dir / name;
     std::string actual = read_file(got);
     if (update) {

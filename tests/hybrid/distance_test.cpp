@@ -44,7 +44,8 @@ TEST(HybridMachineFile, LoadsTheShippedMachineWithTable3AsTruth) {
   ASSERT_FALSE(lr.diagnostics.empty());
   EXPECT_NE(lr.diagnostics[0].message.find("load_hybrid"), std::string::npos);
   // ... and the hybrid loader refuses a serial machine with one error at its kind.
-  const machines::HybridLoadResult hr = machines::load_hybrid(std::string(PIVOT_SOURCE_DIR) + "/machines/bc-trunnion.yaml");
+  const machines::HybridLoadResult hr =
+      machines::load_hybrid(std::string(PIVOT_SOURCE_DIR) + "/machines/bc-trunnion.yaml");
   EXPECT_FALSE(hr.config);
   ASSERT_EQ(hr.diagnostics.size(), 1u);
   EXPECT_NE(pivot::format(hr.diagnostics[0]).find("error: kind: expected hybrid-tripod"), std::string::npos);
@@ -52,7 +53,8 @@ TEST(HybridMachineFile, LoadsTheShippedMachineWithTable3AsTruth) {
 
 TEST(HybridMachineFile, BadValuesPointAtTheNode) {
   const std::string text =
-      "name: x\nkind: hybrid-tripod\ntrue_geometry:\n  lam1: 0.5\n  lamm: 0.1\n  b1: .nan\nstrokes:\n  legs_mm: [900, 500]\n";
+      "name: x\nkind: hybrid-tripod\ntrue_geometry:\n  lam1: 0.5\n  lamm: 0.1\n  b1: .nan\nstrokes:\n  legs_mm: [900, "
+      "500]\n";
   const machines::HybridLoadResult r = machines::load_hybrid_text(text, "m.yaml");
   EXPECT_FALSE(r.config);
   ASSERT_EQ(r.diagnostics.size(), 3u);
@@ -204,15 +206,15 @@ TEST(DistanceCalibration, DefaultExperimentOnTheShippedMachine) {
   const calib::HolePitches after = calib::drill_hole_pattern(ident, c.actual);
   ASSERT_TRUE(before.ok);
   ASSERT_TRUE(after.ok);
-  std::printf("rms %.3f -> %.3f um (floor %.3f), iterations %zu, condition %.1f, point sigma %.4f mm\nweak: %s\n"
-              "holes before D %.4f %.4f %.4f %.4f E %.4f %.4f %.4f %.4f\nholes after  D %.4f %.4f %.4f %.4f E %.4f "
-              "%.4f %.4f %.4f\n",
-              rep.rms_before_um, rep.rms_after_um, rep.noise_floor_um, rep.iterations.size() - 1,
-              rep.condition_number, rep.point_sigma_mm, names(weak).c_str(), before.d_error_mm[0],
-              before.d_error_mm[1], before.d_error_mm[2], before.d_error_mm[3], before.e_error_mm[0],
-              before.e_error_mm[1], before.e_error_mm[2], before.e_error_mm[3], after.d_error_mm[0],
-              after.d_error_mm[1], after.d_error_mm[2], after.d_error_mm[3], after.e_error_mm[0], after.e_error_mm[1],
-              after.e_error_mm[2], after.e_error_mm[3]);
+  std::printf(
+      "rms %.3f -> %.3f um (floor %.3f), iterations %zu, condition %.1f, point sigma %.4f mm\nweak: %s\n"
+      "holes before D %.4f %.4f %.4f %.4f E %.4f %.4f %.4f %.4f\nholes after  D %.4f %.4f %.4f %.4f E %.4f "
+      "%.4f %.4f %.4f\n",
+      rep.rms_before_um, rep.rms_after_um, rep.noise_floor_um, rep.iterations.size() - 1, rep.condition_number,
+      rep.point_sigma_mm, names(weak).c_str(), before.d_error_mm[0], before.d_error_mm[1], before.d_error_mm[2],
+      before.d_error_mm[3], before.e_error_mm[0], before.e_error_mm[1], before.e_error_mm[2], before.e_error_mm[3],
+      after.d_error_mm[0], after.d_error_mm[1], after.d_error_mm[2], after.d_error_mm[3], after.e_error_mm[0],
+      after.e_error_mm[1], after.e_error_mm[2], after.e_error_mm[3]);
   // A correct model leaves the arm's noise: accuracy * sqrt(2/3) = 14.70 um.
   EXPECT_NEAR(rep.noise_floor_um, 14.697, 1e-3);
   EXPECT_GT(rep.rms_after_um, 0.8 * rep.noise_floor_um);
@@ -255,8 +257,11 @@ TEST(DistanceCalibration, LevenbergMarquardtReachesTheSameMinimum) {
   ASSERT_TRUE(calib::identify_distances(c.nominal, d, gn, a, ds));
   ASSERT_TRUE(calib::identify_distances(c.nominal, d, lm, b, ds));
   EXPECT_NEAR(a.rms_after_um, b.rms_after_um, 1e-3);
-  for (std::size_t k = 0; k < a.parameters.size(); ++k)
-    if (a.parameters[k].estimated) EXPECT_NEAR(a.parameters[k].value, b.parameters[k].value, 0.1 * a.parameters[k].sigma);
+  for (std::size_t k = 0; k < a.parameters.size(); ++k) {
+    if (a.parameters[k].estimated) {
+      EXPECT_NEAR(a.parameters[k].value, b.parameters[k].value, 0.1 * a.parameters[k].sigma);
+    }
+  }
 }
 
 // Issue 12 §4: the true machine also has leg scale errors and a C zero error
@@ -296,8 +301,11 @@ TEST(DistanceCalibration, TheEffectLoopFindsTheUndeclaredEffects) {
   EXPECT_TRUE(has(added, hyb::kC0));
   EXPECT_FALSE(rep.unexplained);
   EXPECT_LT(rep.rms_after_um, 1.1 * rep.noise_floor_um);
-  for (const auto& pr : rep.parameters)
-    if (pr.index == hyb::kC0) EXPECT_LT(std::abs(pr.value - 0.02), 4.0 * pr.sigma);
+  for (const auto& pr : rep.parameters) {
+    if (pr.index == hyb::kC0) {
+      EXPECT_LT(std::abs(pr.value - 0.02), 4.0 * pr.sigma);
+    }
+  }
 }
 
 // Repeated trials (new noise and arm placement each): the spread of each
@@ -321,7 +329,8 @@ TEST(DistanceCalibration, MonteCarloSpreadMatchesThePredictedSigma) {
   ASSERT_TRUE(calib::identify_distances(c.nominal, d, opt, rep, ds));
   std::vector<double> ratio;
   for (const auto& pr : rep.parameters)
-    if (pr.estimated && pr.index < hyb::kPaperParams) ratio.push_back(mc.stddev[static_cast<std::size_t>(pr.index)] / pr.sigma);
+    if (pr.estimated && pr.index < hyb::kPaperParams)
+      ratio.push_back(mc.stddev[static_cast<std::size_t>(pr.index)] / pr.sigma);
   ASSERT_EQ(ratio.size(), 23u);
   std::sort(ratio.begin(), ratio.end());
   const double median = ratio[ratio.size() / 2];

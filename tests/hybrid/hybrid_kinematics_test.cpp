@@ -24,7 +24,9 @@ double uni(std::mt19937_64& g, double a, double b) {
 hyb::HybridModel perturbed(std::mt19937_64& g) {
   hyb::Params p = hyb::nominal_params();
   for (int i = 0; i < hyb::kParams; ++i) {
-    const double amp = hyb::param_unit(i) == hyb::Unit::Deg ? 0.1 * kDeg : hyb::param_unit(i) == hyb::Unit::Ppm ? 2e-4 : 1.0;
+    const double amp = hyb::param_unit(i) == hyb::Unit::Deg   ? 0.1 * kDeg
+                       : hyb::param_unit(i) == hyb::Unit::Ppm ? 2e-4
+                                                              : 1.0;
     p(i) += uni(g, -amp, amp);
   }
   return hyb::make_model(p);
@@ -92,7 +94,8 @@ TEST(HybridKinematics, ClosureHoldsByAnIndependentConstruction) {
     EXPECT_NEAR((B2 - Sj).squaredNorm(), l2 * l2 + f2, 1e-6);
     EXPECT_NEAR((B2 - Sj).dot(d), l2, 1e-9);
     // Revolute at B2 normal to the leg.
-    const Vector3d w2 = RM * R(Vector3d::UnitZ(), p(hyb::kW2z)) * R(Vector3d::UnitY(), p(hyb::kW2y)) * Vector3d::UnitX();
+    const Vector3d w2 =
+        RM * R(Vector3d::UnitZ(), p(hyb::kW2z)) * R(Vector3d::UnitY(), p(hyb::kW2y)) * Vector3d::UnitX();
     EXPECT_NEAR(w2.dot(d), 0.0, 1e-12);
     // Wrist by AngleAxis.
     const Eigen::Matrix3d W = RM * R(Vector3d::UnitX(), p(hyb::kRx)) * R(Vector3d::UnitY(), p(hyb::kRy));
@@ -127,7 +130,8 @@ TEST(HybridKinematics, RoundTripsOnPerturbedGeometry) {
     hyb::HybridJoints seed = m.home;
     seed(4) = q(4) + 0.2;  // on C's turn, not at the answer
     const hyb::HybridIk ika = hyb::inverse_axis(m, f.tip, f.axis, seed);
-    ASSERT_EQ(ika.status, hyb::HybridStatus::Ok) << "trial " << trial << " q " << q.transpose() << " got " << ika.q.transpose() << " res " << ika.residual_mm;
+    ASSERT_EQ(ika.status, hyb::HybridStatus::Ok)
+        << "trial " << trial << " q " << q.transpose() << " got " << ika.q.transpose() << " res " << ika.residual_mm;
     EXPECT_NEAR((ika.q.head<3>() - q.head<3>()).cwiseAbs().maxCoeff(), 0.0, 1e-9);
     EXPECT_NEAR(ika.q(3), q(3), 1e-11);
     EXPECT_NEAR(ika.q(4), q(4), 1e-11);

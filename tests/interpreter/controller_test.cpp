@@ -156,10 +156,10 @@ TEST(Controller, BlockIsATransaction) {
 
 TEST(Controller, WorkOffsetsG54G59G541G52G92) {
   Prog r(std::string(kHead) +
-        "G10 L2 P2 X-200. Y-50. Z-300.\nG10 L20 P7 X-150. Y-100. Z-250.\n"
-        "G0 X0 Y0 Z0\nG55 X0 Y0\nG54.1 P7 X0 Y0\nG54 P7 X10.\n"
-        "G54 X0 Y0\nG52 X10. Y5.\nX0 Y0\nG52 X0 Y0\nG92 X50. Y50.\nX60. Y60.\n"
-        "G91 G10 L2 P1 X1.\nG90\n#5221 = #5221 - 2.\n#500 = #5221\n#501 = #5001\nM30\n");
+         "G10 L2 P2 X-200. Y-50. Z-300.\nG10 L20 P7 X-150. Y-100. Z-250.\n"
+         "G0 X0 Y0 Z0\nG55 X0 Y0\nG54.1 P7 X0 Y0\nG54 P7 X10.\n"
+         "G54 X0 Y0\nG52 X10. Y5.\nX0 Y0\nG52 X0 Y0\nG92 X50. Y50.\nX60. Y60.\n"
+         "G91 G10 L2 P1 X1.\nG90\n#5221 = #5221 - 2.\n#500 = #5221\n#501 = #5001\nM30\n");
   ASSERT_TRUE(r.ok) << r.first_error();
   const auto& m = r.rec.motions;
   ASSERT_EQ(m.size(), 7u);
@@ -179,8 +179,8 @@ TEST(Controller, WorkOffsetsG54G59G541G52G92) {
 
 TEST(Controller, ToolLengthG43G44G49) {
   Prog r(std::string(kHead) +
-        "G10 L10 P1 R100.\nG10 L11 P1 R-0.05\nG0 G43 H1 Z50.\nG44 H1 Z50.\nG49 Z50.\n"
-        "G91 G10 L10 P1 R1.\nG90 G43 H1 Z50.\nM30\n");
+         "G10 L10 P1 R100.\nG10 L11 P1 R-0.05\nG0 G43 H1 Z50.\nG44 H1 Z50.\nG49 Z50.\n"
+         "G91 G10 L10 P1 R1.\nG90 G43 H1 Z50.\nM30\n");
   ASSERT_TRUE(r.ok) << r.first_error();
   const auto& m = r.rec.motions;
   EXPECT_NEAR(m[0].end(2), -300.0 + 50.0 + 99.95, 1e-12);
@@ -192,8 +192,8 @@ TEST(Controller, ToolLengthG43G44G49) {
 
 TEST(Controller, ArcsByCentreAndRadius) {
   Prog r(std::string(kHead) +
-        "G0 X20. Y0 Z0\nG3 X-20. Y0 I-20. J0 F600.\nG3 X20. Y0 R20.\nG2 I-20.\n"
-        "G2 X0 Y20. R-20.\nG3 X0 Y-20. Z-5. J-20.\nM30\n");
+         "G0 X20. Y0 Z0\nG3 X-20. Y0 I-20. J0 F600.\nG3 X20. Y0 R20.\nG2 I-20.\n"
+         "G2 X0 Y20. R-20.\nG3 X0 Y-20. Z-5. J-20.\nM30\n");
   ASSERT_TRUE(r.ok) << r.first_error();
   const auto& m = r.rec.motions;
   // Half circle of radius 20 CCW from angle 0: sweep +pi, centre at work (0,0).
@@ -248,7 +248,7 @@ TEST(Controller, ReferenceReturnAndMachineCoordinates) {
   ASSERT_EQ(m.size(), 4u);
   EXPECT_NEAR(m[1].end(2), -280.0, 1e-12);  // intermediate point work Z20
   EXPECT_NEAR(m[2].end(2), r.cfg.nominal.axes[2].home, 1e-12);
-  EXPECT_NEAR(m[2].end(0), -80.0, 1e-12);   // X untouched
+  EXPECT_NEAR(m[2].end(0), -80.0, 1e-12);  // X untouched
   EXPECT_NEAR(m[3].end(0), -50.0, 1e-12);
   EXPECT_NEAR(m[3].end(1), -60.0, 1e-12);
 }
@@ -268,22 +268,23 @@ TEST(Controller, OvertravelAlarms) {
 }
 
 TEST(Controller, MacroArithmeticFunctionsAndNull) {
-  Prog r("#1 = 2 + 3 * 4\n#2 = [2 + 3] * 4\n#3 = #0\n#4 = #3\n#5 = #3 + 1\n"
-        "IF [#3 EQ #0] THEN #6 = 1\nIF [#3 EQ 0] THEN #7 = 1\nIF [#3 LT 1] THEN #8 = 1\n"
-        "#100 = #1\n#101 = #2\n#102 = #5\n#103 = [#4 EQ #0]\n#104 = #6\n#105 = #7\n#106 = #8\n"
-        "#110 = SQRT[16.]\n#111 = ATAN[1.]/[-1.]\n#112 = ATAN[-1.]/[-1.]\n#113 = ROUND[-2.5]\n"
-        "#114 = FIX[-2.7]\n#115 = FUP[-2.1]\n#116 = ASIN[-0.5]\n#117 = ACOS[0.5]\n#118 = POW[2., 10.]\n"
-        "#119 = LN[EXP[2.]]\n#120 = 7 MOD 3\n#121 = 6 AND 3\n#122 = 6 OR 3\n#123 = 6 XOR 3\n"
-        "#124 = [1 GT 0] AND [2 GT 1]\n#125 = BCD[12]\n#126 = BIN[18]\n#127 = SIN[30.] + COS[60.] + TAN[45.]\nM30\n");
+  Prog r(
+      "#1 = 2 + 3 * 4\n#2 = [2 + 3] * 4\n#3 = #0\n#4 = #3\n#5 = #3 + 1\n"
+      "IF [#3 EQ #0] THEN #6 = 1\nIF [#3 EQ 0] THEN #7 = 1\nIF [#3 LT 1] THEN #8 = 1\n"
+      "#100 = #1\n#101 = #2\n#102 = #5\n#103 = [#4 EQ #0]\n#104 = #6\n#105 = #7\n#106 = #8\n"
+      "#110 = SQRT[16.]\n#111 = ATAN[1.]/[-1.]\n#112 = ATAN[-1.]/[-1.]\n#113 = ROUND[-2.5]\n"
+      "#114 = FIX[-2.7]\n#115 = FUP[-2.1]\n#116 = ASIN[-0.5]\n#117 = ACOS[0.5]\n#118 = POW[2., 10.]\n"
+      "#119 = LN[EXP[2.]]\n#120 = 7 MOD 3\n#121 = 6 AND 3\n#122 = 6 OR 3\n#123 = 6 XOR 3\n"
+      "#124 = [1 GT 0] AND [2 GT 1]\n#125 = BCD[12]\n#126 = BIN[18]\n#127 = SIN[30.] + COS[60.] + TAN[45.]\nM30\n");
   ASSERT_TRUE(r.ok) << r.first_error();
   auto v = [&](int n) { return r.store.common(n); };
   EXPECT_EQ(v(100).value, 14.0);
   EXPECT_EQ(v(101).value, 20.0);
-  EXPECT_EQ(v(102).value, 1.0);      // null counts as 0 in arithmetic
-  EXPECT_EQ(v(103).value, 1.0);      // #4 = #3 copies null
-  EXPECT_EQ(v(104).value, 1.0);      // null EQ null
-  EXPECT_TRUE(v(105).null);          // null EQ 0 is false: THEN not executed
-  EXPECT_EQ(v(106).value, 1.0);      // LT treats null as 0
+  EXPECT_EQ(v(102).value, 1.0);  // null counts as 0 in arithmetic
+  EXPECT_EQ(v(103).value, 1.0);  // #4 = #3 copies null
+  EXPECT_EQ(v(104).value, 1.0);  // null EQ null
+  EXPECT_TRUE(v(105).null);      // null EQ 0 is false: THEN not executed
+  EXPECT_EQ(v(106).value, 1.0);  // LT treats null as 0
   EXPECT_EQ(v(110).value, 4.0);
   EXPECT_NEAR(v(111).value, 135.0, 1e-12);
   EXPECT_NEAR(v(112).value, 225.0, 1e-12);  // NAT=0: 0..360
@@ -305,8 +306,9 @@ TEST(Controller, MacroArithmeticFunctionsAndNull) {
 }
 
 TEST(Controller, NullWordIsDroppedAndSystemVariables) {
-  Prog r(std::string(kHead) + "G0 X5. Y7. Z0\nG1 X#1 Y8. F100.\n#100 = #5001\n#101 = #5002\n"
-        "#102 = #5021\n#103 = #4001\n#104 = #4003\n#105 = #4014\n#106 = #4109\n#107 = #5221\nM30\n");
+  Prog r(std::string(kHead) +
+         "G0 X5. Y7. Z0\nG1 X#1 Y8. F100.\n#100 = #5001\n#101 = #5002\n"
+         "#102 = #5021\n#103 = #4001\n#104 = #4003\n#105 = #4014\n#106 = #4109\n#107 = #5221\nM30\n");
   ASSERT_TRUE(r.ok) << r.first_error();
   EXPECT_NEAR(r.last().end(0), -95.0, 1e-12);  // X#1 dropped: X stays 5
   auto v = [&](int n) { return r.store.common(n).value; };
@@ -321,9 +323,10 @@ TEST(Controller, NullWordIsDroppedAndSystemVariables) {
 }
 
 TEST(Controller, LoopsAndGoto) {
-  Prog r("#1 = 0\n#2 = 0\nWHILE [#1 LT 5] DO1\n#3 = 0\nWHILE [#3 LT 3] DO2\n#2 = #2 + 1\n#3 = #3 + 1\n"
-        "END2\n#1 = #1 + 1\nEND1\n#100 = #2\n#4 = 0\nN10 #4 = #4 + 1\nIF [#4 LT 7] GOTO 10\n#101 = #4\n"
-        "GOTO 20\n#102 = 1\nN20 #103 = 1\nWHILE [0 GT 1] DO3\n#104 = 1\nEND3\nM30\n");
+  Prog r(
+      "#1 = 0\n#2 = 0\nWHILE [#1 LT 5] DO1\n#3 = 0\nWHILE [#3 LT 3] DO2\n#2 = #2 + 1\n#3 = #3 + 1\n"
+      "END2\n#1 = #1 + 1\nEND1\n#100 = #2\n#4 = 0\nN10 #4 = #4 + 1\nIF [#4 LT 7] GOTO 10\n#101 = #4\n"
+      "GOTO 20\n#102 = 1\nN20 #103 = 1\nWHILE [0 GT 1] DO3\n#104 = 1\nEND3\nM30\n");
   ASSERT_TRUE(r.ok) << r.first_error();
   EXPECT_EQ(r.store.common(100).value, 15.0);
   EXPECT_EQ(r.store.common(101).value, 7.0);
@@ -343,9 +346,10 @@ TEST(Controller, RunawayLoopEndsWithAlarmNotHang) {
 }
 
 TEST(Controller, SubprogramsRepeatReturnToSequence) {
-  Prog r("#100 = 0\nM98 P100 L3\n#101 = 1\nM98 P200\nN50 #102 = 1\nN60 #103 = 1\nM30\n"
-        "O100\n#100 = #100 + 1\nM99\n"
-        "O200\nM99 P60\n");
+  Prog r(
+      "#100 = 0\nM98 P100 L3\n#101 = 1\nM98 P200\nN50 #102 = 1\nN60 #103 = 1\nM30\n"
+      "O100\n#100 = #100 + 1\nM99\n"
+      "O200\nM99 P60\n");
   ASSERT_TRUE(r.ok) << r.first_error();
   EXPECT_EQ(r.store.common(100).value, 3.0);
   EXPECT_EQ(r.store.common(101).value, 1.0);
@@ -367,23 +371,24 @@ TEST(Controller, SubprogramFromSearchPath) {
 }
 
 TEST(Controller, G65ArgumentsAndLocalLevels) {
-  Prog r("#1 = 99\nG65 P9000 A1. B2. I3. J4. K5. I6. X7. R8.\n#100 = #1\nM30\n"
-        "O9000\n#101 = #1\n#102 = #2\n#103 = #4\n#104 = #5\n#105 = #6\n#106 = #7\n#107 = #24\n"
-        "#108 = #18\n#109 = #9\nG65 P9001 A5.\n#110 = #1\nM99\n"
-        "O9001\n#111 = #1\n#112 = #2\nM99\n");
+  Prog r(
+      "#1 = 99\nG65 P9000 A1. B2. I3. J4. K5. I6. X7. R8.\n#100 = #1\nM30\n"
+      "O9000\n#101 = #1\n#102 = #2\n#103 = #4\n#104 = #5\n#105 = #6\n#106 = #7\n#107 = #24\n"
+      "#108 = #18\n#109 = #9\nG65 P9001 A5.\n#110 = #1\nM99\n"
+      "O9001\n#111 = #1\n#112 = #2\nM99\n");
   ASSERT_TRUE(r.ok) << r.first_error();
   auto v = [&](int n) { return r.store.common(n); };
   EXPECT_EQ(v(100).value, 99.0);  // caller's #1 untouched
   EXPECT_EQ(v(101).value, 1.0);
   EXPECT_EQ(v(102).value, 2.0);
-  EXPECT_EQ(v(103).value, 3.0);   // I -> #4
+  EXPECT_EQ(v(103).value, 3.0);  // I -> #4
   EXPECT_EQ(v(104).value, 4.0);
   EXPECT_EQ(v(105).value, 5.0);
-  EXPECT_EQ(v(106).value, 6.0);   // second I -> #7 (specification II)
-  EXPECT_EQ(v(107).value, 7.0);   // X -> #24
-  EXPECT_EQ(v(108).value, 8.0);   // R -> #18
-  EXPECT_TRUE(v(109).null);       // F not given
-  EXPECT_EQ(v(110).value, 1.0);   // nested call does not touch this level
+  EXPECT_EQ(v(106).value, 6.0);  // second I -> #7 (specification II)
+  EXPECT_EQ(v(107).value, 7.0);  // X -> #24
+  EXPECT_EQ(v(108).value, 8.0);  // R -> #18
+  EXPECT_TRUE(v(109).null);      // F not given
+  EXPECT_EQ(v(110).value, 1.0);  // nested call does not touch this level
   EXPECT_EQ(v(111).value, 5.0);
   EXPECT_TRUE(v(112).null);
   // Arguments without a decimal point are in least increments too.
@@ -489,9 +494,8 @@ TEST(Controller, IncrementalG43MovesByCommandPlusOffsetChange) {
 TEST(Controller, CommandedTipIsTheProgrammedPointForAnyH) {
   for (double h : {100.0, -354.25}) {
     // G54 Z -400 for the gauge-line H, 0 for the one measured from the table.
-    Prog r(std::string("G21 G90 G17 G49\nG10 L2 P1 X-100. Y-50. Z") + (h > 0 ? "-400." : "0.") +
-           "\nG54\nG10 L10 P1 R" + std::to_string(h) +
-           "\nG0 G43 X10. Y5. Z100. H1\nG1 Z90. F500.\nM30\n");
+    Prog r(std::string("G21 G90 G17 G49\nG10 L2 P1 X-100. Y-50. Z") + (h > 0 ? "-400." : "0.") + "\nG54\nG10 L10 P1 R" +
+           std::to_string(h) + "\nG0 G43 X10. Y5. Z100. H1\nG1 Z90. F500.\nM30\n");
     ASSERT_TRUE(r.ok) << r.first_error();
     for (const Motion& m : r.rec.motions) {
       EXPECT_NEAR(commanded_tip(m).x(), 10.0, 1e-9) << "H " << h;
@@ -510,8 +514,10 @@ TEST(Controller, ToolLengthMeasuredFromTheTable) {
   Options o;
   o.tool_length_reference = ToolLengthReference::Table;
   o.tool_reference_z_mm = -454.25;
-  Prog r("G21 G90 G17 G49\nG10 L2 P1 X-100. Y-50. Z0.\nG54\nG10 L10 P1 R-354.25\n"
-         "G0 G43 X10. Y5. Z100. H1\nG1 Z90. F500.\nM30\n", "mill-3axis", o);
+  Prog r(
+      "G21 G90 G17 G49\nG10 L2 P1 X-100. Y-50. Z0.\nG54\nG10 L10 P1 R-354.25\n"
+      "G0 G43 X10. Y5. Z100. H1\nG1 Z90. F500.\nM30\n",
+      "mill-3axis", o);
   ASSERT_TRUE(r.ok) << r.first_error();
   const Motion& m = r.rec.motions[1];
   EXPECT_NEAR(m.end(2), 90.0 - 354.25, 1e-12);  // G43: Z + G54 Z + H
@@ -630,8 +636,8 @@ TEST(Controller, WorkPositionIsAFunctionOfState) {
   Prog r(std::string(kHead) + "G0 X10. Y10. Z-10.\nG52 X5.\nG92 Y3.\n#100 = #5041\n#101 = #5042\nM30\n");
   ASSERT_TRUE(r.ok) << r.first_error();
   const Controller& c = r.ctl;
-  EXPECT_NEAR(c.work_position()(0), 5.0, 1e-12);   // 10 - G52 5
-  EXPECT_NEAR(c.work_position()(1), 3.0, 1e-12);   // G92 made it 3
+  EXPECT_NEAR(c.work_position()(0), 5.0, 1e-12);  // 10 - G52 5
+  EXPECT_NEAR(c.work_position()(1), 3.0, 1e-12);  // G92 made it 3
   EXPECT_NEAR(r.store.common(100).value, 5.0, 1e-12);
   EXPECT_NEAR(r.store.common(101).value, 3.0, 1e-12);
   EXPECT_NEAR(c.work_origin()(0), -100.0 + 5.0, 1e-12);

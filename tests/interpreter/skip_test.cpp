@@ -42,17 +42,19 @@ struct Printer : PrintDevice {
 };
 
 struct Exec {
-  Exec(const std::string& text, double plane_x, Options o = {}) : store(make()) , ctl(cfg().nominal, store, o) {
+  Exec(const std::string& text, double plane_x, Options o = {}) : store(make()), ctl(cfg().nominal, store, o) {
     sensor.x = plane_x;
     ctl.attach_skip_sensor(&sensor);
     ctl.attach_print_device(&printer);
     static int n = 0;
-    fs::path p = fs::temp_directory_path() / ("pivot-skip-" + std::to_string(::getpid()) + "-" + std::to_string(n++) + ".nc");
+    fs::path p =
+        fs::temp_directory_path() / ("pivot-skip-" + std::to_string(::getpid()) + "-" + std::to_string(n++) + ".nc");
     std::ofstream(p) << text;
     ok = ctl.run_file(p.string(), rec, diags);
   }
   static const machines::MachineConfig& cfg() {
-    static machines::MachineConfig c = *machines::load(std::string(PIVOT_SOURCE_DIR) + "/machines/mill-3axis.yaml").config;
+    static machines::MachineConfig c =
+        *machines::load(std::string(PIVOT_SOURCE_DIR) + "/machines/mill-3axis.yaml").config;
     return c;
   }
   static offsets::Store make() {
@@ -84,14 +86,14 @@ const char* kHead = "G21 G90 G17 G40 G49 G80\nG10 L2 P1 X-100. Y-50. Z-300.\nG54
 
 TEST(Skip, G31StopsWhereTheSignalComesOnAndSetsTheSkipVariables) {
   Exec r(std::string(kHead) +
-            "G0 X0 Y0 Z0\n"
-            "G31 X50. Y10. F100.\n"  // machine X from -100 to -50: the plane at -80 is 40 % of the way
-            "POPEN\n"
-            "DPRNT[SKIP*#5061[34]*#5062[34]*#5063[34]*MACHINE*#5021[34]*G#4001[20]]\n"
-            "G91 G1 X1. F100.\n"
-            "PCLOS\n"
-            "M30\n",
-        -80.0);
+             "G0 X0 Y0 Z0\n"
+             "G31 X50. Y10. F100.\n"  // machine X from -100 to -50: the plane at -80 is 40 % of the way
+             "POPEN\n"
+             "DPRNT[SKIP*#5061[34]*#5062[34]*#5063[34]*MACHINE*#5021[34]*G#4001[20]]\n"
+             "G91 G1 X1. F100.\n"
+             "PCLOS\n"
+             "M30\n",
+         -80.0);
   ASSERT_TRUE(r.ok) << r.error();
   ASSERT_EQ(r.printer.lines.size(), 1u);
   EXPECT_EQ(r.printer.lines[0], "SKIP 20.0000 4.0000 0.0000 MACHINE -80.0000 G0");  // G31 leaves group 01 at G00
@@ -133,9 +135,10 @@ TEST(Skip, G31RefusesArcWordsAndNeedsFeed) {
 }
 
 TEST(Dprnt, FormatsLikeTheControl) {
-  Exec r("POPEN\n#1 = 12.3456\n#2 = -0.0004\n#3 = -7.25\n#4 = 42.\n"
-        "DPRNT[A#1[23]*B#2[13]*C#3[12]*D#4[20]*E#9[12],X]\nPCLOS\nM30\n",
-        0.0);
+  Exec r(
+      "POPEN\n#1 = 12.3456\n#2 = -0.0004\n#3 = -7.25\n#4 = 42.\n"
+      "DPRNT[A#1[23]*B#2[13]*C#3[12]*D#4[20]*E#9[12],X]\nPCLOS\nM30\n",
+      0.0);
   ASSERT_TRUE(r.ok) << r.error();
   // sign only when negative and not rounded to 0, no leading zeros, b decimals
   // rounded half away from zero, no point for b = 0, null prints as 0, '*' a blank

@@ -84,8 +84,10 @@ TEST(ArcCentre, CentreIsEquidistantAndOnTheRightSide) {
       double sweep = std::atan2(a.x() * b.y() - a.y() * b.x(), a.dot(b));  // CCW angle a -> b in (-pi, pi]
       if (dir == ArcDirection::Cw) sweep = -sweep;
       if (sweep < 0) sweep += 2 * kPi;
-      if (r > 0) EXPECT_LE(sweep, kPi + 1e-9);
-      else EXPECT_GE(sweep, kPi - 1e-9);
+      if (r > 0)
+        EXPECT_LE(sweep, kPi + 1e-9);
+      else
+        EXPECT_GE(sweep, kPi - 1e-9);
     }
   }
 }

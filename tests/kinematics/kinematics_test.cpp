@@ -149,8 +149,8 @@ Axis linear_axis(const std::string& name, const Eigen::Vector3d& direction) {
   return a;
 }
 
-Axis rotary_axis(const std::string& name, const Eigen::Vector3d& direction,
-                 const Eigen::Vector3d& point, double sense, bool continuous) {
+Axis rotary_axis(const std::string& name, const Eigen::Vector3d& direction, const Eigen::Vector3d& point, double sense,
+                 bool continuous) {
   Axis a;
   a.name = name;
   a.type = AxisType::Rotary;
@@ -192,9 +192,8 @@ MachineModel science_bc() { return bc_table(kScienceB, kScienceC); }
 
 /// AC trunnion: A about +X through (0, 0, -70), C about +Z through 0.
 MachineModel ac_trunnion() {
-  return table_table(
-      rotary_axis("A", Eigen::Vector3d::UnitX(), Eigen::Vector3d(0, 0, -70), 1.0, false),
-      rotary_axis("C", Eigen::Vector3d::UnitZ(), Eigen::Vector3d::Zero(), 1.0, true));
+  return table_table(rotary_axis("A", Eigen::Vector3d::UnitX(), Eigen::Vector3d(0, 0, -70), 1.0, false),
+                     rotary_axis("C", Eigen::Vector3d::UnitZ(), Eigen::Vector3d::Zero(), 1.0, true));
 }
 
 MachineModel three_axis() {
@@ -231,9 +230,8 @@ class Random {
   std::mt19937_64 engine_;
 };
 
-#define PIVOT_TRACE_SEED(seed)                                               \
-  SCOPED_TRACE("random seed " + std::to_string(seed) +                       \
-               " (rerun with PIVOT_KIN_SEED=" + std::to_string(seed) + ")"); \
+#define PIVOT_TRACE_SEED(seed)                                                                                       \
+  SCOPED_TRACE("random seed " + std::to_string(seed) + " (rerun with PIVOT_KIN_SEED=" + std::to_string(seed) + ")"); \
   ::testing::Test::RecordProperty("seed", std::to_string(seed))
 
 /// Random joints of a table-table model (x y z first second): linear in
@@ -241,8 +239,8 @@ class Random {
 /// 0), the continuous one anywhere in +-2 turns.
 Joints random_joints(Random& rng) {
   const double first = rng.uniform(5.0, 115.0) * (rng.uniform(0, 1) < 0.5 ? -1.0 : 1.0) * kDeg;
-  return joints({rng.uniform(-200, 200), rng.uniform(-200, 200), rng.uniform(-200, 200), first,
-                 rng.uniform(-4 * kPi, 4 * kPi)});
+  return joints(
+      {rng.uniform(-200, 200), rng.uniform(-200, 200), rng.uniform(-200, 200), first, rng.uniform(-4 * kPi, 4 * kPi)});
 }
 
 double angle_diff(double a, double b) { return std::abs(nearest_equivalent(a - b, 0.0)); }
@@ -252,8 +250,8 @@ double joint_distance(const MachineModel& m, const Joints& a, const Joints& b) {
   double worst = 0.0;
   for (int i = 0; i < m.axis_count(); ++i) {
     const Axis& axis = m.axes[static_cast<size_t>(i)];
-    const double d = (axis.type == AxisType::Rotary && axis.continuous) ? angle_diff(a(i), b(i))
-                                                                        : std::abs(a(i) - b(i));
+    const double d =
+        (axis.type == AxisType::Rotary && axis.continuous) ? angle_diff(a(i), b(i)) : std::abs(a(i) - b(i));
     worst = std::max(worst, d);
   }
   return worst;
@@ -264,8 +262,8 @@ double joint_distance(const MachineModel& m, const Joints& a, const Joints& b) {
 // ============================================================================
 
 /// m(b, c) = pB + Ry(b)[(pC - pB) + Rz(c)(s - pC)] (SCIENCE.md section 1).
-Eigen::Vector3d science_point(const Eigen::Vector3d& pB, const Eigen::Vector3d& pC,
-                              const Eigen::Vector3d& s, double b, double c) {
+Eigen::Vector3d science_point(const Eigen::Vector3d& pB, const Eigen::Vector3d& pC, const Eigen::Vector3d& s, double b,
+                              double c) {
   return pB + rot_y(b) * ((pC - pB) + rot_z(c) * (s - pC));
 }
 
@@ -298,8 +296,7 @@ TEST(KinematicsForward, BcToolPoseMatchesInvertedClosedForm) {
     const double b = q(3), c = q(4);
     // The tip is at (x, y, z - L) in the machine; invert m(b, c) for s.
     const Eigen::Vector3d tip_machine(q(0), q(1), q(2) - L);
-    const Eigen::Vector3d tip =
-        pC + rot_z(-c) * ((kScienceB - pC) + rot_y(-b) * (tip_machine - kScienceB));
+    const Eigen::Vector3d tip = pC + rot_z(-c) * ((kScienceB - pC) + rot_y(-b) * (tip_machine - kScienceB));
     const Eigen::Vector3d axis = rot_z(-c) * rot_y(-b) * Eigen::Vector3d::UnitZ();
     const ToolPose pose = tool_pose(m, q, L);
     ASSERT_LT((pose.tip - tip).norm(), kTolMm);
@@ -338,8 +335,8 @@ TEST(KinematicsForward, LocationDeltasMatchScienceErrorFormula) {
       const Eigen::Vector3d s(rng.uniform(-500, 0), rng.uniform(-400, 0), rng.uniform(-400, 100));
       const Eigen::Vector3d m_true = machine_table<double>(with_errors, q) * s;
       const Eigen::Vector3d m_belief = machine_table<double>(nominal, q) * s;
-      const Eigen::Vector3d e = (Eigen::Matrix3d::Identity() - rot_y(b)) * dB +
-                                rot_y(b) * (Eigen::Matrix3d::Identity() - rot_z(c)) * dC;
+      const Eigen::Vector3d e =
+          (Eigen::Matrix3d::Identity() - rot_y(b)) * dB + rot_y(b) * (Eigen::Matrix3d::Identity() - rot_z(c)) * dC;
       ASSERT_LT((m_true - m_belief - e).norm(), 1e-11) << "b = " << b << " c = " << c;
       const Eigen::Vector3d m_closed = science_point(kScienceB + dB, pC + dC, s, b, c);
       ASSERT_LT((m_true - m_closed).norm(), 1e-11);
@@ -366,8 +363,7 @@ Eigen::Matrix4d homogeneous(const Eigen::Matrix3d& R, const Eigen::Vector3d& t) 
 /// The BC table chain with ISO 230-7's small-angle error matrices: each
 /// rotation is conjugated by its axis' E (the line moved by E), and the
 /// epsilon component along the axis adds to the angle (zero position).
-Eigen::Vector3d iso_table_point(const MachineModel& m, double b, double c,
-                                const Eigen::Vector3d& s) {
+Eigen::Vector3d iso_table_point(const MachineModel& m, double b, double c, const Eigen::Vector3d& s) {
   const Axis& B = m.axes[3];
   const Axis& C = m.axes[4];
   const Eigen::Matrix3d I = Eigen::Matrix3d::Identity();
@@ -398,8 +394,7 @@ TEST(KinematicsForward, AngularLocationErrorsMatchIso230MatrixToFirstOrder) {
       const double f = scale == 0 ? 1.0 : 10.0;
       m.axes[3].errors = LocationErrors{eB.delta_mm, f * eB.epsilon_rad};
       m.axes[4].errors = LocationErrors{eC.delta_mm, f * eC.epsilon_rad};
-      gap[static_cast<size_t>(scale)] =
-          (machine_table<double>(m, q) * s - iso_table_point(m, q(3), q(4), s)).norm();
+      gap[static_cast<size_t>(scale)] = (machine_table<double>(m, q) * s - iso_table_point(m, q(3), q(4), s)).norm();
     }
     ASSERT_LT(gap[0], 1e-8);  // |eps|^2 |r| ~ 1e-11 * 1000 mm
     if (gap[0] > 1e-11) {     // above rounding: check the order
@@ -426,10 +421,10 @@ TEST(KinematicsForward, RotaryLinkIsRotationAboutItsLine) {
   const Eigen::Isometry3d T = link_transform<double>(b, 0.3);
   // Points of the line stay; sense -1 turns left-handed about +Y.
   EXPECT_LT((T * kScienceB - kScienceB).norm(), 1e-12);
-  EXPECT_LT((T * Eigen::Vector3d(kScienceB + Eigen::Vector3d::UnitY() * 40.0) -
-             (kScienceB + Eigen::Vector3d::UnitY() * 40.0))
-                .norm(),
-            1e-12);
+  EXPECT_LT(
+      (T * Eigen::Vector3d(kScienceB + Eigen::Vector3d::UnitY() * 40.0) - (kScienceB + Eigen::Vector3d::UnitY() * 40.0))
+          .norm(),
+      1e-12);
   EXPECT_TRUE(T.linear().isApprox(rot_y(-0.3), 1e-15));
 }
 
@@ -477,8 +472,7 @@ TEST(KinematicsInverse, AcAnglesMatchIndependentFormula) {
     const ToolPose pose = tool_pose(m, q, 50.0);
     const double a = std::acos(pose.axis.z());
     const std::array<std::array<double, 2>, 2> expected{
-        {{a, std::atan2(pose.axis.x(), pose.axis.y())},
-         {-a, std::atan2(-pose.axis.x(), -pose.axis.y())}}};
+        {{a, std::atan2(pose.axis.x(), pose.axis.y())}, {-a, std::atan2(-pose.axis.x(), -pose.axis.y())}}};
     std::array<IkResult, 2> out;
     const Joints seed_q = joints({0, 0, 0, 0, 0});
     ASSERT_EQ(inverse_table_table(m, pose.tip, pose.axis, 50.0, seed_q, out), 2);
@@ -506,10 +500,8 @@ std::vector<MachineModel> round_trip_models() {
   e.axes[0].errors.epsilon_rad = Eigen::Vector3d(0, 1e-4, -2e-4);
   e.axes[1].errors.epsilon_rad = Eigen::Vector3d(3e-4, 0, 1e-4);
   e.axes[2].errors.epsilon_rad = Eigen::Vector3d(-1e-4, 2e-4, 0);
-  e.axes[3].errors =
-      LocationErrors{Eigen::Vector3d(0.02, 0.0, -0.03), Eigen::Vector3d(1e-4, 2e-4, -3e-4)};
-  e.axes[4].errors =
-      LocationErrors{Eigen::Vector3d(0.04, -0.06, 0.0), Eigen::Vector3d(-2e-4, 1e-4, 5e-4)};
+  e.axes[3].errors = LocationErrors{Eigen::Vector3d(0.02, 0.0, -0.03), Eigen::Vector3d(1e-4, 2e-4, -3e-4)};
+  e.axes[4].errors = LocationErrors{Eigen::Vector3d(0.04, -0.06, 0.0), Eigen::Vector3d(-2e-4, 1e-4, 5e-4)};
   e.tool_direction = Eigen::Vector3d(0.0, std::sin(0.2), std::cos(0.2));
   models.push_back(e);
   return models;
@@ -639,8 +631,7 @@ TEST(KinematicsInverse, ClosedFormAgreesWithNumeric) {
       std::array<IkResult, 2> out;
       const int n = inverse_table_table(m, pose.tip, pose.axis, L, seed_q, out);
       ASSERT_EQ(n, 2);
-      const double d =
-          std::min(joint_distance(m, numeric.q, out[0].q), joint_distance(m, numeric.q, out[1].q));
+      const double d = std::min(joint_distance(m, numeric.q, out[0].q), joint_distance(m, numeric.q, out[1].q));
       ASSERT_LT(d, kTolMm) << "q = " << q.transpose();
       ASSERT_LT(joint_distance(m, numeric.q, q), kTolMm);
     }
@@ -658,8 +649,7 @@ class SelectionRule : public ::testing::Test {
   ToolPose pose_ = tool_pose(m_, joints({10, 20, -50, 30 * kDeg, 0}), L_);
 
   IkResult pick(double seed_b_deg, double seed_c_deg) {
-    return inverse(m_, pose_.tip, pose_.axis, L_,
-                   joints({0, 0, 0, seed_b_deg * kDeg, seed_c_deg * kDeg}));
+    return inverse(m_, pose_.tip, pose_.axis, L_, joints({0, 0, 0, seed_b_deg * kDeg, seed_c_deg * kDeg}));
   }
   static void expect_angles(const IkResult& r, double b_deg, double c_deg) {
     EXPECT_NEAR(r.q(3), b_deg * kDeg, kTolRad);
@@ -756,8 +746,7 @@ const std::map<std::string, TrtParams> kTrtSets = {
 MachineModel trt_model(const TrtParams& p, int conventional, bool fold_tool = false) {
   const double sense = conventional ? -1.0 : 1.0;
   const double b_z = p.zr + p.z_offset + (fold_tool ? p.tool_offset : 0.0);
-  MachineModel m = bc_table(Eigen::Vector3d(p.xr + p.x_offset, p.yr, b_z),
-                            Eigen::Vector3d(p.xr, p.yr, p.zr), sense);
+  MachineModel m = bc_table(Eigen::Vector3d(p.xr + p.x_offset, p.yr, b_z), Eigen::Vector3d(p.xr, p.yr, p.zr), sense);
   m.name = "xyzbc-trt";
   return m;
 }
@@ -771,8 +760,7 @@ std::vector<std::string> split_csv(const std::string& line) {
 }
 
 TEST(KinematicsLinuxCnc, XyzbcTrtOracleBothDirections) {
-  const std::string path =
-      std::string(PIVOT_SHARED_DIR) + "/data/linuxcnc-trt/xyzbc_trt_samples.csv";
+  const std::string path = std::string(PIVOT_SHARED_DIR) + "/data/linuxcnc-trt/xyzbc_trt_samples.csv";
   std::ifstream in(path);
   if (!in) GTEST_SKIP() << "LinuxCNC oracle not found: " << path;
 
@@ -810,8 +798,7 @@ TEST(KinematicsLinuxCnc, XyzbcTrtOracleBothDirections) {
        {"A0: x-rot-point=0 y-rot-point=0 z-rot-point=0 x-offset=-20 z-offset=-15",
         "tool-offset=0 conventional-directions=0", "A1: as A0 but conventional-directions=1",
         "B0: x-rot-point=12.5 y-rot-point=-7.25 z-rot-point=30 x-offset=-20",
-        "z-offset=-15 tool-offset=50 conventional-directions=0",
-        "B1: as B0 but conventional-directions=1"})
+        "z-offset=-15 tool-offset=50 conventional-directions=0", "B1: as B0 but conventional-directions=1"})
     ASSERT_NE(header_text.find(expected), std::string::npos) << "header changed: " << expected;
   ASSERT_GE(rows.size(), 200u);
 
@@ -831,8 +818,7 @@ TEST(KinematicsLinuxCnc, XyzbcTrtOracleBothDirections) {
     const Joints q = joints({r.joint[0], r.joint[1], r.joint[2], b, c});
     const Eigen::Vector3d world(r.world[0], r.world[1], r.world[2]);
     const Eigen::Vector3d tip_table = world - Eigen::Vector3d(0, 0, L);
-    const Eigen::Vector3d axis_table(con * std::cos(c) * std::sin(b), std::sin(c) * std::sin(b),
-                                     std::cos(b));
+    const Eigen::Vector3d axis_table(con * std::cos(c) * std::sin(b), std::sin(c) * std::sin(b), std::cos(b));
     if (r.given == "joints") {
       ++forward_rows;
       const ToolPose pose = tool_pose(m, q, L);
@@ -840,8 +826,7 @@ TEST(KinematicsLinuxCnc, XyzbcTrtOracleBothDirections) {
       max_forward = std::max(max_forward, err);
       EXPECT_LT(err, kTolMm);
       EXPECT_LT((pose.axis - axis_table).norm(), 1e-12);
-      const double folded =
-          (tool_pose(trt_model(p, r.conventional, true), q, 0.0).tip - world).cwiseAbs().maxCoeff();
+      const double folded = (tool_pose(trt_model(p, r.conventional, true), q, 0.0).tip - world).cwiseAbs().maxCoeff();
       max_folded = std::max(max_folded, folded);
       EXPECT_LT(folded, kTolMm);
     } else {
@@ -886,8 +871,8 @@ TEST(KinematicsLinuxCnc, XyzbcTrtOracleBothDirections) {
       "[ oracle   ] %d forward rows: max tip error %.3g mm (folded tool: %.3g mm); "
       "%d inverse rows: max %.3g mm / %.3g rad (seeded inverse), %.3g mm / %.3g rad "
       "(closed form, neutral seed)\n",
-      forward_rows, max_forward, max_folded, inverse_rows, max_inverse_mm, max_inverse_rad,
-      max_closed_mm, max_closed_rad);
+      forward_rows, max_forward, max_folded, inverse_rows, max_inverse_mm, max_inverse_rad, max_closed_mm,
+      max_closed_rad);
 }
 
 // ============================================================================
@@ -954,9 +939,9 @@ TEST(KinematicsEdge, UnreachableToolAxis) {
   // A nutating table: a rotary about an axis 45° from +Z, carrying C about
   // the table normal. Only tool axes with a table-frame z component >= 0
   // (within 90° of the table normal) can be brought to the machine +Z.
-  const MachineModel m = table_table(
-      rotary_axis("N", Eigen::Vector3d(0, 1, 1).normalized(), Eigen::Vector3d::Zero(), 1.0, true),
-      rotary_axis("C", Eigen::Vector3d::UnitZ(), Eigen::Vector3d::Zero(), 1.0, true));
+  const MachineModel m =
+      table_table(rotary_axis("N", Eigen::Vector3d(0, 1, 1).normalized(), Eigen::Vector3d::Zero(), 1.0, true),
+                  rotary_axis("C", Eigen::Vector3d::UnitZ(), Eigen::Vector3d::Zero(), 1.0, true));
   const Joints seed = joints({0, 0, 0, 0, 0});
   std::array<IkResult, 2> out;
   const Eigen::Vector3d below(0.6, 0.0, -0.8);
@@ -977,16 +962,14 @@ TEST(KinematicsEdge, NumericInverseGivesUpOnAnUnreachableTip) {
   // Only X and Z: a tip off the XZ plane cannot be reached.
   MachineModel m = three_axis();
   m.tool_chain = {0, 2};
-  const IkResult r =
-      inverse(m, Eigen::Vector3d(1, 5, 2), Eigen::Vector3d::UnitZ(), 0.0, joints({0, 0, 0}));
+  const IkResult r = inverse(m, Eigen::Vector3d(1, 5, 2), Eigen::Vector3d::UnitZ(), 0.0, joints({0, 0, 0}));
   EXPECT_EQ(r.status, IkStatus::Unreachable);
 }
 
 TEST(KinematicsEdge, NumericInverseReportsLimits) {
   MachineModel m = three_axis();
   m.axes[0].max = 10.0;
-  const IkResult r =
-      inverse(m, Eigen::Vector3d(20, 0, 0), Eigen::Vector3d::UnitZ(), 0.0, joints({0, 0, 0}));
+  const IkResult r = inverse(m, Eigen::Vector3d(20, 0, 0), Eigen::Vector3d::UnitZ(), 0.0, joints({0, 0, 0}));
   EXPECT_EQ(r.status, IkStatus::OutOfLimits);
   EXPECT_NEAR(r.q(0), 20.0, 1e-9);
 }
@@ -996,8 +979,7 @@ TEST(KinematicsEdge, WrongJointCountIsRejected) {
   std::array<IkResult, 2> out;
   EXPECT_THROW(inverse(m, Eigen::Vector3d::Zero(), Eigen::Vector3d::UnitZ(), 0.0, joints({0, 0})),
                std::invalid_argument);
-  EXPECT_THROW(inverse_table_table(m, Eigen::Vector3d::Zero(), Eigen::Vector3d::UnitZ(), 0.0,
-                                   joints({0, 0}), out),
+  EXPECT_THROW(inverse_table_table(m, Eigen::Vector3d::Zero(), Eigen::Vector3d::UnitZ(), 0.0, joints({0, 0}), out),
                std::invalid_argument);
 }
 
@@ -1066,8 +1048,7 @@ std::string golden_text(const MachineModel& m) {
 }
 
 TEST(KinematicsGolden, ForwardMatchesGoldenFiles) {
-  const std::filesystem::path dir =
-      std::filesystem::path(PIVOT_SOURCE_DIR) / "tests" / "golden" / "kinematics";
+  const std::filesystem::path dir = std::filesystem::path(PIVOT_SOURCE_DIR) / "tests" / "golden" / "kinematics";
   const char* update = std::getenv("PIVOT_UPDATE_GOLDEN");
   if (update != nullptr && std::string(update) == "1") {
     std::filesystem::create_directories(dir);
@@ -1103,8 +1084,7 @@ TEST(KinematicsGolden, ForwardMatchesGoldenFiles) {
       const Eigen::Isometry3d T = forward(m, q, L);
       for (int r = 0; r < 3; ++r)
         for (int c = 0; c < 4; ++c)
-          ASSERT_NEAR(T.matrix()(r, c), std::stod(f[n + 1 + static_cast<size_t>(4 * r + c)]), 1e-9)
-              << line;
+          ASSERT_NEAR(T.matrix()(r, c), std::stod(f[n + 1 + static_cast<size_t>(4 * r + c)]), 1e-9) << line;
       ++rows;
     }
     EXPECT_GT(rows, 0);

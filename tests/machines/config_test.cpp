@@ -54,8 +54,7 @@ std::vector<std::string> names_of(const kin::MachineModel& m, const std::vector<
 }
 
 void expect_vec(const Eigen::Vector3d& got, const Eigen::Vector3d& want, double tol = kTight) {
-  EXPECT_TRUE((got - want).norm() <= tol)
-      << "got " << got.transpose() << ", want " << want.transpose();
+  EXPECT_TRUE((got - want).norm() <= tol) << "got " << got.transpose() << ", want " << want.transpose();
 }
 
 void expect_no_errors_in_nominal(const MachineConfig& c) {
@@ -174,10 +173,8 @@ TEST(ShippedMachines, AcTrunnion) {
   expect_no_errors_in_nominal(c);
   expect_same_geometry(c);
   const kin::MachineModel& t = c.actual;
-  expect_vec(t.axes[static_cast<size_t>(t.find_axis("A"))].errors.delta_mm,
-             Eigen::Vector3d(0, 0.005, -0.003));
-  expect_vec(t.axes[static_cast<size_t>(t.find_axis("C"))].errors.delta_mm,
-             Eigen::Vector3d(0.002, 0.003, 0));
+  expect_vec(t.axes[static_cast<size_t>(t.find_axis("A"))].errors.delta_mm, Eigen::Vector3d(0, 0.005, -0.003));
+  expect_vec(t.axes[static_cast<size_t>(t.find_axis("C"))].errors.delta_mm, Eigen::Vector3d(0.002, 0.003, 0));
 }
 
 TEST(ShippedMachines, EveryYamlInMachinesLoads) {
@@ -327,8 +324,7 @@ std::vector<BadCase> discover_bad_cases() {
       if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
     out.push_back({name, e.path()});
   }
-  std::sort(out.begin(), out.end(),
-            [](const BadCase& a, const BadCase& b) { return a.name < b.name; });
+  std::sort(out.begin(), out.end(), [](const BadCase& a, const BadCase& b) { return a.name < b.name; });
   return out;
 }
 
@@ -340,8 +336,7 @@ TEST_P(BadYaml, FirstDiagnosticMatchesExpectation) {
   const std::string first_line = text.substr(0, text.find('\n'));
   // "# expect L:C: substring"
   const std::string prefix = "# expect ";
-  ASSERT_EQ(first_line.rfind(prefix, 0), 0u)
-      << c.path << ": first line must be '# expect L:C: ...'";
+  ASSERT_EQ(first_line.rfind(prefix, 0), 0u) << c.path << ": first line must be '# expect L:C: ...'";
   const std::string spec = first_line.substr(prefix.size());
   int line = 0, column = 0, used = 0;
   ASSERT_EQ(std::sscanf(spec.c_str(), "%d:%d:%n", &line, &column, &used), 2) << spec;
@@ -357,8 +352,7 @@ TEST_P(BadYaml, FirstDiagnosticMatchesExpectation) {
   EXPECT_EQ(d.where.file, c.path.string());
   EXPECT_EQ(d.where.line, line) << all_messages(r);
   EXPECT_EQ(d.where.column, column) << all_messages(r);
-  EXPECT_NE(d.message.find(substring), std::string::npos) << "want substring: " << substring << "\n"
-                                                          << all_messages(r);
+  EXPECT_NE(d.message.find(substring), std::string::npos) << "want substring: " << substring << "\n" << all_messages(r);
   for (const Diagnostic& each : r.diagnostics) {
     EXPECT_GT(each.where.line, 0) << format(each);
     EXPECT_GT(each.where.column, 0) << format(each);
@@ -445,8 +439,7 @@ TEST(Robustness, MutatedMachineFiles) {
     }
     LoadResult r;
     ASSERT_NO_THROW(r = load_text(s, "mutant.yaml")) << "seed " << seed << " iter " << iter;
-    EXPECT_TRUE(r.config.has_value() || has_error(r.diagnostics))
-        << "seed " << seed << " iter " << iter;
+    EXPECT_TRUE(r.config.has_value() || has_error(r.diagnostics)) << "seed " << seed << " iter " << iter;
     if (r.config) {
       EXPECT_FALSE(has_error(r.diagnostics));
     }

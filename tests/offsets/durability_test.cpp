@@ -32,8 +32,8 @@ class Durability : public ::testing::Test {
   }
   void TearDown() override { fs::remove_all(dir_); }
   int sh(const std::string& script) {
-    const std::string cmd = "cd '" PIVOT_SOURCE_DIR "' && { " + script + " ; } >'" + (dir_ / "out").string() +
-                            "' 2>&1 </dev/null";
+    const std::string cmd =
+        "cd '" PIVOT_SOURCE_DIR "' && { " + script + " ; } >'" + (dir_ / "out").string() + "' 2>&1 </dev/null";
     const int st = std::system(cmd.c_str());
     return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
   }
@@ -55,7 +55,8 @@ TEST_F(Durability, ConcurrentRunsLoseNoUpdate) {
   std::ofstream(dir_ / "inc.nc") << "#500=#500+1\nM30\n";
   // 10 pairs: twenty runs at once, each a read-modify-write of #500.
   const std::string one = "'" + kPivot + "' run " + at("inc.nc") + " --machine bc-trunnion --offsets " + at("f");
-  ASSERT_EQ(sh("pids=''; for i in $(seq 20); do " + one + " & pids=\"$pids $!\"; done; rc=0; for p in $pids; do "
+  ASSERT_EQ(sh("pids=''; for i in $(seq 20); do " + one +
+               " & pids=\"$pids $!\"; done; rc=0; for p in $pids; do "
                "wait $p || rc=1; done; exit $rc"),
             0)
       << slurp(dir_ / "out");
@@ -114,8 +115,7 @@ TEST_F(Durability, AnOutputThatIsAnInputOfTheRunIsRefused) {
   const std::string program = slurp(dir_ / "p.nc"), offsets = slurp(dir_ / "f");
   const std::string run = "'" + kPivot + "' run " + at("p.nc") + " --machine mill-3axis --offsets " + at("f");
   EXPECT_EQ(sh(run + " --trace " + at("p.nc")), 2);
-  EXPECT_NE(slurp(dir_ / "out").find("error: --trace " + at("p.nc") + " is the program of this run"),
-            std::string::npos)
+  EXPECT_NE(slurp(dir_ / "out").find("error: --trace " + at("p.nc") + " is the program of this run"), std::string::npos)
       << slurp(dir_ / "out");
   EXPECT_EQ(sh(run + " --state-json " + at("./f")), 2);
   EXPECT_NE(slurp(dir_ / "out").find("is --offsets of this run"), std::string::npos) << slurp(dir_ / "out");

@@ -195,8 +195,7 @@ TEST(StoreTest, EqualityComparesEverything) {
     EXPECT_TRUE(s == base);
   }
   EXPECT_FALSE(Store({"X", "Y", "Z", "A", "C"}, {false, false, false, true, true}) == make_store());
-  EXPECT_FALSE(Store({"X", "Y", "Z", "B", "C"}, {false, false, false, false, true}) ==
-               make_store());
+  EXPECT_FALSE(Store({"X", "Y", "Z", "B", "C"}, {false, false, false, false, true}) == make_store());
 }
 
 TEST(StoreTest, WorkNameRoundTrip) {
@@ -221,8 +220,8 @@ TEST(StoreTest, WorkNameRoundTrip) {
     }
   }
   for (const char* bad :
-       {"", "G53", "G60", "G5", "G540", "G54.1", "G54.1 P0", "G54.1 P49", "G54.1P", "P0", "P49",
-        "P", "Pa", "P-1", "EXTX", "G54 ", " G54", "G54.2 P1", "X", "FIX0", "FIX9", "FIX"}) {
+       {"",  "G53", "G60", "G5",   "G540", "G54.1", "G54.1 P0", "G54.1 P49", "G54.1P", "P0",   "P49",
+        "P", "Pa",  "P-1", "EXTX", "G54 ", " G54",  "G54.2 P1", "X",         "FIX0",   "FIX9", "FIX"}) {
     EXPECT_EQ(Store::parse_work_name(bad), std::nullopt) << '"' << bad << '"';
   }
 }
@@ -263,16 +262,8 @@ TEST(StoreFileTest, SavedTextIsStableAndReadable) {
 TEST(StoreFileTest, RoundTripIsExactIncludingRotaryRadians) {
   TempDir dir;
   Store s = sample_store();
-  const double rotary[] = {0.1,
-                           -2.5,
-                           1e-9,
-                           123.456,
-                           1.0 / 3.0,
-                           std::numbers::pi,
-                           -std::numbers::pi / 180,
-                           6.283185307179586,
-                           1e300,
-                           5e-324};
+  const double rotary[] = {
+      0.1, -2.5, 1e-9, 123.456, 1.0 / 3.0, std::numbers::pi, -std::numbers::pi / 180, 6.283185307179586, 1e300, 5e-324};
   int i = 0;
   for (double v : rotary) {
     s.set_work(kG541First + i, 3, v);
@@ -306,8 +297,7 @@ TEST(StoreFileTest, RandomValuesRoundTripBitExact) {
   for (int round = 0; round < 20; ++round) {
     Store s = make_store();
     for (int w = 0; w < kWorkCount; ++w)
-      for (int a = 0; a < s.axis_count(); ++a)
-        s.set_work(w, a, (a >= 3 && coin(rng)) ? turns(rng) : any_double());
+      for (int a = 0; a < s.axis_count(); ++a) s.set_work(w, a, (a >= 3 && coin(rng)) ? turns(rng) : any_double());
     for (int n = 1; n <= 50; ++n) s.tool(n).h_geometry_mm = any_double();
     for (int n = 500; n < 550; ++n) s.set_common(n, {any_double(), false});
     std::vector<Diagnostic> diags;
@@ -453,19 +443,15 @@ std::vector<BadFile> bad_files() {
        "unknown work offset 'G60' (expected EXT, G54..G59 or G54.1P1..G54.1P48)"},
       {"work_p49", kHead + "work G54.1P49 X=1\nend\n", 3, 6,
        "unknown work offset 'G54.1P49' (expected EXT, G54..G59 or G54.1P1..G54.1P48)"},
-      {"unknown_axis", kHead + "work G54 X=1 Q=2\nend\n", 3, 14,
-       "unknown axis 'Q' (machine axes: X Y Z B C)"},
+      {"unknown_axis", kHead + "work G54 X=1 Q=2\nend\n", 3, 14, "unknown axis 'Q' (machine axes: X Y Z B C)"},
       {"no_equals", kHead + "work G54 X1\nend\n", 3, 10, "expected AXIS=value, got 'X1'"},
       {"duplicate_axis", kHead + "work G54 X=1 X=2\nend\n", 3, 14, "axis 'X' given twice"},
       {"bad_number", kHead + "work G55 X=1.2.3\nend\n", 3, 12, "bad number '1.2.3'"},
-      {"bad_number_indented", kHead + "  tool 7 hg=abc ; comment\nend\n", 3, 13,
-       "bad number 'abc'"},
-      {"tool_range", kHead + "tool 401 hg=1\nend\n", 3, 6,
-       "tool offset number 401 out of range 1..400"},
+      {"bad_number_indented", kHead + "  tool 7 hg=abc ; comment\nend\n", 3, 13, "bad number 'abc'"},
+      {"tool_range", kHead + "tool 401 hg=1\nend\n", 3, 6, "tool offset number 401 out of range 1..400"},
       {"tool_zero", kHead + "tool 0 hg=1\nend\n", 3, 6, "tool offset number 0 out of range 1..400"},
       {"tool_bad_number", kHead + "tool 1.5 hg=1\nend\n", 3, 6, "bad tool offset number '1.5'"},
-      {"tool_field", kHead + "tool 2 hx=1\nend\n", 3, 8,
-       "unknown tool field 'hx' (expected hg, hw, dg, dw)"},
+      {"tool_field", kHead + "tool 2 hx=1\nend\n", 3, 8, "unknown tool field 'hx' (expected hg, hw, dg, dw)"},
       {"tool_field_twice", kHead + "tool 1 hg=1 hg=2\nend\n", 3, 13, "field 'hg' given twice"},
       {"var_volatile", kHead + "var 150 1\nend\n", 3, 5,
        "variable #150 is volatile (#100-#199) and cannot be loaded from a file"},
@@ -478,14 +464,11 @@ std::vector<BadFile> bad_files() {
        "duplicate record: work g54 already given at line 3"},
       {"duplicate_var", kHead + "var 600 1\nvar 600 1\nend\n", 4, 5,
        "duplicate record: var 600 already given at line 3"},
-      {"duplicate_axes", kHead + "axes X Y Z B C\nend\n", 3, 1,
-       "duplicate record: 'axes' may appear only once"},
+      {"duplicate_axes", kHead + "axes X Y Z B C\nend\n", 3, 1, "duplicate record: 'axes' may appear only once"},
       {"nan", kHead + "var 501 nan\nend\n", 3, 9, "non-finite value 'nan'"},
       {"inf_rotary", kHead + "work G54 B=inf\nend\n", 3, 12, "non-finite value 'inf'"},
-      {"overflow", kHead + "var 500 1e999\nend\n", 3, 9,
-       "number '1e999' is out of range of a double"},
-      {"truncated", kHead + "tool 1 hg=5\n", 3, 12,
-       "file ends without an 'end' record (truncated?)"},
+      {"overflow", kHead + "var 500 1e999\nend\n", 3, 9, "number '1e999' is out of range of a double"},
+      {"truncated", kHead + "tool 1 hg=5\n", 3, 12, "file ends without an 'end' record (truncated?)"},
       {"after_end", kHead + "end\nvar 500 1\n", 4, 1, "unexpected 'var' after the 'end' record"},
       {"axes_mismatch", "pivot-offsets 1\naxes X Y Z A C\nend\n", 2, 12,
        "offsets file is for axes X Y Z A C, machine has X Y Z B C"},
@@ -507,9 +490,9 @@ TEST(StoreFileTest, BadFilesAreRefusedWithExactPositions) {
     ASSERT_EQ(diags.size(), 1u) << all(diags);
     EXPECT_EQ(diags[0].where.file, p.string());
     EXPECT_EQ(diags[0].severity, Severity::Error);
-    EXPECT_EQ(std::to_string(diags[0].where.line) + ":" + std::to_string(diags[0].where.column) +
-                  ": " + diags[0].message,
-              std::to_string(c.line) + ":" + std::to_string(c.column) + ": " + c.message);
+    EXPECT_EQ(
+        std::to_string(diags[0].where.line) + ":" + std::to_string(diags[0].where.column) + ": " + diags[0].message,
+        std::to_string(c.line) + ":" + std::to_string(c.column) + ": " + c.message);
     EXPECT_TRUE(s == before) << "store changed by a failed load";
   }
 }
@@ -593,8 +576,7 @@ TEST(AtomicSaveTest, NonexistentDirectoryFails) {
   ASSERT_EQ(diags.size(), 1u);
   EXPECT_EQ(diags[0].where.file, p.string());
   EXPECT_EQ(diags[0].severity, Severity::Error);
-  EXPECT_EQ(diags[0].message.rfind("cannot save: cannot create temporary file", 0), 0u)
-      << diags[0].message;
+  EXPECT_EQ(diags[0].message.rfind("cannot save: cannot create temporary file", 0), 0u) << diags[0].message;
   EXPECT_FALSE(fs::exists(dir / "missing"));
 
   // Parent is a regular file (ENOTDIR): also refused, nothing created.
@@ -728,8 +710,8 @@ TEST(AtomicSaveTest, KilledSaveLeavesACompleteFile) {
     for (const std::string& f : stray) EXPECT_EQ(f.rfind("off.txt.tmp.", 0), 0u) << f;
     stray_max = std::max(stray_max, static_cast<int>(stray.size()));
   }
-  std::cout << "[ info     ] after 20 kills: " << saw_a << "x version A, " << saw_b
-            << "x version B, " << stray_max << " stray temp file(s)\n";
+  std::cout << "[ info     ] after 20 kills: " << saw_a << "x version A, " << saw_b << "x version B, " << stray_max
+            << " stray temp file(s)\n";
 }
 
 }  // namespace

@@ -266,8 +266,7 @@ TEST(ParamsCli, CheckPivotsFindsTheNineMicronX) {
   TempDir d;
   const std::string f = d / "bc.params", off = d / "bc.offsets";
   ASSERT_EQ(params({"unlock", "--params", f, "--machine", "bc-trunnion"}).code, 0);
-  ASSERT_EQ(params({"set", "--params", f, "19700=-299.998", "19702=-450.003", "19703=0.001", "19704=-0.004"}).code,
-            0);
+  ASSERT_EQ(params({"set", "--params", f, "19700=-299.998", "19702=-450.003", "19703=0.001", "19704=-0.004"}).code, 0);
   ASSERT_EQ(params({"lock", "--params", f}).code, 0);
   write_text(off, "pivot-offsets 1\naxes X Y Z B C\nwork G54 X=-299.988 Y=-200.004 Z=-450.003\nend\n");
   Result r = params({"check-pivots", "--params", f, "--machine", "bc-trunnion", "--offsets", off});

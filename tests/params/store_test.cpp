@@ -219,15 +219,15 @@ TEST(ParamsDefinitions, EveryNamedParameterExistsWithItsType) {
     const char* fact;
   };
   std::vector<Want> want = {
-      {1401, Type::Bit, false, "U"},   {1422, Type::Real, false, "S"},  {3401, Type::Bit, false, "U"},
-      {3410, Type::Real, false, "U"},  {6004, Type::Bit, false, "U"},   {8000, Type::Bit, false, "U"},
-      {12321, Type::Int, false, "S"},  {12322, Type::Real, false, "S"}, {19604, Type::Bit, false, "S"},
-      {19665, Type::Bit, true, "U"},   {19666, Type::Real, true, "S"},  {19680, Type::Int, true, "S"},
-      {19681, Type::Int, true, "S"},   {19682, Type::Int, true, "U"},   {19683, Type::Real, true, "U"},
-      {19684, Type::Int, true, "S"},   {19685, Type::Real, true, "S"},  {19686, Type::Int, true, "S"},
-      {19687, Type::Int, true, "U"},   {19688, Type::Real, true, "U"},  {19689, Type::Int, true, "S"},
-      {19690, Type::Real, true, "S"},  {19696, Type::Bit, true, "S"},   {19697, Type::Int, true, "U"},
-      {19698, Type::Real, true, "U"},  {19699, Type::Real, true, "U"},  {19745, Type::Real, false, "S"},
+      {1401, Type::Bit, false, "U"},  {1422, Type::Real, false, "S"},  {3401, Type::Bit, false, "U"},
+      {3410, Type::Real, false, "U"}, {6004, Type::Bit, false, "U"},   {8000, Type::Bit, false, "U"},
+      {12321, Type::Int, false, "S"}, {12322, Type::Real, false, "S"}, {19604, Type::Bit, false, "S"},
+      {19665, Type::Bit, true, "U"},  {19666, Type::Real, true, "S"},  {19680, Type::Int, true, "S"},
+      {19681, Type::Int, true, "S"},  {19682, Type::Int, true, "U"},   {19683, Type::Real, true, "U"},
+      {19684, Type::Int, true, "S"},  {19685, Type::Real, true, "S"},  {19686, Type::Int, true, "S"},
+      {19687, Type::Int, true, "U"},  {19688, Type::Real, true, "U"},  {19689, Type::Int, true, "S"},
+      {19690, Type::Real, true, "S"}, {19696, Type::Bit, true, "S"},   {19697, Type::Int, true, "U"},
+      {19698, Type::Real, true, "U"}, {19699, Type::Real, true, "U"},  {19745, Type::Real, false, "S"},
   };
   for (int n = 19700; n <= 19714; ++n)
     want.push_back({n, Type::Real, true, (n <= 19702 || (n >= 19706 && n <= 19708)) ? "U" : "S"});
@@ -439,7 +439,8 @@ TEST(ParamsWrites, ExplainMessages) {
   EXPECT_EQ(Store::explain(WriteStatus::OutOfRange, 19700),
             "No. 19700: value out of range (-999999.999..999999.999 mm)");
   EXPECT_EQ(Store::explain(WriteStatus::OutOfRange, 1401), "No. 1401: a bit is 0 or 1, a whole value 8 bits (0..255)");
-  EXPECT_EQ(Store::explain(WriteStatus::NotABit, 1422), "No. 1422 is not a bit parameter: write it whole, without #bit");
+  EXPECT_EQ(Store::explain(WriteStatus::NotABit, 1422),
+            "No. 1422 is not a bit parameter: write it whole, without #bit");
   EXPECT_EQ(Store::explain(WriteStatus::NotABit, 1401), "No. 1401: bits are numbered #0..#7");
 }
 
@@ -485,8 +486,8 @@ TEST(ParamsFromMachine, OffsetLinesSensesAndDirections) {
   // C line 50 mm in +X and 10 mm in -Y of the B pivot, at a height that is
   // not on the B line's level: only the part normal to C is kept.
   kin::MachineModel m = bc_table({-250, -210, 37});
-  m.axes[3].sense = -1;                               // B left-handed
-  m.axes[4].direction = Eigen::Vector3d(0, 0, -1);    // C along -Z, sense +1
+  m.axes[3].sense = -1;                             // B left-handed
+  m.axes[4].direction = Eigen::Vector3d(0, 0, -1);  // C along -Z, sense +1
   const Store p = Store::from_machine(m);
   expect_triple(p, 19703, {50, -10, 0});
   EXPECT_EQ(p.value(19684), 1);
@@ -537,8 +538,8 @@ TEST(ParamsFromMachine, ThreeAxisOnlyTheType) {
 }
 
 TEST(ParamsBeliefModel, RoundTripKeepsForwardKinematics) {
-  const std::vector<kin::MachineModel> machines = {bc_table(), ac_table(), bc_table({-250, -210, 37}),
-                                                   head_head(), head_table()};
+  const std::vector<kin::MachineModel> machines = {bc_table(), ac_table(), bc_table({-250, -210, 37}), head_head(),
+                                                   head_table()};
   unsigned seed = 12345;
   for (const kin::MachineModel& m : machines) {
     SCOPED_TRACE(m.name);
@@ -631,7 +632,9 @@ Store random_store(unsigned seed) {
     if (rng() % 4 == 0) continue;  // some stay at their defaults
     double v = 0;
     switch (d.type) {
-      case Type::Bit: v = static_cast<double>(rng() % 256); break;
+      case Type::Bit:
+        v = static_cast<double>(rng() % 256);
+        break;
       case Type::Int:
         if (d.number == 19680) {
           const double codes[] = {0, 2, 12, 21};
@@ -736,7 +739,8 @@ std::vector<BadFile> bad_files() {
        "unsupported parameter file version 2 (this build reads version 1)"},
       {"bad_version", "pivot-params one\n", 1, 14, "bad format version 'one'"},
       {"no_version", "pivot-params\n", 1, 13, "missing format version after 'pivot-params'"},
-      {"no_pwe", "pivot-params 1\nN19700 P1\nend\n", 2, 1, "expected 'pwe 0' or 'pwe 1' after the header, got 'N19700'"},
+      {"no_pwe", "pivot-params 1\nN19700 P1\nend\n", 2, 1,
+       "expected 'pwe 0' or 'pwe 1' after the header, got 'N19700'"},
       {"bad_pwe", "pivot-params 1\npwe 2\nend\n", 2, 5, "bad PWE value '2' (expected 0 or 1)"},
       {"duplicate_pwe", kHead + "pwe 1\nend\n", 3, 1,
        "duplicate record: 'pwe' may appear only once, right after the header"},
@@ -792,9 +796,9 @@ TEST(ParamsFile, BadFilesAreRefusedWithExactPositions) {
     ASSERT_EQ(diags.size(), 1u) << all(diags);
     EXPECT_EQ(diags[0].where.file, p.string());
     EXPECT_EQ(diags[0].severity, Severity::Error);
-    EXPECT_EQ(std::to_string(diags[0].where.line) + ":" + std::to_string(diags[0].where.column) + ": " +
-                  diags[0].message,
-              std::to_string(c.line) + ":" + std::to_string(c.column) + ": " + c.message);
+    EXPECT_EQ(
+        std::to_string(diags[0].where.line) + ":" + std::to_string(diags[0].where.column) + ": " + diags[0].message,
+        std::to_string(c.line) + ":" + std::to_string(c.column) + ": " + c.message);
     EXPECT_TRUE(same(s, before)) << "store changed by a failed load";
     EXPECT_EQ(s.audit().size(), before.audit().size());
   }

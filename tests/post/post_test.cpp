@@ -74,8 +74,8 @@ std::vector<ClPoint> sphere_patch() {
   v.push_back(ClPoint{centre + Eigen::Vector3d(0, 0, r), Eigen::Vector3d::UnitZ(), 0});
   for (double polar = 15; polar <= 60; polar += 15)
     for (double az = 0; az < 360; az += 30) {
-      const Eigen::Vector3d n(std::sin(polar * kDeg) * std::cos(az * kDeg), std::sin(polar * kDeg) * std::sin(az * kDeg),
-                              std::cos(polar * kDeg));
+      const Eigen::Vector3d n(std::sin(polar * kDeg) * std::cos(az * kDeg),
+                              std::sin(polar * kDeg) * std::sin(az * kDeg), std::cos(polar * kDeg));
       v.push_back(ClPoint{centre + r * n, n, 0});
     }
   return v;
@@ -326,8 +326,8 @@ TEST(PostGeometry, NominalPivotIsWhereTheRotaryLinesMeet) {
 TEST(PostGeometry, EulerZxzRoundTripsAndMatchesTheController) {
   std::mt19937 rng(20261213);
   std::normal_distribution<double> g;
-  std::vector<Eigen::Vector3d> axes = {Eigen::Vector3d::UnitZ(), -Eigen::Vector3d::UnitZ(), Eigen::Vector3d::UnitX(),
-                                       -Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitY(), Eigen::Vector3d(1, 1, 0)};
+  std::vector<Eigen::Vector3d> axes = {Eigen::Vector3d::UnitZ(),  -Eigen::Vector3d::UnitZ(), Eigen::Vector3d::UnitX(),
+                                       -Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitY(),  Eigen::Vector3d(1, 1, 0)};
   for (int k = 0; k < 200; ++k) axes.emplace_back(g(rng), g(rng), g(rng));
   for (Eigen::Vector3d a : axes) {
     a.normalize();
@@ -561,16 +561,17 @@ TEST(PostModes, ContinuousModesGiveTheSameTrace) {
   const RunOutcome dpp = run_posted(post(mc, cl, PostMode::Dpp).program, yaml, "same-dpp");
   ASSERT_EQ(dpp.rc, 0) << dpp.err;
   for (PostMode mode : {PostMode::Rtdfo, PostMode::Rtcp}) {
-    const RunOutcome o = run_posted(post(mc, cl, mode).program, yaml, "same-" + std::string(pivot::kin::mode_name(mode)));
+    const RunOutcome o =
+        run_posted(post(mc, cl, mode).program, yaml, "same-" + std::string(pivot::kin::mode_name(mode)));
     ASSERT_EQ(o.rc, 0) << o.err;
     pivot::sim::DiffOptions d;
     d.tol_mm = 1e-6;
     pivot::sim::DiffResult res;
     std::vector<pivot::Diagnostic> diags;
     ASSERT_TRUE(pivot::sim::diff_traces(dpp.trace, o.trace, d, res, diags));
-    EXPECT_TRUE(res.within_tolerance()) << pivot::kin::mode_name(mode) << ": max " << res.max_tip_mm
-                                        << " mm at sample " << res.max_tip_sample << ", only in A " << res.only_in_a
-                                        << ", only in B " << res.only_in_b;
+    EXPECT_TRUE(res.within_tolerance()) << pivot::kin::mode_name(mode) << ": max " << res.max_tip_mm << " mm at sample "
+                                        << res.max_tip_sample << ", only in A " << res.only_in_a << ", only in B "
+                                        << res.only_in_b;
   }
 }
 
@@ -665,10 +666,10 @@ TEST(PostCli, CommandWritesTheProgramAndTakesThePivotFromOffsets) {
   const fs::path offsets = tmpdir() / "cli.offsets";
   write_file(offsets, "pivot-offsets 1\naxes X Y Z B C\nwork G54 X=-299.991 Y=-200.006 Z=-450.003 B=0 C=0\nend\n");
   const fs::path out_nc = tmpdir() / "cli-out.nc";
-  const pivot::test::SpawnResult r = pivot::test::run_pivot(
-      "post " + pivot::test::quote(cl.string()) + " --machine bc-trunnion --mode rtcp -o " +
-      pivot::test::quote(out_nc.string()) + " --offsets " + pivot::test::quote(offsets.string()) +
-      " --feed 2500 --tool-length 80");
+  const pivot::test::SpawnResult r =
+      pivot::test::run_pivot("post " + pivot::test::quote(cl.string()) + " --machine bc-trunnion --mode rtcp -o " +
+                             pivot::test::quote(out_nc.string()) + " --offsets " +
+                             pivot::test::quote(offsets.string()) + " --feed 2500 --tool-length 80");
   ASSERT_EQ(r.code, 0) << r;
   EXPECT_NE(r.out.find("49 cutter locations posted for rtcp on bc-trunnion"), std::string::npos) << r;
   const std::string nc = read_file(out_nc);

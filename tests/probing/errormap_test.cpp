@@ -16,7 +16,9 @@ kin::MachineModel bc() {
   for (const char* n : {"X", "Y", "Z"}) {
     kin::Axis a;
     a.name = n;
-    a.direction = n[0] == 'X' ? Eigen::Vector3d::UnitX() : n[0] == 'Y' ? Eigen::Vector3d::UnitY() : Eigen::Vector3d::UnitZ();
+    a.direction = n[0] == 'X'   ? Eigen::Vector3d::UnitX()
+                  : n[0] == 'Y' ? Eigen::Vector3d::UnitY()
+                                : Eigen::Vector3d::UnitZ();
     m.axes.push_back(a);
     m.tool_chain.push_back(static_cast<int>(m.axes.size()) - 1);
   }
@@ -40,9 +42,9 @@ probe::ProbeCycle cyc(double b, double c) { return {b, c, Eigen::Vector3d::Zero(
 TEST(ProbeLog, ParsesSixOrSevenFieldsAndSkipsComments) {
   std::vector<probe::ProbeCycle> c;
   std::vector<Diagnostic> d;
-  ASSERT_TRUE(probe::parse_probe_log({"# reference", "0,0,1,2,3,15.69", "", "0,15, 1.5 ,2,3,15.69,12.5", "0,30,1,2,3,15.69",
-                                      "0,45,1,2,3,15.69"},
-                                     "l.log", c, d));
+  ASSERT_TRUE(probe::parse_probe_log(
+      {"# reference", "0,0,1,2,3,15.69", "", "0,15, 1.5 ,2,3,15.69,12.5", "0,30,1,2,3,15.69", "0,45,1,2,3,15.69"},
+      "l.log", c, d));
   ASSERT_EQ(c.size(), 4u);
   EXPECT_EQ(c[1].line, 4);
   EXPECT_DOUBLE_EQ(c[1].centre_mm.x(), 1.5);
@@ -53,7 +55,8 @@ TEST(ProbeLog, BadLinesAreReportedAtFileLineColumn) {
   std::vector<probe::ProbeCycle> c;
   std::vector<Diagnostic> d;
   EXPECT_FALSE(probe::parse_probe_log({"0,0,1,2,3"}, "l.log", c, d));
-  EXPECT_EQ(format(d.at(0)), "l.log:1:1: error: 5 fields, expected 6 or 7 (b_deg,c_deg,x_mm,y_mm,z_mm,radius_mm[,t_s])");
+  EXPECT_EQ(format(d.at(0)),
+            "l.log:1:1: error: 5 fields, expected 6 or 7 (b_deg,c_deg,x_mm,y_mm,z_mm,radius_mm[,t_s])");
   d.clear();
   EXPECT_FALSE(probe::parse_probe_log({"0,0,1,2,3,4", "0,15,1,nan,3,4"}, "l.log", c, d));
   EXPECT_EQ(format(d.at(0)),

@@ -52,8 +52,7 @@ MachineModel three_axis() {
   MachineModel m;
   m.name = "mill";
   m.kind = MachineKind::ThreeAxis;
-  m.axes = {linear("X", Vector3d::UnitX()), linear("Y", Vector3d::UnitY()),
-            linear("Z", Vector3d::UnitZ())};
+  m.axes = {linear("X", Vector3d::UnitX()), linear("Y", Vector3d::UnitY()), linear("Z", Vector3d::UnitZ())};
   m.tool_chain = {0, 1, 2};
   return m;
 }
@@ -63,9 +62,8 @@ MachineModel bc(const Vector3d& pB, const Vector3d& pC) {
   MachineModel m;
   m.name = "bc";
   m.kind = MachineKind::TableTable;
-  m.axes = {linear("X", Vector3d::UnitX()), linear("Y", Vector3d::UnitY()),
-            linear("Z", Vector3d::UnitZ()), rotary("B", Vector3d::UnitY(), pB),
-            rotary("C", Vector3d::UnitZ(), pC)};
+  m.axes = {linear("X", Vector3d::UnitX()), linear("Y", Vector3d::UnitY()), linear("Z", Vector3d::UnitZ()),
+            rotary("B", Vector3d::UnitY(), pB), rotary("C", Vector3d::UnitZ(), pC)};
   m.tool_chain = {0, 1, 2};
   m.table_chain = {3, 4};
   return m;
@@ -107,9 +105,7 @@ ProbeTool tool(double pretravel = 0.5, double sigma = 0.0, std::uint64_t seed = 
   t.seed = seed;
   return t;
 }
-std::vector<SphereArtefact> one_sphere(const Vector3d& c = Vector3d::Zero()) {
-  return {SphereArtefact{"S1", c, 10.0}};
-}
+std::vector<SphereArtefact> one_sphere(const Vector3d& c = Vector3d::Zero()) { return {SphereArtefact{"S1", c, 10.0}}; }
 
 // --- trigger ------------------------------------------------------------------
 
@@ -139,12 +135,12 @@ TEST(Probe, AxisAlignedTouchesHitTheHandComputedDistance) {
 
 TEST(Probe, NoContactMovingAwayAndStartingDeflected) {
   ProbeSimulator p(three_axis(), one_sphere(), tool());
-  EXPECT_FALSE(p.trigger(j3({-50, 20, 0}), j3({50, 20, 0}), kL));   // passes by
+  EXPECT_FALSE(p.trigger(j3({-50, 20, 0}), j3({50, 20, 0}), kL));      // passes by
   EXPECT_FALSE(p.trigger(j3({-50, 12.5, 0}), j3({50, 12.5, 0}), kL));  // tangent only
-  EXPECT_FALSE(p.trigger(j3({-50, 0, 0}), j3({-20, 0, 0}), kL));    // stops short
-  EXPECT_FALSE(p.trigger(j3({-20, 0, 0}), j3({-50, 0, 0}), kL));    // moving away
-  EXPECT_FALSE(p.trigger(j3({20, 0, 0}), j3({50, 0, 0}), kL));      // sphere behind
-  EXPECT_FALSE(p.trigger(j3({-20, 0, 0}), j3({-20, 0, 0}), kL));    // no motion
+  EXPECT_FALSE(p.trigger(j3({-50, 0, 0}), j3({-20, 0, 0}), kL));       // stops short
+  EXPECT_FALSE(p.trigger(j3({-20, 0, 0}), j3({-50, 0, 0}), kL));       // moving away
+  EXPECT_FALSE(p.trigger(j3({20, 0, 0}), j3({50, 0, 0}), kL));         // sphere behind
+  EXPECT_FALSE(p.trigger(j3({-20, 0, 0}), j3({-20, 0, 0}), kL));       // no motion
   // between first contact (13) and the trigger (12.5): not yet triggered
   EXPECT_FALSE(p.trigger(j3({-12.8, 0, 0}), j3({-40, 0, 0}), kL));
   // starts deflected (inside 12.5): fires at once, u = 0, whatever the direction
@@ -187,8 +183,7 @@ TEST(Probe, LobingAddsDirectionDependentPretravel) {
 }
 
 TEST(Probe, EarliestOfSeveralArtefactsWins) {
-  std::vector<SphereArtefact> a = {{"far", Vector3d(100, 0, 0), 10.0},
-                                   {"near", Vector3d(40, 0, 0), 5.0}};
+  std::vector<SphereArtefact> a = {{"far", Vector3d(100, 0, 0), 10.0}, {"near", Vector3d(40, 0, 0), 5.0}};
   ProbeSimulator p(three_axis(), a, tool());
   const std::optional<TriggerHit> h = p.trigger_hit(j3({0, 0, 0}), j3({200, 0, 0}), kL);
   ASSERT_TRUE(h);
@@ -203,8 +198,7 @@ TEST(Probe, RotatedTableMovesTheSphereInTheMachineFrame) {
   // table-frame centre 20 mm off the C axis in +X, 100 above the B pivot
   ProbeSimulator p(bc(pB, pC), one_sphere(Vector3d(-280, -200, -350)), tool());
   // C = 90: centre at machine (-300, -180, -350); approach along -Y
-  std::optional<double> u =
-      p.trigger(j5({-300, -100, -350}, 0, 90 * kDeg), j5({-300, -180, -350}, 0, 90 * kDeg), kL);
+  std::optional<double> u = p.trigger(j5({-300, -100, -350}, 0, 90 * kDeg), j5({-300, -180, -350}, 0, 90 * kDeg), kL);
   ASSERT_TRUE(u);
   EXPECT_NEAR(*u, (80.0 - 12.5) / 80.0, 1e-12);
   // B = 90, C = 0: Ry(90) (20, 0, 100) = (100, 0, -20): centre at (-200, -200, -470)
@@ -216,8 +210,7 @@ TEST(Probe, RotatedTableMovesTheSphereInTheMachineFrame) {
 }
 
 TEST(Probe, MisuseThrows) {
-  EXPECT_THROW(ProbeSimulator(three_axis(), {{"bad", Vector3d::Zero(), 0.0}}, tool()),
-               std::invalid_argument);
+  EXPECT_THROW(ProbeSimulator(three_axis(), {{"bad", Vector3d::Zero(), 0.0}}, tool()), std::invalid_argument);
   EXPECT_THROW(ProbeSimulator(three_axis(), one_sphere(), tool(0.0, -1.0)), std::invalid_argument);
   ProbeSimulator p(three_axis(), one_sphere(), tool());
   EXPECT_THROW(p.trigger(j5({0, 0, 0}, 0, 0), j3({0, 0, 0}), kL), std::invalid_argument);
@@ -294,8 +287,7 @@ std::vector<Vector3d> nine_touches(const Vector3d& c, double r) {
   }
   for (int k = 0; k < 4; ++k) {
     const double a = (45.0 + k * 90.0) * kDeg, lat = 45.0 * kDeg;
-    p.push_back(c + r * Vector3d(std::cos(lat) * std::cos(a), std::cos(lat) * std::sin(a),
-                                 std::sin(lat)));
+    p.push_back(c + r * Vector3d(std::cos(lat) * std::cos(a), std::cos(lat) * std::sin(a), std::sin(lat)));
   }
   return p;
 }
@@ -360,8 +352,7 @@ TEST(FitSphere, DegenerateInputIsNotOk) {
   EXPECT_FALSE(fit_sphere({}).ok);
   EXPECT_FALSE(fit_sphere({{0, 0, 1}, {1, 0, 0}, {0, 1, 0}}).ok);
   std::vector<Vector3d> equator;
-  for (int k = 0; k < 8; ++k)
-    equator.push_back(Vector3d(std::cos(k * 45 * kDeg), std::sin(k * 45 * kDeg), 0.0));
+  for (int k = 0; k < 8; ++k) equator.push_back(Vector3d(std::cos(k * 45 * kDeg), std::sin(k * 45 * kDeg), 0.0));
   EXPECT_FALSE(fit_sphere(equator).ok);
   EXPECT_FALSE(fit_sphere({{1, 1, 1}, {1, 1, 1}, {1, 1, 1}, {1, 1, 1}}).ok);
 }
@@ -414,8 +405,7 @@ TEST(FitCircle, TiltedPlane) {
 TEST(FitCircle, DegenerateInput) {
   EXPECT_FALSE(fit_circle({{0, 0, 0}, {1, 0, 0}}, Vector3d::UnitZ()).ok);
   EXPECT_FALSE(fit_circle({{0, 0, 0}, {1, 0, 0}, {2, 0, 5}}, Vector3d::UnitZ()).ok);  // collinear in-plane
-  EXPECT_THROW(fit_circle({{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}, Vector3d::Zero()),
-               std::invalid_argument);
+  EXPECT_THROW(fit_circle({{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}, Vector3d::Zero()), std::invalid_argument);
 }
 
 // --- location estimate --------------------------------------------------------------
@@ -423,9 +413,27 @@ TEST(FitCircle, DegenerateInput) {
 struct Map {
   std::vector<double> b, c;
 };
-Map map1() { Map m; for (int k = 0; k < 24; ++k) { m.b.push_back(0); m.c.push_back(15.0 * k * kDeg); } return m; }
-Map map_b(double b_deg) { Map m = map1(); for (double& b : m.b) b = b_deg * kDeg; return m; }
-Map map4() { Map m; for (int k = -6; k <= 6; ++k) { m.b.push_back(15.0 * k * kDeg); m.c.push_back(0); } return m; }
+Map map1() {
+  Map m;
+  for (int k = 0; k < 24; ++k) {
+    m.b.push_back(0);
+    m.c.push_back(15.0 * k * kDeg);
+  }
+  return m;
+}
+Map map_b(double b_deg) {
+  Map m = map1();
+  for (double& b : m.b) b = b_deg * kDeg;
+  return m;
+}
+Map map4() {
+  Map m;
+  for (int k = -6; k <= 6; ++k) {
+    m.b.push_back(15.0 * k * kDeg);
+    m.c.push_back(0);
+  }
+  return m;
+}
 Map join(std::initializer_list<Map> maps) {
   Map out;
   for (const Map& m : maps) {
@@ -436,8 +444,7 @@ Map join(std::initializer_list<Map> maps) {
 }
 
 /// e from the point transform: true pivots minus believed pivots, plus k.
-std::vector<Vector3d> errors_of(const Map& m, const Vector3d& dB, const Vector3d& dC,
-                                const Vector3d& k) {
+std::vector<Vector3d> errors_of(const Map& m, const Vector3d& dB, const Vector3d& dC, const Vector3d& k) {
   const Vector3d pB(-300, -200, -450), pC(-300, -200, 0), s(-300, -200, -350);
   std::vector<Vector3d> e;
   for (size_t i = 0; i < m.b.size(); ++i)
@@ -538,13 +545,12 @@ constexpr double kInflation = 0.250, kG54YMismatch = 0.057;
 
 Pivots p1970x_stored() {
   const Vector3d inflate(kInflation, kInflation, kInflation);
-  return {kTrueB + Vector3d(0.002, 0.0, -0.003) + inflate,
-          kTrueC + Vector3d(-0.001, 0.002, 0.0) + inflate};
+  return {kTrueB + Vector3d(0.002, 0.0, -0.003) + inflate, kTrueC + Vector3d(-0.001, 0.002, 0.0) + inflate};
 }
 Pivots g54_stored() {
   const Vector3d b0 = kTrueB + Vector3d(0.002, 0.0, -0.003), c0 = kTrueC + Vector3d(-0.001, 0.002, 0.0);
-  const Vector3d g54 = Vector3d(c0.x() + 0.009, c0.y(), b0.z()) +
-                       Vector3d(kInflation, kInflation + kG54YMismatch, kInflation);
+  const Vector3d g54 =
+      Vector3d(c0.x() + 0.009, c0.y(), b0.z()) + Vector3d(kInflation, kInflation + kG54YMismatch, kInflation);
   return {g54, g54};  // one pivot for both axes (eq. 10)
 }
 
@@ -575,8 +581,8 @@ TEST(Science, MapRadiiEqualThePivotMismatch) {
   // the numbers themselves: P1970x |(-0.249, -0.252)|, G54 |(-0.258, -0.309)|
   EXPECT_NEAR(fit_circle(science_errors(p1970x_stored(), map1()), Vector3d::UnitZ()).radius_mm,
               std::hypot(0.249, 0.252), 1e-9);
-  EXPECT_NEAR(fit_circle(science_errors(g54_stored(), map1()), Vector3d::UnitZ()).radius_mm,
-              std::hypot(0.258, 0.309), 1e-9);
+  EXPECT_NEAR(fit_circle(science_errors(g54_stored(), map1()), Vector3d::UnitZ()).radius_mm, std::hypot(0.258, 0.309),
+              1e-9);
 }
 
 TEST(Science, NineProbeTouchesReproduceTheClosedForm) {

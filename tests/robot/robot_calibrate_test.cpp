@@ -75,11 +75,11 @@ calib::RobotData synth(const calib::RobotModel& truth, int n, double noise_mm, s
     calib::RobotPoseInput in = calib::robot_pose_input(truth, p, prev);
     if (bump_j3_rad) in.q_rad(2) += bump_j3_rad(p.q_deg[2]);
     const double t = p.seq - 1.0;
-    const Eigen::Vector3d fdrift = fixed_tau > 0 ? Eigen::Vector3d(fixed_drift_amp_mm * (1 - std::exp(-t / fixed_tau)))
-                                                 : Eigen::Vector3d::Zero();
+    const Eigen::Vector3d fdrift =
+        fixed_tau > 0 ? Eigen::Vector3d(fixed_drift_amp_mm * (1 - std::exp(-t / fixed_tau))) : Eigen::Vector3d::Zero();
     for (int k = 0; k < 3; ++k) {
-      p.tool_mm[static_cast<size_t>(k)] = calib::robot_predict(truth, truth.p, in, k) + fdrift +
-                                          noise_mm * Eigen::Vector3d(nd(), nd(), nd());
+      p.tool_mm[static_cast<size_t>(k)] =
+          calib::robot_predict(truth, truth.p, in, k) + fdrift + noise_mm * Eigen::Vector3d(nd(), nd(), nd());
       p.tool_ok[static_cast<size_t>(k)] = true;
       p.fixed_mm[static_cast<size_t>(k)] = fixed_ref[k] + fdrift + noise_mm * Eigen::Vector3d(nd(), nd(), nd());
       p.fixed_ok[static_cast<size_t>(k)] = true;
@@ -279,9 +279,7 @@ TEST(RobotCalibrate, LocalBumpIsFlaggedWithItsRegion) {
   // cosine, only for q3 in [0, 12] deg (~9 % of the poses; ~25 um at the tool).
   // The loop cannot explain it; the residual study must flag q3 and say where.
   const calib::RobotModel truth = truth_model();
-  auto bump = +[](double q3) {
-    return (q3 > 0 && q3 < 12) ? 80e-6 * 0.5 * (1 - std::cos(2 * M_PI * q3 / 12)) : 0.0;
-  };
+  auto bump = +[](double q3) { return (q3 > 0 && q3 < 12) ? 80e-6 * 0.5 * (1 - std::cos(2 * M_PI * q3 / 12)) : 0.0; };
   const calib::RobotData d = synth(truth, 900, 0.005, 31, Eigen::Vector3d::Zero(), 0, bump);
   calib::RobotCalibrationOptions o;
   o.fit_first = 1;
@@ -298,8 +296,10 @@ TEST(RobotCalibrate, LocalBumpIsFlaggedWithItsRegion) {
   const calib::StudyFactor* q3 = nullptr;
   double others = 1;
   for (const auto& f : r.study_after) {
-    if (f.name == "q3_deg") q3 = &f;
-    else if (f.name.rfind("q", 0) == 0) others = std::min(others, f.p_corrected);
+    if (f.name == "q3_deg")
+      q3 = &f;
+    else if (f.name.rfind("q", 0) == 0)
+      others = std::min(others, f.p_corrected);
   }
   ASSERT_NE(q3, nullptr);
   EXPECT_LT(q3->p_corrected, 1e-3) << q3->max_z;

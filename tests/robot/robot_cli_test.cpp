@@ -36,8 +36,10 @@ int run(std::vector<std::string> args, std::string& out, std::string& err) {
   }
   std::ostringstream o, e;
   int rc = 2;
-  if (app::robot_command_parsed()) rc = app::run_robot_command(o, e);
-  else if (app::calibrate_command_parsed()) rc = app::run_calibrate_command(o, e);
+  if (app::robot_command_parsed())
+    rc = app::run_robot_command(o, e);
+  else if (app::calibrate_command_parsed())
+    rc = app::run_calibrate_command(o, e);
   out = o.str();
   err = e.str();
   return rc;
@@ -72,10 +74,10 @@ TEST(RobotCli, ImportCalibratePredictAndTheShippedModel) {
             0)
       << err;
   const std::string cal_out = out;
-  ASSERT_EQ(run({"predict", (tmp / "m.json").string(), (tmp / "data.csv").string(), "--json",
-                 (tmp / "r.json").string()},
-                out, err),
-            0)
+  ASSERT_EQ(
+      run({"predict", (tmp / "m.json").string(), (tmp / "data.csv").string(), "--json", (tmp / "r.json").string()}, out,
+          err),
+      0)
       << err;
   const std::string r = slurp(tmp / "r.json");
   const double rms = json_number(r, "rms_mm"), p95 = json_number(r, "p95_mm"), mx = json_number(r, "max_mm");
@@ -129,8 +131,14 @@ TEST(RobotCli, BadInput) {
   EXPECT_NE(err.find("measured_joints.txt: error: missing (required)"), std::string::npos) << err;
   const fs::path tmp = fs::temp_directory_path() / ("pivot_robot_cli_bad_" + std::to_string(::getpid()));
   fs::create_directories(tmp);
-  { std::ofstream o(tmp / "m.json"); o << "{\"format\": \"pivot-robot-model v1\",\n \"joints\": 3}\n"; }
-  { std::ofstream o(tmp / "d.csv"); o << "# format: robot-lt v1\n1,2\n"; }
+  {
+    std::ofstream o(tmp / "m.json");
+    o << "{\"format\": \"pivot-robot-model v1\",\n \"joints\": 3}\n";
+  }
+  {
+    std::ofstream o(tmp / "d.csv");
+    o << "# format: robot-lt v1\n1,2\n";
+  }
   EXPECT_EQ(run({"predict", (tmp / "m.json").string(), (tmp / "d.csv").string()}, out, err), 1);
   EXPECT_NE(err.find("m.json:2:"), std::string::npos) << err;
   EXPECT_EQ(run({"calibrate", (tmp / "d.csv").string(), "--machine", "abb-irb120"}, out, err), 1);

@@ -96,9 +96,9 @@ TEST(RobotCsv, MalformedLines) {
   calib::RobotData d;
   std::vector<Diagnostic> diags;
   // too few fields, a half-given triple, a seq that goes back, no format line
-  const std::string text = header() + "1," + kJoints + "\n" + "2," + kJoints + ",2600,,-8,2600,130,-150,2630,270,-100," +
-                           kFixed + "\n" + "5," + kJoints + "," + kTools + "," + kFixed + "\n" + "4," + kJoints + "," +
-                           kTools + "," + kFixed + "\n";
+  const std::string text = header() + "1," + kJoints + "\n" + "2," + kJoints +
+                           ",2600,,-8,2600,130,-150,2630,270,-100," + kFixed + "\n" + "5," + kJoints + "," + kTools +
+                           "," + kFixed + "\n" + "4," + kJoints + "," + kTools + "," + kFixed + "\n";
   EXPECT_FALSE(calib::read_robot_csv_text(text, "m.csv", d, diags));
   const std::string s = all(diags);
   EXPECT_NE(s.find("m.csv:4:1: error: expected 31 comma-separated fields, got 13"), std::string::npos) << s;
@@ -130,12 +130,18 @@ TEST(AbbLtImport, MismatchedRowCountsNameTheFile) {
   EXPECT_NE(s.find("measured_SMR_2.txt:3: error: 3 rows, but measured_joints.txt has 4"), std::string::npos) << s;
   // NaN in a table: file:line:col
   write("measured_SMR_2.txt", 4, 3);
-  { std::ofstream o(dir / "measured_SMR_3.txt"); o << "1 2 3\n4 nan 6\n7 8 9\n1 1 1\n"; }
+  {
+    std::ofstream o(dir / "measured_SMR_3.txt");
+    o << "1 2 3\n4 nan 6\n7 8 9\n1 1 1\n";
+  }
   diags.clear();
   EXPECT_FALSE(calib::import_abb_lt(dir, 1, d, diags));
   EXPECT_NE(all(diags).find("measured_SMR_3.txt:2:3: error: 'nan' is not a finite number"), std::string::npos)
       << all(diags);
-  { std::ofstream o(dir / "measured_SMR_3.txt"); o << "1 2 3\n0 0 0\n7 8 9\n1 1 1\n"; }
+  {
+    std::ofstream o(dir / "measured_SMR_3.txt");
+    o << "1 2 3\n0 0 0\n7 8 9\n1 1 1\n";
+  }
   diags.clear();
   ASSERT_TRUE(calib::import_abb_lt(dir, 701, d, diags)) << all(diags);
   EXPECT_EQ(d.poses.size(), 4u);

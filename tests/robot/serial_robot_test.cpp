@@ -111,7 +111,8 @@ TEST(RobotYaml, BadInputPointsAtLineAndColumn) {
   EXPECT_NE(all.find("finite"), std::string::npos) << all;
   EXPECT_NE(all.find("bad.yaml:8:"), std::string::npos) << all;
   EXPECT_NE(all.find("unknown key 'thetaoffset_deg'"), std::string::npos) << all;
-  machines::RobotLoadResult five = machines::load_robot_text("name: r\nkind: serial-robot\ndh: [{d_mm: 1}]\n", "f.yaml");
+  machines::RobotLoadResult five =
+      machines::load_robot_text("name: r\nkind: serial-robot\ndh: [{d_mm: 1}]\n", "f.yaml");
   ASSERT_FALSE(five.diagnostics.empty());
   EXPECT_NE(format(five.diagnostics[0]).find("f.yaml:3:"), std::string::npos);
 }

@@ -106,7 +106,7 @@ TEST(Orientation, MetricEstimateIsSecondOrderExactAndEq34IsNotAwayFromAZero) {
   const HelixPath h;
   const double l0 = 0.9;  // a = -0.36 rad here
   const PathPoint p = h.at(l0);
-  const Eigen::Vector2d v(p.a_l, p.c_l);               // reference rotary velocity direction
+  const Eigen::Vector2d v(p.a_l, p.c_l);  // reference rotary velocity direction
   const Eigen::Vector2d perp = Eigen::Vector2d(-v.y() * std::cos(p.a) * std::cos(p.a), v.x());  // G-orthogonal to v
   auto devs = [&](double s) {
     const Eigen::Vector2d eR = s * (perp.normalized() * 40e-6 + v.normalized() * 30e-6);  // ref - actual
@@ -117,8 +117,8 @@ TEST(Orientation, MetricEstimateIsSecondOrderExactAndEq34IsNotAwayFromAZero) {
   };
   const auto [e34_1, met_1] = devs(1.0);
   const auto [e34_01, met_01] = devs(0.1);
-  EXPECT_LT(met_01 / met_1, 0.03);   // O(e^2)
-  EXPECT_GT(e34_01 / e34_1, 0.05);   // eq. (34): first order away from a = 0
+  EXPECT_LT(met_01 / met_1, 0.03);  // O(e^2)
+  EXPECT_GT(e34_01 / e34_1, 0.05);  // eq. (34): first order away from a = 0
   EXPECT_LT(met_1, e34_1);
 }
 

@@ -105,8 +105,8 @@ TEST(DrivesYaml, MissingAxisAndQuantisationWithoutEncoderAreErrors) {
   LoadResult r = load_text(text, "s.yaml");
   ASSERT_FALSE(r.config);
   EXPECT_NE(r.diagnostics[0].message.find("no drive data for axis 'C'"), std::string::npos);
-  text = replace(replace(base, "encoder_quantisation: false", "encoder_quantisation: true"), "encoder: 0.0029, wn: 200, ks: 7",
-                 "wn: 200, ks: 7");
+  text = replace(replace(base, "encoder_quantisation: false", "encoder_quantisation: true"),
+                 "encoder: 0.0029, wn: 200, ks: 7", "wn: 200, ks: 7");
   r = load_text(text, "s.yaml");
   ASSERT_FALSE(r.config);
   EXPECT_NE(r.diagnostics[0].message.find("'encoder'"), std::string::npos);

@@ -20,8 +20,8 @@ using pivot::sim::DiffOptions;
 using pivot::sim::DiffResult;
 using pivot::sim::TraceRow;
 
-TraceRow row(long sample, const Eigen::Vector3d& tip, long motion = -1, const std::string& kind = "G01",
-             long n = -1, const Eigen::Vector3d& axis = Eigen::Vector3d::UnitZ()) {
+TraceRow row(long sample, const Eigen::Vector3d& tip, long motion = -1, const std::string& kind = "G01", long n = -1,
+             const Eigen::Vector3d& axis = Eigen::Vector3d::UnitZ()) {
   TraceRow r;
   r.sample = sample;
   r.source = "p.nc:" + std::to_string(sample + 1);
@@ -153,7 +153,8 @@ TEST(SimDiff, ClosestPointSearchMatchesBruteForce) {
     double worst = 0, sum = 0;
     for (const TraceRow& x : from) {
       double best = 1e300;
-      for (size_t k = 0; k + 1 < to.size(); ++k) best = std::min(best, seg(x.act_tip, to[k].act_tip, to[k + 1].act_tip));
+      for (size_t k = 0; k + 1 < to.size(); ++k)
+        best = std::min(best, seg(x.act_tip, to[k].act_tip, to[k + 1].act_tip));
       worst = std::max(worst, best);
       sum += best;
     }
@@ -168,7 +169,8 @@ TEST(SimDiff, ClosestPointSearchMatchesBruteForce) {
 
 TEST(SimTraceReader, ReadsByColumnNameAndReportsBadInput) {
   pivot::test::TempDir d("pivot-sim-reader");
-  const std::string header = "sample,source,n,kind,time_s,X,act_x,act_y,act_z,act_i,act_j,act_k,cmd_x,cmd_y,cmd_z,cmd_i,cmd_j,cmd_k,extra\n";
+  const std::string header =
+      "sample,source,n,kind,time_s,X,act_x,act_y,act_z,act_i,act_j,act_k,cmd_x,cmd_y,cmd_z,cmd_i,cmd_j,cmd_k,extra\n";
   pivot::test::write_file(d / "ok.csv", "# comment\n" + header + "0,a.nc:3,7,G01,0.5,1,1,2,3,0,0,1,1,2,3,0,0,1,9\n");
   std::vector<TraceRow> rows;
   std::vector<pivot::Diagnostic> diags;

@@ -78,8 +78,10 @@ inline std::vector<std::string> lines_of(const std::string& text) {
 inline std::string quote(const std::string& s) {
   std::string o = "'";
   for (char c : s) {
-    if (c == '\'') o += "'\\''";
-    else o += c;
+    if (c == '\'')
+      o += "'\\''";
+    else
+      o += c;
   }
   return o + "'";
 }

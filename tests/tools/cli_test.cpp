@@ -157,8 +157,7 @@ TEST(cli, HelpOnEverySubcommand) {
       {"--help", {"run", "check", "diff", "offsets", "--version"}},
       {"run --help",
        {"--machine", "--offsets", "--no-save", "--trace", "--state-json", "--endpoints", "--step-mm", "--step-deg",
-        "--decimals", "--block-skip", "--pocket-calculator", "--max-loops", "--program-path", "--progress",
-        "--quiet"}},
+        "--decimals", "--block-skip", "--pocket-calculator", "--max-loops", "--program-path", "--progress", "--quiet"}},
       {"check --help", {"--max-errors"}},
       {"diff --help", {"--tol", "--align", "--which"}},
       {"offsets --help", {"show", "set"}},
@@ -168,7 +167,8 @@ TEST(cli, HelpOnEverySubcommand) {
   for (const H& h : helps) {
     Result r = pivot_cli(h.args);
     EXPECT_EQ(r.code, 0) << h.args << "\n" << r;
-    for (const char* m : h.mentions) EXPECT_TRUE(contains(r.out, m)) << h.args << " does not mention " << m << "\n" << r;
+    for (const char* m : h.mentions)
+      EXPECT_TRUE(contains(r.out, m)) << h.args << " does not mention " << m << "\n" << r;
   }
 }
 
@@ -215,7 +215,7 @@ TEST(cli, SuccessfulRunWritesWholeFilesAndPrintsTheSummary) {
   TempDir d;
   fs::path trace = d.path / "t.csv", state = d.path / "s.json", off = d.path / "o.txt";
   Result r = pivot_cli("run programs/01_linear.nc --trace " + quote(trace.string()) + " --state-json " +
-                   quote(state.string()) + " --offsets " + quote(off.string()));
+                       quote(state.string()) + " --offsets " + quote(off.string()));
   ASSERT_EQ(r.code, 0) << r;
   EXPECT_TRUE(contains(r.out, "program  programs/01_linear.nc")) << r;
   EXPECT_TRUE(contains(r.out, "machine  mill-3axis")) << r;
@@ -243,7 +243,7 @@ TEST(cli, FailedRunLeavesNoTrace) {
   TempDir d;
   fs::path trace = d.path / "t.csv", state = d.path / "s.json";
   Result r = pivot_cli("run tests/golden/bad/overtravel_plus.nc --machine mill-3axis --trace " + quote(trace.string()) +
-                   " --state-json " + quote(state.string()));
+                       " --state-json " + quote(state.string()));
   EXPECT_EQ(r.code, 1) << r;
   std::vector<std::string> errors = error_lines(r.err);
   ASSERT_EQ(errors.size(), 1u) << r;
@@ -276,10 +276,10 @@ TEST(cli, CheckReportsEverySyntaxError) {
   fs::path p = d.path / "three.nc";
   write_file(p,
              "G21 G90\n"
-             "G00 X\n"             // 2:5 address without value
-             "G00 X1. (OPEN\n"     // 3:9 unclosed comment
+             "G00 X\n"          // 2:5 address without value
+             "G00 X1. (OPEN\n"  // 3:9 unclosed comment
              "G01 X1. Y2. F100.\n"
-             "#1 = [1 + 2\n"       // 5:12 missing ']'
+             "#1 = [1 + 2\n"  // 5:12 missing ']'
              "M30\n");
   Result r = pivot_cli("check " + quote(p.string()));
   EXPECT_EQ(r.code, 1) << r;
@@ -339,7 +339,8 @@ struct Traces {
           header = static_cast<int>(k);
           col = static_cast<int>(std::find(f.begin(), f.end(), "act_x") - f.begin());
         } else if (++data == row) {
-          f[static_cast<size_t>(col)] = text.empty() ? std::to_string(std::stod(f[static_cast<size_t>(col)]) + delta) : text;
+          f[static_cast<size_t>(col)] =
+              text.empty() ? std::to_string(std::stod(f[static_cast<size_t>(col)]) + delta) : text;
           l.clear();
           for (size_t i = 0; i < f.size(); ++i) l += (i ? "," : "") + f[i];
           line_of_row = static_cast<int>(k) + 1;
@@ -415,7 +416,7 @@ TEST(cli, OffsetsSetAndShow) {
   TempDir d;
   fs::path off = d.path / "o.txt";
   Result set = pivot_cli("offsets set --machine mill-3axis --offsets " + quote(off.string()) +
-                     " 'work G54 X=-300 Y=-200' 'var 500 1.5'");
+                         " 'work G54 X=-300 Y=-200' 'var 500 1.5'");
   ASSERT_EQ(set.code, 0) << set;
   Result show = pivot_cli("offsets show --machine mill-3axis --offsets " + quote(off.string()));
   EXPECT_EQ(show.code, 0) << show;
@@ -426,7 +427,8 @@ TEST(cli, OffsetsSetAndShow) {
 TEST(cli, OffsetsSetWithBadRecordLeavesTheFileUnchanged) {
   TempDir d;
   fs::path off = d.path / "o.txt";
-  ASSERT_EQ(pivot_cli("offsets set --machine mill-3axis --offsets " + quote(off.string()) + " 'work G54 X=-300'").code, 0);
+  ASSERT_EQ(pivot_cli("offsets set --machine mill-3axis --offsets " + quote(off.string()) + " 'work G54 X=-300'").code,
+            0);
   const std::string before = read_file(off);
   for (const char* bad : {"'work G99 X=1'", "'bogus'", "'tool 1 hg=abc'", "'work G55 X=1' 'work G54 Q=5'"}) {
     Result r = pivot_cli("offsets set --machine mill-3axis --offsets " + quote(off.string()) + " " + bad);
@@ -466,7 +468,9 @@ TEST(cli, OffsetsFileThatIsBrokenReportsFileLineColumn) {
   EXPECT_EQ(r.code, 1) << r;
   std::vector<std::string> errors = error_lines(r.err);
   ASSERT_EQ(errors.size(), 1u) << r;
-  EXPECT_TRUE(std::regex_search(errors[0], std::regex("^" + std::regex_replace(off.string(), std::regex("[.^$|()\\[\\]{}*+?\\\\]"), "\\$&") + ":3:[0-9]+: error: ")))
+  EXPECT_TRUE(std::regex_search(
+      errors[0], std::regex("^" + std::regex_replace(off.string(), std::regex("[.^$|()\\[\\]{}*+?\\\\]"), "\\$&") +
+                            ":3:[0-9]+: error: ")))
       << r;
 }
 
@@ -476,9 +480,9 @@ TEST(cli, OffsetsFileThatIsBrokenReportsFileLineColumn) {
 
 TEST(cli, ErrormapWritesJsonPlotsAndProbeSphereData) {
   TempDir t;
-  Result r = pivot_cli("errormap programs/errormap/setup.yaml --mode rtcp --json " + quote((t.path / "r.json").string()) +
-                   " --plots " + quote((t.path / "plots").string()) + " --probe-sphere " +
-                   quote((t.path / "ps").string()));
+  Result r = pivot_cli("errormap programs/errormap/setup.yaml --mode rtcp --json " +
+                       quote((t.path / "r.json").string()) + " --plots " + quote((t.path / "plots").string()) +
+                       " --probe-sphere " + quote((t.path / "ps").string()));
   ASSERT_EQ(r.code, 0) << r;
   EXPECT_TRUE(contains(r.out, "354.267")) << r;  // map 1 radius of the P1970x modes, um
   EXPECT_TRUE(contains(read_file(t.path / "r.json"), "\"schema\": \"pivot errormap v1\""));
@@ -498,10 +502,10 @@ TEST(cli, RunWithASetupProbesAndPrints) {
   // the stored pivots come from the machine file here (no offsets: G54 = 0),
   // so probe map 4 in RTCP with H1 from an offsets file
   Result s = pivot_cli("offsets set --machine bc-trunnion --offsets " + quote((t.path / "o").string()) +
-                   " 'work G54 X=-300 Y=-200 Z=-450' 'tool 1 hg=150'");
+                       " 'work G54 X=-300 Y=-200 Z=-450' 'tool 1 hg=150'");
   ASSERT_EQ(s.code, 0) << s;
   Result r = pivot_cli("run programs/errormap/map4_rtcp.nc --setup programs/errormap/setup.yaml --offsets " +
-                   quote((t.path / "o").string()) + " --no-save --dprnt " + quote((t.path / "log").string()));
+                       quote((t.path / "o").string()) + " --no-save --dprnt " + quote((t.path / "log").string()));
   ASSERT_EQ(r.code, 0) << r;
   EXPECT_TRUE(contains(r.out, "126 G31 skips, 14 DPRNT lines")) << r;
   const std::string log = read_file(t.path / "log");
@@ -512,8 +516,8 @@ TEST(cli, CalibrateAxisTrackOnTheRealTrackerData) {
   const fs::path data = fs::path(PIVOT_SHARED_DIR) / "data" / "fanuc-lt-cpa" / "N1N2N3Jval.csv";
   if (!fs::exists(data)) GTEST_SKIP() << "shared data not found: " << data;
   TempDir t;
-  Result r = pivot_cli("calibrate --axis-track " + quote(data.string()) + " --json " + quote((t.path / "at.json").string()) +
-                   " --plots " + quote((t.path / "at").string()));
+  Result r = pivot_cli("calibrate --axis-track " + quote(data.string()) + " --json " +
+                       quote((t.path / "at.json").string()) + " --plots " + quote((t.path / "at").string()));
   ASSERT_EQ(r.code, 0) << r;
   EXPECT_TRUE(contains(r.out, "J6")) << r;
   EXPECT_TRUE(fs::exists(t.path / "at" / "axis_track_J5.svg"));

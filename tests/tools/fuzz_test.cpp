@@ -56,8 +56,8 @@ constexpr const char* kRegressionDir = "tests/fuzz_regressions";
 constexpr uint64_t kDefaultSeed = 20240611;
 constexpr long kDefaultRuns = 2000;
 constexpr long kLoopLimit = 20000;
-constexpr double kRunTimeoutS = 5.0;   // per input; typical runs take about a millisecond
-constexpr double kTotalBudgetS = 60.0; // the whole mutation loop (Release, 2 cores)
+constexpr double kRunTimeoutS = 5.0;    // per input; typical runs take about a millisecond
+constexpr double kTotalBudgetS = 60.0;  // the whole mutation loop (Release, 2 cores)
 constexpr char kAlphabet[] = "GXYZIJKRF#[]()=-.0123456789/;%OPNLMHDWHILEDOENDGOTOIF ";
 
 struct Seed {
@@ -103,11 +103,16 @@ class Mutator {
     int count = 1 + static_cast<int>(below(static_cast<uint64_t>(max_)));
     for (int k = 0; k < count; ++k) {
       uint64_t op = below(100);
-      if (op < 30) flip(s, log);
-      else if (op < 65) insert(s, log);
-      else if (op < 85) duplicate_line(s, log);
-      else if (op < 92) delete_line(s, log);
-      else truncate(s, log);
+      if (op < 30)
+        flip(s, log);
+      else if (op < 65)
+        insert(s, log);
+      else if (op < 85)
+        duplicate_line(s, log);
+      else if (op < 92)
+        delete_line(s, log);
+      else
+        truncate(s, log);
     }
     return s;
   }
@@ -176,7 +181,7 @@ struct Job {
   std::string text;
   std::string machine;
   std::string file_name = "fuzz.nc";
-  bool sampled = false;  // interpolated trace (else end points only)
+  bool sampled = false;                                           // interpolated trace (else end points only)
   enum class Inject { None, Abort, Hang } inject = Inject::None;  // tests of the harness itself
 };
 
@@ -187,10 +192,14 @@ struct RunResult {
 
 const char* name_of(Verdict v) {
   switch (v) {
-    case Verdict::Ok: return "ok";
-    case Verdict::Crashed: return "crashed with signal";
-    case Verdict::Hung: return "hung (killed after the time limit)";
-    case Verdict::BadExit: return "ended with exit code";
+    case Verdict::Ok:
+      return "ok";
+    case Verdict::Crashed:
+      return "crashed with signal";
+    case Verdict::Hung:
+      return "hung (killed after the time limit)";
+    case Verdict::BadExit:
+      return "ended with exit code";
   }
   return "?";
 }
@@ -237,7 +246,8 @@ size_t run_batch(const std::vector<Job>& jobs, size_t first, size_t last, std::v
                  RunResult& failure, double timeout_s) {
   int fds[2];
   if (::pipe(fds) != 0) std::abort();
-  TempDir dir("pivot-fuzz", true);  // tmpfs: every run fsyncs its files; the parent's: removed even when the child is killed
+  TempDir dir("pivot-fuzz",
+              true);  // tmpfs: every run fsyncs its files; the parent's: removed even when the child is killed
   std::fflush(nullptr);
   pid_t pid = ::fork();
   if (pid < 0) std::abort();
@@ -273,8 +283,10 @@ size_t run_batch(const std::vector<Job>& jobs, size_t first, size_t last, std::v
   int status = 0;
   ::waitpid(pid, &status, 0);
   if (failure.verdict == Verdict::Crashed) {
-    if (WIFSIGNALED(status)) failure.detail = WTERMSIG(status);
-    else failure = {Verdict::BadExit, WIFEXITED(status) ? WEXITSTATUS(status) : -1};
+    if (WIFSIGNALED(status))
+      failure.detail = WTERMSIG(status);
+    else
+      failure = {Verdict::BadExit, WIFEXITED(status) ? WEXITSTATUS(status) : -1};
   }
   return done;
 }
@@ -291,8 +303,10 @@ std::vector<RunResult> run_jobs(const std::vector<Job>& jobs, double timeout_s =
     // Job `next` failed: confirm alone (a batch of one).
     std::vector<RunResult> alone;
     RunResult again;
-    if (run_batch(jobs, next, next + 1, alone, again, timeout_s) == 1) failure = alone[0];
-    else failure = again;
+    if (run_batch(jobs, next, next + 1, alone, again, timeout_s) == 1)
+      failure = alone[0];
+    else
+      failure = again;
     results.push_back(failure);
     ++next;
   }
@@ -368,8 +382,8 @@ TEST(fuzz, RegressionsReplay) {
   std::vector<RunResult> results = run_jobs(jobs);
   ASSERT_EQ(results.size(), files.size());
   for (size_t i = 0; i < files.size(); ++i)
-    EXPECT_EQ(results[i].verdict, Verdict::Ok) << files[i] << ": " << name_of(results[i].verdict) << " "
-                                               << results[i].detail;
+    EXPECT_EQ(results[i].verdict, Verdict::Ok)
+        << files[i] << ": " << name_of(results[i].verdict) << " " << results[i].detail;
 }
 
 // The harness itself must see a crash, a hang and a bad exit code, pin each

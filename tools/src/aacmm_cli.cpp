@@ -129,10 +129,11 @@ std::string report_json(const calib::DistanceReport& r, const calib::AacmmData& 
   s += "],\n  \"effect_steps\": [";
   for (std::size_t k = 0; k < r.effects.size(); ++k) {
     const calib::EffectStep& e = r.effects[k];
-    s += fmt::format("{}\n    {{\"name\": \"{}\", \"rms_before_um\": {}, \"rms_after_um\": {}, \"delta_bic\": {}, "
-                     "\"correlation\": {}}}",
-                     k ? "," : "", pname(e.index), jnum(e.rms_before_um, 4), jnum(e.rms_after_um, 4),
-                     jnum(e.delta_bic, 1), jnum(e.correlation, 4));
+    s += fmt::format(
+        "{}\n    {{\"name\": \"{}\", \"rms_before_um\": {}, \"rms_after_um\": {}, \"delta_bic\": {}, "
+        "\"correlation\": {}}}",
+        k ? "," : "", pname(e.index), jnum(e.rms_before_um, 4), jnum(e.rms_after_um, 4), jnum(e.delta_bic, 1),
+        jnum(e.correlation, 4));
   }
   s += fmt::format("\n  ],\n  \"unexplained\": {},\n", r.unexplained ? "true" : "false");
   auto pitches = [](const calib::HolePitches& h) {
@@ -211,8 +212,9 @@ void add_aacmm_commands(CLI::App& app, CLI::App* calibrate) {
   calibrate->add_option("--pairs", s.pairs, "with --aacmm: pair file (header i,j; 0-based poses); default all pairs");
   calibrate->add_option("--method", s.method, "with --aacmm: gn (the paper's iterated least squares) | lm")
       ->check(CLI::IsMember({"gn", "lm"}));
-  calibrate->add_option("--monte-carlo", s.monte_carlo,
-                        "with --aacmm: also N repeated synthetic trials on the machine's true geometry")
+  calibrate
+      ->add_option("--monte-carlo", s.monte_carlo,
+                   "with --aacmm: also N repeated synthetic trials on the machine's true geometry")
       ->check(CLI::NonNegativeNumber);
   calibrate->add_flag("--no-effects", s.no_effects, "with --aacmm: fit the paper's parameters only (no effect loop)");
   CLI::App* g = app.add_subcommand(
@@ -276,7 +278,8 @@ int run_aacmm_command(const std::string& machine, const std::string& json, bool 
   out << fmt::format("{}: {} poses, {} distances on {} ({})\n", s.aacmm, r.poses, r.distances, cfg.name,
                      s.method == "lm" ? "Levenberg-Marquardt" : "iterated least squares (Gauss-Newton)");
   out << "  iter  rms_um\n";
-  for (const calib::DistanceIteration& it : r.iterations) out << fmt::format("  {:4d}  {:.3f}\n", it.iteration, it.rms_um);
+  for (const calib::DistanceIteration& it : r.iterations)
+    out << fmt::format("  {:4d}  {:.3f}\n", it.iteration, it.rms_um);
   out << fmt::format("distance RMS {:.3f} -> {:.3f} um (noise floor {:.3f} um; paper parameters only {:.3f} um)\n",
                      r.rms_before_um, r.rms_after_um, r.noise_floor_um, r.rms_23_um);
   out << fmt::format("condition number {:.1f}, {} parameters estimated\n", r.condition_number, r.identified.size());
@@ -291,9 +294,10 @@ int run_aacmm_command(const std::string& machine, const std::string& json, bool 
                        e.rms_after_um, e.delta_bic);
   out << fmt::format("unexplained residual: {}\n", r.unexplained ? "yes" : "no");
   if (before.ok && after.ok)
-    out << fmt::format("hole pitches on the machine file's true_geometry: max |error| {:.4f} mm with the nominal model, {:.4f} mm "
-                       "identified\n",
-                       before.max_abs_mm(), after.max_abs_mm());
+    out << fmt::format(
+        "hole pitches on the machine file's true_geometry: max |error| {:.4f} mm with the nominal model, {:.4f} mm "
+        "identified\n",
+        before.max_abs_mm(), after.max_abs_mm());
   if (!json.empty() &&
       !write_atomic(json, report_json(r, data, cfg.name, before, after, s.monte_carlo > 0 ? &mc : nullptr), err))
     return kInput;

@@ -25,7 +25,6 @@ constexpr const char* kMethod =
 
 std::string num(double v) { return json_general(v, 6); }
 
-
 std::string vec3(const Eigen::Vector3d& v) { return fmt::format("[{}, {}, {}]", num(v.x()), num(v.y()), num(v.z())); }
 
 template <class T, class F>
@@ -70,9 +69,9 @@ std::string joint_json(const calib::JointReport& r) {
   o += "      \"smrs\": [";
   for (size_t k = 0; k < r.after.circles.size(); ++k) {
     const calib::SmrCircle& c = r.after.circles[k];
-    o += fmt::format("{}{{\"index\": {}, \"radius_mm\": {}, \"axial_mm\": {}, \"phase_deg\": {}, \"low_leverage\": {}}}",
-                     k ? ", " : "", k + 1, num(c.radius_mm), num(c.axial_mm), num(c.phase_deg),
-                     c.low_leverage ? "true" : "false");
+    o += fmt::format(
+        "{}{{\"index\": {}, \"radius_mm\": {}, \"axial_mm\": {}, \"phase_deg\": {}, \"low_leverage\": {}}}",
+        k ? ", " : "", k + 1, num(c.radius_mm), num(c.axial_mm), num(c.phase_deg), c.low_leverage ? "true" : "false");
   }
   o += "],\n";
   o += fmt::format("      \"smr_angle_correlation\": {},\n      \"same_pose_repeatability_um\": {},\n",
@@ -81,21 +80,29 @@ std::string joint_json(const calib::JointReport& r) {
                    stats_json(r.before.lopo));
   o += fmt::format("      \"after\": {{\"in_sample\": {}, \"lopo\": {}}},\n", stats_json(r.after.in_sample),
                    stats_json(r.after.lopo));
-  o += "      \"effects_added\": " + array_of(r.after.effects, [](const calib::AddedEffect& e) {
-         return fmt::format("{{\"name\": {}, \"family\": {}, \"value\": {}, \"unit\": {}, \"sigma\": {}}}", json_string(e.name),
-                            json_string(e.family), num(e.value), json_string(e.unit), num(e.sigma));
-       }) + ",\n";
-  o += "      \"trials\": " + array_of(r.trials, [](const calib::CandidateTrial& t) {
-         return fmt::format(
-             "{{\"step\": {}, \"component\": {}, \"family\": {}, \"lopo_rms_3d_um\": {}, \"in_sample_rms_3d_um\": {}, "
-             "\"accepted\": {}}}",
-             t.step, json_string(t.component), json_string(t.family), num(t.lopo_rms_3d_um), num(t.in_sample_rms_3d_um),
-             t.accepted ? "true" : "false");
-       }) + ",\n";
+  o += "      \"effects_added\": " +
+       array_of(r.after.effects,
+                [](const calib::AddedEffect& e) {
+                  return fmt::format("{{\"name\": {}, \"family\": {}, \"value\": {}, \"unit\": {}, \"sigma\": {}}}",
+                                     json_string(e.name), json_string(e.family), num(e.value), json_string(e.unit),
+                                     num(e.sigma));
+                }) +
+       ",\n";
+  o += "      \"trials\": " +
+       array_of(r.trials,
+                [](const calib::CandidateTrial& t) {
+                  return fmt::format(
+                      "{{\"step\": {}, \"component\": {}, \"family\": {}, \"lopo_rms_3d_um\": {}, "
+                      "\"in_sample_rms_3d_um\": {}, "
+                      "\"accepted\": {}}}",
+                      t.step, json_string(t.component), json_string(t.family), num(t.lopo_rms_3d_um),
+                      num(t.in_sample_rms_3d_um), t.accepted ? "true" : "false");
+                }) +
+       ",\n";
   o += fmt::format("      \"residuals\": {{\"before\": {}, \"after\": {}}},\n", residual_json(r.before),
                    residual_json(r.after));
-  o += fmt::format("      \"unexplained\": {},\n      \"unexplained_where\": {}\n    }}", r.unexplained ? "true" : "false",
-                   json_string(r.unexplained_where));
+  o += fmt::format("      \"unexplained\": {},\n      \"unexplained_where\": {}\n    }}",
+                   r.unexplained ? "true" : "false", json_string(r.unexplained_where));
   return o;
 }
 
@@ -208,11 +215,12 @@ int run_axis_track(const AxisTrackRequest& rq, std::ostream& out, std::ostream& 
     return fmt::format("{:.1f}/{:.1f}/{:.1f}", s.rms_radial_um, s.rms_axial_um, s.rms_tangential_um);
   };
   for (const calib::JointReport& r : reports) {
-    out << fmt::format("J{:<4} {:>6} {:>22} {:>22} {:>22} {:>22} {:>15}  {}{}\n", r.joint,
-                       fmt::format("{}-{}", r.lines.front(), r.lines.back()), trip(r.before.in_sample),
-                       trip(r.after.in_sample), trip(r.before.lopo), trip(r.after.lopo),
-                       fmt::format("{:.0f}/{:.0f}", r.before.in_sample.rms_angle_urad, r.after.in_sample.rms_angle_urad),
-                       effects_text(r), r.unexplained ? "  [unexplained]" : "");
+    out << fmt::format(
+        "J{:<4} {:>6} {:>22} {:>22} {:>22} {:>22} {:>15}  {}{}\n", r.joint,
+        fmt::format("{}-{}", r.lines.front(), r.lines.back()), trip(r.before.in_sample), trip(r.after.in_sample),
+        trip(r.before.lopo), trip(r.after.lopo),
+        fmt::format("{:.0f}/{:.0f}", r.before.in_sample.rms_angle_urad, r.after.in_sample.rms_angle_urad),
+        effects_text(r), r.unexplained ? "  [unexplained]" : "");
   }
   for (const calib::JointReport& r : reports) {
     for (size_t k = 0; k < r.after.circles.size(); ++k)

@@ -36,7 +36,6 @@ void print(std::ostream& err, const std::vector<Diagnostic>& ds) {
 
 // ------------------------------------------------------------------ JSON
 
-
 std::string jnum(double v) { return json_general(v, 6); }
 
 std::string jvec(const Eigen::Vector3d& v, int decimals = 6) {
@@ -105,7 +104,8 @@ std::string plots_svg(const calib::CalibrationReport& r) {
   charts.push_back(Chart{"3-D residual by measurement", "measurement (seq order)", "|residual| (um)", {bi, ai}, false});
   charts.push_back(Chart{"C sweeps: residual by C", "C (deg)", "|residual| (um)", {bc, ac}, false});
   charts.push_back(Chart{"B sweeps: residual by B", "B (deg)", "|residual| (um)", {bb, ab}, false});
-  charts.push_back(Chart{"after: residual components", "measurement (seq order)", "residual (um)", {ax, ay, az}, false});
+  charts.push_back(
+      Chart{"after: residual components", "measurement (seq order)", "residual (um)", {ax, ay, az}, false});
   return plot::render_svg(charts, 2);
 }
 
@@ -154,8 +154,9 @@ int apply_pivots(const CalibrateRequest& rq, const machines::MachineConfig& mc, 
       ws != params::WriteStatus::Ok) {
     std::vector<Diagnostic> log_diags;
     if (!store.save(*rq.params, log_diags)) print(err, log_diags);  // logs the refused attempt only
-    err << rq.params->string() << ": error: "
-        << (ws == params::WriteStatus::Locked ? unlock_hint : params::Store::explain(ws, failed)) << '\n';
+    err << rq.params->string()
+        << ": error: " << (ws == params::WriteStatus::Locked ? unlock_hint : params::Store::explain(ws, failed))
+        << '\n';
     return kInput;
   }
   const std::optional<params::TablePivot> tp = params::table_pivot(store, mc.nominal);
@@ -183,8 +184,8 @@ int apply_pivots(const CalibrateRequest& rq, const machines::MachineConfig& mc, 
   }
   out << fmt::format("applied: P1970x 19700-19705 in {} (logged as '{}'; lock the page again with pivot params lock)\n",
                      rq.params->string(), src.where);
-  out << fmt::format("applied: G54 = ({:.6f}, {:.6f}, {:.6f}) mm in {}\n", tp->pivot.x(), tp->pivot.y(),
-                     tp->pivot.z(), rq.offsets->string());
+  out << fmt::format("applied: G54 = ({:.6f}, {:.6f}, {:.6f}) mm in {}\n", tp->pivot.x(), tp->pivot.y(), tp->pivot.z(),
+                     rq.offsets->string());
   return kOk;
 }
 
@@ -196,24 +197,27 @@ std::string calibration_json(const calib::CalibrationReport& r, const std::strin
                              const std::string& machine) {
   std::string s = "{\n";
   s += "  \"format\": \"pivot calibrate report v1\",\n";
-  s += fmt::format("  \"data\": {},\n  \"machine\": {},\n  \"points\": {},\n  \"observations\": {},\n", json_string(data_file),
-                   json_string(machine), r.points, r.observations);
+  s += fmt::format("  \"data\": {},\n  \"machine\": {},\n  \"points\": {},\n  \"observations\": {},\n",
+                   json_string(data_file), json_string(machine), r.points, r.observations);
   s += fmt::format(
       "  \"noise\": {{\"probe_sigma_um\": {}, \"home_repeat_sigma_um\": {}, \"home_points\": {}, \"used_um\": {}, "
       "\"source\": {}}},\n",
-      jopt(r.sigma_header_um), jopt(r.sigma_home_um), r.home_points, jnum(r.sigma_used_um), json_string(r.sigma_source));
+      jopt(r.sigma_header_um), jopt(r.sigma_home_um), r.home_points, jnum(r.sigma_used_um),
+      json_string(r.sigma_source));
   s += fmt::format("  \"rms_nominal_um\": {},\n", jnum(r.rms_nominal_um));
-  s += fmt::format("  \"rms_before_um\": {},\n  \"max_before_um\": {},\n  \"rms_after_um\": {},\n  \"max_after_um\": {},\n",
-                   jnum(r.rms_before_um), jnum(r.max_before_um), jnum(r.rms_after_um), jnum(r.max_after_um));
+  s += fmt::format(
+      "  \"rms_before_um\": {},\n  \"max_before_um\": {},\n  \"rms_after_um\": {},\n  \"max_after_um\": {},\n",
+      jnum(r.rms_before_um), jnum(r.max_before_um), jnum(r.rms_after_um), jnum(r.max_after_um));
   s += fmt::format("  \"unexplained\": {},\n  \"where\": [", r.unexplained ? "true" : "false");
   for (size_t i = 0; i < r.where.size(); ++i) s += (i ? ", " : "") + json_string(r.where[i]);
   s += "],\n  \"effects_added\": [";
   for (size_t i = 0; i < r.effects_added.size(); ++i) {
     const calib::EffectResult& e = r.effects_added[i];
-    s += fmt::format("{}\n    {{\"name\": {}, \"value\": {}, \"unit\": {}, \"sigma\": {}, \"meaning\": {}, "
-                     "\"delta_bic\": {}, \"coefficients\": [",
-                     i ? "," : "", json_string(e.name), jnum(e.value), json_string(e.unit), jnum(e.sigma), json_string(e.meaning),
-                     jnum(e.delta_bic));
+    s += fmt::format(
+        "{}\n    {{\"name\": {}, \"value\": {}, \"unit\": {}, \"sigma\": {}, \"meaning\": {}, "
+        "\"delta_bic\": {}, \"coefficients\": [",
+        i ? "," : "", json_string(e.name), jnum(e.value), json_string(e.unit), jnum(e.sigma), json_string(e.meaning),
+        jnum(e.delta_bic));
     for (size_t k = 0; k < e.coefficients.size(); ++k)
       s += fmt::format("{}{{\"name\": {}, \"value\": {}, \"sigma\": {}}}", k ? ", " : "",
                        json_string(e.coefficients[k].name.empty() ? e.name : e.coefficients[k].name),
@@ -231,14 +235,15 @@ std::string calibration_json(const calib::CalibrationReport& r, const std::strin
     const calib::ParameterResult& p = r.parameters[i];
     const bool mm = p.unit == "mm";
     s += fmt::format("{}\n    {{\"name\": {}, \"value\": {}, \"unit\": {}, \"sigma\": {}, \"meaning\": {}}}",
-                     i ? "," : "", json_string(p.name), mm ? fmt::format("{:.6f}", p.value) : jnum(p.value), json_string(p.unit),
-                     jnum(p.sigma), json_string(p.meaning));
+                     i ? "," : "", json_string(p.name), mm ? fmt::format("{:.6f}", p.value) : jnum(p.value),
+                     json_string(p.unit), jnum(p.sigma), json_string(p.meaning));
   }
   s += "\n  ],\n";
   s += fmt::format("  \"pivots\": {{\"b_mm\": {}, \"c_mm\": {}, \"g54_mm\": {}}},\n", jvec(r.b_pivot_mm),
                    jvec(r.c_pivot_mm), jvec(r.g54_pivot_mm));
   s += "  \"strong_correlations\": [";
-  for (size_t i = 0; i < r.strong_correlations.size(); ++i) s += (i ? ", " : "") + json_string(r.strong_correlations[i]);
+  for (size_t i = 0; i < r.strong_correlations.size(); ++i)
+    s += (i ? ", " : "") + json_string(r.strong_correlations[i]);
   s += "],\n";
   s += "  \"selection\": {\"criterion\": \"forward selection with backward and exchange checks; keep when "
        "BIC = n ln(RSS/n) + p ln n falls by more than 10\", \"steps\": [";
@@ -255,10 +260,11 @@ std::string calibration_json(const calib::CalibrationReport& r, const std::strin
        "\n  },\n";
   s += "  \"residuals\": [";
   for (size_t i = 0; i < r.residual_before_um.size(); ++i)
-    s += fmt::format("{}\n    {{\"index\": {}, \"b_deg\": {:.6f}, \"c_deg\": {:.6f}, \"t_s\": {:.3f}, \"sweep\": {}, "
-                     "\"before_um\": {}, \"after_um\": {}}}",
-                     i ? "," : "", i + 1, r.b_deg[i], r.c_deg[i], r.t_s[i], json_string(r.sweep_of_point[i]),
-                     jvec(r.residual_before_um[i], 4), jvec(r.residual_after_um[i], 4));
+    s += fmt::format(
+        "{}\n    {{\"index\": {}, \"b_deg\": {:.6f}, \"c_deg\": {:.6f}, \"t_s\": {:.3f}, \"sweep\": {}, "
+        "\"before_um\": {}, \"after_um\": {}}}",
+        i ? "," : "", i + 1, r.b_deg[i], r.c_deg[i], r.t_s[i], json_string(r.sweep_of_point[i]),
+        jvec(r.residual_before_um[i], 4), jvec(r.residual_after_um[i], 4));
   s += "\n  ]\n}\n";
   return s;
 }
@@ -298,15 +304,16 @@ int calibrate_command(const CalibrateRequest& rq, std::ostream& out, std::ostrea
   }
 
   out << fmt::format("{}: {} sphere centres on {} (noise floor {})\n", rq.data.string(), r.points, lr.config->name,
-                     r.sigma_used_um > 0 ? fmt::format("{:.3f} um per coordinate from {}", r.sigma_used_um,
-                                                       r.sigma_source)
-                                         : std::string("unknown"));
+                     r.sigma_used_um > 0
+                         ? fmt::format("{:.3f} um per coordinate from {}", r.sigma_used_um, r.sigma_source)
+                         : std::string("unknown"));
   out << fmt::format("  nominal pivots   rms {:8.3f} um  (sphere fitted only)\n", r.rms_nominal_um);
   out << fmt::format("  before (pivots)  rms {:8.3f} um  max {:8.3f} um\n", r.rms_before_um, r.max_before_um);
   out << fmt::format("  after            rms {:8.3f} um  max {:8.3f} um\n", r.rms_after_um, r.max_after_um);
-  out << fmt::format("  pivots: B ({:.4f}, {:.4f}, {:.4f})  C ({:.4f}, {:.4f}, {:.4f})  G54 ({:.4f}, {:.4f}, {:.4f}) mm\n",
-                     r.b_pivot_mm.x(), r.b_pivot_mm.y(), r.b_pivot_mm.z(), r.c_pivot_mm.x(), r.c_pivot_mm.y(),
-                     r.c_pivot_mm.z(), r.g54_pivot_mm.x(), r.g54_pivot_mm.y(), r.g54_pivot_mm.z());
+  out << fmt::format(
+      "  pivots: B ({:.4f}, {:.4f}, {:.4f})  C ({:.4f}, {:.4f}, {:.4f})  G54 ({:.4f}, {:.4f}, {:.4f}) mm\n",
+      r.b_pivot_mm.x(), r.b_pivot_mm.y(), r.b_pivot_mm.z(), r.c_pivot_mm.x(), r.c_pivot_mm.y(), r.c_pivot_mm.z(),
+      r.g54_pivot_mm.x(), r.g54_pivot_mm.y(), r.g54_pivot_mm.z());
   for (const calib::ParameterResult& p : r.parameters)
     if (p.unit == "um") out << fmt::format("  {:<6} {:+9.3f} +- {:.3f} um  {}\n", p.name, p.value, p.sigma, p.meaning);
   if (r.effects_added.empty()) out << "  effects added: none\n";
@@ -369,7 +376,8 @@ class SpecReader {
       return true;
     }
     if (!n.IsSequence() || (count > 0 && n.size() != count)) {
-      error(n, key + ": expected " + (count > 0 ? std::to_string(count) + " numbers" : std::string("a list of numbers")));
+      error(n,
+            key + ": expected " + (count > 0 ? std::to_string(count) + " numbers" : std::string("a list of numbers")));
       return false;
     }
     for (const YAML::Node& e : n) {
@@ -555,8 +563,8 @@ int probe_synth_command(const ProbeSynthRequest& rq, std::ostream& out, std::ost
   }
   spec.machine_name = lr.config->name;
   calib::ProbeData d = calib::synthesize(spec, lr.config->nominal, lr.config->actual);
-  d.header.extra.emplace_back("generated_by", "pivot probe-synth " + rq.spec.filename().string() + " (seed " +
-                                                  std::to_string(spec.seed) + ")");
+  d.header.extra.emplace_back(
+      "generated_by", "pivot probe-synth " + rq.spec.filename().string() + " (seed " + std::to_string(spec.seed) + ")");
   if (!write_atomic(rq.output, calib::write_probe_csv(d), err)) return kInput;
   out << fmt::format("{}: {} sphere centres from {} (seed {}, noise {} um)\n", rq.output.string(), d.points.size(),
                      lr.config->name, spec.seed, spec.noise_um);

@@ -103,10 +103,14 @@ int errormap_command(const ErrormapRequest& rq, std::ostream& out, std::ostream&
     err << rq.setup.string() << ": error: the setup has no stored_before (the controller's pivots to test)\n";
     return 1;
   }
-  const Eigen::Vector3d tB = pivot_of(st.true_pivots_mm, "B").allFinite() ? pivot_of(st.true_pivots_mm, "B")
-                                                                           : Eigen::Vector3d(st.machine.actual.axes[static_cast<size_t>(ib)].point + st.machine.actual.axes[static_cast<size_t>(ib)].errors.delta_mm);
-  const Eigen::Vector3d tC = pivot_of(st.true_pivots_mm, "C").allFinite() ? pivot_of(st.true_pivots_mm, "C")
-                                                                           : Eigen::Vector3d(st.machine.actual.axes[static_cast<size_t>(ic)].point + st.machine.actual.axes[static_cast<size_t>(ic)].errors.delta_mm);
+  const Eigen::Vector3d tB = pivot_of(st.true_pivots_mm, "B").allFinite()
+                                 ? pivot_of(st.true_pivots_mm, "B")
+                                 : Eigen::Vector3d(st.machine.actual.axes[static_cast<size_t>(ib)].point +
+                                                   st.machine.actual.axes[static_cast<size_t>(ib)].errors.delta_mm);
+  const Eigen::Vector3d tC = pivot_of(st.true_pivots_mm, "C").allFinite()
+                                 ? pivot_of(st.true_pivots_mm, "C")
+                                 : Eigen::Vector3d(st.machine.actual.axes[static_cast<size_t>(ic)].point +
+                                                   st.machine.actual.axes[static_cast<size_t>(ic)].errors.delta_mm);
   const Eigen::Vector3d pB = pivot_of(stored->p1970x_mm, "B"), pC = pivot_of(stored->p1970x_mm, "C");
   if (!pB.allFinite() || !pC.allFinite()) {
     err << rq.setup.string() << ": error: stored_before.p1970x_mm needs B and C\n";
@@ -131,11 +135,12 @@ int errormap_command(const ErrormapRequest& rq, std::ostream& out, std::ostream&
     const params::Source src{rq.setup.string() + " (stored before + test change)", utc_timestamp()};
     params::Store ps = params::Store::from_machine(nominal, params::Source{"machine file", utc_timestamp()});
     kin::MachineModel lines = nominal;  // the stored per-axis pivots
-    for (const auto& [name, point] : stored->p1970x_mm) lines.axes[static_cast<size_t>(lines.find_axis(name))].point = point;
+    for (const auto& [name, point] : stored->p1970x_mm)
+      lines.axes[static_cast<size_t>(lines.find_axis(name))].point = point;
     // The work copy is commissioned from the setup the way an operator does
     // it: PWE on, the page written, PWE off (all logged with the setup).
-    const params::Source operator_src{"pivot errormap: commissioning the work copy from " + rq.setup.string(),
-                                      src.time, params::Origin::Operator};
+    const params::Source operator_src{"pivot errormap: commissioning the work copy from " + rq.setup.string(), src.time,
+                                      params::Origin::Operator};
     int failed = 0;
     (void)ps.set_pwe(true, operator_src);
     const params::WriteStatus w = params::write_table_pivots(ps, lines, src, failed);
@@ -251,24 +256,28 @@ int errormap_command(const ErrormapRequest& rq, std::ostream& out, std::ostream&
       "G54 - P1970x single point = ({:.1f}, {:.1f}, {:.1f}) um: the G54 modes put both rotary lines through G54, the "
       "P1970x modes use one line per axis",
       diff_um.x(), diff_um.y(), diff_um.z()));
-  explanation.push_back(fmt::format(
-      "C sweeps (maps 1-3) see the C line in x, y: |dC_xy| = {:.1f} um with G54, {:.1f} um with P1970x",
-      Eigen::Vector2d(tC.x() - g54.x(), tC.y() - g54.y()).norm() * kUm,
-      Eigen::Vector2d(tC.x() - pC.x(), tC.y() - pC.y()).norm() * kUm));
-  explanation.push_back(fmt::format(
-      "B sweeps (map 4) see the B line in x, z: |dB_xz| = {:.1f} um with G54, {:.1f} um with P1970x (G54 y does not show)",
-      Eigen::Vector2d(tB.x() - g54.x(), tB.z() - g54.z()).norm() * kUm,
-      Eigen::Vector2d(tB.x() - pB.x(), tB.z() - pB.z()).norm() * kUm));
+  explanation.push_back(
+      fmt::format("C sweeps (maps 1-3) see the C line in x, y: |dC_xy| = {:.1f} um with G54, {:.1f} um with P1970x",
+                  Eigen::Vector2d(tC.x() - g54.x(), tC.y() - g54.y()).norm() * kUm,
+                  Eigen::Vector2d(tC.x() - pC.x(), tC.y() - pC.y()).norm() * kUm));
+  explanation.push_back(
+      fmt::format("B sweeps (map 4) see the B line in x, z: |dB_xz| = {:.1f} um with G54, {:.1f} um with P1970x (G54 y "
+                  "does not show)",
+                  Eigen::Vector2d(tB.x() - g54.x(), tB.z() - g54.z()).norm() * kUm,
+                  Eigen::Vector2d(tB.x() - pB.x(), tB.z() - pB.z()).norm() * kUm));
 
   // ---- JSON ----
   std::string j = "{\n  \"schema\": \"pivot errormap v1\",\n";
-  j += fmt::format("  \"setup\": {},\n  \"machine\": {},\n", json_string(rq.setup.string()), json_string(st.machine.name));
-  j += fmt::format("  \"stored\": {{\"g54_mm\": {}, \"p1970x_mm\": {{\"B\": {}, \"C\": {}}}, \"g54_minus_p1970x_um\": {}}},\n",
-                   jvec(g54), jvec(pB), jvec(pC), jvec(diff_um));
+  j += fmt::format("  \"setup\": {},\n  \"machine\": {},\n", json_string(rq.setup.string()),
+                   json_string(st.machine.name));
+  j += fmt::format(
+      "  \"stored\": {{\"g54_mm\": {}, \"p1970x_mm\": {{\"B\": {}, \"C\": {}}}, \"g54_minus_p1970x_um\": {}}},\n",
+      jvec(g54), jvec(pB), jvec(pC), jvec(diff_um));
   j += "  \"modes\": {\n";
   for (size_t k = 0; k < results.size(); ++k) {
     const ModeResult& mr = results[k];
-    j += fmt::format("    {}: {{\n      \"pivot_source\": \"{}\",\n      \"maps\": {{\n", json_string(mr.mode), mr.g54 ? "G54" : "P1970x");
+    j += fmt::format("    {}: {{\n      \"pivot_source\": \"{}\",\n      \"maps\": {{\n", json_string(mr.mode),
+                     mr.g54 ? "G54" : "P1970x");
     for (size_t i = 0; i < mr.maps.size(); ++i) {
       const MapResult& m = mr.maps[i];
       auto list = [](const std::vector<double>& v, int dec) {
@@ -279,24 +288,30 @@ int errormap_command(const ErrormapRequest& rq, std::ostream& out, std::ostream&
       std::string ev = "[";
       for (size_t t = 0; t < m.r.error_mm.size(); ++t) ev += (t ? ", " : "") + jvec(m.r.error_mm[t], kUm);
       ev += "]";
-      auto est = [&](const std::optional<probe::Estimated>& x) { return x ? jnum(x->value_mm * kUm) : std::string("null"); };
+      auto est = [&](const std::optional<probe::Estimated>& x) {
+        return x ? jnum(x->value_mm * kUm) : std::string("null");
+      };
       auto sig = [&](const std::optional<probe::Estimated>& x) {
         return x && x->std_uncertainty_mm ? jnum(*x->std_uncertainty_mm * kUm) : std::string("null");
       };
       j += fmt::format("        \"{}\": {{\n", m.map);
-      j += fmt::format("          \"moving_axis\": \"{}\", \"points\": {},\n", std::string(1, m.r.moving_axis), m.r.error_mm.size());
+      j += fmt::format("          \"moving_axis\": \"{}\", \"points\": {},\n", std::string(1, m.r.moving_axis),
+                       m.r.error_mm.size());
       j += fmt::format("          \"b_deg\": {},\n          \"c_deg\": {},\n", list(m.r.b_deg, 3), list(m.r.c_deg, 3));
       j += fmt::format("          \"error_um\": {},\n", ev);
       std::vector<double> dist_um;
       for (double x : m.r.dist_from_mean_mm) dist_um.push_back(x * kUm);
       j += fmt::format("          \"dist_from_mean_um\": {},\n", list(dist_um, 4));
       j += fmt::format("          \"radius_um\": {}, \"circle_rms_um\": {}, \"closed_form_radius_um\": {},\n",
-                       jnum(m.r.circle.radius_mm * kUm), jnum(m.r.circle.rms_mm * kUm), jnum(m.r.closed_form.radius_mm * kUm));
+                       jnum(m.r.circle.radius_mm * kUm), jnum(m.r.circle.rms_mm * kUm),
+                       jnum(m.r.closed_form.radius_mm * kUm));
       j += fmt::format(
-          "          \"estimates\": {{\"dx0b_um\": {}, \"dz0b_um\": {}, \"dx0c_um\": {}, \"dy0c_um\": {}, \"sigma_um\": "
+          "          \"estimates\": {{\"dx0b_um\": {}, \"dz0b_um\": {}, \"dx0c_um\": {}, \"dy0c_um\": {}, "
+          "\"sigma_um\": "
           "{{\"dx0b\": {}, \"dz0b\": {}, \"dx0c\": {}, \"dy0c\": {}}}, \"rank\": {}}}\n",
-          est(m.r.estimate.dx0b), est(m.r.estimate.dz0b), est(m.r.estimate.dx0c), est(m.r.estimate.dy0c), sig(m.r.estimate.dx0b), sig(m.r.estimate.dz0b),
-          sig(m.r.estimate.dx0c), sig(m.r.estimate.dy0c), m.r.estimate.rank);
+          est(m.r.estimate.dx0b), est(m.r.estimate.dz0b), est(m.r.estimate.dx0c), est(m.r.estimate.dy0c),
+          sig(m.r.estimate.dx0b), sig(m.r.estimate.dz0b), sig(m.r.estimate.dx0c), sig(m.r.estimate.dy0c),
+          m.r.estimate.rank);
       j += fmt::format("        }}{}\n", i + 1 < mr.maps.size() ? "," : "");
     }
     j += fmt::format("      }}\n    }}{}\n", k + 1 < results.size() ? "," : "");
@@ -325,7 +340,8 @@ int errormap_command(const ErrormapRequest& rq, std::ostream& out, std::ostream&
     fs::create_directories(*rq.probe_sphere_out);
     for (const ModeResult& mr : results) {
       calib::ProbeData d;
-      d.header.machine = fmt::format("{} (pivot errormap {}, mode {})", st.machine.name, rq.setup.filename().string(), mr.mode);
+      d.header.machine =
+          fmt::format("{} (pivot errormap {}, mode {})", st.machine.name, rq.setup.filename().string(), mr.mode);
       d.header.nominal_b_pivot_mm = mr.g54 ? g54 : pB;
       d.header.nominal_c_pivot_mm = mr.g54 ? g54 : pC;
       d.header.probe_sigma_um = st.probe.sigma_mm * kUm;
@@ -354,10 +370,16 @@ int errormap_command(const ErrormapRequest& rq, std::ostream& out, std::ostream&
     fs::create_directories(*rq.plots_dir);
     std::vector<plot::Chart> fig4, fig5;
     for (int map : rq.maps) {
-      plot::Chart c4{fmt::format("Error map {}: distance from the map average", map), "indexation",
-                     "distance from average (um)", {}, false};
-      plot::Chart c5{fmt::format("Error map {}: LSE circle (plane normal to the moving axis)", map), "in-plane u (um)",
-                     "in-plane v (um)", {}, true};
+      plot::Chart c4{fmt::format("Error map {}: distance from the map average", map),
+                     "indexation",
+                     "distance from average (um)",
+                     {},
+                     false};
+      plot::Chart c5{fmt::format("Error map {}: LSE circle (plane normal to the moving axis)", map),
+                     "in-plane u (um)",
+                     "in-plane v (um)",
+                     {},
+                     true};
       for (const ModeResult& mr : results)
         for (const MapResult& m : mr.maps) {
           if (m.map != map) continue;
@@ -386,8 +408,9 @@ int errormap_command(const ErrormapRequest& rq, std::ostream& out, std::ostream&
       fig4.push_back(c4);
       fig5.push_back(c5);
     }
-    for (const auto& [name, charts] : {std::pair<std::string, const std::vector<plot::Chart>*>{"figure4_distance_from_mean.svg", &fig4},
-                                       {"figure5_lse_circles.svg", &fig5}}) {
+    for (const auto& [name, charts] :
+         {std::pair<std::string, const std::vector<plot::Chart>*>{"figure4_distance_from_mean.svg", &fig4},
+          {"figure5_lse_circles.svg", &fig5}}) {
       std::vector<Diagnostic> wd;
       if (!offsets::atomic_write(*rq.plots_dir / name, plot::render_svg(*charts, 2, 520, 380), wd)) {
         for (const Diagnostic& d : wd) err << format(d) << '\n';
@@ -413,7 +436,8 @@ int errormap_command(const ErrormapRequest& rq, std::ostream& out, std::ostream&
     }
     for (const std::string& e : explanation) out << e << '\n';
     if (rq.json) out << "json     " << rq.json->string() << '\n';
-    if (rq.plots_dir) out << "plots    " << rq.plots_dir->string() << "/figure4_distance_from_mean.svg, figure5_lse_circles.svg\n";
+    if (rq.plots_dir)
+      out << "plots    " << rq.plots_dir->string() << "/figure4_distance_from_mean.svg, figure5_lse_circles.svg\n";
   }
   return 0;
 }
@@ -432,10 +456,12 @@ ErrormapCli& cli() {
 
 void add_errormap_command(CLI::App& app) {
   ErrormapCli& c = cli();
-  c.cmd = app.add_subcommand("errormap",
-                             "run the rotary-axis error-map experiment (SCIENCE.md §1) of a setup in the four modes and "
-                             "report radii, distances from the map average and location errors");
-  c.cmd->add_option("setup", c.rq.setup, "setup YAML (programs/errormap/setup.yaml); its map<N>_<mode>.nc run")->required();
+  c.cmd =
+      app.add_subcommand("errormap",
+                         "run the rotary-axis error-map experiment (SCIENCE.md §1) of a setup in the four modes and "
+                         "report radii, distances from the map average and location errors");
+  c.cmd->add_option("setup", c.rq.setup, "setup YAML (programs/errormap/setup.yaml); its map<N>_<mode>.nc run")
+      ->required();
   c.cmd->add_option("--mode", c.mode, "all | dpp | rtdfo | rtcp | tw")
       ->check(CLI::IsMember({"all", "dpp", "rtdfo", "rtcp", "tw"}))
       ->capture_default_str();

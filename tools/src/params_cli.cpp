@@ -193,9 +193,9 @@ int set(const ParamsRequest& r, const std::string& time, std::ostream& out, std:
       } else if (std::optional<double> pv = params::parse_value(*d, a.value)) {
         st = store.set(a.number, *pv, src);
       } else {
-        err << fmt::format("error: No. {}: bad value '{}' (expected {})\n", a.number, a.value,
-                           d->type == params::Type::Bit ? "8 binary digits, #0 first, e.g. 01000000"
-                                                        : params::range_text(*d));
+        err << fmt::format(
+            "error: No. {}: bad value '{}' (expected {})\n", a.number, a.value,
+            d->type == params::Type::Bit ? "8 binary digits, #0 first, e.g. 01000000" : params::range_text(*d));
         return kInput;
       }
     }
@@ -287,8 +287,8 @@ int diff(const ParamsRequest& r, std::ostream& out, std::ostream& err) {
   for (int n : params::Store::differences(a, b)) {
     ++count;
     const params::Definition* d = params::find(n);
-    out << fmt::format("No. {:<5} A {:<20} B {:<20} {:<7} {}\n", n, value_text(n, a.value(n)), value_text(n, b.value(n)),
-                       d->unit, d->name);
+    out << fmt::format("No. {:<5} A {:<20} B {:<20} {:<7} {}\n", n, value_text(n, a.value(n)),
+                       value_text(n, b.value(n)), d->unit, d->name);
   }
   out << (count == 0 ? std::string("no differences\n") : fmt::format("{} difference(s)\n", count));
   return kOk;
@@ -326,7 +326,8 @@ int check_pivots(const ParamsRequest& r, const std::string& time, std::ostream& 
   const int axes[3] = {m.find_axis("X"), m.find_axis("Y"), m.find_axis("Z")};
   for (int i = 0; i < 3; ++i) {
     if (axes[i] < 0) {
-      err << "error: machine '" << machine->name << "' has no " << "XYZ"[i] << " axis for the work offset\n";
+      err << "error: machine '" << machine->name << "' has no "
+          << "XYZ"[i] << " axis for the work offset\n";
       return kInput;
     }
   }
@@ -345,8 +346,10 @@ int check_pivots(const ParamsRequest& r, const std::string& time, std::ostream& 
   for (int i : m.table_chain) {
     const kin::Axis& a = m.axes[static_cast<size_t>(i)];
     if (a.type != kin::AxisType::Rotary) continue;
-    if (!rot[0]) rot[0] = &a;
-    else if (!rot[1]) rot[1] = &a;
+    if (!rot[0])
+      rot[0] = &a;
+    else if (!rot[1])
+      rot[1] = &a;
   }
   out << fmt::format("machine {} (table-table); {} from {}; P1970x page from {}; tolerance {:.1f} um\n", machine->name,
                      work_name, r.offsets, r.params, r.tol_mm * 1000.0);
@@ -354,8 +357,7 @@ int check_pivots(const ParamsRequest& r, const std::string& time, std::ostream& 
                      vec_text(tp->first_point), vec_text(tp->first_direction));
   out << fmt::format("2nd rotary {} (No. 19700-19702 + 19703-19705): line through {} along {}\n", rot[1]->name,
                      vec_text(tp->second_point), vec_text(tp->second_direction));
-  if (tp->gap_mm > 0)
-    out << fmt::format("the two P1970x lines miss each other by {:.1f} um\n", tp->gap_mm * 1000.0);
+  if (tp->gap_mm > 0) out << fmt::format("the two P1970x lines miss each other by {:.1f} um\n", tp->gap_mm * 1000.0);
   out << fmt::format("P1970x pivot: the point of the {} line nearest the {} line\n", rot[1]->name, rot[0]->name);
   out << fmt::format("{:<4} {:>14} {:>14} {:>16}\n", "axis", work_name + " mm", "P1970x mm", work_name + "-P1970x um");
   bool beyond = false;
@@ -364,8 +366,8 @@ int check_pivots(const ParamsRequest& r, const std::string& time, std::ostream& 
     const bool bad = std::abs(d_um(i)) > r.tol_mm * 1000.0;
     beyond = beyond || bad;
     if (bad) which += "XYZ"[i];
-    out << fmt::format("{:<4} {:>14.6f} {:>14.6f} {:>16.1f}{}\n", "XYZ"[i], g54(i), tp->pivot(i) + 0.0,
-                       d_um(i) + 0.0, bad ? "  BEYOND" : "");
+    out << fmt::format("{:<4} {:>14.6f} {:>14.6f} {:>16.1f}{}\n", "XYZ"[i], g54(i), tp -> pivot(i) + 0.0, d_um(i) + 0.0,
+                       bad ? "  BEYOND" : "");
   }
   if (beyond) {
     out << fmt::format("{} and the P1970x page disagree beyond {:.1f} um on {}\n", work_name, r.tol_mm * 1000.0, which);
@@ -405,14 +407,22 @@ int run_params(const ParamsRequest& r, std::ostream& out, std::ostream& err) {
   if (r.action != ParamsAction::Diff && r.action != ParamsAction::Log && !lock_stores({r.params}, locks, err))
     return kInput;
   switch (r.action) {
-    case ParamsAction::Show: return show(r, time, out, err);
-    case ParamsAction::Set: return set(r, time, out, err);
-    case ParamsAction::Unlock: return pwe(r, time, true, out, err);
-    case ParamsAction::Lock: return pwe(r, time, false, out, err);
-    case ParamsAction::Diff: return diff(r, out, err);
-    case ParamsAction::Log: return print_log(r, out, err);
-    case ParamsAction::CheckPivots: return check_pivots(r, time, out, err);
-    case ParamsAction::Accept: return accept(r, time, out, err);
+    case ParamsAction::Show:
+      return show(r, time, out, err);
+    case ParamsAction::Set:
+      return set(r, time, out, err);
+    case ParamsAction::Unlock:
+      return pwe(r, time, true, out, err);
+    case ParamsAction::Lock:
+      return pwe(r, time, false, out, err);
+    case ParamsAction::Diff:
+      return diff(r, out, err);
+    case ParamsAction::Log:
+      return print_log(r, out, err);
+    case ParamsAction::CheckPivots:
+      return check_pivots(r, time, out, err);
+    case ParamsAction::Accept:
+      return accept(r, time, out, err);
   }
   return kUsage;
 }
@@ -421,8 +431,8 @@ void add_params_commands(CLI::App& app) {
   std::unique_ptr<Wiring>& w = wiring();
   w = std::make_unique<Wiring>();
   ParamsRequest& rq = w->request;
-  CLI::App* p = app.add_subcommand(
-      "params", "show or change the controller parameters (P1970x pivot page, PWE, audit log)");
+  CLI::App* p =
+      app.add_subcommand("params", "show or change the controller parameters (P1970x pivot page, PWE, audit log)");
   p->require_subcommand(1);
   w->params = p;
   const char* params_help = "parameter file (created from --machine if it does not exist)";
@@ -463,10 +473,12 @@ void add_params_commands(CLI::App& app) {
   check->add_option("--machine,-m", rq.machine, "machine YAML file or name")->required();
   check->add_option("--offsets", rq.offsets, "offsets file holding the work offset")->required();
   check->add_option("--work", rq.work, "work offset: G54..G59, G54.1 P1..P48, EXT")->capture_default_str();
-  check->add_option("--tol", rq.tol_mm, "tolerance per axis (mm)")->check(CLI::NonNegativeNumber)->capture_default_str();
+  check->add_option("--tol", rq.tol_mm, "tolerance per axis (mm)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
 
-  w->subs = {{show, ParamsAction::Show}, {set, ParamsAction::Set},   {unlock, ParamsAction::Unlock},
-             {lock, ParamsAction::Lock}, {diff, ParamsAction::Diff}, {log, ParamsAction::Log},
+  w->subs = {{show, ParamsAction::Show},         {set, ParamsAction::Set},   {unlock, ParamsAction::Unlock},
+             {lock, ParamsAction::Lock},         {diff, ParamsAction::Diff}, {log, ParamsAction::Log},
              {check, ParamsAction::CheckPivots}, {acc, ParamsAction::Accept}};
 }
 

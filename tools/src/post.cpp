@@ -80,7 +80,8 @@ int post_command(const PostRequest& rq, std::ostream& out, std::ostream& err) {
   }
   out << fmt::format("{}: {} cutter locations posted for {} on {} (G54 pivot X{} Y{} Z{}), {} lines\n",
                      rq.output->string(), cl.points.size(), kin::mode_name(options.mode), mc.name,
-                     post::nc_number(result.pivot.x()), post::nc_number(result.pivot.y()), post::nc_number(result.pivot.z()), result.lines);
+                     post::nc_number(result.pivot.x()), post::nc_number(result.pivot.y()),
+                     post::nc_number(result.pivot.z()), result.lines);
   return 0;
 }
 

@@ -84,8 +84,8 @@ int import_abb(std::ostream& out, std::ostream& err) {
     print(err, diags);
     return kInput;
   }
-  out << fmt::format("{}: {} poses (seq {}-{}) -> {}; {} zero reading(s) read as missing, {} pose(s) skipped\n",
-                     s.dir, d.poses.size(), d.poses.front().seq, d.poses.back().seq, s.output, d.zero_readings,
+  out << fmt::format("{}: {} poses (seq {}-{}) -> {}; {} zero reading(s) read as missing, {} pose(s) skipped\n", s.dir,
+                     d.poses.size(), d.poses.front().seq, d.poses.back().seq, s.output, d.zero_readings,
                      d.skipped_poses);
   return 0;
 }
@@ -111,17 +111,18 @@ int predict(std::ostream& out, std::ostream& err) {
   if (!ok) return kInput;
   std::vector<calib::RobotPrediction> pts;
   const calib::ErrorStats e = calib::predict_robot(m, d, pts);
-  out << fmt::format("{} on {}: {} points ({} poses): rms {:.4f} mm, p95 {:.4f} mm, max {:.4f} mm\n", s.model,
-                     s.data, e.n, d.poses.size(), e.rms_mm, e.p95_mm, e.max_mm);
+  out << fmt::format("{} on {}: {} points ({} poses): rms {:.4f} mm, p95 {:.4f} mm, max {:.4f} mm\n", s.model, s.data,
+                     e.n, d.poses.size(), e.rms_mm, e.p95_mm, e.max_mm);
   if (!s.json.empty()) {
-    std::string j = fmt::format("{{\n  \"model\": {},\n  \"data\": {},\n  \"n\": {},\n  \"rms_mm\": {:.6f},\n  "
-                                "\"p95_mm\": {:.6f},\n  \"max_mm\": {:.6f},\n  \"points\": [",
-                                json_string(s.model), json_string(s.data), e.n, e.rms_mm, e.p95_mm, e.max_mm);
+    std::string j = fmt::format(
+        "{{\n  \"model\": {},\n  \"data\": {},\n  \"n\": {},\n  \"rms_mm\": {:.6f},\n  "
+        "\"p95_mm\": {:.6f},\n  \"max_mm\": {:.6f},\n  \"points\": [",
+        json_string(s.model), json_string(s.data), e.n, e.rms_mm, e.p95_mm, e.max_mm);
     for (size_t i = 0; i < pts.size(); ++i)
-      j += fmt::format("{}\n    {{\"seq\": {}, \"reflector\": {}, \"predicted_mm\": {}, \"measured_mm\": {}, "
-                       "\"error_mm\": {:.6f}}}",
-                       i ? "," : "", pts[i].seq, pts[i].reflector, v3(pts[i].predicted_mm), v3(pts[i].measured_mm),
-                       pts[i].error_mm);
+      j += fmt::format(
+          "{}\n    {{\"seq\": {}, \"reflector\": {}, \"predicted_mm\": {}, \"measured_mm\": {}, "
+          "\"error_mm\": {:.6f}}}",
+          i ? "," : "", pts[i].seq, pts[i].reflector, v3(pts[i].predicted_mm), v3(pts[i].measured_mm), pts[i].error_mm);
     j += "\n  ]\n}\n";
     if (!offsets::atomic_write(s.json, j, diags)) {
       print(err, diags);
@@ -133,8 +134,10 @@ int predict(std::ostream& out, std::ostream& err) {
 
 std::string report_json(const calib::RobotCalibrationReport& r, const std::string& data) {
   std::string j = fmt::format(
-      "{{\n  \"data\": {},\n  \"poses\": {},\n  \"fit_poses\": {},\n  \"validation_poses\": {},\n  \"joints\": \"{}\",\n"
-      "  \"joint_cmd_vs_read_rms_deg\": {:.6f},\n  \"joint_source_validation\": {{\"measured\": {}, \"commanded\": {}}},\n"
+      "{{\n  \"data\": {},\n  \"poses\": {},\n  \"fit_poses\": {},\n  \"validation_poses\": {},\n  \"joints\": "
+      "\"{}\",\n"
+      "  \"joint_cmd_vs_read_rms_deg\": {:.6f},\n  \"joint_source_validation\": {{\"measured\": {}, \"commanded\": "
+      "{}}},\n"
       "  \"noise_floor_um\": {:.3f},\n  \"mutual_distance_sigma_um\": [{:.3f}, {:.3f}, {:.3f}],\n"
       "  \"fixed_drift_median_um\": {:.3f},\n  \"fixed_drift_p95_um\": {:.3f},\n  \"fixed_rejected\": {},\n",
       json_string(data), r.poses, r.fit_poses, r.validation_poses, calib::joint_source_name(r.joints),
@@ -142,15 +145,17 @@ std::string report_json(const calib::RobotCalibrationReport& r, const std::strin
       r.noise_floor_um, r.mutual_distance_sigma_um[0], r.mutual_distance_sigma_um[1], r.mutual_distance_sigma_um[2],
       r.fixed_drift_median_um, r.fixed_drift_p95_um, r.fixed_rejected);
   const calib::Identifiability& id = r.identifiability;
-  j += fmt::format("  \"identifiability\": {{\"candidates\": {}, \"rank\": {}, \"condition_number\": {:.4g}, \"kept\": [",
-                   id.candidates, id.rank, id.condition_number);
+  j += fmt::format(
+      "  \"identifiability\": {{\"candidates\": {}, \"rank\": {}, \"condition_number\": {:.4g}, \"kept\": [",
+      id.candidates, id.rank, id.condition_number);
   for (size_t i = 0; i < id.kept.size(); ++i) j += (i ? ", " : "") + json_string(calib::robot_slot_name(id.kept[i]));
   j += "], \"dropped\": [";
   for (size_t i = 0; i < id.dropped.size(); ++i) {
     j += fmt::format("{}{{\"parameter\": {}, \"why\": {}, \"absorbed_by\": {{", i ? ", " : "",
                      json_string(calib::robot_slot_name(id.dropped[i].slot)), json_string(id.dropped[i].why));
     for (size_t q = 0; q < id.dropped[i].absorbed_by.size(); ++q)
-      j += fmt::format("{}{}: {:.6g}", q ? ", " : "", json_string(calib::robot_slot_name(id.dropped[i].absorbed_by[q].first)),
+      j += fmt::format("{}{}: {:.6g}", q ? ", " : "",
+                       json_string(calib::robot_slot_name(id.dropped[i].absorbed_by[q].first)),
                        id.dropped[i].absorbed_by[q].second);
     j += "}}";
   }
@@ -162,10 +167,10 @@ std::string report_json(const calib::RobotCalibrationReport& r, const std::strin
   j += "\n  ],\n  \"trials\": [";
   for (size_t i = 0; i < r.trials.size(); ++i) {
     const calib::RobotEffectTrial& t = r.trials[i];
-    j += fmt::format("{}\n    {{\"round\": {}, \"effect\": {}, \"accepted\": {}, \"delta_bic\": {:.2f}, "
-                     "\"validation_rms_mm\": {:.6f}, \"values\": {{",
-                     i ? "," : "", t.round, json_string(t.name), t.accepted ? "true" : "false", t.delta_bic,
-                     t.validation_rms_mm);
+    j += fmt::format(
+        "{}\n    {{\"round\": {}, \"effect\": {}, \"accepted\": {}, \"delta_bic\": {:.2f}, "
+        "\"validation_rms_mm\": {:.6f}, \"values\": {{",
+        i ? "," : "", t.round, json_string(t.name), t.accepted ? "true" : "false", t.delta_bic, t.validation_rms_mm);
     for (size_t q = 0; q < t.slots.size(); ++q)
       j += fmt::format("{}{}: {{\"value\": {:.6g}, \"sigma\": {:.3g}}}", q ? ", " : "", json_string(t.slots[q]),
                        t.value[q], t.sigma[q]);
@@ -189,12 +194,13 @@ std::string report_json(const calib::RobotCalibrationReport& r, const std::strin
   };
   study("after_geometry", r.study_before, false);
   study("final", r.study_after, true);
-  j += fmt::format("\n  }},\n  \"distance_only\": {{\"pairs_fit\": {}, \"pairs_validation\": {}, \"parameters\": {}, "
-                   "\"validation_distance_rms_mm\": {{\"position_based\": {:.6f}, \"distance_only\": {:.6f}}}, "
-                   "\"validation_position\": {{\"position_based\": {}, \"distance_only\": {}}}}},\n",
-                   r.distance.pairs_fit, r.distance.pairs_validation, r.distance.rank,
-                   r.distance.position_based_distance_rms_mm, r.distance.distance_only_distance_rms_mm,
-                   stats(r.distance.position_based_validation), stats(r.distance.distance_only_validation));
+  j += fmt::format(
+      "\n  }},\n  \"distance_only\": {{\"pairs_fit\": {}, \"pairs_validation\": {}, \"parameters\": {}, "
+      "\"validation_distance_rms_mm\": {{\"position_based\": {:.6f}, \"distance_only\": {:.6f}}}, "
+      "\"validation_position\": {{\"position_based\": {}, \"distance_only\": {}}}}},\n",
+      r.distance.pairs_fit, r.distance.pairs_validation, r.distance.rank, r.distance.position_based_distance_rms_mm,
+      r.distance.distance_only_distance_rms_mm, stats(r.distance.position_based_validation),
+      stats(r.distance.distance_only_validation));
   j += fmt::format("  \"final\": {{\"poses\": {}, \"effects\": [", r.final_poses);
   for (size_t i = 0; i < r.final_effects.size(); ++i) j += (i ? ", " : "") + json_string(r.final_effects[i]);
   j += fmt::format("], \"fit\": {}}}\n}}\n", stats(r.final_fit));
@@ -209,14 +215,17 @@ void add_robot_commands(CLI::App& app) {
   s.import_cmd->require_subcommand(1);
   s.abb_lt = s.import_cmd->add_subcommand(
       "abb-lt", "a laser-tracker robot run laid out like ../shared/data/abb-irb120-lt/full_run -> robot-lt v1 CSV");
-  s.abb_lt->add_option("dir", s.dir, "folder with measured_joints.txt, commanded_joints.txt, measured_SMR_1..3.txt, "
-                                     "measured_base_1..3.txt")
+  s.abb_lt
+      ->add_option("dir", s.dir,
+                   "folder with measured_joints.txt, commanded_joints.txt, measured_SMR_1..3.txt, "
+                   "measured_base_1..3.txt")
       ->required();
   s.abb_lt->add_option("-o,--output", s.output, "robot-lt v1 CSV to write")->required();
   s.abb_lt->add_option("--first-row", s.first_row, "sequence number of the folder's first pose in the whole run")
       ->check(CLI::PositiveNumber);
-  s.predict = app.add_subcommand("predict", "evaluate a saved robot model (calibrate --save-model) on a robot-lt v1 "
-                                            "CSV without refitting");
+  s.predict = app.add_subcommand("predict",
+                                 "evaluate a saved robot model (calibrate --save-model) on a robot-lt v1 "
+                                 "CSV without refitting");
   s.predict->add_option("model", s.model, "model JSON")->required();
   s.predict->add_option("data", s.data, "robot-lt v1 CSV")->required();
   s.predict->add_option("--json", s.json, "write rms_mm, p95_mm, max_mm and every point here");
@@ -288,8 +297,10 @@ int run_robot_calibrate(const std::string& data_file, const std::string& machine
     return kUsage;
   }
   if (!s.joints.empty()) {
-    if (s.joints == "measured") o.joints = calib::JointSource::Measured;
-    else if (s.joints == "commanded") o.joints = calib::JointSource::Commanded;
+    if (s.joints == "measured")
+      o.joints = calib::JointSource::Measured;
+    else if (s.joints == "commanded")
+      o.joints = calib::JointSource::Commanded;
     else {
       err << "error: --joints: expected measured or commanded, got '" << s.joints << "'\n";
       return kUsage;
@@ -316,15 +327,17 @@ int run_robot_calibrate(const std::string& data_file, const std::string& machine
   out << fmt::format("{}: {} poses on {}; fit rows {}-{} ({} poses), validation rows {}-{} ({} poses)\n", data_file,
                      r.poses, lr.config->robot.name, o.fit_first, o.fit_last, r.fit_poses, o.validation_first,
                      o.validation_last, r.validation_poses);
-  out << fmt::format("tracker noise floor {:.1f} um per point (tool reflectors' mutual distances: 1-sigma {:.1f} / "
-                     "{:.1f} / {:.1f} um); fixed reflectors wander {:.1f} um median, {:.1f} um p95 ({} readings off "
-                     "by > 0.1 mm not used)\n",
-                     r.noise_floor_um, r.mutual_distance_sigma_um[0], r.mutual_distance_sigma_um[1],
-                     r.mutual_distance_sigma_um[2], r.fixed_drift_median_um, r.fixed_drift_p95_um, r.fixed_rejected);
-  out << fmt::format("joints: commanded vs read back {:.4f} deg RMS; validation RMS after geometry: measured {:.4f} mm, "
-                     "commanded {:.4f} mm -> {}\n",
-                     r.joint_cmd_vs_read_rms_deg, r.joint_source_validation[0].rms_mm,
-                     r.joint_source_validation[1].rms_mm, calib::joint_source_name(r.joints));
+  out << fmt::format(
+      "tracker noise floor {:.1f} um per point (tool reflectors' mutual distances: 1-sigma {:.1f} / "
+      "{:.1f} / {:.1f} um); fixed reflectors wander {:.1f} um median, {:.1f} um p95 ({} readings off "
+      "by > 0.1 mm not used)\n",
+      r.noise_floor_um, r.mutual_distance_sigma_um[0], r.mutual_distance_sigma_um[1], r.mutual_distance_sigma_um[2],
+      r.fixed_drift_median_um, r.fixed_drift_p95_um, r.fixed_rejected);
+  out << fmt::format(
+      "joints: commanded vs read back {:.4f} deg RMS; validation RMS after geometry: measured {:.4f} mm, "
+      "commanded {:.4f} mm -> {}\n",
+      r.joint_cmd_vs_read_rms_deg, r.joint_source_validation[0].rms_mm, r.joint_source_validation[1].rms_mm,
+      calib::joint_source_name(r.joints));
   const calib::Identifiability& id = r.identifiability;
   out << fmt::format("identifiability: {} candidate parameters, rank {}, condition number {:.3g} (column-normalised)\n",
                      id.candidates, id.rank, id.condition_number);
@@ -359,14 +372,15 @@ int run_robot_calibrate(const std::string& data_file, const std::string& machine
     out << fmt::format("  {:<22} after geometry z {:5.2f} p {:8.2g} | final z {:5.2f} p {:8.2g}{}\n", a.name, a.max_z,
                        a.p_corrected, b.max_z, b.p_corrected, region);
   }
-  out << fmt::format("distance-only identification ({} parameters, {} pairs of consecutive poses): validation "
-                     "distance RMS {:.4f} mm vs position-based {:.4f} mm; 3-D after a base-only registration: rms "
-                     "{:.4f} p95 {:.4f} max {:.4f} mm vs position-based {:.4f} {:.4f} {:.4f}\n",
-                     r.distance.rank, r.distance.pairs_fit, r.distance.distance_only_distance_rms_mm,
-                     r.distance.position_based_distance_rms_mm, r.distance.distance_only_validation.rms_mm,
-                     r.distance.distance_only_validation.p95_mm, r.distance.distance_only_validation.max_mm,
-                     r.distance.position_based_validation.rms_mm, r.distance.position_based_validation.p95_mm,
-                     r.distance.position_based_validation.max_mm);
+  out << fmt::format(
+      "distance-only identification ({} parameters, {} pairs of consecutive poses): validation "
+      "distance RMS {:.4f} mm vs position-based {:.4f} mm; 3-D after a base-only registration: rms "
+      "{:.4f} p95 {:.4f} max {:.4f} mm vs position-based {:.4f} {:.4f} {:.4f}\n",
+      r.distance.rank, r.distance.pairs_fit, r.distance.distance_only_distance_rms_mm,
+      r.distance.position_based_distance_rms_mm, r.distance.distance_only_validation.rms_mm,
+      r.distance.distance_only_validation.p95_mm, r.distance.distance_only_validation.max_mm,
+      r.distance.position_based_validation.rms_mm, r.distance.position_based_validation.p95_mm,
+      r.distance.position_based_validation.max_mm);
   std::string eff;
   for (const std::string& e : r.final_effects) eff += " " + e;
   out << fmt::format("final model (geometry +{}) refitted on all {} poses: rms {:.4f} p95 {:.4f} max {:.4f} mm\n",

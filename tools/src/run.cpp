@@ -21,7 +21,6 @@
 #include "pivot/sim/virtual_probe.hpp"
 #include "pivot/offsets/store.hpp"
 
-
 namespace pivot::app {
 namespace {
 
@@ -41,9 +40,8 @@ void print(std::ostream& err, const std::vector<Diagnostic>& ds) {
 
 std::string json_number(double v) { return json_fixed(v, 6); }
 
-
-std::string state_json(const interp::Controller& c, const machines::MachineConfig& mc,
-                       const std::string& program, const offsets::Store&) {
+std::string state_json(const interp::Controller& c, const machines::MachineConfig& mc, const std::string& program,
+                       const offsets::Store&) {
   const kin::MachineModel& m = mc.nominal;
   const interp::ModalState& s = c.modal();
   kin::Joints work = c.work_position();
@@ -61,10 +59,13 @@ std::string state_json(const interp::Controller& c, const machines::MachineConfi
   o += fmt::format("  \"machine\": {},\n  \"program\": {},\n", json_string(mc.name), json_string(program));
   o += "  \"units\": {\"length\": \"mm\", \"angle\": \"deg\"},\n";
   o += fmt::format("  \"position\": {{\n    \"work\": {},\n    \"machine\": {}\n  }},\n", axes(work), axes(q));
-  struct G { const char* group; int code; };
-  const G groups[] = {{"01", s.motion}, {"02", s.plane}, {"03", s.distance}, {"05", s.feed_mode},
-                      {"06", s.units}, {"07", s.cutter}, {"08", s.length}, {"09", s.canned},
-                      {"10", s.retract}, {"14", s.work}, {"15", s.path_mode}, {"16", s.rotation}};
+  struct G {
+    const char* group;
+    int code;
+  };
+  const G groups[] = {{"01", s.motion},  {"02", s.plane},  {"03", s.distance},  {"05", s.feed_mode},
+                      {"06", s.units},   {"07", s.cutter}, {"08", s.length},    {"09", s.canned},
+                      {"10", s.retract}, {"14", s.work},   {"15", s.path_mode}, {"16", s.rotation}};
   o += "  \"modal\": {";
   bool first = true;
   for (const G& g : groups) {
@@ -72,9 +73,8 @@ std::string state_json(const interp::Controller& c, const machines::MachineConfi
     first = false;
   }
   o += "},\n";
-  o += fmt::format(
-      "  \"offsets\": {{\"work\": {}, \"h\": {}, \"tool_length_mm\": {}, \"d\": {}}},\n",
-      json_string(offsets::Store::work_name(s.work_index)), s.h, json_number(c.tool_length_mm()), s.d);
+  o += fmt::format("  \"offsets\": {{\"work\": {}, \"h\": {}, \"tool_length_mm\": {}, \"d\": {}}},\n",
+                   json_string(offsets::Store::work_name(s.work_index)), s.h, json_number(c.tool_length_mm()), s.d);
   double feed = s.feed_mode == 930 ? s.feed : s.feed;
   o += fmt::format("  \"feed\": {},\n  \"spindle_rpm\": {},\n  \"spindle\": \"M{:02d}\",\n", json_number(feed),
                    json_number(s.spindle_rpm), s.spindle);
@@ -83,11 +83,11 @@ std::string state_json(const interp::Controller& c, const machines::MachineConfi
   o += fmt::format(
       "  \"five_axis\": {{\"tcp\": {}, \"tcp_length_mm\": {}, \"fixture_offset\": {}, \"tilted_plane\": {}, "
       "\"plane_origin_mm\": [{}, {}, {}], \"plane_rotation\": [[{}, {}, {}], [{}, {}, {}], [{}, {}, {}]]}},\n",
-      json_string(s.tcp ? interp::gcode_name(s.tcp) : "off"), json_number(s.tcp ? s.tcp_length_mm : 0.0),
-      s.fixture, json_string(s.tw ? interp::gcode_name(s.tw) : "off"), json_number(s.tw_origin.x()),
-      json_number(s.tw_origin.y()), json_number(s.tw_origin.z()), json_number(R(0, 0)), json_number(R(0, 1)),
-      json_number(R(0, 2)), json_number(R(1, 0)), json_number(R(1, 1)), json_number(R(1, 2)), json_number(R(2, 0)),
-      json_number(R(2, 1)), json_number(R(2, 2)));
+      json_string(s.tcp ? interp::gcode_name(s.tcp) : "off"), json_number(s.tcp ? s.tcp_length_mm : 0.0), s.fixture,
+      json_string(s.tw ? interp::gcode_name(s.tw) : "off"), json_number(s.tw_origin.x()), json_number(s.tw_origin.y()),
+      json_number(s.tw_origin.z()), json_number(R(0, 0)), json_number(R(0, 1)), json_number(R(0, 2)),
+      json_number(R(1, 0)), json_number(R(1, 1)), json_number(R(1, 2)), json_number(R(2, 0)), json_number(R(2, 1)),
+      json_number(R(2, 2)));
   const interp::RunSummary& r = c.summary();
   o += fmt::format("  \"summary\": {{\"blocks\": {}, \"motions\": {}, \"time_s\": {}, \"ended_by_m30\": {}}}\n",
                    r.blocks, r.motions, json_number(r.time_s), r.ended_by_m30 ? "true" : "false");
@@ -233,7 +233,9 @@ int run_program(const RunRequest& rq, std::ostream& out, std::ostream& err) {
     options.tool_reference_z_mm = mc.tool_reference_z_mm;
   }
   if (!options.clock)  // the run-time guard's clock (the interpreter reads none itself)
-    options.clock = [] { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); };
+    options.clock = [] {
+      return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+    };
   if (rq.params) {
     if (fs::exists(*rq.params, ec)) {
       if (!param_store.load(*rq.params, diags)) {
@@ -260,11 +262,11 @@ int run_program(const RunRequest& rq, std::ostream& out, std::ostream& err) {
       return 1;
     }
     writer = std::make_unique<sim::TraceWriter>(mc.nominal, mc.actual, rq.trace_options, trace_file, &summary);
-    writer->write_header(fmt::format(
-        "pivot trace v1; program {}; machine {}; samples {}; units mm deg s", rq.program.string(), mc.name,
-        rq.trace_options.endpoints_only
-            ? std::string("block end points")
-            : fmt::format("step {} mm / {} deg", rq.trace_options.step_mm, rq.trace_options.step_deg)));
+    writer->write_header(
+        fmt::format("pivot trace v1; program {}; machine {}; samples {}; units mm deg s", rq.program.string(), mc.name,
+                    rq.trace_options.endpoints_only
+                        ? std::string("block end points")
+                        : fmt::format("step {} mm / {} deg", rq.trace_options.step_mm, rq.trace_options.step_deg)));
   }
   interp::MotionSink& sink = writer ? static_cast<interp::MotionSink&>(*writer) : summary;
   interp::Controller controller(mc.nominal, store, options, param_access.get());
@@ -276,8 +278,7 @@ int run_program(const RunRequest& rq, std::ostream& out, std::ostream& err) {
   LinePrinter printer;
   controller.attach_print_device(&printer);
   bool ok = controller.run_file(rq.program.string(), sink, diags);
-  if (rq.dprnt_lines)
-    rq.dprnt_lines->insert(rq.dprnt_lines->end(), printer.lines.begin(), printer.lines.end());
+  if (rq.dprnt_lines) rq.dprnt_lines->insert(rq.dprnt_lines->end(), printer.lines.begin(), printer.lines.end());
   if (rq.dprnt) {
     std::string text;
     for (const std::string& l : printer.lines) text += l + "\n";
@@ -322,15 +323,18 @@ int run_program(const RunRequest& rq, std::ostream& out, std::ostream& err) {
   if (!rq.quiet) {
     const interp::RunSummary& r = controller.summary();
     out << fmt::format("program  {}\nmachine  {} ({})\n", rq.program.string(), mc.name, machine_path.string());
-    out << fmt::format("blocks   {}   motions {}   time {:.3f} s at programmed feed{}\n", r.blocks, r.motions,
-                       r.time_s, r.ended_by_m30 ? "" : "   (no M02/M30)");
+    out << fmt::format("blocks   {}   motions {}   time {:.3f} s at programmed feed{}\n", r.blocks, r.motions, r.time_s,
+                       r.ended_by_m30 ? "" : "   (no M02/M30)");
     if (r.skips > 0 || r.printed_lines > 0)
       out << fmt::format("probing  {} G31 skips, {} DPRNT lines{}\n", r.skips, r.printed_lines,
-                         rq.dprnt ? " -> " + rq.dprnt->string() : rq.dprnt_lines ? "" : " (discarded; --dprnt FILE)");
+                         rq.dprnt         ? " -> " + rq.dprnt->string()
+                         : rq.dprnt_lines ? ""
+                                          : " (discarded; --dprnt FILE)");
     if (summary.motions > 0) {
-      out << fmt::format("tool tip (commanded, workpiece frame) x {:.4f}..{:.4f}  y {:.4f}..{:.4f}  z {:.4f}..{:.4f} mm\n",
-                         summary.min_tip.x(), summary.max_tip.x(), summary.min_tip.y(), summary.max_tip.y(),
-                         summary.min_tip.z(), summary.max_tip.z());
+      out << fmt::format(
+          "tool tip (commanded, workpiece frame) x {:.4f}..{:.4f}  y {:.4f}..{:.4f}  z {:.4f}..{:.4f} mm\n",
+          summary.min_tip.x(), summary.max_tip.x(), summary.min_tip.y(), summary.max_tip.y(), summary.min_tip.z(),
+          summary.max_tip.z());
       out << fmt::format("actual - commanded at block ends: max {:.4f} um, rms {:.4f} um, tool axis max {:.3f} urad\n",
                          summary.max_tip_dev_mm * 1000.0,
                          std::sqrt(summary.sum_tip_dev2 / static_cast<double>(summary.motions)) * 1000.0,

@@ -56,7 +56,8 @@ std::string list(const std::vector<double>& v) {
 }
 
 std::string stats(const servo::EstimatorStats& e) {
-  return fmt::format("{{\"mean_abs_err_um\": {}, \"max_abs_err_um\": {}}}", num(e.mean_abs_err_um), num(e.max_abs_err_um));
+  return fmt::format("{{\"mean_abs_err_um\": {}, \"max_abs_err_um\": {}}}", num(e.mean_abs_err_um),
+                     num(e.max_abs_err_um));
 }
 
 std::string json_report(const servo::Summary& s, const ServoArgs& a, const machines::Drives& d,
@@ -71,23 +72,24 @@ std::string json_report(const servo::Summary& s, const ServoArgs& a, const machi
   for (std::size_t i = 0; i < s.peaks.size(); ++i)
     j += fmt::format("{}{{\"t_s\": {:.4f}, \"um\": {}}}", i ? ", " : "", s.peaks[i].t_s, num(s.peaks[i].um));
   j += "],\n";
-  j += fmt::format("  \"a_reversals_s\": {},\n  \"c_reversals_s\": {},\n", list(s.a_reversals_s), list(s.c_reversals_s));
+  j +=
+      fmt::format("  \"a_reversals_s\": {},\n  \"c_reversals_s\": {},\n", list(s.a_reversals_s), list(s.c_reversals_s));
   j += fmt::format("  \"estimators\": {{\"basic\": {}, \"shifted\": {}, \"compensated\": {}}},\n", stats(s.basic),
                    stats(s.shifted), stats(s.compensated));
-  j += fmt::format("  \"orientation\": {{\"max_dev_a_urad\": {}, \"max_dev_c_urad\": {}, "
-                   "\"metric_max_dev_a_urad\": {}, \"metric_max_dev_c_urad\": {}}},\n",
-                   num(s.max_dev_a_urad), num(s.max_dev_c_urad), num(s.max_dev_metric_a_urad),
-                   num(s.max_dev_metric_c_urad));
+  j += fmt::format(
+      "  \"orientation\": {{\"max_dev_a_urad\": {}, \"max_dev_c_urad\": {}, "
+      "\"metric_max_dev_a_urad\": {}, \"metric_max_dev_c_urad\": {}}},\n",
+      num(s.max_dev_a_urad), num(s.max_dev_c_urad), num(s.max_dev_metric_a_urad), num(s.max_dev_metric_c_urad));
   j += fmt::format("  \"friction_V\": {{\"linear\": {}, \"rotary\": {}}},\n", num(s.linear_friction_V),
                    num(s.rotary_friction_V));
   j += "  \"stable\": {";
   for (std::size_t i = 0; i < s.stable.size(); ++i) {
     const servo::AxisStability& x = s.stable[i];
-    j += fmt::format("{}\n    {}: {{\"printed_ks\": {}, \"printed_rho\": {}, \"printed_stable\": {}, "
-                     "\"used_ks\": {}, \"used_rho\": {}, \"used_stable\": {}}}",
-                     i ? "," : "", json_string(x.axis), num(x.printed_ks), num(x.printed_rho),
-                     x.printed_stable ? "true" : "false", num(x.used_ks), num(x.used_rho),
-                     x.used_stable ? "true" : "false");
+    j += fmt::format(
+        "{}\n    {}: {{\"printed_ks\": {}, \"printed_rho\": {}, \"printed_stable\": {}, "
+        "\"used_ks\": {}, \"used_rho\": {}, \"used_stable\": {}}}",
+        i ? "," : "", json_string(x.axis), num(x.printed_ks), num(x.printed_rho), x.printed_stable ? "true" : "false",
+        num(x.used_ks), num(x.used_rho), x.used_stable ? "true" : "false");
   }
   j += "\n  }";
   if (!beyond.empty()) j += ",\n  \"beyond\": " + beyond;
@@ -108,9 +110,9 @@ std::string csv_report(const std::vector<servo::ServoSample>& run) {
     c += fmt::format(",{:.6f},{:.6f},{:.6f},{:.6f},{:.6e},{:.6f}", s.true_um, s.est.basic * kUm, s.est.shifted * kUm,
                      s.est.compensated * kUm, s.est.t_d, s.est.e_t * kUm);
     c += fmt::format(",{:.4f},{:.4f}", (s.ref.q(3) - s.q(3)) * kUrad, (s.ref.q(4) - s.q(4)) * kUrad);
-    c += fmt::format(",{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f}\n", s.est.orient(0) * kUrad,
-                     s.est.orient(1) * kUrad, s.est.orient_metric(0) * kUrad, s.est.orient_metric(1) * kUrad,
-                     s.true_orient(0) * kUrad, s.true_orient(1) * kUrad);
+    c += fmt::format(",{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f}\n", s.est.orient(0) * kUrad, s.est.orient(1) * kUrad,
+                     s.est.orient_metric(0) * kUrad, s.est.orient_metric(1) * kUrad, s.true_orient(0) * kUrad,
+                     s.true_orient(1) * kUrad);
   }
   return c;
 }
@@ -157,11 +159,13 @@ bool write_plots(const std::filesystem::path& dir, const std::vector<servo::Serv
                      series(run, "true eq.36", [](const S& s) { return s.true_orient(1) * kUrad; }),
                      series(run, "estimate eq.34", [](const S& s) { return s.est.orient(1) * kUrad; })};
   fig10[2] = {"(c) a: estimate - true", "t [s]", "urad", {}, false};
-  fig10[2].series = {series(run, "eq.34", [](const S& s) { return (s.est.orient(0) - s.true_orient(0)) * kUrad; }),
-                     series(run, "metric", [](const S& s) { return (s.est.orient_metric(0) - s.true_orient(0)) * kUrad; })};
+  fig10[2].series = {
+      series(run, "eq.34", [](const S& s) { return (s.est.orient(0) - s.true_orient(0)) * kUrad; }),
+      series(run, "metric", [](const S& s) { return (s.est.orient_metric(0) - s.true_orient(0)) * kUrad; })};
   fig10[3] = {"(d) c: estimate - true", "t [s]", "urad", {}, false};
-  fig10[3].series = {series(run, "eq.34", [](const S& s) { return (s.est.orient(1) - s.true_orient(1)) * kUrad; }),
-                     series(run, "metric", [](const S& s) { return (s.est.orient_metric(1) - s.true_orient(1)) * kUrad; })};
+  fig10[3].series = {
+      series(run, "eq.34", [](const S& s) { return (s.est.orient(1) - s.true_orient(1)) * kUrad; }),
+      series(run, "metric", [](const S& s) { return (s.est.orient_metric(1) - s.true_orient(1)) * kUrad; })};
   return write_file(dir / "fig9_tip_contour.svg", plot::render_svg(fig9, 1, 900, 260), err) &&
          write_file(dir / "fig10_orientation.svg", plot::render_svg(fig10, 2, 560, 300), err);
 }
@@ -183,7 +187,8 @@ int run_servo(const ServoArgs& a, std::ostream& out, std::ostream& err) {
   for (const Diagnostic& d : lr.diagnostics) print_diag(err, d);
   if (!lr.config) return kInput;
   if (!lr.config->drives) {
-    err << mpath.string() << ": error: machine '" << lr.config->name << "' has no drives: section (pivot servo needs one)\n";
+    err << mpath.string() << ": error: machine '" << lr.config->name
+        << "' has no drives: section (pivot servo needs one)\n";
     return kInput;
   }
   machines::Drives d = *lr.config->drives;
@@ -269,9 +274,10 @@ int run_servo(const ServoArgs& a, std::ostream& out, std::ostream& err) {
 
   out << fmt::format("{} samples, {:.3f} s at T = {} s; peak true tool-tip contour error {:.3f} um (rms {:.3f})\n",
                      s.samples, s.duration_s, d.period_s, s.peak_um, s.rms_um);
-  out << fmt::format("estimators mean/max |err| um: basic {:.4f}/{:.4f}  shifted {:.4f}/{:.4f}  compensated {:.4f}/{:.4f}\n",
-                     s.basic.mean_abs_err_um, s.basic.max_abs_err_um, s.shifted.mean_abs_err_um,
-                     s.shifted.max_abs_err_um, s.compensated.mean_abs_err_um, s.compensated.max_abs_err_um);
+  out << fmt::format(
+      "estimators mean/max |err| um: basic {:.4f}/{:.4f}  shifted {:.4f}/{:.4f}  compensated {:.4f}/{:.4f}\n",
+      s.basic.mean_abs_err_um, s.basic.max_abs_err_um, s.shifted.mean_abs_err_um, s.shifted.max_abs_err_um,
+      s.compensated.mean_abs_err_um, s.compensated.max_abs_err_um);
   out << fmt::format("orientation eq.34 max dev a {:.3f} urad, c {:.3f} urad (metric: {:.3f}, {:.3f})\n",
                      s.max_dev_a_urad, s.max_dev_c_urad, s.max_dev_metric_a_urad, s.max_dev_metric_c_urad);
   if (!beyond.empty()) out << "beyond the paper: " << beyond << '\n';
@@ -286,7 +292,8 @@ int run_servo(const ServoArgs& a, std::ostream& out, std::ostream& err) {
 /// Registers `pivot servo`; the command runs from its parse callback and
 /// stores its exit code in `exit_code` (tools/src/cli/cli.hpp's pattern).
 void add_servo_command(CLI::App& app, int& exit_code) {
-  CLI::App* c = app.add_subcommand("servo", "servo dynamics and five-axis contour errors (the contouring paper's Section 4)");
+  CLI::App* c =
+      app.add_subcommand("servo", "servo dynamics and five-axis contour errors (the contouring paper's Section 4)");
   c->add_option("--path", g_args.path, "built-in path name (sencer-helix)")->capture_default_str();
   c->add_option("--machine", g_args.machine, "machine (path or name in machines/) with a drives: section")
       ->capture_default_str();

@@ -47,9 +47,8 @@ bool lock_stores(const std::vector<std::filesystem::path>& files, std::vector<of
       }
       const double waited = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       if (waited >= timeout) {
-        err << f.string() << ": error: still in use by another pivot command after " << timeout
-            << " s (lock on folder " << folder.string()
-            << "); nothing was changed (PIVOT_LOCK_TIMEOUT_S sets the wait)\n";
+        err << f.string() << ": error: still in use by another pivot command after " << timeout << " s (lock on folder "
+            << folder.string() << "); nothing was changed (PIVOT_LOCK_TIMEOUT_S sets the wait)\n";
         held.clear();
         return false;
       }

@@ -17,11 +17,20 @@ std::string escape(const std::string& s) {
   std::string out;
   for (char ch : s) {
     switch (ch) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += ch;
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      default:
+        out += ch;
     }
   }
   return out;
@@ -97,8 +106,9 @@ void panel(std::string& svg, const Chart& c, double ox, double oy, double w, dou
   auto X = [&](double v) { return ox + left + (v - rx.lo) / (rx.hi - rx.lo) * pw; };
   auto Y = [&](double v) { return oy + top + ph - (v - ry.lo) / (ry.hi - ry.lo) * ph; };
 
-  svg += fmt::format("<rect x=\"{:.1f}\" y=\"{:.1f}\" width=\"{:.1f}\" height=\"{:.1f}\" fill=\"white\" stroke=\"#444\"/>\n",
-                     ox + left, oy + top, pw, ph);
+  svg += fmt::format(
+      "<rect x=\"{:.1f}\" y=\"{:.1f}\" width=\"{:.1f}\" height=\"{:.1f}\" fill=\"white\" stroke=\"#444\"/>\n",
+      ox + left, oy + top, pw, ph);
   for (double t = std::ceil(rx.lo / stx) * stx; t <= rx.hi + 1e-9 * stx; t += stx) {
     svg += fmt::format("<line x1=\"{0:.1f}\" y1=\"{1:.1f}\" x2=\"{0:.1f}\" y2=\"{2:.1f}\" stroke=\"#ddd\"/>\n", X(t),
                        oy + top, oy + top + ph);
@@ -106,20 +116,24 @@ void panel(std::string& svg, const Chart& c, double ox, double oy, double w, dou
                        oy + top + ph + 14, tick_label(t, stx));
   }
   for (double t = std::ceil(ry.lo / sty) * sty; t <= ry.hi + 1e-9 * sty; t += sty) {
-    svg += fmt::format("<line x1=\"{0:.1f}\" y1=\"{2:.1f}\" x2=\"{1:.1f}\" y2=\"{2:.1f}\" stroke=\"#ddd\"/>\n", ox + left,
-                       ox + left + pw, Y(t));
+    svg += fmt::format("<line x1=\"{0:.1f}\" y1=\"{2:.1f}\" x2=\"{1:.1f}\" y2=\"{2:.1f}\" stroke=\"#ddd\"/>\n",
+                       ox + left, ox + left + pw, Y(t));
     svg += fmt::format("<text x=\"{:.1f}\" y=\"{:.1f}\" font-size=\"11\" text-anchor=\"end\">{}</text>\n",
                        ox + left - 4, Y(t) + 4, tick_label(t, sty));
   }
-  svg += fmt::format("<text x=\"{:.1f}\" y=\"{:.1f}\" font-size=\"13\" font-weight=\"bold\" text-anchor=\"middle\">{}</text>\n",
-                     ox + left + pw / 2, oy + 18, escape(c.title));
+  svg += fmt::format(
+      "<text x=\"{:.1f}\" y=\"{:.1f}\" font-size=\"13\" font-weight=\"bold\" text-anchor=\"middle\">{}</text>\n",
+      ox + left + pw / 2, oy + 18, escape(c.title));
   svg += fmt::format("<text x=\"{:.1f}\" y=\"{:.1f}\" font-size=\"12\" text-anchor=\"middle\">{}</text>\n",
                      ox + left + pw / 2, oy + h - 8, escape(c.x_label));
   svg += fmt::format(
-      "<text x=\"{0:.1f}\" y=\"{1:.1f}\" font-size=\"12\" text-anchor=\"middle\" transform=\"rotate(-90 {0:.1f} {1:.1f})\">{2}</text>\n",
+      "<text x=\"{0:.1f}\" y=\"{1:.1f}\" font-size=\"12\" text-anchor=\"middle\" transform=\"rotate(-90 {0:.1f} "
+      "{1:.1f})\">{2}</text>\n",
       ox + 14, oy + top + ph / 2, escape(c.y_label));
-  svg += fmt::format("<clipPath id=\"clip{0:.0f}_{1:.0f}\"><rect x=\"{2:.1f}\" y=\"{3:.1f}\" width=\"{4:.1f}\" height=\"{5:.1f}\"/></clipPath>\n",
-                     ox, oy, ox + left, oy + top, pw, ph);
+  svg += fmt::format(
+      "<clipPath id=\"clip{0:.0f}_{1:.0f}\"><rect x=\"{2:.1f}\" y=\"{3:.1f}\" width=\"{4:.1f}\" "
+      "height=\"{5:.1f}\"/></clipPath>\n",
+      ox, oy, ox + left, oy + top, pw, ph);
   for (size_t si = 0; si < c.series.size(); ++si) {
     const Series& s = c.series[si];
     const char* col = kColours[si % kColours.size()];
@@ -130,8 +144,10 @@ void panel(std::string& svg, const Chart& c, double ox, double oy, double w, dou
         if (!std::isfinite(s.x[i]) || !std::isfinite(s.y[i])) continue;
         pts += fmt::format("{:.2f},{:.2f} ", X(s.x[i]), Y(s.y[i]));
       }
-      svg += fmt::format("<polyline clip-path=\"url(#clip{:.0f}_{:.0f})\" fill=\"none\" stroke=\"{}\" stroke-width=\"1.5\" points=\"{}\"/>\n",
-                         ox, oy, col, pts);
+      svg += fmt::format(
+          "<polyline clip-path=\"url(#clip{:.0f}_{:.0f})\" fill=\"none\" stroke=\"{}\" stroke-width=\"1.5\" "
+          "points=\"{}\"/>\n",
+          ox, oy, col, pts);
     }
     if (s.markers)
       for (size_t i = 0; i < n; ++i) {
@@ -140,8 +156,9 @@ void panel(std::string& svg, const Chart& c, double ox, double oy, double w, dou
       }
     // legend, top right inside the plot area
     const double ly = oy + top + 14 + 15.0 * static_cast<double>(si);
-    svg += fmt::format("<line x1=\"{:.1f}\" y1=\"{:.1f}\" x2=\"{:.1f}\" y2=\"{:.1f}\" stroke=\"{}\" stroke-width=\"2\"/>\n",
-                       ox + left + pw - 120, ly - 4, ox + left + pw - 104, ly - 4, col);
+    svg += fmt::format(
+        "<line x1=\"{:.1f}\" y1=\"{:.1f}\" x2=\"{:.1f}\" y2=\"{:.1f}\" stroke=\"{}\" stroke-width=\"2\"/>\n",
+        ox + left + pw - 120, ly - 4, ox + left + pw - 104, ly - 4, col);
     svg += fmt::format("<text x=\"{:.1f}\" y=\"{:.1f}\" font-size=\"11\">{}</text>\n", ox + left + pw - 100, ly,
                        escape(s.label));
   }
@@ -155,7 +172,8 @@ std::string render_svg(const std::vector<Chart>& charts, int columns, int panel_
   const int rows = std::max(1, (n + columns - 1) / columns);
   const int cols = std::min(columns, std::max(1, n));
   std::string svg = fmt::format(
-      "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{}\" height=\"{}\" "
+      "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{}\" "
+      "height=\"{}\" "
       "viewBox=\"0 0 {} {}\" font-family=\"sans-serif\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n",
       cols * panel_w, rows * panel_h, cols * panel_w, rows * panel_h);
   for (int i = 0; i < n; ++i)

@@ -22,8 +22,8 @@ void Controller::Impl::note_dpp_motion(const BlockPlan& p, const kin::Joints& ta
   if (five.used_g54_mode || p.modal.tw || p.modal.tcp || !has_table_rotaries()) return;
   bool linear_moves = false;
   for (int i = 0; i < machine.axis_count() && !linear_moves; ++i)
-    linear_moves = machine.axes[static_cast<size_t>(i)].type == kin::AxisType::Linear &&
-                   std::abs(target(i) - p.q(i)) > 1e-9;
+    linear_moves =
+        machine.axes[static_cast<size_t>(i)].type == kin::AxisType::Linear && std::abs(target(i) - p.q(i)) > 1e-9;
   if (!linear_moves) return;
   for (int i : machine.table_chain)
     if (machine.axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary && std::abs(target(i)) > 1e-12) {

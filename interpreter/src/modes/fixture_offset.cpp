@@ -28,8 +28,10 @@ bool Controller::Impl::plan_fixture(BlockPlan& p, const ResolvedWord* const* axi
   const offsets::AxisValues& fx = store.work(offsets::fixture(m.fixture));
   probe.fixture_ref = kin::Joints::Zero(machine.axis_count());
   for (int i = 0; i < machine.axis_count(); ++i)
-    if (machine.axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary) probe.fixture_ref(i) = fx[static_cast<size_t>(i)];
-  probe.fixture_point = active_pivot(m) + xyz(kin::Joints(Eigen::Map<const Eigen::VectorXd>(fx.data(), machine.axis_count())));
+    if (machine.axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary)
+      probe.fixture_ref(i) = fx[static_cast<size_t>(i)];
+  probe.fixture_point =
+      active_pivot(m) + xyz(kin::Joints(Eigen::Map<const Eigen::VectorXd>(fx.data(), machine.axis_count())));
   const Eigen::Vector3d tip_machine_end = prog + fixture_origin(probe, target);
   const Eigen::Vector3d tip_end = kin::machine_table<double>(five.g54_model, target).inverse() * tip_machine_end;
   if (kin::place_tip(five.g54_model, tip_end, L, target) > 1e-6)

@@ -28,7 +28,8 @@ bool Controller::Impl::plan_tcp(BlockPlan& p, const ResolvedWord* const* axis_wo
   const Eigen::Vector3d tip_end = m.tcp_origin + prog;
   if (m.tcp == g::kG43_5) {
     if (rotary_words)
-      return alarm(column, alarm::kFiveAxisConflict, "G43.5 (type 2) takes the tool axis as I J K, not rotary axis words");
+      return alarm(column, alarm::kFiveAxisConflict,
+                   "G43.5 (type 2) takes the tool axis as I J K, not rotary axis words");
     if (iw || jw || kw) {
       Eigen::Vector3d v(iw ? iw->value : 0.0, jw ? jw->value : 0.0, kw ? kw->value : 0.0);
       if (v.norm() < 1e-12) return alarm(column, alarm::kFiveAxisConflict, "I J K is the zero vector");
@@ -48,8 +49,8 @@ bool Controller::Impl::plan_tcp(BlockPlan& p, const ResolvedWord* const* axis_wo
   if (kin::place_tip(bel, tip_end_table, m.tcp_length_mm, target) > 1e-6)
     return alarm(column, alarm::kUnreachable, "the tool tip cannot be placed there with these rotary angles");
   const Eigen::Vector3d tip_start = kin::tool_pose(bel, p.q, m.tcp_length_mm).tip;
-  if (!finish_tip_motion(p, m.motion == g::kG00 ? MotionKind::Rapid : MotionKind::Linear, target, tip_start, tip_end_table,
-                         wkp ? PathMode::MachineLinear : PathMode::TipLinear, column))
+  if (!finish_tip_motion(p, m.motion == g::kG00 ? MotionKind::Rapid : MotionKind::Linear, target, tip_start,
+                         tip_end_table, wkp ? PathMode::MachineLinear : PathMode::TipLinear, column))
     return false;
   if (wkp) {
     Motion& mo = p.motions[static_cast<size_t>(p.motion_count - 1)];

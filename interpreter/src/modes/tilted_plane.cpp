@@ -14,7 +14,8 @@ bool Controller::Impl::plan_tw(BlockPlan& p, const ResolvedWord* const* axis_wor
     if (!axis_word[i]) continue;
     if (machine.axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary)
       return alarm(axis_word[i]->column, alarm::kFiveAxisConflict,
-                   "rotary axes cannot be commanded while G68.2 is on (use G53.1 / G53.6); no simultaneous linear and rotary motion");
+                   "rotary axes cannot be commanded while G68.2 is on (use G53.1 / G53.6); no simultaneous linear and "
+                   "rotary motion");
     const double v = length_mm(*axis_word[i], m);
     int k = i == ax ? 0 : i == ay ? 1 : 2;
     prog(k) = inc ? prog(k) + v : v;
@@ -27,8 +28,10 @@ bool Controller::Impl::plan_tw(BlockPlan& p, const ResolvedWord* const* axis_wor
   kin::Joints target = p.q;
   if (kin::place_tip(bel, tip_end, L, target) > 1e-6)
     return alarm(column, alarm::kUnreachable, "the tool tip cannot be placed there with the present rotary angles");
-  MotionKind kind = m.motion == g::kG00 ? MotionKind::Rapid : m.motion == g::kG01 ? MotionKind::Linear
-                    : m.motion == g::kG02 ? MotionKind::ArcCw : MotionKind::ArcCcw;
+  MotionKind kind = m.motion == g::kG00   ? MotionKind::Rapid
+                    : m.motion == g::kG01 ? MotionKind::Linear
+                    : m.motion == g::kG02 ? MotionKind::ArcCw
+                                          : MotionKind::ArcCcw;
   if (kind == MotionKind::Rapid || kind == MotionKind::Linear) {
     // rotaries fixed, linear tool chain: joint interpolation is the straight line
     if (!finish_tip_motion(p, kind, target, tip_start, tip_end, PathMode::Joint, column)) return false;
@@ -97,8 +100,10 @@ bool Controller::Impl::setup_tw(BlockPlan& p, int code, const ResolvedWord* cons
   auto word = [&](char l) { return by_letter[l - 'A']; };
   if (m.tcp) return alarm(column, alarm::kFiveAxisConflict, "G68.2 cannot start while G43.4/G43.5 is on");
   if (m.fixture) return alarm(column, alarm::kFiveAxisConflict, "G68.2 cannot start while G54.2 is on");
-  if (m.cutter != g::kG40) return alarm(column, alarm::kFiveAxisConflict, "cancel cutter compensation (G40) before G68.2");
-  if (code == g::kG68_4 && !m.tw) return alarm(column, alarm::kFiveAxisConflict, "G68.4 (incremental) needs an active tilted working plane");
+  if (m.cutter != g::kG40)
+    return alarm(column, alarm::kFiveAxisConflict, "cancel cutter compensation (G40) before G68.2");
+  if (code == g::kG68_4 && !m.tw)
+    return alarm(column, alarm::kFiveAxisConflict, "G68.4 (incremental) needs an active tilted working plane");
   const kin::MachineModel& bel = p1970x();
   const double L = length_for(m);
   const Eigen::Vector3d origin_w = work_origin(m, p.frame);
@@ -119,11 +124,10 @@ bool Controller::Impl::setup_tw(BlockPlan& p, int code, const ResolvedWord* cons
   if (const ResolvedWord* pw = word('P')) form = std::lround(pw->value);
   if (code == g::kG68_3) {
     int given = (word('X') != nullptr) + (word('Y') != nullptr) + (word('Z') != nullptr);
-    if (given == 1 || given == 2)
-      return alarm(column, alarm::kTwpAxisWords, "G68.3 needs all of X Y Z or none");
+    if (given == 1 || given == 2) return alarm(column, alarm::kTwpAxisWords, "G68.3 needs all of X Y Z or none");
     if (given == 0) O = now.tip - origin_w;
-    if (!twp::from_tool_axis(now.axis, static_cast<int>(five.params->value(12321)), static_cast<int>(five.params->value(19697)),
-                             five.params->value(12322) * kDeg, R, err))
+    if (!twp::from_tool_axis(now.axis, static_cast<int>(five.params->value(12321)),
+                             static_cast<int>(five.params->value(19697)), five.params->value(12322) * kDeg, R, err))
       return alarm(column, alarm::kFiveAxisFormat, err);
   } else if (form == 0) {
     R = kin::euler_zxz_matrix(ang('I'), ang('J'), ang('K'));
@@ -141,12 +145,14 @@ bool Controller::Impl::setup_tw(BlockPlan& p, int code, const ResolvedWord* cons
       five.tw_points[static_cast<size_t>(q)] = O;
       five.tw_points_seen |= 1 << q;
       if (q != 3) return true;  // wait for the remaining points
-      if ((five.tw_points_seen & 0b1110) != 0b1110) return alarm(column, alarm::kFiveAxisFormat, "G68.2 P2 Q3 before Q1 and Q2");
+      if ((five.tw_points_seen & 0b1110) != 0b1110)
+        return alarm(column, alarm::kFiveAxisFormat, "G68.2 P2 Q3 before Q1 and Q2");
       if (!twp::three_points(five.tw_points[1], five.tw_points[2], five.tw_points[3], 10.0, R, err))
         return alarm(column, alarm::kFiveAxisFormat, err);
       O = five.tw_points[1] + ((five.tw_points_seen & 1) ? five.tw_points[0] : Eigen::Vector3d::Zero());
     } else {
-      if (q != 1 && q != 2) return alarm(column, alarm::kFiveAxisFormat, "G68.2 P3 needs Q1 (origin, X direction) then Q2 (Z direction)");
+      if (q != 1 && q != 2)
+        return alarm(column, alarm::kFiveAxisFormat, "G68.2 P3 needs Q1 (origin, X direction) then Q2 (Z direction)");
       Eigen::Vector3d v(word('I') ? word('I')->value : 0.0, word('J') ? word('J')->value : 0.0,
                         word('K') ? word('K')->value : 0.0);
       if (q == 1) {
@@ -160,7 +166,8 @@ bool Controller::Impl::setup_tw(BlockPlan& p, int code, const ResolvedWord* cons
       O = five.tw_points[0];
     }
   } else {
-    return alarm(column, alarm::kFiveAxisFormat, "G68.2 P" + std::to_string(form) + " is not a plane definition pivot knows (P0..P3)");
+    return alarm(column, alarm::kFiveAxisFormat,
+                 "G68.2 P" + std::to_string(form) + " is not a plane definition pivot knows (P0..P3)");
   }
   if (const ResolvedWord* rw = word('R'); rw && code != g::kG68_4 && form != 3)
     R = R * Eigen::AngleAxisd(angle_rad(*rw), Eigen::Vector3d::UnitZ()).toRotationMatrix();
@@ -181,7 +188,9 @@ bool Controller::Impl::setup_tw(BlockPlan& p, int code, const ResolvedWord* cons
 
 bool Controller::Impl::plan_g53_1(BlockPlan& p, bool hold_tip, int column) {
   ModalState& m = p.modal;
-  if (!m.tw) return alarm(column, alarm::kFiveAxisConflict, std::string(hold_tip ? "G53.6" : "G53.1") + " needs an active G68.2 plane");
+  if (!m.tw)
+    return alarm(column, alarm::kFiveAxisConflict,
+                 std::string(hold_tip ? "G53.6" : "G53.1") + " needs an active G68.2 plane");
   const kin::MachineModel& bel = p1970x();
   const double L = length_for(m);
   const kin::ToolPose now = kin::tool_pose(bel, p.q, L);
@@ -195,7 +204,8 @@ bool Controller::Impl::plan_g53_1(BlockPlan& p, bool hold_tip, int column) {
   if (r.status == kin::IkStatus::Unreachable)
     return alarm(column, alarm::kUnreachable, "the feature Z axis cannot be reached by this machine's rotary axes");
   if (r.status == kin::IkStatus::OutOfLimits)
-    return alarm(column, alarm::kOvertravelPlus, "every rotary solution for the feature Z axis is beyond the soft limits");
+    return alarm(column, alarm::kOvertravelPlus,
+                 "every rotary solution for the feature Z axis is beyond the soft limits");
   kin::Joints target = p.q;
   for (int i = 0; i < machine.axis_count(); ++i)
     if (machine.axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary) target(i) = r.q(i);

@@ -17,7 +17,9 @@ void add_check(CLI::App& app, int& exit_code) {
   auto st = std::make_shared<State>();
   CLI::App* check = app.add_subcommand("check", "parse an NC file without executing it; report every syntax error");
   check->add_option("program", st->file, "NC file")->required();
-  check->add_option("--max-errors", st->max_errors, "stop after this many errors")->check(kPositive)->capture_default_str();
+  check->add_option("--max-errors", st->max_errors, "stop after this many errors")
+      ->check(kPositive)
+      ->capture_default_str();
   check->callback([st, &exit_code] {
     app::CheckResult r;
     std::vector<Diagnostic> diags;

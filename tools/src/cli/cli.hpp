@@ -41,7 +41,7 @@ void add_params(CLI::App& app, int& exit_code);
 void add_post(CLI::App& app, int& exit_code);
 void add_calibrate(CLI::App& app, int& exit_code);  // calibrate (+ --axis-track) and probe-synth
 void add_errormap(CLI::App& app, int& exit_code);
-void add_servo(CLI::App& app, int& exit_code);     // servo (issue 11)
-void add_robot(CLI::App& app, int& exit_code);     // import abb-lt, predict (issue 13)
+void add_servo(CLI::App& app, int& exit_code);  // servo (issue 11)
+void add_robot(CLI::App& app, int& exit_code);  // import abb-lt, predict (issue 13)
 
 }  // namespace pivot::cli

@@ -29,8 +29,8 @@ int report(const DiffCli& c, const sim::DiffResult& r, std::ostream& out) {
   out << fmt::format("tool axis max {:.6f} deg  rms {:.6f} deg\n", r.max_axis_deg, r.rms_axis_deg);
   if (r.first_beyond >= 0)
     out << fmt::format("first beyond {} mm{}: sample {} ({}), {:.6f} mm\n", c.options.tol_mm,
-                       c.options.tol_deg >= 0 ? fmt::format(" / {} deg", c.options.tol_deg) : std::string(), r.first_beyond,
-                       r.first_beyond_source, r.first_beyond_mm);
+                       c.options.tol_deg >= 0 ? fmt::format(" / {} deg", c.options.tol_deg) : std::string(),
+                       r.first_beyond, r.first_beyond_source, r.first_beyond_mm);
   if (r.compared == 0) {
     out << "DIFFERENT: no samples aligned (try --align ends or --align path for traces of different programs)\n";
     return kBeyondTolerance;

@@ -42,8 +42,12 @@ void add_options(CLI::App* post, PostCli& s) {
   post->add_option("--output,-o", s.output, "write the NC program here (default: stdout)");
   post->add_option("--offsets", s.offsets,
                    "take the G54 pivot from the G54 X Y Z of this offsets file (default: the nominal model's)");
-  post->add_option("--tool-length", s.tool_length, "tool length H1 (mm)")->check(number_check(true))->capture_default_str();
-  post->add_option("--feed", s.feed, "feed on the first G01 (mm/min)")->check(number_check(false))->capture_default_str();
+  post->add_option("--tool-length", s.tool_length, "tool length H1 (mm)")
+      ->check(number_check(true))
+      ->capture_default_str();
+  post->add_option("--feed", s.feed, "feed on the first G01 (mm/min)")
+      ->check(number_check(false))
+      ->capture_default_str();
   s.safe_z_option = post->add_option("--safe-z", s.safe_z,
                                      "clearance height, work Z (mm; default max |CL tip| + clearance, "
                                      "lowered to the Z soft limit)")
@@ -58,16 +62,21 @@ void add_options(CLI::App* post, PostCli& s) {
       ->capture_default_str();
   post->add_option("--program-number", s.program_number, "O number")->check(CLI::Range(1, 9999))->capture_default_str();
   post->add_option("--title", s.title, "comment of the O line");
-  post->add_option("--probe", s.probe,
-                   "probing program: per CL point (artefact centre, probe axis) index and call G65 P<n> X Y Z I J K R Q F; "
-                   "no G10 (runs against the stored offsets)")
+  post->add_option(
+          "--probe", s.probe,
+          "probing program: per CL point (artefact centre, probe axis) index and call G65 P<n> X Y Z I J K R Q F; "
+          "no G10 (runs against the stored offsets)")
       ->check(CLI::Range(1, 9999));
-  post->add_option("--probe-radius", s.probe_radius, "R of the probing call: artefact radius + calibrated stylus radius (mm)")
+  post->add_option("--probe-radius", s.probe_radius,
+                   "R of the probing call: artefact radius + calibrated stylus radius (mm)")
       ->check(number_check(false));
-  post->add_option("--probe-clearance", s.probe_clearance, "Q of the probing call: touch start distance off the surface (mm)")
+  post->add_option("--probe-clearance", s.probe_clearance,
+                   "Q of the probing call: touch start distance off the surface (mm)")
       ->check(number_check(false))
       ->capture_default_str();
-  post->add_option("--probe-feed", s.probe_feed, "F of the probing call (mm/min)")->check(number_check(false))->capture_default_str();
+  post->add_option("--probe-feed", s.probe_feed, "F of the probing call (mm/min)")
+      ->check(number_check(false))
+      ->capture_default_str();
 }
 
 int execute(const PostCli& s) {

@@ -23,21 +23,34 @@ void add_options(CLI::App* run, RunCli& c) {
   run->add_option("--machine,-m", c.rq.machine,
                   "machine YAML file or name (default: the program's (MACHINE name) comment; search order in "
                   "docs/tools.md)");
-  run->add_option("--offsets", c.offsets, "offsets file: loaded first (created if missing) and saved back after the run");
-  run->add_option("--params", c.params, "parameter file (P1970x page): loaded (created from the machine if missing) and saved back");
+  run->add_option("--offsets", c.offsets,
+                  "offsets file: loaded first (created if missing) and saved back after the run");
+  run->add_option("--params", c.params,
+                  "parameter file (P1970x page): loaded (created from the machine if missing) and saved back");
   run->add_flag("--no-save", c.no_save, "do not write the offsets or parameter file back");
   run->add_option("--trace,-t", c.trace, "write the tool-tip trace (CSV) here");
   run->add_option("--state-json", c.state, "write the controller's final state (JSON) here");
-  run->add_option("--setup", c.setup, "probing work cell (YAML): machine with true pivots, touch probe (G31), artefacts; replaces --machine");
+  run->add_option(
+      "--setup", c.setup,
+      "probing work cell (YAML): machine with true pivots, touch probe (G31), artefacts; replaces --machine");
   run->add_option("--dprnt", c.dprnt, "write POPEN/DPRNT output here (default: discarded)");
   run->add_flag("--endpoints", c.endpoints, "trace block end points only (default: interpolated samples)");
   sim::TraceOptions& t = c.rq.trace_options;
-  run->add_option("--step-mm", t.step_mm, "largest linear step between samples (mm)")->check(kPositive)->capture_default_str();
-  run->add_option("--step-deg", t.step_deg, "largest rotary step between samples (deg)")->check(kPositive)->capture_default_str();
-  run->add_option("--decimals", t.decimals, "decimals of mm/deg values in the trace")->check(CLI::Range(0, 12))->capture_default_str();
+  run->add_option("--step-mm", t.step_mm, "largest linear step between samples (mm)")
+      ->check(kPositive)
+      ->capture_default_str();
+  run->add_option("--step-deg", t.step_deg, "largest rotary step between samples (deg)")
+      ->check(kPositive)
+      ->capture_default_str();
+  run->add_option("--decimals", t.decimals, "decimals of mm/deg values in the trace")
+      ->check(CLI::Range(0, 12))
+      ->capture_default_str();
   run->add_option("--block-skip", c.skip_list, "block-skip switches that are ON, e.g. 1 or 1,3 (default all off)");
-  run->add_flag("--pocket-calculator", c.pocket, "No. 3401#0 DPI: values without decimal point are mm/deg, not increments");
-  run->add_option("--max-loops", c.rq.controller.max_loop_iterations, "loop-iteration limit before alarm PV0002")->check(kPositive)->capture_default_str();
+  run->add_flag("--pocket-calculator", c.pocket,
+                "No. 3401#0 DPI: values without decimal point are mm/deg, not increments");
+  run->add_option("--max-loops", c.rq.controller.max_loop_iterations, "loop-iteration limit before alarm PV0002")
+      ->check(kPositive)
+      ->capture_default_str();
   run->add_option("--max-seconds", c.rq.controller.max_run_seconds, "run-time limit before alarm PV0013 (0: none)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();

@@ -38,9 +38,9 @@ namespace pivot::calib {
 /// One measured pose: the SMR positions in the tracker frame and the six
 /// controller joint values.
 struct TrackRow {
-  int line = 0;                          ///< 1-based line in the file
-  std::vector<Eigen::Vector3d> smr_mm;   ///< size = TrackData::smr_count
-  std::array<double, 6> joints_deg{};    ///< controller J1..J6 [deg]
+  int line = 0;                         ///< 1-based line in the file
+  std::vector<Eigen::Vector3d> smr_mm;  ///< size = TrackData::smr_count
+  std::array<double, 6> joints_deg{};   ///< controller J1..J6 [deg]
 };
 
 struct TrackData {
@@ -97,7 +97,8 @@ std::vector<JointTrack> split_by_joint(const TrackData& data, const SplitOptions
 enum class EffectFamily {
   AngleScale,      ///< "angle.scale":      d_ang = a theta              [urad/rad] (transmission ratio)
   AngleQuadratic,  ///< "angle.quadratic":  d_ang = b theta^2            [urad/rad^2]
-  AngleHarmonic1,  ///< "angle.harmonic1":  d_ang = c sin th + d cos th  [urad] (2 terms; gravity/compliance, eccentric gear)
+  AngleHarmonic1,  ///< "angle.harmonic1":  d_ang = c sin th + d cos th  [urad] (2 terms; gravity/compliance, eccentric
+                   ///< gear)
   AxialScale,      ///< "axial.scale":      t_ax = e theta               [um/rad]
   RadialScale,     ///< "radial.scale":     t_rad = f theta r_c(theta)   [um/rad] (r_c: unit radial direction of the
                    ///<                     SMR centroid, turning with the body: the arm length changes with theta)
@@ -124,7 +125,7 @@ int family_terms(EffectFamily f);
 std::vector<EffectFamily> all_families();
 
 struct AxisTrackOptions {
-  int max_extra_terms = 2;            ///< six poses are few: 1-2 extra coefficients at most
+  int max_extra_terms = 2;  ///< six poses are few: 1-2 extra coefficients at most
   /// Keep a candidate only when its LOPO RMS (3-D residual length) is below
   /// this fraction of the current model's LOPO RMS.
   double lopo_gain = 0.8;
@@ -155,20 +156,20 @@ struct ResidualStats {
 
 struct SmrCircle {
   double radius_mm = 0;
-  double axial_mm = 0;      ///< circle centre along u from axis_point_mm
-  double phase_deg = 0;     ///< angle of s_k about u from the reference direction e1 (see AxisLine)
+  double axial_mm = 0;   ///< circle centre along u from axis_point_mm
+  double phase_deg = 0;  ///< angle of s_k about u from the reference direction e1 (see AxisLine)
   bool low_leverage = false;
 };
 
 struct AxisLine {
-  Eigen::Vector3d point_mm = Eigen::Vector3d::Zero();  ///< on the line, nearest the SMRs' centroid at theta = 0
+  Eigen::Vector3d point_mm = Eigen::Vector3d::Zero();    ///< on the line, nearest the SMRs' centroid at theta = 0
   Eigen::Vector3d direction = Eigen::Vector3d::UnitZ();  ///< unit; positive joint angle is right-handed about it
   Eigen::Vector3d e1 = Eigen::Vector3d::UnitX();  ///< reference direction normal to u (phase 0, radial/tilt terms)
 };
 
 struct AddedEffect {
-  std::string name;      ///< e.g. "angle.scale", "angle.harmonic1.sin"
-  std::string family;    ///< e.g. "angle.harmonic1"
+  std::string name;             ///< e.g. "angle.scale", "angle.harmonic1.sin"
+  std::string family;           ///< e.g. "angle.harmonic1"
   double value = 0, sigma = 0;  ///< in `unit`; sigma = standard uncertainty from the fit covariance
   std::string unit;
 };
@@ -192,8 +193,8 @@ struct ModelEvaluation {
   AxisLine line;
   std::vector<SmrCircle> circles;
   std::vector<AddedEffect> effects;
-  std::vector<std::vector<ResidualComponents>> residual;  ///< in sample, [pose][smr]
-  std::vector<double> angle_error_urad;                   ///< in sample, per pose (NaN if no high-leverage SMR)
+  std::vector<std::vector<ResidualComponents>> residual;       ///< in sample, [pose][smr]
+  std::vector<double> angle_error_urad;                        ///< in sample, per pose (NaN if no high-leverage SMR)
   std::vector<std::vector<ResidualComponents>> lopo_residual;  ///< pose held out, [pose][smr]
   std::vector<double> lopo_angle_error_urad;
   ResidualStats in_sample, lopo;

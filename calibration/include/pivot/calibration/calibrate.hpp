@@ -53,10 +53,10 @@ struct CalibrationOptions {
   int max_effects = 8;
   /// Candidates to consider (names of effect_catalogue()); empty = all.
   std::vector<std::string> candidates;
-  double chi2_z_limit = 3.09;      // p < 0.001, one-sided
+  double chi2_z_limit = 3.09;  // p < 0.001, one-sided
   double autocorr_z_limit = 4.0;
   double group_z_limit = 3.5;
-  int max_iterations = 30;         // Levenberg-Marquardt
+  int max_iterations = 30;  // Levenberg-Marquardt
 };
 
 struct Coefficient {
@@ -88,16 +88,16 @@ struct GroupStat {
   std::string label;  // "C sweep at B=+90 (c+)", "home B=0 C=0", "approach c-", "t 0-25%", "x"
   int points = 0;
   double rms_um = 0, max_um = 0;
-  double z = 0;       // chi^2 z score of the group against the noise floor (0 without one)
+  double z = 0;  // chi^2 z score of the group against the noise floor (0 without one)
 };
 
 struct ResidualStudy {
-  double rms_um = 0, max_um = 0;            // of the 3-D residual length
+  double rms_um = 0, max_um = 0;  // of the 3-D residual length
   Eigen::Vector3d rms_xyz_um = Eigen::Vector3d::Zero();
   double chi2 = 0;
   int dof = 0;
-  double chi2_z = 0;                        // 0 without a noise floor
-  double autocorr = 0, autocorr_z = 0;      // lag 1, along the sweeps
+  double chi2_z = 0;                    // 0 without a noise floor
+  double autocorr = 0, autocorr_z = 0;  // lag 1, along the sweeps
   std::vector<GroupStat> sweeps, approach, time, coordinates;
 };
 

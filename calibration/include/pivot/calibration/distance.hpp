@@ -31,9 +31,9 @@ namespace pivot::calib {
 namespace hyb = pivot::kin::hybrid;
 
 struct AacmmPose {
-  hyb::HybridJoints q = hyb::HybridJoints::Zero();  ///< L1..L3 mm, A, C rad
+  hyb::HybridJoints q = hyb::HybridJoints::Zero();     ///< L1..L3 mm, A, C rad
   Eigen::Vector3d point_mm = Eigen::Vector3d::Zero();  ///< in the arm's frame
-  int line = 0;  ///< 1-based source line (0 when synthetic)
+  int line = 0;                                        ///< 1-based source line (0 when synthetic)
 };
 
 struct AacmmData {
@@ -47,12 +47,10 @@ struct AacmmData {
 /// header, wrong field count, non-numbers, NaN/inf, pose numbers out of
 /// order, duplicated pose (same joint readings as an earlier row).
 bool read_aacmm_csv(const std::filesystem::path& path, AacmmData& data, std::vector<Diagnostic>& diags);
-bool parse_aacmm_csv(const std::string& text, const std::string& file, AacmmData& data,
-                     std::vector<Diagnostic>& diags);
+bool parse_aacmm_csv(const std::string& text, const std::string& file, AacmmData& data, std::vector<Diagnostic>& diags);
 /// Reads a pair file (`i,j`) against data.poses (index range, i != j,
 /// duplicates) into data.pairs.
-bool parse_pairs_csv(const std::string& text, const std::string& file, AacmmData& data,
-                     std::vector<Diagnostic>& diags);
+bool parse_pairs_csv(const std::string& text, const std::string& file, AacmmData& data, std::vector<Diagnostic>& diags);
 bool read_pairs_csv(const std::filesystem::path& path, AacmmData& data, std::vector<Diagnostic>& diags);
 /// All pairs i < j.
 std::vector<std::pair<int, int>> all_pairs(int poses);
@@ -65,8 +63,8 @@ std::string format_pairs_csv(const AacmmData& data);
 class GaussianSource {
  public:
   explicit GaussianSource(std::uint64_t seed);
-  double uniform();       ///< [0, 1)
-  double gaussian();      ///< N(0, 1)
+  double uniform();                      ///< [0, 1)
+  double gaussian();                     ///< N(0, 1)
   std::uint64_t below(std::uint64_t n);  ///< uniform integer in [0, n), unbiased
  private:
   std::mt19937_64 rng_;
@@ -152,7 +150,7 @@ struct EffectStep {
 struct DistanceReport {
   int poses = 0, distances = 0;
   double rms_before_um = 0.0, rms_after_um = 0.0;
-  double rms_23_um = 0.0;  ///< after the paper's parameters only (before effects)
+  double rms_23_um = 0.0;       ///< after the paper's parameters only (before effects)
   double noise_floor_um = 0.0;  ///< accuracy_mm * sqrt(2/3): the RMS a perfect model leaves
   /// Per-coordinate point noise estimated from the residual (mm); x sqrt(3)
   /// it is the arm's RMS 3-D accuracy the data show.
@@ -161,8 +159,8 @@ struct DistanceReport {
   std::vector<ParameterResult> parameters;  ///< the 26 paper parameters, then added effects
   std::vector<NotIdentifiable> not_identifiable;
   std::vector<WeakParameter> weak;
-  std::vector<int> identified;  ///< estimated parameter indices
-  double condition_number = 0.0;  ///< of the column-scaled Jacobian of `identified`
+  std::vector<int> identified;      ///< estimated parameter indices
+  double condition_number = 0.0;    ///< of the column-scaled Jacobian of `identified`
   Eigen::VectorXd singular_values;  ///< scaled Jacobian of all 26, descending
   Eigen::MatrixXd correlation;      ///< of `identified`
   std::vector<EffectStep> effects;

@@ -39,7 +39,7 @@ struct ProbePoint {
   double t_s = 0.0;
   double b_rad = 0.0, c_rad = 0.0;
   Eigen::Vector3d measured_mm = Eigen::Vector3d::Zero();  // machine frame
-  int line = 0;                                            // 1-based, 0 = generated
+  int line = 0;                                           // 1-based, 0 = generated
 };
 
 struct ProbeHeader {

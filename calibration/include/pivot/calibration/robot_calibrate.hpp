@@ -52,24 +52,24 @@ const std::vector<RobotEffectInfo>& robot_effects();
 
 /// A calibrated robot: everything `predict` needs (self-contained).
 struct RobotModel {
-  kin::SerialRobot robot;               ///< nominal geometry
+  kin::SerialRobot robot;  ///< nominal geometry
   JointSource joints = JointSource::Measured;
-  RobotVector p = RobotVector::Zero();  ///< all slots
-  std::vector<std::string> effects;     ///< effects in the model
-  bool drift_fixed = false;             ///< subtract the fixed reflectors' drift
+  RobotVector p = RobotVector::Zero();            ///< all slots
+  std::vector<std::string> effects;               ///< effects in the model
+  bool drift_fixed = false;                       ///< subtract the fixed reflectors' drift
   std::array<Eigen::Vector3d, 3> fixed_ref_mm{};  ///< their reference positions
   std::array<bool, 3> fixed_ref_ok{};
-  double fixed_gate_mm = 0.1;           ///< a fixed reading further than this from its reference is not used
-  std::array<bool, 3> reflectors{};     ///< tool reflectors the model knows
+  double fixed_gate_mm = 0.1;        ///< a fixed reading further than this from its reference is not used
+  std::array<bool, 3> reflectors{};  ///< tool reflectors the model knows
 };
 
 /// Precomputed per-pose inputs (joint angles in rad, load levers, approach signs).
 struct RobotPoseInput {
   Eigen::Matrix<double, 6, 1> q_rad;
-  Eigen::Matrix<double, 6, 1> lever_wrist_mm;   ///< gravity lever of a weight at the wrist centre, per joint
-  Eigen::Matrix<double, 6, 1> lever_flange_mm;  ///< same for a weight at the flange
-  Eigen::Matrix<double, 6, 1> approach;         ///< sign(q_i - q_i of the previous pose), 0 for the first
-  double t = 0.0;                               ///< seq - 1
+  Eigen::Matrix<double, 6, 1> lever_wrist_mm;          ///< gravity lever of a weight at the wrist centre, per joint
+  Eigen::Matrix<double, 6, 1> lever_flange_mm;         ///< same for a weight at the flange
+  Eigen::Matrix<double, 6, 1> approach;                ///< sign(q_i - q_i of the previous pose), 0 for the first
+  double t = 0.0;                                      ///< seq - 1
   Eigen::Vector3d drift_mm = Eigen::Vector3d::Zero();  ///< fixed-reflector drift (when drift_fixed)
   int drift_readings = 0;
 };
@@ -84,8 +84,8 @@ struct ErrorStats {
 ErrorStats error_stats(std::vector<double> distances_mm);
 
 struct RobotStep {
-  std::string name;       ///< "nominal + registration", "+ geometry (31)", "+ compliance.J2"...
-  int parameters = 0;     ///< free parameters
+  std::string name;    ///< "nominal + registration", "+ geometry (31)", "+ compliance.J2"...
+  int parameters = 0;  ///< free parameters
   ErrorStats fit, validation;
 };
 
@@ -131,26 +131,27 @@ struct Identifiability {
 struct DistanceComparison {
   int pairs_fit = 0, pairs_validation = 0;
   double position_based_distance_rms_mm = 0, distance_only_distance_rms_mm = 0;  ///< validation pairs
-  ErrorStats position_based_validation, distance_only_validation;  ///< 3-D, distance-only after a base-only registration
+  ErrorStats position_based_validation,
+      distance_only_validation;  ///< 3-D, distance-only after a base-only registration
   int rank = 0;
 };
 
 struct RobotCalibrationOptions {
-  int fit_first = 1, fit_last = 500;        ///< seq range for fitting in the selection phase
+  int fit_first = 1, fit_last = 500;  ///< seq range for fitting in the selection phase
   int validation_first = 501, validation_last = 700;
-  std::optional<JointSource> joints;        ///< force one; else chosen on validation
-  std::vector<std::string> candidates;      ///< empty: all of robot_effects()
-  double min_validation_gain = 0.01;        ///< an effect must cut validation RMS by >= 1 %
-  double max_delta_bic = -10.0;             ///< and improve BIC on the fit poses by >= 10
-  double rank_tolerance = 1e-4;             ///< column-normalised projection residual
+  std::optional<JointSource> joints;    ///< force one; else chosen on validation
+  std::vector<std::string> candidates;  ///< empty: all of robot_effects()
+  double min_validation_gain = 0.01;    ///< an effect must cut validation RMS by >= 1 %
+  double max_delta_bic = -10.0;         ///< and improve BIC on the fit poses by >= 10
+  double rank_tolerance = 1e-4;         ///< column-normalised projection residual
   bool distance_comparison = true;
   int max_iterations = 30;
 };
 
 struct RobotCalibrationReport {
   int poses = 0, fit_poses = 0, validation_poses = 0, final_poses = 0;
-  int fixed_rejected = 0;                   ///< fixed-reflector readings off their reference by > gate
-  double noise_floor_um = 0;                ///< pooled 1-sigma of the tool reflectors' mutual distances
+  int fixed_rejected = 0;     ///< fixed-reflector readings off their reference by > gate
+  double noise_floor_um = 0;  ///< pooled 1-sigma of the tool reflectors' mutual distances
   std::array<double, 3> mutual_distance_sigma_um{};
   double fixed_drift_median_um = 0, fixed_drift_p95_um = 0;
   std::array<ErrorStats, 2> joint_source_validation;  ///< geometry step, measured / commanded
@@ -161,12 +162,12 @@ struct RobotCalibrationReport {
   std::vector<RobotEffectTrial> trials;
   std::vector<StudyFactor> study_before, study_after;  ///< residual study after geometry / at the end (validation+fit)
   DistanceComparison distance;
-  ErrorStats final_fit;                     ///< the chosen model refitted on all poses
+  ErrorStats final_fit;  ///< the chosen model refitted on all poses
   struct Estimate {
     std::string slot;
     double value = 0, sigma = 0;  ///< internal units (rad/mm, rad, mm/pose, mm, poses)
   };
-  std::vector<Estimate> final_estimates;    ///< effect slots of the final model, 1-sigma from s^2 (J^T J)^-1
+  std::vector<Estimate> final_estimates;  ///< effect slots of the final model, 1-sigma from s^2 (J^T J)^-1
   std::vector<std::string> final_effects;
 };
 

@@ -32,13 +32,13 @@ namespace pivot::calib {
 inline constexpr int kRobotLtColumns = 31;
 
 struct RobotPose {
-  int seq = 0;                              ///< 1-based, run order
-  int line = 0;                             ///< source line (0: made in memory)
-  std::array<double, 6> q_cmd_deg{};        ///< commanded
-  std::array<double, 6> q_deg{};            ///< read back
-  std::array<Eigen::Vector3d, 3> tool_mm{}; ///< tool reflectors, tracker frame
+  int seq = 0;                               ///< 1-based, run order
+  int line = 0;                              ///< source line (0: made in memory)
+  std::array<double, 6> q_cmd_deg{};         ///< commanded
+  std::array<double, 6> q_deg{};             ///< read back
+  std::array<Eigen::Vector3d, 3> tool_mm{};  ///< tool reflectors, tracker frame
   std::array<bool, 3> tool_ok{};
-  std::array<Eigen::Vector3d, 3> fixed_mm{};///< fixed reference reflectors
+  std::array<Eigen::Vector3d, 3> fixed_mm{};  ///< fixed reference reflectors
   std::array<bool, 3> fixed_ok{};
 };
 
@@ -47,8 +47,8 @@ struct RobotData {
   std::string machine;  ///< "# machine:" header (may be empty)
   std::string source;   ///< "# source:" header (may be empty)
   std::vector<RobotPose> poses;
-  int zero_readings = 0;        ///< readings (0,0,0) read as missing
-  int skipped_poses = 0;        ///< poses without any tool reflector
+  int zero_readings = 0;  ///< readings (0,0,0) read as missing
+  int skipped_poses = 0;  ///< poses without any tool reflector
 };
 
 /// Read robot-lt v1. Errors (file:line:col) for malformed lines; counts of

@@ -37,9 +37,15 @@ inline std::string format(const Diagnostic& d) {
     }
   }
   switch (d.severity) {
-    case Severity::Error: out += ": error: "; break;
-    case Severity::Warning: out += ": warning: "; break;
-    case Severity::Note: out += ": note: "; break;
+    case Severity::Error:
+      out += ": error: ";
+      break;
+    case Severity::Warning:
+      out += ": warning: ";
+      break;
+    case Severity::Note:
+      out += ": note: ";
+      break;
   }
   if (!d.code.empty()) {
     out += d.code;

@@ -14,11 +14,40 @@ namespace pivot::interp {
 
 /// Expression node in a Block's arena (Macro B). Children are arena indices.
 enum class Op : uint8_t {
-  Number, Var,  // Var: variable whose number is child a
-  Neg, Add, Sub, Mul, Div, Mod, And, Or, Xor,
-  Eq, Ne, Gt, Ge, Lt, Le,
-  Sin, Cos, Tan, Asin, Acos, Atan, Atan2, Sqrt, Abs, Round, Fix, Fup, Ln, Exp, Pow,
-  Bin, Bcd
+  Number,
+  Var,  // Var: variable whose number is child a
+  Neg,
+  Add,
+  Sub,
+  Mul,
+  Div,
+  Mod,
+  And,
+  Or,
+  Xor,
+  Eq,
+  Ne,
+  Gt,
+  Ge,
+  Lt,
+  Le,
+  Sin,
+  Cos,
+  Tan,
+  Asin,
+  Acos,
+  Atan,
+  Atan2,
+  Sqrt,
+  Abs,
+  Round,
+  Fix,
+  Fup,
+  Ln,
+  Exp,
+  Pow,
+  Bin,
+  Bcd
 };
 
 struct ExprNode {
@@ -40,16 +69,16 @@ struct Word {
 };
 
 enum class StatementKind : uint8_t {
-  Nc,       // ordinary words
-  Assign,   // #i = expr (lhs = variable-number expression)
-  IfGoto,   // IF [cond] GOTO target
-  IfThen,   // IF [cond] THEN #i = expr
-  While,    // WHILE [cond] DOm  (cond = -1 for a bare DOm)
-  End,      // ENDm
-  Goto,     // GOTO target
-  Popen,    // POPEN: open the external output device
-  Pclos,    // PCLOS: close it
-  Dprnt     // DPRNT[text #var[ab] ...]: print one line to it (print_items)
+  Nc,      // ordinary words
+  Assign,  // #i = expr (lhs = variable-number expression)
+  IfGoto,  // IF [cond] GOTO target
+  IfThen,  // IF [cond] THEN #i = expr
+  While,   // WHILE [cond] DOm  (cond = -1 for a bare DOm)
+  End,     // ENDm
+  Goto,    // GOTO target
+  Popen,   // POPEN: open the external output device
+  Pclos,   // PCLOS: close it
+  Dprnt    // DPRNT[text #var[ab] ...]: print one line to it (print_items)
 };
 
 /// One item of a DPRNT statement: literal text (Block::print_text from
@@ -65,33 +94,45 @@ struct PrintItem {
 };
 
 struct Block {
-  int line = 0;                 // 1-based source line
-  int skip_level = 0;           // 0 none, 1..9 for "/", "/n" ("/" = 1)
+  int line = 0;        // 1-based source line
+  int skip_level = 0;  // 0 none, 1..9 for "/", "/n" ("/" = 1)
   int skip_column = 0;
-  bool tape_mark = false;       // a '%' line
-  bool empty = true;            // nothing but comments / blanks
-  long program_number = -1;     // O-number on this line, or -1
-  long n_number = -1;           // N on this line, or -1
+  bool tape_mark = false;    // a '%' line
+  bool empty = true;         // nothing but comments / blanks
+  long program_number = -1;  // O-number on this line, or -1
+  long n_number = -1;        // N on this line, or -1
   int n_column = 0;
   StatementKind kind = StatementKind::Nc;
-  int32_t lhs = -1;             // Assign/IfThen: variable-number expression
-  int32_t rhs = -1;             // Assign/IfThen: value expression
-  int32_t cond = -1;            // IfGoto/IfThen/While
-  int32_t target = -1;          // IfGoto/Goto: sequence-number expression
-  int loop_id = 0;              // While/End: m
+  int32_t lhs = -1;     // Assign/IfThen: variable-number expression
+  int32_t rhs = -1;     // Assign/IfThen: value expression
+  int32_t cond = -1;    // IfGoto/IfThen/While
+  int32_t target = -1;  // IfGoto/Goto: sequence-number expression
+  int loop_id = 0;      // While/End: m
   int statement_column = 0;
   std::vector<Word> words;
-  std::vector<ExprNode> nodes;  // expression arena
-  std::string first_comment;    // text inside the first ( ) on the line
+  std::vector<ExprNode> nodes;         // expression arena
+  std::string first_comment;           // text inside the first ( ) on the line
   std::vector<PrintItem> print_items;  // Dprnt
   std::string print_text;              // Dprnt literal text
 
   void clear() {
-    line = 0; skip_level = 0; skip_column = 0; tape_mark = false; empty = true;
-    program_number = -1; n_number = -1; n_column = 0; kind = StatementKind::Nc;
-    lhs = rhs = cond = target = -1; loop_id = 0; statement_column = 0;
-    words.clear(); nodes.clear(); first_comment.clear();
-    print_items.clear(); print_text.clear();
+    line = 0;
+    skip_level = 0;
+    skip_column = 0;
+    tape_mark = false;
+    empty = true;
+    program_number = -1;
+    n_number = -1;
+    n_column = 0;
+    kind = StatementKind::Nc;
+    lhs = rhs = cond = target = -1;
+    loop_id = 0;
+    statement_column = 0;
+    words.clear();
+    nodes.clear();
+    first_comment.clear();
+    print_items.clear();
+    print_text.clear();
   }
 };
 

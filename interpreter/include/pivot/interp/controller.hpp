@@ -46,14 +46,14 @@ struct Options {
   double increment_deg = 0.001;    // IS-B, rotary axes
   /// Block skip switches /1 .. /9 (index 1..9; "/" alone is /1).
   std::array<bool, 10> block_skip{};
-  bool optional_stop = false;      // M01 (no effect on the motion; reported)
+  bool optional_stop = false;  // M01 (no effect on the motion; reported)
   /// Allowed difference of start and end radius of an arc (No. 3410), mm.
   double arc_tolerance_mm = 0.02;
   /// Hang guard: backward jumps (WHILE repeats, backward GOTO, M99 in the
   /// main program) allowed per run before alarm PV0002.
   long max_loop_iterations = 10'000'000;
-  int max_call_depth = 10;         // M98 + G65 nesting (Fanuc 0i/16i: 10)
-  int max_macro_levels = 4;        // G65 local-variable levels below main
+  int max_call_depth = 10;   // M98 + G65 nesting (Fanuc 0i/16i: 10)
+  int max_macro_levels = 4;  // G65 local-variable levels below main
   /// Warn when a G54-pivot mode (DPP, G54.2) and a P1970x mode (G43.4/5,
   /// G68.2) run on one machine whose stored pivots differ by more (mm).
   double pivot_mismatch_tol_mm = 0.005;
@@ -102,37 +102,37 @@ struct ModalState {
   int rotation = 690;   // 16
   int work_index = offsets::kG54;
   int h = 0, d = 0;
-  double feed = 0.0;    // as programmed, mm/min (G94), mm/rev (G95) or 1/min (G93)
+  double feed = 0.0;  // as programmed, mm/min (G94), mm/rev (G95) or 1/min (G93)
   double spindle_rpm = 0.0;
-  int spindle = 5;      // 3, 4, 5
+  int spindle = 5;  // 3, 4, 5
   int tool_selected = 0, tool_active = 0;
   int last_m = -1;
   // G68 in-plane rotation
   int rot_a = -1, rot_b = -1;  // plane axis indices
   double rot_ca = 0, rot_cb = 0, rot_angle = 0;
   // Five-axis functions (README "Programming modes").
-  int tcp = 0;                 // 434 (G43.4) / 435 (G43.5) while tool centre point control is on
-  double tcp_length_mm = 0;    // tip-to-pivot length: H + No. 19666
-  Eigen::Vector3d tcp_origin = Eigen::Vector3d::Zero();  // programming frame origin (table frame)
-  Eigen::Vector3d prog_tip = Eigen::Vector3d::Zero();    // last tip in the programming / feature frame
-  Eigen::Vector3d tool_vector = Eigen::Vector3d::UnitZ(); // G43.5 I J K (programming frame)
-  int fixture = 0;             // G54.2 P1..P8, 0 = off
-  int tw = 0;                  // 682 / 683 / 684 while a tilted working plane is on
+  int tcp = 0;               // 434 (G43.4) / 435 (G43.5) while tool centre point control is on
+  double tcp_length_mm = 0;  // tip-to-pivot length: H + No. 19666
+  Eigen::Vector3d tcp_origin = Eigen::Vector3d::Zero();       // programming frame origin (table frame)
+  Eigen::Vector3d prog_tip = Eigen::Vector3d::Zero();         // last tip in the programming / feature frame
+  Eigen::Vector3d tool_vector = Eigen::Vector3d::UnitZ();     // G43.5 I J K (programming frame)
+  int fixture = 0;                                            // G54.2 P1..P8, 0 = off
+  int tw = 0;                                                 // 682 / 683 / 684 while a tilted working plane is on
   Eigen::Matrix3d tw_rotation = Eigen::Matrix3d::Identity();  // feature axes in the work frame
   Eigen::Vector3d tw_origin = Eigen::Vector3d::Zero();        // feature origin in the work frame
-  int g10_l52 = 0;             // 52 / 50 while programmable parameter input is on (until G11)
+  int g10_l52 = 0;  // 52 / 50 while programmable parameter input is on (until G11)
 };
 
 /// "G01" style name of a code*10 value ("G54.1").
 std::string gcode_name(int code10);
 
 struct RunSummary {
-  long blocks = 0;          // blocks executed (incl. macro statements)
+  long blocks = 0;  // blocks executed (incl. macro statements)
   long motions = 0;
-  double time_s = 0.0;      // at programmed feed / rapid rates
+  double time_s = 0.0;  // at programmed feed / rapid rates
   bool ended_by_m30 = false;
-  long skips = 0;           // G31 blocks executed
-  long printed_lines = 0;   // DPRNT lines
+  long skips = 0;          // G31 blocks executed
+  long printed_lines = 0;  // DPRNT lines
 };
 
 class Controller {

@@ -25,9 +25,9 @@ class SkipSensor {
 class PrintDevice {
  public:
   virtual ~PrintDevice() = default;
-  virtual void open() = 0;                       // POPEN
-  virtual void print_line(std::string_view) = 0; // DPRNT, one line without terminator
-  virtual void close() = 0;                      // PCLOS
+  virtual void open() = 0;                        // POPEN
+  virtual void print_line(std::string_view) = 0;  // DPRNT, one line without terminator
+  virtual void close() = 0;                       // PCLOS
 };
 
 /// Where subprograms live (M98 P / G65 P / M198): asked for a program the

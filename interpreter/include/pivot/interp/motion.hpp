@@ -35,7 +35,7 @@ struct Motion {
   kin::Joints start, end;             // machine axis positions (mm, rad)
   double start_time_s = 0.0;          // time at programmed feed at the start
   double duration_s = 0.0;
-  double feed_mm_per_min = 0.0;       // 0 for rapid / dwell
+  double feed_mm_per_min = 0.0;  // 0 for rapid / dwell
   /// Arc geometry in the machine linear axes (machine frame, mm): the plane
   /// axes are axis indices `plane_a`, `plane_b` (counter-clockwise from a to
   /// b about the normal); `center_a/b` the centre; the radius varies linearly

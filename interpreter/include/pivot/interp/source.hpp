@@ -46,9 +46,9 @@ class LineReader {
   int fd_ = -1;
   std::string path_;
   std::unique_ptr<char[]> buf_;
-  size_t begin_ = 0, end_ = 0;   // valid bytes [begin_, end_) in buf_
-  int64_t buf_offset_ = 0;       // file offset of buf_[0]
-  int64_t offset_ = 0;           // file offset of buf_[begin_]
+  size_t begin_ = 0, end_ = 0;  // valid bytes [begin_, end_) in buf_
+  int64_t buf_offset_ = 0;      // file offset of buf_[0]
+  int64_t offset_ = 0;          // file offset of buf_[begin_]
   int64_t size_ = 0;
   int line_ = 1;
   SourcePosition last_;

@@ -35,7 +35,7 @@ bool two_vectors(const Eigen::Vector3d& x_dir, const Eigen::Vector3d& z_dir, Eig
 /// axis No. 19697, same numbering); Yc = Zc x Xc. When Zc is within
 /// `parallel_tol_rad` (No. 12322) of P, X is taken as the workpiece +X
 /// projected normal to Zc (documented substitute for Fanuc's fixed table).
-bool from_tool_axis(const Eigen::Vector3d& tool_axis, int vertical_axis, int reference_axis,
-                    double parallel_tol_rad, Eigen::Matrix3d& R, std::string& error);
+bool from_tool_axis(const Eigen::Vector3d& tool_axis, int vertical_axis, int reference_axis, double parallel_tol_rad,
+                    Eigen::Matrix3d& R, std::string& error);
 
 }  // namespace pivot::interp::twp

@@ -78,9 +78,7 @@ inline constexpr int kRadialFirstOrder = 2;
 struct Harmonics {
   std::array<double, 2> cos_coef{0.0, 0.0};
   std::array<double, 2> sin_coef{0.0, 0.0};
-  bool is_zero() const {
-    return cos_coef[0] == 0.0 && cos_coef[1] == 0.0 && sin_coef[0] == 0.0 && sin_coef[1] == 0.0;
-  }
+  bool is_zero() const { return cos_coef[0] == 0.0 && cos_coef[1] == 0.0 && sin_coef[0] == 0.0 && sin_coef[1] == 0.0; }
 };
 
 /// Σ_k cos_coef[k] cos((first_order + k) theta) + sin_coef[k] sin((first_order + k) theta).
@@ -93,8 +91,8 @@ struct ErrorMotions {
   double ea0c_rad = 0.0, eb0c_rad = 0.0;
   double exx = 0.0, eyy = 0.0, ezz = 0.0;
   double ec0y_rad = 0.0, eb0z_rad = 0.0, ea0z_rad = 0.0;
-  Harmonics ebb_rad, ecc_rad;          // orders kAngularFirstOrder, +1
-  Harmonics exc_mm, eyc_mm, ezc_mm;    // orders kRadialFirstOrder, +1
+  Harmonics ebb_rad, ecc_rad;        // orders kAngularFirstOrder, +1
+  Harmonics exc_mm, eyc_mm, ezc_mm;  // orders kRadialFirstOrder, +1
   double reversal_b_rad = 0.0, reversal_c_rad = 0.0;
   Eigen::Vector3d drift_mm_per_s = Eigen::Vector3d::Zero();
   double sag_mm = 0.0;

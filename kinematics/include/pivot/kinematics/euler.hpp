@@ -10,9 +10,7 @@ namespace pivot::kin {
 /// R = Rz(a) * Rx(b) * Rz(c): the columns are the rotated frame's X, Y, Z
 /// axes expressed in the fixed frame.
 Eigen::Matrix3d euler_zxz_matrix(double a, double b, double c);
-inline Eigen::Matrix3d euler_zxz_matrix(const Eigen::Vector3d& abc) {
-  return euler_zxz_matrix(abc(0), abc(1), abc(2));
-}
+inline Eigen::Matrix3d euler_zxz_matrix(const Eigen::Vector3d& abc) { return euler_zxz_matrix(abc(0), abc(1), abc(2)); }
 
 /// The inverse for a rotation matrix R: (a, b, c) with b in [0, pi] and
 /// a, c in (-pi, pi]. At the singular b = 0 (R = Rz(a + c)) and b = pi

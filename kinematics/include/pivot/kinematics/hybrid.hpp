@@ -35,20 +35,44 @@ namespace pivot::kin::hybrid {
 
 /// Parameter indices: the paper's 26 names, then effects outside them.
 enum Param : int {
-  kLam1, kLam2, kLam3, kLam4, kB1, kB2, kB3, kF, kE,
-  kB1X, kB1Y, kB1Z, kB2X, kB2Y, kB2Z, kB3X, kB3Y, kB3Z,
-  kW2y, kW2z, kRx, kRy, kC, kXa, kYa, kZa,
+  kLam1,
+  kLam2,
+  kLam3,
+  kLam4,
+  kB1,
+  kB2,
+  kB3,
+  kF,
+  kE,
+  kB1X,
+  kB1Y,
+  kB1Z,
+  kB2X,
+  kB2Y,
+  kB2Z,
+  kB3X,
+  kB3Y,
+  kB3Z,
+  kW2y,
+  kW2z,
+  kRx,
+  kRy,
+  kC,
+  kXa,
+  kYa,
+  kZa,
   // effects beyond the 26 (the undeclared-effect loop of issue 12 §4)
-  kScale1, kScale2, kScale3,  ///< leg scale errors (dimensionless; ppm in files)
-  kC0,                        ///< C zero-position error (rad; deg in files)
+  kScale1,
+  kScale2,
+  kScale3,  ///< leg scale errors (dimensionless; ppm in files)
+  kC0,      ///< C zero-position error (rad; deg in files)
 };
 inline constexpr int kPaperParams = 26;
 inline constexpr int kParams = 30;
 
 inline constexpr std::array<std::string_view, kParams> kParamNames = {
-    "lam1", "lam2", "lam3", "lam4", "b1",  "b2",  "b3",  "f",   "e",   "B1X",
-    "B1Y",  "B1Z",  "B2X",  "B2Y",  "B2Z", "B3X", "B3Y", "B3Z", "w2y", "w2z",
-    "Rx",   "Ry",   "c",    "Xa",   "Ya",  "Za",  "sL1", "sL2", "sL3", "C0"};
+    "lam1", "lam2", "lam3", "lam4", "b1",  "b2", "b3", "f", "e",  "B1X", "B1Y", "B1Z", "B2X", "B2Y", "B2Z",
+    "B3X",  "B3Y",  "B3Z",  "w2y",  "w2z", "Rx", "Ry", "c", "Xa", "Ya",  "Za",  "sL1", "sL2", "sL3", "C0"};
 
 enum class Unit { Mm, Deg, Ppm };
 /// Unit of a parameter's deviation in files, reports and JSON (internally
@@ -61,9 +85,12 @@ inline Unit param_unit(int i) {
 /// Internal value per file unit (deg -> rad, ppm -> 1e-6, mm -> 1).
 inline double unit_factor(int i) {
   switch (param_unit(i)) {
-    case Unit::Deg: return M_PI / 180.0;
-    case Unit::Ppm: return 1e-6;
-    case Unit::Mm: return 1.0;
+    case Unit::Deg:
+      return M_PI / 180.0;
+    case Unit::Ppm:
+      return 1e-6;
+    case Unit::Mm:
+      return 1.0;
   }
   return 1.0;
 }
@@ -82,7 +109,7 @@ inline constexpr double kAOriginDrop_mm = 150.0;
 /// Weight of the angular closure equation (dimensionless -> "mm").
 inline constexpr double kClosureAngleScale = 1000.0;
 
-using Passive = Eigen::Matrix<double, 6, 1>;  ///< th0, beta, ox, oz, pha, phb
+using Passive = Eigen::Matrix<double, 6, 1>;       ///< th0, beta, ox, oz, pha, phb
 using HybridJoints = Eigen::Matrix<double, 5, 1>;  ///< L1, L2, L3 (mm), A, C (rad)
 
 struct Limits {
@@ -109,10 +136,10 @@ HybridModel make_model(const Params& p, const Limits& limits = {});
 
 enum class HybridStatus {
   Ok,
-  NotConverged,     ///< the closure (or IK) did not reach kClosureTolerance
-  JointLimit,       ///< a leg, A or C outside its stroke
-  PassiveLimit,     ///< a passive joint beyond its range from home
-  Unreachable       ///< IK: no pose of the platform reaches the target
+  NotConverged,  ///< the closure (or IK) did not reach kClosureTolerance
+  JointLimit,    ///< a leg, A or C outside its stroke
+  PassiveLimit,  ///< a passive joint beyond its range from home
+  Unreachable    ///< IK: no pose of the platform reaches the target
 };
 const char* status_name(HybridStatus s);
 
@@ -232,8 +259,7 @@ struct HybridIk {
 
 /// Leg lengths that put the tool point at `tip` (base, mm) with the wrist at
 /// A, C (rad). `seed` is a nearby solution (m.home when unsure).
-HybridIk inverse(const HybridModel& m, const Eigen::Vector3d& tip, double A, double C,
-                 const HybridJoints& seed);
+HybridIk inverse(const HybridModel& m, const Eigen::Vector3d& tip, double A, double C, const HybridJoints& seed);
 /// Leg lengths and A, C that put the tool point at `tip` with the tool axis
 /// (holder -> tip, base frame, any length) along `axis`. The A >= 0 branch
 /// nearest the seed; at A = 0 C keeps the seed's value.
@@ -246,11 +272,11 @@ HybridIk inverse_axis(const HybridModel& m, const Eigen::Vector3d& tip, const Ei
 struct Parasitic {
   HybridStatus status = HybridStatus::NotConverged;
   Eigen::Vector3d origin_mm = Eigen::Vector3d::Zero();  ///< O_M in the base frame
-  double th0_rad = 0.0;    ///< swing of the leg plane about base X
-  double beta_rad = 0.0;   ///< platform rotation about y_M
-  double x_mm = 0.0;       ///< O_M.x: parasitic lateral shift along base X
-  double y_mm = 0.0;       ///< O_M.y: parasitic shift along base Y
-  double gamma_rad = 0.0;  ///< rotation of x_M about base Z (ZYX yaw)
+  double th0_rad = 0.0;                                 ///< swing of the leg plane about base X
+  double beta_rad = 0.0;                                ///< platform rotation about y_M
+  double x_mm = 0.0;                                    ///< O_M.x: parasitic lateral shift along base X
+  double y_mm = 0.0;                                    ///< O_M.y: parasitic shift along base Y
+  double gamma_rad = 0.0;                               ///< rotation of x_M about base Z (ZYX yaw)
 };
 Parasitic parasitic_motion(const HybridModel& m, const HybridJoints& q);
 

@@ -18,13 +18,13 @@ Eigen::Transform<S, 3, Eigen::Isometry> link_transform(const Axis& a, const S& q
 
 /// T_machine_spindle: machine base -> spindle frame for joints q.
 template <typename S>
-Eigen::Transform<S, 3, Eigen::Isometry> machine_spindle(
-    const MachineModel& m, const Eigen::Matrix<S, Eigen::Dynamic, 1, 0, kMaxAxes, 1>& q);
+Eigen::Transform<S, 3, Eigen::Isometry> machine_spindle(const MachineModel& m,
+                                                        const Eigen::Matrix<S, Eigen::Dynamic, 1, 0, kMaxAxes, 1>& q);
 
 /// T_machine_table: machine base -> table frame for joints q.
 template <typename S>
-Eigen::Transform<S, 3, Eigen::Isometry> machine_table(
-    const MachineModel& m, const Eigen::Matrix<S, Eigen::Dynamic, 1, 0, kMaxAxes, 1>& q);
+Eigen::Transform<S, 3, Eigen::Isometry> machine_table(const MachineModel& m,
+                                                      const Eigen::Matrix<S, Eigen::Dynamic, 1, 0, kMaxAxes, 1>& q);
 
 /// T_table_tool: tool-tip frame (origin at the tip, z = tool axis from tip
 /// towards spindle) in the table frame, for joints q and tool length
@@ -53,9 +53,8 @@ struct IkResult {
 /// the second rotary's line (e.g. B=0 on a BC table) the second angle is
 /// free and is taken from `seed`; status is then NearSingular.
 /// Returns the number of solutions written to `out`.
-int inverse_table_table(const MachineModel& m, const Eigen::Vector3d& tip_table,
-                        const Eigen::Vector3d& axis_table, double tool_length_mm,
-                        const Joints& seed, std::array<IkResult, 2>& out);
+int inverse_table_table(const MachineModel& m, const Eigen::Vector3d& tip_table, const Eigen::Vector3d& axis_table,
+                        double tool_length_mm, const Joints& seed, std::array<IkResult, 2>& out);
 
 /// Inverse kinematics for any machine. Table-table machines use the closed
 /// form and pick one solution by the selection rule of FANUC.md §3 (G53.1):
@@ -63,14 +62,13 @@ int inverse_table_table(const MachineModel& m, const Eigen::Vector3d& tip_table,
 /// the second, (3) first rotary nearest 0, (4) second nearest 0; solutions
 /// outside the soft limits are dropped first (OutOfLimits if none is left).
 /// Other chains use a damped Gauss-Newton iteration from `seed`.
-IkResult inverse(const MachineModel& m, const Eigen::Vector3d& tip_table,
-                 const Eigen::Vector3d& axis_table, double tool_length_mm, const Joints& seed);
+IkResult inverse(const MachineModel& m, const Eigen::Vector3d& tip_table, const Eigen::Vector3d& axis_table,
+                 double tool_length_mm, const Joints& seed);
 
 /// Numerical inverse for any chain (damped least squares on tip and axis),
 /// exposed for testing the closed form against it.
-IkResult inverse_numeric(const MachineModel& m, const Eigen::Vector3d& tip_table,
-                         const Eigen::Vector3d& axis_table, double tool_length_mm,
-                         const Joints& seed);
+IkResult inverse_numeric(const MachineModel& m, const Eigen::Vector3d& tip_table, const Eigen::Vector3d& axis_table,
+                         double tool_length_mm, const Joints& seed);
 
 /// With the rotary joints of `q` fixed, set its linear joints so that the
 /// tool tip lands on `tip_table` (table frame, mm): what a tool-centre-point

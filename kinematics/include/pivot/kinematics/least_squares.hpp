@@ -45,28 +45,32 @@ enum class LinearSolver {
 enum class Differences { Forward, Central };
 
 enum class Termination {
-  Converged,        ///< a tolerance was met
-  MaxIterations,    ///< stopped at Options::max_iterations
-  NoProgress,       ///< no damping made the cost drop (at a minimum, or stuck)
-  NotEvaluable      ///< the residual could not be evaluated at the start point
+  Converged,      ///< a tolerance was met
+  MaxIterations,  ///< stopped at Options::max_iterations
+  NoProgress,     ///< no damping made the cost drop (at a minimum, or stuck)
+  NotEvaluable    ///< the residual could not be evaluated at the start point
 };
 
 inline const char* termination_name(Termination t) {
   switch (t) {
-    case Termination::Converged: return "converged";
-    case Termination::MaxIterations: return "max_iterations";
-    case Termination::NoProgress: return "no_progress";
-    case Termination::NotEvaluable: return "not_evaluable";
+    case Termination::Converged:
+      return "converged";
+    case Termination::MaxIterations:
+      return "max_iterations";
+    case Termination::NoProgress:
+      return "no_progress";
+    case Termination::NotEvaluable:
+      return "not_evaluable";
   }
   return "?";
 }
 
 /// One accepted iteration, for per-iteration tables (calibration reports).
 struct Iteration {
-  int iteration = 0;     ///< 1-based
-  double cost = 0.0;     ///< 0.5 |r|^2 after the step
+  int iteration = 0;  ///< 1-based
+  double cost = 0.0;  ///< 0.5 |r|^2 after the step
   double step_norm = 0.0;
-  double lambda = 0.0;   ///< damping used (relative; 0 for Gauss-Newton)
+  double lambda = 0.0;            ///< damping used (relative; 0 for Gauss-Newton)
   double cost_drop = 0.0;         ///< cost before the step minus cost after (>= 0 when damped)
   double scaled_step_norm = 0.0;  ///< |D step|, the step in column-scaled units
   double x_norm = 0.0;            ///< |x| after the step
@@ -115,23 +119,23 @@ struct Options {
 
 struct Summary {
   Termination termination = Termination::NotEvaluable;
-  int iterations = 0;          ///< accepted steps
+  int iterations = 0;  ///< accepted steps
   int residual_evaluations = 0;
-  double initial_cost = 0.0;   ///< 0.5 |r(x0)|^2
-  double final_cost = 0.0;     ///< 0.5 |r(x)|^2
+  double initial_cost = 0.0;  ///< 0.5 |r(x0)|^2
+  double final_cost = 0.0;    ///< 0.5 |r(x)|^2
   bool usable() const { return termination != Termination::NotEvaluable; }
 };
 
 namespace detail {
 template <class P, class X, class J>
-auto has_jacobian(int) -> decltype(std::declval<const P&>().jacobian(std::declval<const X&>(), std::declval<J&>()),
-                                    std::true_type{});
+auto has_jacobian(int)
+    -> decltype(std::declval<const P&>().jacobian(std::declval<const X&>(), std::declval<J&>()), std::true_type{});
 template <class P, class X, class J>
 std::false_type has_jacobian(...);
 template <class P, class X>
-auto has_plus(int) -> decltype(std::declval<const P&>().plus(std::declval<const X&>(), std::declval<const X&>(),
-                                                             std::declval<X&>()),
-                               std::declval<const P&>().tangent_size(std::declval<const X&>()), std::true_type{});
+auto has_plus(int)
+    -> decltype(std::declval<const P&>().plus(std::declval<const X&>(), std::declval<const X&>(), std::declval<X&>()),
+                std::declval<const P&>().tangent_size(std::declval<const X&>()), std::true_type{});
 template <class P, class X>
 std::false_type has_plus(...);
 }  // namespace detail

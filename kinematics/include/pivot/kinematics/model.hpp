@@ -44,7 +44,7 @@ struct LocationErrors {
 };
 
 struct Axis {
-  std::string name;                 // "X", "B", ...
+  std::string name;  // "X", "B", ...
   AxisType type = AxisType::Linear;
   /// Unit direction in the parent frame with all axes at 0 (= machine frame).
   Eigen::Vector3d direction = Eigen::Vector3d::UnitX();

@@ -22,8 +22,8 @@ namespace pivot::kin {
 bool table_table_rotaries(const MachineModel& m, int& first, int& second);
 
 struct SinglePivot {
-  Eigen::Vector3d point;   ///< eq. 10's pivot (machine frame, all axes at 0, mm)
-  double gap_mm = 0.0;     ///< distance between the two table rotary lines (0: they meet)
+  Eigen::Vector3d point;  ///< eq. 10's pivot (machine frame, all axes at 0, mm)
+  double gap_mm = 0.0;    ///< distance between the two table rotary lines (0: they meet)
 };
 
 /// eq. 10's pivot of `m`'s table rotary lines; nullopt when the table has no

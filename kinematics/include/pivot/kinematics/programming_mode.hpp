@@ -39,9 +39,7 @@ inline constexpr std::array<ProgrammingModeTraits, 4> kProgrammingModes{{
     {ProgrammingMode::Tw, "tw", "G68.2/G53.1 tilted working plane", BeliefModel::P1970x, true},
 }};
 
-constexpr const ProgrammingModeTraits& traits(ProgrammingMode m) {
-  return kProgrammingModes[static_cast<size_t>(m)];
-}
+constexpr const ProgrammingModeTraits& traits(ProgrammingMode m) { return kProgrammingModes[static_cast<size_t>(m)]; }
 
 constexpr std::string_view mode_name(ProgrammingMode m) { return traits(m).name; }
 

@@ -45,8 +45,8 @@ struct SerialRobot {
 
 /// Flat parameter layout.
 namespace robot_param {
-inline constexpr int kBase = 0;           ///< tx, ty, tz [mm], rx, ry, rz [rad]
-inline constexpr int kLink = 6;           ///< per joint: dtheta, dd, da, dalpha, dbeta
+inline constexpr int kBase = 0;  ///< tx, ty, tz [mm], rx, ry, rz [rad]
+inline constexpr int kLink = 6;  ///< per joint: dtheta, dd, da, dalpha, dbeta
 inline constexpr int kPerLink = 5;
 inline constexpr int kTool = kLink + kPerLink * kRobotJoints;  ///< 36: reflector k x y z [mm], flange frame
 inline constexpr int kCount = kTool + 3 * kRobotReflectors;    ///< 45 geometric parameters
@@ -79,8 +79,7 @@ Eigen::Transform<S, 3, Eigen::Isometry> robot_base(const RobotParams<S>& p) {
 
 /// Link transform A_i for joint i (0-based) at joint angle q [rad].
 template <class S>
-Eigen::Transform<S, 3, Eigen::Isometry> robot_link(const SerialRobot& r, const RobotParams<S>& p, int i,
-                                                    const S& q) {
+Eigen::Transform<S, 3, Eigen::Isometry> robot_link(const SerialRobot& r, const RobotParams<S>& p, int i, const S& q) {
   using std::cos;
   using std::sin;
   namespace rp = robot_param;

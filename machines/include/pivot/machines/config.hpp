@@ -18,7 +18,7 @@ namespace pivot::machines {
 
 struct MachineConfig {
   std::string name;
-  std::filesystem::path source;   // the YAML file it was loaded from
+  std::filesystem::path source;  // the YAML file it was loaded from
   /// What the controller believes: nominal geometry, no errors.
   kin::MachineModel nominal;
   /// What the virtual machine is: nominal geometry plus location errors.

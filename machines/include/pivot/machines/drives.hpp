@@ -40,17 +40,17 @@
 namespace pivot::machines {
 
 struct AxisDrive {
-  std::string axis;             // axis name of the machine ("X", "A", ...)
-  double m = 0.0;               // equivalent inertia, V s^2/mm or V s^2/rad (> 0)
-  double c = 0.0;               // viscous damping, V s/mm or V s/rad (>= 0)
-  double coulomb_V = 0.0;       // Coulomb friction (>= 0)
-  double bias_V = 0.0;          // constant disturbance (gravity, cable drag)
-  double encoder = 0.0;         // encoder resolution (> 0 when quantising)
+  std::string axis;                        // axis name of the machine ("X", "A", ...)
+  double m = 0.0;                          // equivalent inertia, V s^2/mm or V s^2/rad (> 0)
+  double c = 0.0;                          // viscous damping, V s/mm or V s/rad (>= 0)
+  double coulomb_V = 0.0;                  // Coulomb friction (>= 0)
+  double bias_V = 0.0;                     // constant disturbance (gravity, cable drag)
+  double encoder = 0.0;                    // encoder resolution (> 0 when quantising)
   double wn = 0.0, ks = 0.0, gamma = 0.0;  // sliding mode (Table 2)
   double kp = 0.0, kv = 0.0, ki = 0.0;     // P-PI cascade
   double vmax = 1e9, amax = 1e9;           // per-axis limits for feed planning
-  SourceLocation where;         // the axis entry
-  SourceLocation where_ks;      // its `ks` value (stability errors point here)
+  SourceLocation where;                    // the axis entry
+  SourceLocation where_ks;                 // its `ks` value (stability errors point here)
 };
 
 enum class ServoController { Smc, Ppi };

@@ -24,12 +24,12 @@ struct SphereSpec {
 };
 
 struct ProbeSpec {
-  int tool = 1;                    // tool (and H) number of the probe
-  double length_mm = 100.0;        // gauge point -> stylus ball centre
+  int tool = 1;              // tool (and H) number of the probe
+  double length_mm = 100.0;  // gauge point -> stylus ball centre
   double ball_radius_mm = 3.0;
-  double pretravel_mm = 0.0;       // ball travel past contact before the trigger
-  double sigma_mm = 0.0;           // 1-sigma repeatability of the trigger
-  double lobing_mm = 0.0;          // trigger-direction effect (probing/probe.hpp)
+  double pretravel_mm = 0.0;  // ball travel past contact before the trigger
+  double sigma_mm = 0.0;      // 1-sigma repeatability of the trigger
+  double lobing_mm = 0.0;     // trigger-direction effect (probing/probe.hpp)
   std::uint64_t seed = 1;
   double feed_mm_per_min = 200.0;  // G31 feed the programs use
   /// Stylus radius the probe calibration found (ball radius - pretravel when
@@ -53,7 +53,7 @@ struct Setup {
   MachineConfig machine;
   std::vector<std::pair<std::string, Eigen::Vector3d>> true_pivots_mm;
   std::optional<StoredPivots> stored_before;
-  double inflate_mm = 0.0;                              // added to every stored pivot coordinate
+  double inflate_mm = 0.0;                                 // added to every stored pivot coordinate
   Eigen::Vector3d g54_extra_mm = Eigen::Vector3d::Zero();  // added to G54 only
   ProbeSpec probe;
   std::vector<SphereSpec> spheres;

@@ -37,7 +37,7 @@ inline constexpr int kG541Count = 48;
 inline constexpr int kFixtureFirst = kG541First + kG541Count;
 inline constexpr int kFixtureCount = 8;
 inline constexpr int kWorkCount = kFixtureFirst + kFixtureCount;
-inline constexpr int g54_1(int p) { return kG541First + p - 1; }  // p = 1..48
+inline constexpr int g54_1(int p) { return kG541First + p - 1; }       // p = 1..48
 inline constexpr int fixture(int p) { return kFixtureFirst + p - 1; }  // p = 1..8
 
 /// Tool offset numbers 1..kMaxTools (H and D share one table, memory C).
@@ -104,8 +104,7 @@ class Store {
   /// "tool 1 hg=50", "var 500 1.5") on top of the store: only the fields the
   /// record names change. All or nothing; diagnostics point at `file:line`
   /// and the column within `record`.
-  bool apply_record(std::string_view record, const std::string& file, int line,
-                    std::vector<Diagnostic>& diagnostics);
+  bool apply_record(std::string_view record, const std::string& file, int line, std::vector<Diagnostic>& diagnostics);
 
   bool operator==(const Store& o) const;
 

@@ -18,20 +18,20 @@
 namespace pivot::params {
 
 enum class Type {
-  Bit,    // 8 bits, value 0..255, bits addressed as No.#bit
-  Int,    // integer (axis numbers, codes)
-  Real    // real (mm, deg)
+  Bit,  // 8 bits, value 0..255, bits addressed as No.#bit
+  Int,  // integer (axis numbers, codes)
+  Real  // real (mm, deg)
 };
 
 struct Definition {
   int number = 0;
   Type type = Type::Int;
-  const char* unit = "";        // "mm", "deg", "mm/min", "" for codes and bits
-  double min = 0, max = 0;      // inclusive range (bit parameters: 0..255)
-  bool is_protected = false;    // needs PWE (the whole P1970x page is)
+  const char* unit = "";      // "mm", "deg", "mm/min", "" for codes and bits
+  double min = 0, max = 0;    // inclusive range (bit parameters: 0..255)
+  bool is_protected = false;  // needs PWE (the whole P1970x page is)
   double default_value = 0;
-  const char* name = "";        // short name, e.g. "TABLE POSITION X"
-  const char* fact = "";        // FANUC.md certainty: "S" checked, "U" uncertain
+  const char* name = "";  // short name, e.g. "TABLE POSITION X"
+  const char* fact = "";  // FANUC.md certainty: "S" checked, "U" uncertain
 };
 
 /// Every parameter pivot knows, in number order.
@@ -73,11 +73,11 @@ struct Source {
 
 enum class WriteStatus {
   Ok,
-  Locked,        ///< protected parameter and PWE off
+  Locked,  ///< protected parameter and PWE off
   UnknownNumber,
   OutOfRange,
   NotABit,
-  OperatorOnly   ///< PWE (No. 8000#0) from a program or a tool: refused
+  OperatorOnly  ///< PWE (No. 8000#0) from a program or a tool: refused
 };
 
 /// kAcceptEdit as AuditEntry::number: an operator accepted a change of the
@@ -85,7 +85,7 @@ enum class WriteStatus {
 inline constexpr int kAcceptEdit = -1;
 
 struct AuditEntry {
-  int number = 0;     // 0 for a PWE toggle, kAcceptEdit for an accepted outside edit
+  int number = 0;  // 0 for a PWE toggle, kAcceptEdit for an accepted outside edit
   double old_value = 0, new_value = 0;
   Source source;
   /// Ok: a change that happened. Locked / OperatorOnly: a refused attempt
@@ -124,7 +124,7 @@ class Store {
   /// Same, with the caller's source (where and time stamp) on the entries.
   static Store from_machine(const kin::MachineModel& nominal, const Source& source);
 
-  double value(int number) const;          // unknown number: 0
+  double value(int number) const;  // unknown number: 0
   bool bit(int number, int bit) const;
   bool pwe() const { return pwe_; }
 
@@ -143,8 +143,7 @@ class Store {
   /// Load a file written by save(); all or nothing, file:line:column errors.
   /// The protected page and PWE are checked against the seal `<path>.seal`:
   /// a mismatch (a hand edit) is an error unless `options` accepts it.
-  bool load(const std::filesystem::path& path, std::vector<Diagnostic>& diagnostics,
-            const LoadOptions& options = {});
+  bool load(const std::filesystem::path& path, std::vector<Diagnostic>& diagnostics, const LoadOptions& options = {});
   Integrity integrity() const { return integrity_; }
   /// Save: nothing is written when neither a value nor PWE changed since the
   /// load (refused attempts are then only appended to the log). Otherwise a

@@ -36,9 +36,9 @@ namespace pivot::post {
 // ---------------------------------------------------------------- CL data
 
 struct ClPoint {
-  Eigen::Vector3d tip = Eigen::Vector3d::Zero();   // workpiece frame, mm
-  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ(); // unit, tip -> spindle
-  int line = 0;                                    // 1-based line in the CL file
+  Eigen::Vector3d tip = Eigen::Vector3d::Zero();    // workpiece frame, mm
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();  // unit, tip -> spindle
+  int line = 0;                                     // 1-based line in the CL file
   /// Optional columns a_deg, b_deg, c_deg: the rotary angles for this point
   /// (NaN when not given). They decide what the tool axis cannot, e.g. C at
   /// B = 0 on a BC table (probing indexations); the tool axis must agree.
@@ -69,8 +69,8 @@ using kin::ProgrammingMode;
 
 struct PostOptions {
   ProgrammingMode mode = ProgrammingMode::Dpp;
-  double tool_length_mm = 100.0;   // written as G10 L10 P1 R.. (H1)
-  double feed_mm_per_min = 1000.0; // F on the first G01
+  double tool_length_mm = 100.0;    // written as G10 L10 P1 R.. (H1)
+  double feed_mm_per_min = 1000.0;  // F on the first G01
   /// G54 pivot (machine frame, mm); empty: the nominal model's eq. 10 pivot
   /// (post_pivot).
   std::optional<Eigen::Vector3d> pivot;
@@ -80,7 +80,7 @@ struct PostOptions {
   std::optional<double> safe_z_mm;
   /// Approach and retract distance along the tool axis (mm).
   double clearance_mm = 10.0;
-  int program_number = 1;          // O number
+  int program_number = 1;  // O number
   /// Probing program instead of a cut: each CL point is a probing target
   /// (x y z = the artefact's nominal centre, i j k = the probe axis). Per
   /// point the rotaries index, the probe goes `probe_clearance_mm` + the
@@ -95,11 +95,11 @@ struct PostOptions {
   double probe_radius_mm = 0.0;     // artefact radius + calibrated stylus radius
   double probe_clearance_mm = 3.0;  // touch start distance off the surface
   double probe_feed_mm_per_min = 200.0;
-  std::string title;               // comment of the O line (default: CL file name)
+  std::string title;  // comment of the O line (default: CL file name)
 };
 
 struct PostResult {
-  std::string program;             // the NC text
+  std::string program;  // the NC text
   Eigen::Vector3d pivot = Eigen::Vector3d::Zero();
   /// Per CL point, the joints (axis order of the machine, mm/rad) the
   /// postprocessor computed: DPP and RTDFO on the pivot model (both table
@@ -110,7 +110,7 @@ struct PostResult {
   /// Per CL point, the X Y Z words written for it (mm) and, for TW, the
   /// Euler angles I J K (rad).
   std::vector<Eigen::Vector3d> xyz, euler;
-  long lines = 0;                  // lines of the program
+  long lines = 0;  // lines of the program
 };
 
 /// Closed-form helpers, exposed for tests.
@@ -138,7 +138,7 @@ Eigen::Matrix3d euler_zxz_matrix(const Eigen::Vector3d& abc);
 
 /// Post `cl` for machine `mc`. False with diagnostics when the machine is not
 /// supported or a point cannot be reached (file:line of the CL point).
-bool postprocess(const machines::MachineConfig& mc, const ClData& cl, const PostOptions& options,
-                 PostResult& result, std::vector<Diagnostic>& diagnostics);
+bool postprocess(const machines::MachineConfig& mc, const ClData& cl, const PostOptions& options, PostResult& result,
+                 std::vector<Diagnostic>& diagnostics);
 
 }  // namespace pivot::post

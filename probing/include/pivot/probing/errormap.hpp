@@ -45,8 +45,8 @@ struct MapReduction {
   std::vector<Eigen::Vector3d> centre_machine_mm;  // measured centres, machine coordinates
   std::vector<double> t_s;
   std::vector<double> dist_from_mean_mm;
-  CircleFit circle;         // LSE eccentric circle, plane normal to the moving axis
-  CircleFit closed_form;    // the same fit of e = (I - Ry) dB + Ry (I - Rz) dC
+  CircleFit circle;       // LSE eccentric circle, plane normal to the moving axis
+  CircleFit closed_form;  // the same fit of e = (I - Ry) dB + Ry (I - Rz) dC
   LocationEstimate estimate;
 };
 

@@ -79,8 +79,7 @@ struct LocationEstimate {
 /// norm, singular values below 1e-9 of the largest count as null; a parameter
 /// is identifiable when its unit vector is orthogonal (to 1e-6) to that null
 /// space. Throws std::invalid_argument when the three sizes differ.
-LocationEstimate estimate_bc_location(const std::vector<double>& b_rad,
-                                      const std::vector<double>& c_rad,
+LocationEstimate estimate_bc_location(const std::vector<double>& b_rad, const std::vector<double>& c_rad,
                                       const std::vector<Eigen::Vector3d>& e);
 
 /// The seed's Figure 4 metric: |e_i - mean(e)| for each i (mm; same frame as

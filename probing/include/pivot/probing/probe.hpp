@@ -85,8 +85,7 @@ class ProbeSimulator {
   /// `actual`: the true machine (nominal + location errors). `artefacts`:
   /// spheres fixed to the table. Throws std::invalid_argument for a
   /// non-positive sphere radius, a negative ball radius or a negative sigma.
-  ProbeSimulator(const kin::MachineModel& actual, std::vector<SphereArtefact> artefacts,
-                 ProbeTool tool);
+  ProbeSimulator(const kin::MachineModel& actual, std::vector<SphereArtefact> artefacts, ProbeTool tool);
 
   /// A G31 move from joints q0 to q1 (mm, rad; linear in every joint; the
   /// rotary joints must be equal in q0 and q1 — the caller guarantees it,
@@ -107,12 +106,10 @@ class ProbeSimulator {
   /// the line miss within the move (a grazing touch, or a contact right at
   /// the end of the move), the result is nullopt (the draw is still used).
   /// Throws std::invalid_argument when q0/q1 sizes differ from the model.
-  std::optional<double> trigger(const kin::Joints& q0, const kin::Joints& q1,
-                                double tool_length_mm);
+  std::optional<double> trigger(const kin::Joints& q0, const kin::Joints& q1, double tool_length_mm);
 
   /// As trigger(), with the artefact touched and the ball centre.
-  std::optional<TriggerHit> trigger_hit(const kin::Joints& q0, const kin::Joints& q1,
-                                        double tool_length_mm);
+  std::optional<TriggerHit> trigger_hit(const kin::Joints& q0, const kin::Joints& q1, double tool_length_mm);
 
   /// Restart the noise sequence from `seed`.
   void reseed(std::uint64_t seed);

@@ -26,11 +26,11 @@ double closest_orientation_parameter(const HelixPath& path, const Eigen::Vector3
 
 /// Every estimate at one sample (lengths mm, angles rad).
 struct Estimates {
-  double e_t = 0;                // tangential tracking error (basic frame)
-  double t_d = 0;                // eq. (21), s
-  double basic = 0;              // |e_n n + e_b b|, eq. (20)
-  double shifted = 0;            // eq. (22)
-  double compensated = 0;        // eq. (26)
+  double e_t = 0;                                             // tangential tracking error (basic frame)
+  double t_d = 0;                                             // eq. (21), s
+  double basic = 0;                                           // |e_n n + e_b b|, eq. (20)
+  double shifted = 0;                                         // eq. (22)
+  double compensated = 0;                                     // eq. (26)
   Eigen::Vector3d compensated_vec = Eigen::Vector3d::Zero();  // P-system vector of eq. (26)'s n,b part
   Eigen::Vector2d orient = Eigen::Vector2d::Zero();           // eq. (34): [eps_a, eps_c]
   Eigen::Vector2d orient_metric = Eigen::Vector2d::Zero();    // eq. (34) with the metric J_O^T J_O
@@ -41,8 +41,8 @@ struct Estimates {
 /// the analytic trajectory; reference_at).
 struct EstimateInput {
   const RefSample* ref = nullptr;
-  Eigen::Vector3d tip;    // actual tool tip (P-system)
-  Eigen::Vector2d ac;     // actual a, c
+  Eigen::Vector3d tip;  // actual tool tip (P-system)
+  Eigen::Vector2d ac;   // actual a, c
 };
 double tangential_delay(const RefSample& ref, const Eigen::Vector3d& tip);
 Estimates estimate(const EstimateInput& in, const RefSample& shifted_ref, bool printed_normal = false);

@@ -32,15 +32,15 @@ struct RunOptions {
 /// One analysed servo sample.
 struct ServoSample {
   RefSample ref;
-  Vec5 q;                    // actual joints (true, not quantised)
-  Vec5 u;                    // control voltages
-  Eigen::Vector3d tip;       // actual tool tip, P-system
-  double true_um = 0;        // true tool-tip contour error
+  Vec5 q;               // actual joints (true, not quantised)
+  Vec5 u;               // control voltages
+  Eigen::Vector3d tip;  // actual tool tip, P-system
+  double true_um = 0;   // true tool-tip contour error
   /// The closest reference point is inside the path (not clamped to its
   /// start or end): only then is the true error a normal distance that the
   /// estimators (normal-plane components) can be compared with.
   bool interior = true;
-  Estimates est;             // lengths mm, angles rad
+  Estimates est;                                          // lengths mm, angles rad
   Eigen::Vector2d true_orient = Eigen::Vector2d::Zero();  // eq. (36), rad
 };
 

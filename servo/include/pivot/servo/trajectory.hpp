@@ -31,7 +31,7 @@ struct PathPoint {
 struct HelixPath {
   double l_end = 4.0 * 3.14159265358979323846;
   PathPoint at(double l) const;
-  double speed_l() const;           // |dP/dl| (mm per unit l), constant
+  double speed_l() const;  // |dP/dl| (mm per unit l), constant
   double length_mm() const { return speed_l() * l_end; }
 };
 

@@ -39,9 +39,9 @@ struct DiffOptions {
   DiffAlign align = DiffAlign::Sample;
   DiffWhich which = DiffWhich::Actual;
   double tol_mm = 0.001;
-  double tol_deg = -1.0;      // < 0: the axis angle is reported, not judged
-  double percentile = 95.0;   // reported percentile of the tip distances
-  bool rapids = false;        // Ends: include G00 end points
+  double tol_deg = -1.0;     // < 0: the axis angle is reported, not judged
+  double percentile = 95.0;  // reported percentile of the tip distances
+  bool rapids = false;       // Ends: include G00 end points
 };
 
 struct DiffResult {
@@ -49,9 +49,9 @@ struct DiffResult {
   long only_in_a = 0, only_in_b = 0;  // rows left unmatched
   double max_tip_mm = 0.0, rms_tip_mm = 0.0, mean_tip_mm = 0.0, percentile_tip_mm = 0.0;
   double max_axis_deg = 0.0, rms_axis_deg = 0.0;
-  long max_tip_sample = -1;           // sample index of the largest distance
-  std::string max_tip_source;         // its source (file:line); "B " prefix when in B
-  long first_beyond = -1;             // first sample in A (then B) beyond a tolerance
+  long max_tip_sample = -1;    // sample index of the largest distance
+  std::string max_tip_source;  // its source (file:line); "B " prefix when in B
+  long first_beyond = -1;      // first sample in A (then B) beyond a tolerance
   std::string first_beyond_source;
   double first_beyond_mm = 0.0;
   double length_a_mm = 0.0, length_b_mm = 0.0;  // path lengths of the compared tips

@@ -35,15 +35,14 @@ struct TipSample {
 };
 /// The commanded tip is FK of the model the controller computes with for
 /// `m` (m.belief, else `nominal`); the actual tip FK of the true machine.
-TipSample evaluate_tip(const kin::MachineModel& nominal, const kin::MachineModel& actual,
-                       const interp::Motion& m, const kin::Joints& q);
+TipSample evaluate_tip(const kin::MachineModel& nominal, const kin::MachineModel& actual, const interp::Motion& m,
+                       const kin::Joints& q);
 
 /// Collects what `pivot run` prints: counts, time, and the largest
 /// deviation of the actual from the commanded tool tip, at block ends.
 class SummarySink : public interp::MotionSink {
  public:
-  SummarySink(const kin::MachineModel& nominal, const kin::MachineModel& actual)
-      : nominal_(nominal), actual_(actual) {}
+  SummarySink(const kin::MachineModel& nominal, const kin::MachineModel& actual) : nominal_(nominal), actual_(actual) {}
   void on_motion(const interp::Motion& m) override;
 
   long motions = 0;

@@ -71,8 +71,8 @@ std::string calibration_json(const calib::CalibrationReport& r, const std::strin
 /// b_step_deg, both_directions, home_between, seconds_per_point},
 /// error_motions {NAME: value or [coefficients], report units as in
 /// calibration/sphere_model.hpp}, unmodelled {order, amplitude_um, z_um}.
-bool parse_synth_spec(const std::string& text, const std::string& file, calib::SynthSpec& spec,
-                      std::string& machine, std::vector<Diagnostic>& diagnostics);
+bool parse_synth_spec(const std::string& text, const std::string& file, calib::SynthSpec& spec, std::string& machine,
+                      std::vector<Diagnostic>& diagnostics);
 
 struct ProbeSynthRequest {
   std::filesystem::path spec;

@@ -17,7 +17,6 @@ struct CheckResult {
 
 /// False if the file cannot be read or has syntax errors (at most
 /// `max_errors` are reported).
-bool check_program(const std::string& path, int max_errors, CheckResult& result,
-                   std::vector<Diagnostic>& diagnostics);
+bool check_program(const std::string& path, int max_errors, CheckResult& result, std::vector<Diagnostic>& diagnostics);
 
 }  // namespace pivot::app

@@ -13,9 +13,9 @@ namespace pivot::app {
 
 struct PostRequest {
   std::filesystem::path cl;
-  std::string machine;                          // path or name (resolve_machine)
-  std::optional<std::filesystem::path> output;  // empty: the program goes to `out`
-  std::optional<std::filesystem::path> offsets; // G54 X Y Z of this file = the pivot
+  std::string machine;                           // path or name (resolve_machine)
+  std::optional<std::filesystem::path> output;   // empty: the program goes to `out`
+  std::optional<std::filesystem::path> offsets;  // G54 X Y Z of this file = the pivot
   post::PostOptions options;
 };
 

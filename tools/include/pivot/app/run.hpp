@@ -17,9 +17,9 @@ namespace pivot::app {
 
 struct RunRequest {
   std::filesystem::path program;
-  std::string machine;                    // path or name; empty: the program's (MACHINE ..) comment
+  std::string machine;                           // path or name; empty: the program's (MACHINE ..) comment
   std::optional<std::filesystem::path> offsets;  // offsets file (created if missing)
-  bool save_offsets = true;               // write the offsets back after the run
+  bool save_offsets = true;                      // write the offsets back after the run
   /// Parameter file (P1970x page etc.); created from the machine file's
   /// nominal geometry if missing; saved back (with its audit log) after the
   /// run when save_offsets is set. Without it, parameters are at defaults
@@ -29,7 +29,7 @@ struct RunRequest {
   std::optional<std::filesystem::path> state_json;
   sim::TraceOptions trace_options;
   interp::Options controller;
-  bool quiet = false;                     // no summary on `out`
+  bool quiet = false;  // no summary on `out`
   /// Probing work cell (machines/setup.hpp): the machine with its true
   /// pivots, the touch probe that gives G31 its skip signal, the artefacts.
   /// Replaces `machine`.
