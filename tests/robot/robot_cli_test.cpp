@@ -143,5 +143,12 @@ TEST(RobotCli, BadInput) {
   EXPECT_NE(err.find("m.json:2:"), std::string::npos) << err;
   EXPECT_EQ(run({"calibrate", (tmp / "d.csv").string(), "--machine", "abb-irb120"}, out, err), 1);
   EXPECT_NE(err.find("d.csv:2:1: error: expected 31 comma-separated fields, got 2"), std::string::npos) << err;
+  // A robot-only option on other data is a usage error, not silently ignored.
+  EXPECT_EQ(run({"calibrate", PIVOT_SOURCE_DIR "/programs/calibration/01_pivots_only.csv", "--machine", "bc-trunnion",
+                 "--save-model", (tmp / "x.json").string()},
+                out, err),
+            2);
+  EXPECT_NE(err.find("--save-model applies to serial-robot data only"), std::string::npos) << err;
+  EXPECT_FALSE(fs::exists(tmp / "x.json"));
   fs::remove_all(tmp);
 }

@@ -671,6 +671,11 @@ int run_calibrate_command(std::ostream& out, std::ostream& err) {
   }
   if (is_robot_calibration(s.data, s.machine))  // serial robot (robot-lt v1 data): robot_cli.cpp
     return run_robot_calibrate(s.data, s.machine, s.json, out, err);
+  if (const std::string opt = robot_only_option_given(); !opt.empty()) {
+    err << "error: calibrate: " << opt
+        << " applies to serial-robot data only (robot-lt v1 with a kind: serial-robot machine such as abb-irb120)\n";
+    return kUsage;
+  }
   CalibrateRequest rq;
   rq.data = s.data;
   rq.machine = s.machine;

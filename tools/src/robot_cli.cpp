@@ -255,6 +255,16 @@ void add_robot_calibrate_options(CLI::App* c) {
                 "backlash drift.fixed drift.linear drift.settling)");
 }
 
+std::string robot_only_option_given() {
+  const RobotCli& s = st();
+  if (!s.save_model.empty()) return "--save-model";
+  if (!s.fit_rows.empty()) return "--fit-rows";
+  if (!s.validation_rows.empty()) return "--validation-rows";
+  if (!s.joints.empty()) return "--joints";
+  if (!s.candidates.empty()) return "--robot-candidates";
+  return "";
+}
+
 bool is_robot_calibration(const std::string& data, const std::string& machine) {
   if (!machine.empty()) {
     const fs::path mp = resolve_machine(machine, data);

@@ -24,6 +24,9 @@ void add_robot_calibrate_options(CLI::App* calibrate);
 /// True when `machine` (a name or path) is a serial-robot file, or the data
 /// file is robot-lt v1: then calibrate dispatches to run_robot_calibrate.
 bool is_robot_calibration(const std::string& data, const std::string& machine);
+/// The first robot-only calibrate option given ("--save-model", ...), or "":
+/// on other data it is a usage error, never silently ignored.
+std::string robot_only_option_given();
 int run_robot_calibrate(const std::string& data, const std::string& machine, const std::string& json, std::ostream& out,
                         std::ostream& err);
 
