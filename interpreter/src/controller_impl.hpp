@@ -423,6 +423,14 @@ struct Controller::Impl {
   /// The physical tool length (gauge line to tip) the controller assumes: the
   /// commanded tip is FK at this length, so it equals the programmed point
   /// for any sign of H.
+  /// Largest rotary-axis travel of a motion (deg): feed time of TCP / G54.2 moves.
+  double max_rotary_travel_deg(const Motion& mo) const {
+    double deg = 0.0;
+    for (int i = 0; i < mo.end.size(); ++i)
+      if (machine.axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary)
+        deg = std::max(deg, std::abs(mo.end(i) - mo.start(i)) / kDeg);
+    return deg;
+  }
   double length_for(const ModalState& m) const {
     return m.tcp ? m.tcp_length_mm : tool_offset(az, m) - reference_shift(m);
   }

@@ -46,10 +46,7 @@ bool Controller::Impl::plan_fixture(BlockPlan& p, const ResolvedWord* const* axi
   mo.fixture_point = probe.fixture_point;
   mo.fixture_ref = probe.fixture_ref;
   if (mo.kind != MotionKind::Rapid) {
-    double rot_deg = 0;
-    for (int i = 0; i < target.size(); ++i)
-      if (machine.axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary)
-        rot_deg = std::max(rot_deg, std::abs(mo.end(i) - mo.start(i)) / kDeg);
+    const double rot_deg = max_rotary_travel_deg(mo);
     double d = (prog - m.prog_tip).norm();
     mo.duration_s = std::sqrt(d * d + rot_deg * rot_deg) / mo.feed_mm_per_min * 60.0;
   }

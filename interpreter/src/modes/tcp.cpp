@@ -58,10 +58,7 @@ bool Controller::Impl::plan_tcp(BlockPlan& p, const ResolvedWord* const* axis_wo
     mo.prog_end = prog;
     mo.fixture_point = m.tcp_origin;
     if (mo.kind != MotionKind::Rapid) {
-      double rot_deg = 0.0;
-      for (int i = 0; i < target.size(); ++i)
-        if (machine.axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary)
-          rot_deg = std::max(rot_deg, std::abs(mo.end(i) - mo.start(i)) / kDeg);
+      const double rot_deg = max_rotary_travel_deg(mo);
       double d = (prog - m.prog_tip).norm();
       mo.duration_s = (d > 1e-9 ? d : rot_deg) / mo.feed_mm_per_min * 60.0;
     }
