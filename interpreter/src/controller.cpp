@@ -45,6 +45,16 @@ void Controller::attach_skip_sensor(SkipSensor* s) { impl_->dev.skip_sensor = s;
 void Controller::attach_print_device(PrintDevice* d) { impl_->dev.printer = d; }
 void Controller::attach_program_library(ProgramLibrary* l) { impl_->flow.library = l; }
 
+offsets::Store make_store(const kin::MachineModel& machine) {
+  std::vector<std::string> names;
+  std::vector<bool> rotary;
+  for (const kin::Axis& a : machine.axes) {
+    names.push_back(a.name);
+    rotary.push_back(a.type == kin::AxisType::Rotary);
+  }
+  return offsets::Store(names, rotary);
+}
+
 kin::Joints Controller::work_position() const {
   return impl_->program_position(impl_->modal, impl_->q_machine, impl_->frame);
 }
@@ -61,8 +71,19 @@ bool Controller::execute(const Block& b, const std::string& file, MotionSink& si
   I.current_line = b.line;
   if (b.kind != StatementKind::Nc)
     return I.alarm(b.statement_column, alarm::kImproperMacroCommand, "macro statements need run_file");
+  // the block's own motions carry its TAG; a refused block leaves the tag as it was
+  const std::string* tag = I.current_tag;
+  const int tag_line = I.current_tag_line;
+  if (!b.tag.empty()) {
+    I.current_tag = I.intern(b.tag);
+    I.current_tag_line = b.line;
+  }
   BlockPlan plan;
-  if (!I.prepare(b, plan)) return false;
+  if (!I.prepare(b, plan)) {
+    I.current_tag = tag;
+    I.current_tag_line = tag_line;
+    return false;
+  }
   I.commit(plan, sink);
   return true;
 }

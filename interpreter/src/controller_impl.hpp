@@ -526,8 +526,9 @@ struct Controller::Impl {
   /// G54.2 Pn's fixture frame: the fixture point and its reference angles.
   path::FixtureOffset fixture_frame(const ModalState& m, int n) const;
 
-  // Interned file names: one stable string per distinct file for the whole
-  // controller life (Motion::file points here); a call does not add one.
+  // Interned file names (and TAG names): one stable string per distinct name
+  // for the whole controller life (Motion::file, Motion::tag point here); a
+  // call does not add one.
   const std::string* intern(const std::string& path) {
     auto it = flow.file_ids.find(path);
     if (it != flow.file_ids.end()) return it->second;
@@ -541,6 +542,8 @@ struct Controller::Impl {
   int current_line = 0;
   long current_n = -1;
   long current_o = -1;
+  const std::string* current_tag = nullptr;  // interned, see Motion::tag
+  int current_tag_line = 0;
 
   // ---- diagnostics ----
   bool alarm(int column, const char* code, std::string msg) {
@@ -756,6 +759,8 @@ struct Controller::Impl {
     mo.file = current_file;
     mo.line = current_line;
     mo.n_number = current_n;
+    mo.tag = current_tag;
+    mo.tag_line = current_tag_line;
     mo.start = from;
     mo.end = to;
     mo.feed_mm_per_min = 0;

@@ -259,6 +259,7 @@ bool Controller::run_file(const std::string& path, MotionSink& sink, std::vector
     Frame f;
     I.current_file = nullptr;
     I.current_line = 0;
+    I.current_tag = nullptr;  // a run starts untagged
     if (!I.open_frame(I.intern(path), -1, f, 0)) {
       diagnostics.back().where.file = path;
       return false;
@@ -323,6 +324,10 @@ bool Controller::run_file(const std::string& path, MotionSink& sink, std::vector
     }
     if (block.skip_level > 0 && I.options.block_skip[static_cast<size_t>(block.skip_level)]) continue;
     if (block.n_number >= 0) I.current_n = block.n_number;
+    if (!block.tag.empty()) {
+      I.current_tag = I.intern(block.tag);
+      I.current_tag_line = block.line;
+    }
     if (block.empty) continue;
     if (I.flow.frames.size() == 1) seen_content = true;
     ++I.summary.blocks;

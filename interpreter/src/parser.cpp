@@ -116,7 +116,13 @@ bool Lexer::comment() {
   size_t close = s_.find(')', i_ + 1);
   if (close == std::string_view::npos)
     return error(start, alarm::kUnclosedComment, "comment '(' is not closed by ')' on this line");
-  if (b_.first_comment.empty() && close > i_ + 1) b_.first_comment.assign(s_.data() + i_ + 1, close - i_ - 1);
+  const std::string_view text = s_.substr(i_ + 1, close - i_ - 1);
+  if (b_.first_comment.empty() && !text.empty()) b_.first_comment.assign(text);
+  // "(TAG NAME)": labels the motions from this block on (pivot diff --align tag)
+  if (b_.tag.empty() && text.size() > 4 && text.substr(0, 4) == "TAG ") {
+    const size_t first = text.find_first_not_of(' ', 4), last = text.find_last_not_of(' ');
+    if (first != std::string_view::npos) b_.tag.assign(text.substr(first, last - first + 1));
+  }
   i_ = close + 1;
   return true;
 }

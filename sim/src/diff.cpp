@@ -99,6 +99,14 @@ std::vector<size_t> motion_ends(const std::vector<TraceRow>& rows) {
 
 bool is_feed(const std::string& kind) { return kind == "G01" || kind == "G02" || kind == "G03"; }
 
+/// The end rows of the feed motions (with `rapids` of every motion but dwells).
+std::vector<size_t> feed_ends(const std::vector<TraceRow>& rows, bool rapids) {
+  std::vector<size_t> out;
+  for (size_t k : motion_ends(rows))
+    if (rapids ? rows[k].kind != "G04" : is_feed(rows[k].kind)) out.push_back(k);
+  return out;
+}
+
 /// k-th of key K in A against the k-th of K in B.
 template <typename Key>
 void align_by_key(const std::vector<Point>& a, const std::vector<Point>& b, const std::vector<size_t>& ia,
@@ -263,6 +271,69 @@ void align_arclength(const std::vector<Point>& a, const std::vector<Point>& b, S
   }
 }
 
+/// One run of rows under one (TAG name) and the feed end rows in it.
+struct Stretch {
+  std::string name;
+  std::vector<size_t> ends;
+};
+
+std::vector<Stretch> stretches(const std::vector<TraceRow>& rows, bool rapids) {
+  std::vector<Stretch> out;
+  std::map<long, size_t> at;  // TraceRow::tag_stretch -> index in out
+  for (const TraceRow& x : rows)
+    if (x.tag_stretch >= 0 && at.emplace(x.tag_stretch, out.size()).second) out.push_back(Stretch{x.tag, {}});
+  for (size_t k : feed_ends(rows, rapids))
+    if (rows[k].tag_stretch >= 0) out[at[rows[k].tag_stretch]].ends.push_back(k);
+  return out;
+}
+
+/// The k-th stretch of each name in A against the k-th of that name in B.
+void align_tags(const std::vector<Point>& a, const std::vector<Point>& b, const std::vector<TraceRow>& ra,
+                const std::vector<TraceRow>& rb, const DiffOptions& o, Stats& st, DiffResult& r) {
+  const std::vector<Stretch> sa = stretches(ra, o.rapids), sb = stretches(rb, o.rapids);
+  std::vector<std::string> names;
+  std::map<std::string, std::pair<std::vector<size_t>, std::vector<size_t>>> occ;  // stretches in A, in B
+  for (size_t k = 0; k < sa.size(); ++k) {
+    if (occ.find(sa[k].name) == occ.end()) names.push_back(sa[k].name);
+    occ[sa[k].name].first.push_back(k);
+  }
+  for (size_t k = 0; k < sb.size(); ++k) {
+    if (occ.find(sb[k].name) == occ.end()) names.push_back(sb[k].name);
+    occ[sb[k].name].second.push_back(k);
+  }
+  for (const std::string& name : names) {
+    const auto& [ia, ib] = occ[name];
+    DiffResult tr;
+    Stats ts(o, tr);
+    const size_t n = std::min(ia.size(), ib.size());
+    for (size_t k = 0; k < n; ++k) {
+      align_in_order(a, b, sa[ia[k]].ends, sb[ib[k]].ends, st, r);
+      align_in_order(a, b, sa[ia[k]].ends, sb[ib[k]].ends, ts, tr);
+    }
+    long extra_a = 0, extra_b = 0;  // end points of stretches without a partner
+    for (size_t k = n; k < ia.size(); ++k) extra_a += static_cast<long>(sa[ia[k]].ends.size());
+    for (size_t k = n; k < ib.size(); ++k) extra_b += static_cast<long>(sb[ib[k]].ends.size());
+    tr.only_in_a += extra_a;
+    tr.only_in_b += extra_b;
+    r.only_in_a += extra_a;
+    r.only_in_b += extra_b;
+    r.unmatched_stretches += static_cast<long>(ia.size() + ib.size() - 2 * n);
+    ts.finish();
+    TagDiff t;
+    t.name = name;
+    t.stretches_a = static_cast<long>(ia.size());
+    t.stretches_b = static_cast<long>(ib.size());
+    t.compared = tr.compared;
+    t.only_in_a = tr.only_in_a;
+    t.only_in_b = tr.only_in_b;
+    t.max_tip_mm = tr.max_tip_mm;
+    t.max_axis_deg = tr.max_axis_deg;
+    t.max_tip_source = tr.max_tip_source;
+    t.beyond = tr.first_beyond >= 0;
+    r.tags.push_back(std::move(t));
+  }
+}
+
 }  // namespace
 
 const char* diff_align_name(DiffAlign a) {
@@ -279,13 +350,15 @@ const char* diff_align_name(DiffAlign a) {
       return "path";
     case DiffAlign::ArcLength:
       return "arclength";
+    case DiffAlign::Tag:
+      return "tag";
   }
   return "?";
 }
 
 bool parse_diff_align(const std::string& name, DiffAlign& out) {
-  for (DiffAlign a :
-       {DiffAlign::Sample, DiffAlign::Line, DiffAlign::N, DiffAlign::Ends, DiffAlign::Path, DiffAlign::ArcLength})
+  for (DiffAlign a : {DiffAlign::Sample, DiffAlign::Line, DiffAlign::N, DiffAlign::Ends, DiffAlign::Path,
+                      DiffAlign::ArcLength, DiffAlign::Tag})
     if (name == diff_align_name(a)) {
       out = a;
       return true;
@@ -323,16 +396,12 @@ DiffResult diff_rows(const std::vector<TraceRow>& ra, const std::vector<TraceRow
           a, b, numbered(ra), numbered(rb), [](const TraceRow& x) { return x.n; }, st, r);
       break;
     }
-    case DiffAlign::Ends: {
-      auto ends = [&](const std::vector<TraceRow>& rows) {
-        std::vector<size_t> out;
-        for (size_t k : motion_ends(rows))
-          if (o.rapids ? rows[k].kind != "G04" : is_feed(rows[k].kind)) out.push_back(k);
-        return out;
-      };
-      align_in_order(a, b, ends(ra), ends(rb), st, r);
+    case DiffAlign::Ends:
+      align_in_order(a, b, feed_ends(ra, o.rapids), feed_ends(rb, o.rapids), st, r);
       break;
-    }
+    case DiffAlign::Tag:
+      align_tags(a, b, ra, rb, o, st, r);
+      break;
     case DiffAlign::Path:
       align_path(a, b, st);
       break;

@@ -1,5 +1,7 @@
 #include "pivot/sim/trace.hpp"
 
+#include "trace_row.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <iterator>
@@ -54,9 +56,11 @@ TipSample evaluate_tip(const kin::MachineModel& nominal, const kin::MachineModel
   return TipSample{c.tip - m.work_origin_mm, c.axis, a.tip - m.work_origin_mm, a.axis};
 }
 
-void SummarySink::on_motion(const interp::Motion& m) {
+void SummarySink::on_motion(const interp::Motion& m) { add(m, evaluate_tip(nominal_, actual_, m, m.end)); }
+
+void SummarySink::add(const interp::Motion& m, const TipSample& end) {
   ++motions;
-  last = evaluate_tip(nominal_, actual_, m, m.end);
+  last = end;
   double d = (last.act_tip - last.cmd_tip).norm();
   double ang = std::atan2(last.act_axis.cross(last.cmd_axis).norm(), last.act_axis.dot(last.cmd_axis));
   max_tip_dev_mm = std::max(max_tip_dev_mm, d);
@@ -73,45 +77,16 @@ TraceWriter::TraceWriter(const kin::MachineModel& nominal, const kin::MachineMod
   q_ = kin::Joints::Zero(nominal.axis_count());
 }
 
-void TraceWriter::write_header(const std::string& comment) {
-  auto it = std::back_inserter(buf_);
-  if (!comment.empty()) fmt::format_to(it, "# {}\n", comment);
-  fmt::format_to(it, "sample,source,n,kind,time_s");
-  for (const kin::Axis& a : nominal_.axes) fmt::format_to(it, ",{}", a.name);
-  fmt::format_to(it, ",cmd_x,cmd_y,cmd_z,cmd_i,cmd_j,cmd_k,act_x,act_y,act_z,act_i,act_j,act_k,motion\n");
-}
+void TraceWriter::write_header(const std::string& comment) { detail::trace_header(buf_, nominal_.axes, comment); }
 
 void TraceWriter::row(const interp::Motion& m, const kin::Joints& q, double t) {
-  TipSample s = evaluate_tip(nominal_, actual_, m, q);
-  auto it = std::back_inserter(buf_);
-  const int d = options_.decimals;
-  fmt::format_to(it, "{},{}:{},", sample_++, m.file ? *m.file : std::string_view("?"), m.line);
-  if (m.n_number >= 0) fmt::format_to(it, "{}", m.n_number);
-  buf_.push_back(',');
-  buf_.append(std::string_view(interp::motion_kind_name(m.kind)));
-  buf_.push_back(',');
-  put_fixed(buf_, t, d);
-  for (int i = 0; i < q.size(); ++i) {
-    double v = q(i);
-    if (nominal_.axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary) v *= 180.0 / std::numbers::pi;
-    buf_.push_back(',');
-    put_fixed(buf_, v, d);
-  }
-  auto vec = [&](const Eigen::Vector3d& v, int dec) {
-    for (int k = 0; k < 3; ++k) {
-      buf_.push_back(',');
-      put_fixed(buf_, v(k), dec);
-    }
-  };
-  vec(s.cmd_tip, d);
-  vec(s.cmd_axis, std::min(d + 4, 12));
-  vec(s.act_tip, d);
-  vec(s.act_axis, std::min(d + 4, 12));
-  fmt::format_to(it, ",{}\n", motion_);
+  detail::trace_row(buf_, sample_++, m, nominal_.axes, q, t, evaluate_tip(nominal_, actual_, m, q), options_.decimals,
+                    motion_, put_fixed);
   if (buf_.size() > (1u << 20)) flush();
 }
 
 void TraceWriter::on_motion(const interp::Motion& m) {
+  detail::trace_tag(buf_, m, last_tag_, last_tag_line_);
   if (options_.endpoints_only || m.kind == interp::MotionKind::Dwell) {
     row(m, m.end, m.start_time_s + m.duration_s);
   } else {

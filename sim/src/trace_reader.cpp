@@ -72,10 +72,28 @@ bool TraceReader::open(const std::filesystem::path& p, std::vector<Diagnostic>& 
   return error(d, line_ + 1, 1, "no header line (empty file?)");
 }
 
+bool TraceReader::tag_row(const std::string& text, std::vector<Diagnostic>& d) {
+  // "# tag <line> <name>"
+  constexpr std::string_view kPrefix = "# tag ";
+  const size_t space = text.find(' ', kPrefix.size());
+  long line = 0;
+  auto [p, ec] = std::from_chars(text.data() + kPrefix.size(), text.data() + text.size(), line);
+  if (ec != std::errc() || space == std::string::npos || p != text.data() + space || space + 1 >= text.size())
+    return error(d, line_, static_cast<int>(kPrefix.size()) + 1, "expected '# tag <line> <name>'");
+  tag_ = text.substr(space + 1);
+  if (!tag_.empty() && tag_.back() == '\r') tag_.pop_back();
+  ++tag_stretch_;
+  return true;
+}
+
 int TraceReader::next(TraceRow& r, std::vector<Diagnostic>& d) {
   std::string text;
   while (std::getline(in_, text)) {
     ++line_;
+    if (text.rfind("# tag ", 0) == 0) {
+      if (!tag_row(text, d)) return -1;
+      continue;
+    }
     if (text.empty() || text[0] == '#') continue;
     split(text);
     if (fields_.size() != header_.size()) {
@@ -98,6 +116,8 @@ int TraceReader::next(TraceRow& r, std::vector<Diagnostic>& d) {
               ? -1
               : static_cast<long>(r.values[static_cast<size_t>(n_col_)]);
     r.motion = motion_col_ < 0 ? -1 : static_cast<long>(r.values[static_cast<size_t>(motion_col_)]);
+    r.tag = tag_;
+    r.tag_stretch = tag_stretch_;
     auto vec = [&](int first) {
       return Eigen::Vector3d(r.values[static_cast<size_t>(tip_cols_[first])],
                              r.values[static_cast<size_t>(tip_cols_[first + 1])],

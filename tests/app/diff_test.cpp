@@ -14,6 +14,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <functional>
 #include <numbers>
 #include <sstream>
 #include <string>
@@ -49,16 +50,29 @@ fs::path error_free_machine(const TempDir& d) {
   return p;
 }
 
-/// Run a program and return its trace (9 decimals: the rounding stays far
-/// below the 1e-6 mm the comparison asks for).
+/// Run a program and return its trace `name` (9 decimals: the rounding
+/// stays far below the 1e-6 mm the comparison asks for).
+fs::path trace_of_program(const TempDir& d, const fs::path& program, const std::string& name,
+                          const std::string& machine) {
+  pivot::app::RunRequest rq;
+  rq.program = program;
+  rq.machine = machine;
+  rq.save_offsets = false;
+  rq.trace = d / name;
+  rq.trace_options.decimals = 9;
+  rq.quiet = true;
+  std::ostringstream out, err;
+  EXPECT_EQ(pivot::app::run_program(rq, out, err), 0) << program << ": " << err.str();
+  return *rq.trace;
+}
+
 fs::path trace_of(const TempDir& d, int k, const std::string& machine, const std::string& params = "") {
+  if (params.empty()) return trace_of_program(d, kPrograms[k], "t" + std::to_string(k) + ".csv", machine);
   pivot::app::RunRequest rq;
   rq.program = kPrograms[k];
   rq.machine = machine;
-  if (!params.empty()) {
-    fs::copy_file(params, d / ("p" + std::to_string(k) + ".params"), fs::copy_options::overwrite_existing);
-    rq.params = d / ("p" + std::to_string(k) + ".params");
-  }
+  fs::copy_file(params, d / ("p" + std::to_string(k) + ".params"), fs::copy_options::overwrite_existing);
+  rq.params = d / ("p" + std::to_string(k) + ".params");
   rq.save_offsets = false;
   rq.trace = d / ("t" + std::to_string(k) + ".csv");
   rq.trace_options.decimals = 9;
@@ -66,6 +80,29 @@ fs::path trace_of(const TempDir& d, int k, const std::string& machine, const std
   std::ostringstream out, err;
   EXPECT_EQ(pivot::app::run_program(rq, out, err), 0) << kPrograms[k] << ": " << err.str();
   return *rq.trace;
+}
+
+/// `text` with `what` (which must occur) replaced by `with`, every occurrence.
+std::string replaced(std::string text, const std::string& what, const std::string& with) {
+  EXPECT_NE(text.find(what), std::string::npos) << what;
+  for (size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + with.size()))
+    text.replace(at, what.size(), with);
+  return text;
+}
+
+/// A test copy of program 20 (DPP, k = 0) or 22 (RTCP, k = 2) with (TAG ...)
+/// comments: VISIT on the feed move to the sphere centre, and a feed move
+/// labelled TOP added after the final B0 C0, to X0 Y0 Z200 (the same tip in
+/// both modes there). `edit` changes the copy further.
+fs::path tagged_copy(const TempDir& d, int k, const std::string& name,
+                     const std::function<std::string(std::string)>& edit = {}) {
+  std::string text = read_file(kPrograms[k]);
+  text = replaced(text, "(TIP AT THE SPHERE CENTRE)", "(TIP AT THE SPHERE CENTRE) (TAG VISIT)");
+  text = replaced(text, "\nG0 B0 C0\n", "\nG0 B0 C0\nG1 X0 Y0 Z200. F2000. (TAG TOP)\n");
+  if (edit) text = edit(text);
+  const fs::path p = d / name;
+  write_file(p, text);
+  return p;
 }
 
 pivot::sim::DiffResult diff(const fs::path& a, const fs::path& b, pivot::sim::DiffAlign align,
@@ -220,6 +257,108 @@ TEST(DiffModes, CliVerdictsAndExitCodes) {
   pivot::test::SpawnResult bad =
       pivot::test::run_pivot("diff --align ends programs/20_sphere_dpp.nc " + pivot::test::quote(b.string()));
   EXPECT_EQ(bad.code, 1) << bad;
+}
+
+// --align tag: DPP and RTCP of one sphere centre, tagged alike, agree tag by
+// tag; a planted difference shows in its tag only; a tag in one program
+// only is reported; the verdicts give the exit codes.
+TEST(DiffModes, TaggedDppAndRtcpAgreeTagByTag) {
+  TempDir d("pivot-diff-tag");
+  const std::string machine = error_free_machine(d).string();
+  const fs::path dpp = tagged_copy(d, 0, "dpp.nc");
+  const fs::path a = trace_of_program(d, dpp, "dpp.csv", machine);
+  const fs::path b = trace_of_program(d, tagged_copy(d, 2, "rtcp.nc"), "rtcp.csv", machine);
+  // the trace carries the tags as comment rows "# tag <line> <name>", once
+  // per change of tag; the untagged shipped program gets none
+  const std::string text = read_file(dpp), trace = read_file(a);
+  auto line_of = [&](const std::string& what) {
+    return 1 + std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(text.find(what)), '\n');
+  };
+  EXPECT_TRUE(pivot::test::contains(trace, "\n# tag " + std::to_string(line_of("(TAG VISIT)")) + " VISIT\n"));
+  EXPECT_TRUE(pivot::test::contains(trace, "\n# tag " + std::to_string(line_of("(TAG TOP)")) + " TOP\n"));
+  EXPECT_EQ(pivot::test::lines_of(trace).size() - pivot::test::read_trace(a).size(), 4u);  // comment, header, 2 tags
+  EXPECT_FALSE(pivot::test::contains(read_file(trace_of(d, 0, machine)), "# tag"));
+  for (auto which : {pivot::sim::DiffWhich::Actual, pivot::sim::DiffWhich::Commanded}) {
+    const pivot::sim::DiffResult r = diff(a, b, pivot::sim::DiffAlign::Tag, which);
+    EXPECT_EQ(r.compared, 5);  // four visits and the top
+    EXPECT_LT(r.max_tip_mm, 1e-6);
+    EXPECT_LT(r.max_axis_deg, 1e-6);
+    EXPECT_TRUE(r.within_tolerance());
+    ASSERT_EQ(r.tags.size(), 2u);
+    EXPECT_EQ(r.tags[0].name, "VISIT");
+    EXPECT_EQ(r.tags[0].compared, 4);
+    EXPECT_EQ(r.tags[1].name, "TOP");
+    EXPECT_EQ(r.tags[1].compared, 1);
+    for (const pivot::sim::TagDiff& t : r.tags) EXPECT_TRUE(t.same()) << t.name;
+  }
+  // Untagged programs have nothing to align by tag.
+  const pivot::sim::DiffResult none =
+      diff(trace_of(d, 0, machine), trace_of(d, 2, machine), pivot::sim::DiffAlign::Tag);
+  EXPECT_EQ(none.compared, 0);
+  EXPECT_TRUE(none.tags.empty());
+  EXPECT_FALSE(none.within_tolerance());
+}
+
+TEST(DiffModes, APlantedDifferenceShowsInItsTagOnly) {
+  TempDir d("pivot-diff-tag-planted");
+  const std::string machine = error_free_machine(d).string();
+  const fs::path a = trace_of_program(d, tagged_copy(d, 0, "dpp.nc"), "dpp.csv", machine);
+  // RTCP visits 0.5 mm above the centre (workpiece Z): 0.5 mm at every visit
+  const fs::path planted = trace_of_program(
+      d,
+      tagged_copy(d, 2, "rtcp.nc",
+                  [](std::string t) { return replaced(t, "G1 X0 Y0 Z100. F2000.", "G1 X0 Y0 Z100.5 F2000."); }),
+      "planted.csv", machine);
+  const pivot::sim::DiffResult r = diff(a, planted, pivot::sim::DiffAlign::Tag);
+  EXPECT_FALSE(r.within_tolerance());
+  ASSERT_EQ(r.tags.size(), 2u);
+  EXPECT_EQ(r.tags[0].name, "VISIT");
+  EXPECT_TRUE(r.tags[0].beyond);
+  EXPECT_NEAR(r.tags[0].max_tip_mm, 0.5, 1e-6);
+  EXPECT_FALSE(r.tags[0].same());
+  EXPECT_EQ(r.tags[1].name, "TOP");
+  EXPECT_TRUE(r.tags[1].same());
+  EXPECT_LT(r.tags[1].max_tip_mm, 1e-6);
+  // A tag only in B: reported, and the traces are not the same.
+  const fs::path extra = trace_of_program(
+      d,
+      tagged_copy(d, 2, "extra.nc",
+                  [](std::string t) { return replaced(t, "(TAG TOP)\n", "(TAG TOP)\nG1 X10. (TAG EXTRA)\n"); }),
+      "extra.csv", machine);
+  const pivot::sim::DiffResult e = diff(a, extra, pivot::sim::DiffAlign::Tag);
+  ASSERT_EQ(e.tags.size(), 3u);
+  EXPECT_EQ(e.tags[2].name, "EXTRA");
+  EXPECT_EQ(e.tags[2].stretches_a, 0);
+  EXPECT_EQ(e.tags[2].stretches_b, 1);
+  EXPECT_EQ(e.tags[2].only_in_b, 1);
+  EXPECT_TRUE(e.tags[0].same());
+  EXPECT_TRUE(e.tags[1].same());
+  EXPECT_EQ(e.unmatched_stretches, 1);
+  EXPECT_FALSE(e.within_tolerance());
+
+  // The CLI: exit 0 when every tag agrees, 3 otherwise, with the tag named.
+  auto diff_tag = [&](const fs::path& b) {
+    return pivot::test::run_pivot("diff --align tag --tol 1e-6 " + pivot::test::quote(a.string()) + " " +
+                                  pivot::test::quote(b.string()));
+  };
+  const fs::path b = trace_of_program(d, tagged_copy(d, 2, "rtcp.nc"), "rtcp.csv", machine);
+  pivot::test::SpawnResult same = diff_tag(b);
+  EXPECT_EQ(same.code, 0) << same;
+  EXPECT_TRUE(pivot::test::contains(same.out, "tag VISIT: 1 / 1 stretches, 4 compared")) << same;
+  EXPECT_TRUE(pivot::test::contains(same.out, "SAME within")) << same;
+  pivot::test::SpawnResult differ = diff_tag(planted);
+  EXPECT_EQ(differ.code, 3) << differ;
+  EXPECT_TRUE(pivot::test::contains(differ.out, "max 0.500000 mm")) << differ;
+  EXPECT_TRUE(pivot::test::contains(differ.out, "deg: DIFFERENT\ntag TOP:")) << differ;
+  pivot::test::SpawnResult only = diff_tag(extra);
+  EXPECT_EQ(only.code, 3) << only;
+  EXPECT_TRUE(pivot::test::contains(only.out, "tag EXTRA: 0 / 1 stretches")) << only;
+  EXPECT_TRUE(pivot::test::contains(only.out, "only in B\n")) << only;
+  pivot::test::SpawnResult untagged =
+      pivot::test::run_pivot("diff --align tag " + pivot::test::quote(trace_of(d, 0, machine).string()) + " " +
+                             pivot::test::quote(trace_of(d, 2, machine).string()));
+  EXPECT_EQ(untagged.code, 3) << untagged;
+  EXPECT_TRUE(pivot::test::contains(untagged.out, "no (TAG name) comments")) << untagged;
 }
 
 }  // namespace

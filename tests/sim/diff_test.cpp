@@ -189,4 +189,63 @@ TEST(SimTraceReader, ReadsByColumnNameAndReportsBadInput) {
   EXPECT_EQ(format(diags.back()), (d / "short.csv").string() + ":2:1: error: row has 4 fields, the header 19");
 }
 
+TEST(SimTraceReader, TagRowsLabelTheRowsBelowThem) {
+  pivot::test::TempDir d("pivot-sim-reader-tag");
+  const std::string header =
+      "sample,source,n,kind,time_s,X,act_x,act_y,act_z,act_i,act_j,act_k,cmd_x,cmd_y,cmd_z,cmd_i,cmd_j,cmd_k\n";
+  auto r = [](int k) { return std::to_string(k) + ",a.nc:3,,G01,0.5,1,1,2,3,0,0,1,1,2,3,0,0,1\n"; };
+  pivot::test::write_file(d / "tags.csv", "# comment\n" + header + r(0) + "# tag 5 ROUGH PASS\n" + r(1) + r(2) +
+                                              "# a comment\n# tag 9 FINISH\n" + r(3) + "# tag 5 ROUGH PASS\n" + r(4));
+  std::vector<TraceRow> rows;
+  std::vector<pivot::Diagnostic> diags;
+  ASSERT_TRUE(pivot::sim::read_trace(d / "tags.csv", rows, diags));
+  ASSERT_EQ(rows.size(), 5u);
+  const std::vector<std::string> tags{"", "ROUGH PASS", "ROUGH PASS", "FINISH", "ROUGH PASS"};
+  const std::vector<long> stretches{-1, 0, 0, 1, 2};
+  for (size_t k = 0; k < 5; ++k) {
+    EXPECT_EQ(rows[k].tag, tags[k]) << k;
+    EXPECT_EQ(rows[k].tag_stretch, stretches[k]) << k;
+  }
+  pivot::test::write_file(d / "bad.csv", header + r(0) + "# tag VISIT\n" + r(1));
+  EXPECT_FALSE(pivot::sim::read_trace(d / "bad.csv", rows, diags));
+  ASSERT_FALSE(diags.empty());
+  EXPECT_EQ(format(diags.back()), (d / "bad.csv").string() + ":3:7: error: expected '# tag <line> <name>'");
+}
+
+TEST(SimDiff, TagAlignsStretchByStretch) {
+  // A: stretch P (ends at x = 1, 2), stretch Q (x = 3); B the same, Q 0.25 off, and a name R only in B
+  auto tagged = [](std::vector<TraceRow> rows, const std::vector<std::pair<std::string, long>>& tags) {
+    for (size_t k = 0; k < rows.size(); ++k) {
+      rows[k].tag = tags[k].first;
+      rows[k].tag_stretch = tags[k].second;
+    }
+    return rows;
+  };
+  const std::vector<TraceRow> a =
+      tagged({row(0, {0, 0, 0}, 0, "G00"), row(1, {1, 0, 0}, 1), row(2, {2, 0, 0}, 2), row(3, {3, 0, 0}, 3)},
+             {{"", -1}, {"P", 0}, {"P", 0}, {"Q", 1}});
+  const std::vector<TraceRow> b = tagged({row(0, {9, 9, 9}, 0, "G00"), row(1, {1, 0, 0}, 1), row(2, {2, 0, 0}, 2),
+                                          row(3, {3, 0.25, 0}, 3), row(4, {5, 0, 0}, 4)},
+                                         {{"", -1}, {"P", 0}, {"P", 0}, {"Q", 1}, {"R", 2}});
+  const DiffResult r = run(a, b, DiffAlign::Tag, 1e-9);
+  ASSERT_EQ(r.tags.size(), 3u);
+  EXPECT_EQ(r.tags[0].name, "P");
+  EXPECT_EQ(r.tags[0].compared, 2);
+  EXPECT_TRUE(r.tags[0].same());
+  EXPECT_EQ(r.tags[1].name, "Q");
+  EXPECT_NEAR(r.tags[1].max_tip_mm, 0.25, 1e-12);
+  EXPECT_TRUE(r.tags[1].beyond);
+  EXPECT_EQ(r.tags[2].name, "R");
+  EXPECT_EQ(r.tags[2].only_in_b, 1);
+  EXPECT_EQ(r.compared, 3);  // the untagged rapid is not compared
+  EXPECT_EQ(r.only_in_b, 1);
+  EXPECT_EQ(r.unmatched_stretches, 1);
+  EXPECT_NEAR(r.max_tip_mm, 0.25, 1e-12);
+  EXPECT_FALSE(r.within_tolerance());
+  // without R and with Q in place: the same
+  std::vector<TraceRow> c(b.begin(), b.end() - 1);
+  c[3].act_tip = c[3].cmd_tip = {3, 0, 0};
+  EXPECT_TRUE(run(a, c, DiffAlign::Tag, 1e-9).within_tolerance());
+}
+
 }  // namespace

@@ -17,6 +17,22 @@ struct DiffCli {
   sim::DiffOptions options;
 };
 
+/// --align tag: one line per tag name.
+void report_tags(const sim::DiffResult& r, std::ostream& out) {
+  for (const sim::TagDiff& t : r.tags) {
+    std::string verdict = t.same() ? "SAME" : "DIFFERENT";
+    if (t.stretches_b == 0) verdict = "only in A";
+    if (t.stretches_a == 0) verdict = "only in B";
+    if (t.stretches_a > 0 && t.stretches_b > 0 && t.compared == 0 && t.only_in_a + t.only_in_b == 0)
+      verdict = "no feed end points";
+    out << fmt::format(
+        "tag {}: {} / {} stretches, {} compared ({} only in A, {} only in B), max {:.6f} mm{}, axis "
+        "max {:.6f} deg: {}\n",
+        t.name, t.stretches_a, t.stretches_b, t.compared, t.only_in_a, t.only_in_b, t.max_tip_mm,
+        t.max_tip_source.empty() ? std::string() : " (" + t.max_tip_source + ")", t.max_axis_deg, verdict);
+  }
+}
+
 int report(const DiffCli& c, const sim::DiffResult& r, std::ostream& out) {
   const bool path = c.options.align == sim::DiffAlign::Path;
   out << fmt::format("compared {} {} ({} only in A, {} only in B), {} tool tip, aligned by {}\n", r.compared,
@@ -31,8 +47,12 @@ int report(const DiffCli& c, const sim::DiffResult& r, std::ostream& out) {
     out << fmt::format("first beyond {} mm{}: sample {} ({}), {:.6f} mm\n", c.options.tol_mm,
                        c.options.tol_deg >= 0 ? fmt::format(" / {} deg", c.options.tol_deg) : std::string(),
                        r.first_beyond, r.first_beyond_source, r.first_beyond_mm);
+  if (c.options.align == sim::DiffAlign::Tag) report_tags(r, out);
   if (r.compared == 0) {
-    out << "DIFFERENT: no samples aligned (try --align ends or --align path for traces of different programs)\n";
+    out << (c.options.align == sim::DiffAlign::Tag && r.tags.empty()
+                ? "DIFFERENT: no samples aligned (no (TAG name) comments in either program)\n"
+                : "DIFFERENT: no samples aligned (try --align ends or --align path for traces of different "
+                  "programs)\n");
     return kBeyondTolerance;
   }
   if (!r.within_tolerance()) {
@@ -55,11 +75,13 @@ void add_diff(CLI::App& app, int& exit_code) {
       ->capture_default_str();
   diff->add_option("--tol-deg", c->options.tol_deg, "tolerance on the tool-axis angle (deg; default: not judged)")
       ->check(CLI::NonNegativeNumber);
-  diff->add_option("--align", c->align,
-                   "sample: row by row; line: k-th sample of each source line; n: end of each N block; ends: "
-                   "feed-motion end points in order; path: closest point on the other path (Hausdorff); "
-                   "arclength: same fraction of path length")
-      ->check(CLI::IsMember({"sample", "line", "n", "ends", "path", "arclength"}))
+  diff->add_option(
+          "--align", c->align,
+          "sample: row by row; line: k-th sample of each source line; n: end of each N block; ends: "
+          "feed-motion end points in order; path: closest point on the other path (Hausdorff); "
+          "arclength: same fraction of path length; tag: tag by tag ((TAG name) comments), feed end points in each "
+          "tagged stretch")
+      ->check(CLI::IsMember({"sample", "line", "n", "ends", "path", "arclength", "tag"}))
       ->capture_default_str();
   diff->add_option("--which", c->which, "actual or commanded tool tip")
       ->check(CLI::IsMember({"actual", "commanded"}))
@@ -67,7 +89,7 @@ void add_diff(CLI::App& app, int& exit_code) {
   diff->add_option("--percentile", c->options.percentile, "percentile of the tip distances to report")
       ->check(CLI::Range(0.0, 100.0))
       ->capture_default_str();
-  diff->add_flag("--rapids", c->options.rapids, "--align ends: include G00 end points");
+  diff->add_flag("--rapids", c->options.rapids, "--align ends / tag: include G00 end points");
   diff->callback([c, &exit_code] {
     sim::parse_diff_align(c->align, c->options.align);
     c->options.which = c->which == "commanded" ? sim::DiffWhich::Commanded : sim::DiffWhich::Actual;

@@ -112,6 +112,7 @@ struct Block {
   std::vector<Word> words;
   std::vector<ExprNode> nodes;         // expression arena
   std::string first_comment;           // text inside the first ( ) on the line
+  std::string tag;                     // NAME of a "(TAG NAME)" comment on the line, empty if none
   std::vector<PrintItem> print_items;  // Dprnt
   std::string print_text;              // Dprnt literal text
 
@@ -131,6 +132,7 @@ struct Block {
     words.clear();
     nodes.clear();
     first_comment.clear();
+    tag.clear();
     print_items.clear();
     print_text.clear();
   }

@@ -176,6 +176,10 @@ struct RunSummary {
   long printed_lines = 0;  // DPRNT lines
 };
 
+/// An empty offsets store with the axes of `machine` (names, rotary or not):
+/// the store a Controller on that machine reads and writes.
+offsets::Store make_store(const kin::MachineModel& machine);
+
 class Controller {
  public:
   /// `machine` is the controller's (nominal) model; `store` the offsets it

@@ -79,8 +79,13 @@ struct Motion {
   const std::string* file = nullptr;  // source file (stable for the whole run)
   int line = 0;                       // 1-based source line
   long n_number = -1;                 // N of the block, -1 if none
-  kin::Joints start, end;             // machine axis positions (mm, rad)
-  double start_time_s = 0.0;          // time at programmed feed at the start
+  /// NAME of the last "(TAG NAME)" comment executed before or in this block
+  /// (stable for the whole run), null before the first; `tag_line` is the
+  /// source line of that block.
+  const std::string* tag = nullptr;
+  int tag_line = 0;
+  kin::Joints start, end;     // machine axis positions (mm, rad)
+  double start_time_s = 0.0;  // time at programmed feed at the start
   double duration_s = 0.0;
   double feed_mm_per_min = 0.0;  // 0 for rapid / dwell
   /// Tool length the controller applies (gauge line to tip, mm): the signed

@@ -14,6 +14,12 @@
 //              mean, percentile), with the tool-axis angle at that point
 //   ArcLength  the sample at fraction f of A's path length against the
 //              point at fraction f of B's
+//   Tag        tag by tag: a "(TAG name)" comment labels the motions from
+//              its block to the next TAG (the trace's `# tag` rows); the
+//              k-th stretch of a name in A against the k-th of that name in
+//              B, by the end points of their feed motions in order (as Ends,
+//              within the stretch); a name (or a stretch) only in one trace
+//              is unmatched; rows before the first TAG are not compared
 // Verdict: SAME when at least one pair was compared, nothing is left
 // unmatched and no distance exceeds tol_mm (nor the axis angle tol_deg when
 // tol_deg >= 0).
@@ -27,10 +33,10 @@
 
 namespace pivot::sim {
 
-enum class DiffAlign { Sample, Line, N, Ends, Path, ArcLength };
+enum class DiffAlign { Sample, Line, N, Ends, Path, ArcLength, Tag };
 enum class DiffWhich { Actual, Commanded };
 
-/// "sample", "line", "n", "ends", "path", "arclength".
+/// "sample", "line", "n", "ends", "path", "arclength", "tag".
 const char* diff_align_name(DiffAlign a);
 /// false when `name` is none of the above.
 bool parse_diff_align(const std::string& name, DiffAlign& out);
@@ -41,7 +47,21 @@ struct DiffOptions {
   double tol_mm = 0.001;
   double tol_deg = -1.0;     // < 0: the axis angle is reported, not judged
   double percentile = 95.0;  // reported percentile of the tip distances
-  bool rapids = false;       // Ends: include G00 end points
+  bool rapids = false;       // Ends, Tag: include G00 end points
+};
+
+/// Align::Tag: the comparison of one tag name.
+struct TagDiff {
+  std::string name;
+  long stretches_a = 0, stretches_b = 0;  // runs of rows with this tag
+  long compared = 0;                      // end points compared
+  long only_in_a = 0, only_in_b = 0;      // end points left unmatched
+  double max_tip_mm = 0.0, max_axis_deg = 0.0;
+  std::string max_tip_source;  // file:line in A of the largest distance
+  bool beyond = false;         // a distance beyond a tolerance
+  bool same() const {
+    return compared > 0 && !beyond && only_in_a == 0 && only_in_b == 0 && stretches_a == stretches_b;
+  }
 };
 
 struct DiffResult {
@@ -55,7 +75,11 @@ struct DiffResult {
   std::string first_beyond_source;
   double first_beyond_mm = 0.0;
   double length_a_mm = 0.0, length_b_mm = 0.0;  // path lengths of the compared tips
-  bool within_tolerance() const { return compared > 0 && first_beyond < 0 && only_in_a == 0 && only_in_b == 0; }
+  std::vector<TagDiff> tags;                    // Tag: per name, A's order, then names only in B
+  long unmatched_stretches = 0;                 // Tag: stretches without a partner (a name only in one trace)
+  bool within_tolerance() const {
+    return compared > 0 && first_beyond < 0 && only_in_a == 0 && only_in_b == 0 && unmatched_stretches == 0;
+  }
 };
 
 /// Compare rows already read (e.g. with read_trace).

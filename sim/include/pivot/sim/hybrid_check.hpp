@@ -60,6 +60,8 @@ class HybridOutput : public interp::MotionSink {
   std::optional<Diagnostic> alarm_;
   kin::Joints q_;
   long sample_ = 0, motion_ = 0;
+  const std::string* last_tag_ = nullptr;  // see TraceWriter
+  int last_tag_line_ = 0;
 };
 
 }  // namespace pivot::sim

@@ -10,6 +10,10 @@
 // table frame shifted by the active work offset), axes unit vectors in the
 // same frame, rotary joints in degrees. `motion` numbers the controller's
 // motions from 0; the last row of a motion is that motion's end point.
+// A program with "(TAG name)" comments gets a comment row
+// `# tag <line> <name>` before the first row of the motions each one labels
+// (docs/trace.md; a program without tags gets none, so its trace is as
+// before).
 
 #include <fmt/format.h>
 
@@ -47,6 +51,9 @@ class SummarySink : public interp::MotionSink {
  public:
   SummarySink(const kin::MachineModel& nominal, const kin::MachineModel& actual) : nominal_(nominal), actual_(actual) {}
   void on_motion(const interp::Motion& m) override;
+  /// Counts motion `m` whose end point evaluates to `end` (a sink with its
+  /// own evaluation, e.g. sim::HybridOutput, adds through this).
+  void add(const interp::Motion& m, const TipSample& end);
 
   long motions = 0;
   double max_tip_dev_mm = 0.0, max_axis_dev_rad = 0.0;
@@ -94,6 +101,8 @@ class TraceWriter : public interp::MotionSink {
   fmt::memory_buffer buf_;
   long sample_ = 0;
   long motion_ = 0;
+  const std::string* last_tag_ = nullptr;  // the (TAG name) of the last tag row
+  int last_tag_line_ = 0;
   int64_t written_ = 0;  // bytes handed to out_
   bool too_large_ = false;
   kin::Joints q_;

@@ -3,6 +3,8 @@
 // and by the tests. Columns are found by name, so traces with added columns
 // (or without the optional `motion` column of older traces) still read.
 // Bad input gives a Diagnostic with file:line:column, never an exception.
+// After the header, `#` lines are comments except `# tag <line> <name>`
+// (trace.hpp), which labels the rows below it.
 
 #include <Eigen/Core>
 #include <filesystem>
@@ -22,6 +24,11 @@ struct TraceRow {
   long n = -1;         // N number, -1 when the block had none
   std::string kind;    // G00 G01 G02 G03 G04
   long motion = -1;    // motion index (-1: the trace has no motion column)
+  /// The (TAG name) labelling this row (the last `# tag <line> <name>` row
+  /// above it), empty before the first; `tag_stretch` numbers the tag rows
+  /// of the trace from 0 (-1: untagged), so each stretch is one run of rows.
+  std::string tag;
+  long tag_stretch = -1;
   Eigen::Vector3d cmd_tip = Eigen::Vector3d::Zero(), cmd_axis = Eigen::Vector3d::UnitZ();
   Eigen::Vector3d act_tip = Eigen::Vector3d::Zero(), act_axis = Eigen::Vector3d::UnitZ();
   /// Every column as a number in header order; NaN for source, kind and an
@@ -48,6 +55,7 @@ class TraceReader {
   bool error(std::vector<Diagnostic>& d, int line, int col, std::string msg);
   void split(const std::string& text);
   bool number(size_t col, double& out, std::vector<Diagnostic>& d);
+  bool tag_row(const std::string& text, std::vector<Diagnostic>& d);
 
   std::string path_;
   std::ifstream in_;
@@ -57,6 +65,8 @@ class TraceReader {
   int tip_cols_[12] = {};
   std::vector<std::string> fields_;
   std::vector<int> starts_;
+  std::string tag_;
+  long tag_stretch_ = -1;
 };
 
 /// Every row of a trace; false (with diagnostics) on the first bad line.
