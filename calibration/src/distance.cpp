@@ -344,7 +344,8 @@ bool identify_distances(const HybridModel& nominal, const AacmmData& data_in, co
   for (int c = 0; c < hyb::kPaperParams; ++c) {
     Eigen::VectorXd v = Jn.col(c);
     if (J26.col(c).norm() <= 1e-12) {
-      rep.not_identifiable.push_back({c, "redundant: it does not move any tool point (zero Jacobian column)"});
+      rep.not_identifiable.push_back(
+          NotIdentifiable{{}, "redundant: it does not move any tool point (zero Jacobian column)", c});
       continue;
     }
     if (Q.cols() > 0) {
@@ -377,7 +378,7 @@ bool identify_distances(const HybridModel& nominal, const AacmmData& data_in, co
         reason += (k ? " + " : "") + num(partners[k].first, 3) + " " + name(partners[k].second);
       reason += " (unit-scaled columns); it is fixed at nominal and they absorb it";
     }
-    rep.not_identifiable.push_back({c, reason});
+    rep.not_identifiable.push_back(NotIdentifiable{{}, reason, c});
   }
 
   // 2. Fit the identifiable ones.

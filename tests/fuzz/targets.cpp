@@ -20,6 +20,7 @@
 #include "pivot/machines/robot.hpp"
 #include "pivot/offsets/store.hpp"
 #include "pivot/params/store.hpp"
+#include "../support/controller_harness.hpp"
 
 namespace pivot::fuzz {
 namespace {
@@ -58,25 +59,7 @@ fs::path write_scratch(const char* name, const uint8_t* data, size_t size) {
   return p;
 }
 
-const machines::MachineConfig& machine(const char* name) {
-  static std::vector<std::pair<std::string, machines::MachineConfig>> cache;
-  for (const auto& [n, c] : cache)
-    if (n == name) return c;
-  machines::LoadResult r = machines::load(fs::path(PIVOT_SOURCE_DIR) / "machines" / (std::string(name) + ".yaml"));
-  if (!r.config) fail("shipped machine does not load");
-  cache.emplace_back(name, *r.config);
-  return cache.back().second;
-}
-
-offsets::Store offsets_for(const kin::MachineModel& m) {
-  std::vector<std::string> names;
-  std::vector<bool> rotary;
-  for (const kin::Axis& a : m.axes) {
-    names.push_back(a.name);
-    rotary.push_back(a.type == kin::AxisType::Rotary);
-  }
-  return offsets::Store(names, rotary);
-}
+using test::machine;  // the shipped machines, loaded once (tests/support/controller_harness.hpp)
 
 bool finite(const kin::Joints& q) { return q.allFinite(); }
 
@@ -106,7 +89,7 @@ class DiscardPrinter : public interp::PrintDevice {
 void run_nc(const char* machine_name, const uint8_t* data, size_t size) {
   const machines::MachineConfig& mc = machine(machine_name);
   fs::path program = write_scratch("fuzz.nc", data, size);
-  offsets::Store store = offsets_for(mc.nominal);
+  offsets::Store store = interp::make_store(mc.nominal);
   interp::Options options;
   // Guards low: a fuzz input runs in milliseconds or is cut off.
   options.max_loop_iterations = 2000;
@@ -126,7 +109,7 @@ void run_nc(const char* machine_name, const uint8_t* data, size_t size) {
 
 void run_offsets(const uint8_t* data, size_t size) {
   fs::path p = write_scratch("fuzz.offsets", data, size);
-  offsets::Store store = offsets_for(machine("bc-trunnion").nominal);
+  offsets::Store store = interp::make_store(machine("bc-trunnion").nominal);
   std::vector<Diagnostic> diags;
   bool ok = store.load(p, diags);
   check_diagnostics(ok, diags);
@@ -189,8 +172,7 @@ void run_robot(const uint8_t* data, size_t size) {
 }  // namespace
 
 void run_parser(const uint8_t* data, size_t size);  // parser_target.cpp
-// aacmm_target.cpp (distance.hpp and calibrate.hpp cannot share a file: both
-// define calib::ParameterResult and calib::NotIdentifiable)
+// aacmm_target.cpp
 void run_aacmm(const uint8_t* data, size_t size);
 
 const std::vector<std::string>& target_names() {

@@ -7,7 +7,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <type_traits>
 
+#include "pivot/calibration/calibrate.hpp"  // with distance.hpp: one ParameterResult, one NotIdentifiable
 #include "pivot/calibration/distance.hpp"
 #include "pivot/machines/config.hpp"
 #include "pivot/machines/hybrid.hpp"
@@ -338,4 +340,17 @@ TEST(DistanceCalibration, MonteCarloSpreadMatchesThePredictedSigma) {
               ratio.front(), ratio.back(), names(mc.non_reproducing).c_str());
   EXPECT_GT(median, 0.6);
   EXPECT_LT(median, 1.6);
+}
+
+// Both calibration reports list their parameters in the one
+// calib::ParameterResult (the two headers once defined it twice and could not
+// be included together).
+TEST(CalibrationResults, BothReportsShareOneParameterType) {
+  static_assert(
+      std::is_same_v<decltype(calib::CalibrationReport::parameters), decltype(calib::DistanceReport::parameters)>);
+  static_assert(std::is_same_v<decltype(calib::CalibrationReport::not_identifiable),
+                               decltype(calib::DistanceReport::not_identifiable)>);
+  const calib::ParameterResult named{"b_pivot.x", "mm", "B line point x", 1.5, 0.1};
+  EXPECT_EQ(named.index, -1);
+  EXPECT_FALSE(named.estimated);
 }

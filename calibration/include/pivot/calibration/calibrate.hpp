@@ -38,6 +38,7 @@
 #include <Eigen/Core>
 
 #include "pivot/calibration/probe_csv.hpp"
+#include "pivot/calibration/results.hpp"
 #include "pivot/calibration/sphere_model.hpp"
 #include "pivot/diag/diagnostic.hpp"
 #include "pivot/kinematics/model.hpp"
@@ -90,16 +91,6 @@ struct EffectResult {
   double value = 0, sigma = 0;
   std::vector<Coefficient> coefficients;
   double delta_bic = 0;  // BIC change when it was added (< 0)
-};
-
-struct ParameterResult {
-  std::string name, unit, meaning;
-  double value = 0, sigma = 0;
-};
-
-struct NotIdentifiable {
-  std::string name;
-  std::string reason;  // e.g. "in the span of SX SY SZ EX0C (1-R^2 = 3e-15)"
 };
 
 struct GroupStat {

@@ -23,6 +23,7 @@
 #include <string>
 #include <vector>
 
+#include "pivot/calibration/results.hpp"
 #include "pivot/diag/diagnostic.hpp"
 #include "pivot/kinematics/hybrid.hpp"
 
@@ -155,20 +156,6 @@ struct DistanceIteration {
   double rms_um = 0.0;
   double step_norm = 0.0;
   hyb::Params deviation = hyb::Params::Zero();  ///< file units (mm, deg, ppm)
-};
-
-struct ParameterResult {
-  int index = 0;
-  double value = 0.0;  ///< deviation from nominal, file units
-  double sigma = 0.0;  ///< file units; 0 when not estimated. Sandwich estimate: distances
-                       ///< sharing a pose have correlated errors
-  double vif = 0.0;
-  bool estimated = false;
-};
-
-struct NotIdentifiable {
-  int index = 0;
-  std::string reason;
 };
 
 struct WeakParameter {
