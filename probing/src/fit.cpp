@@ -6,11 +6,14 @@
 
 #include <Eigen/Dense>
 
+#include "pivot/kinematics/least_squares.hpp"
+
 namespace pivot::probe {
 
 namespace {
 
 constexpr int kMaxIterations = 100;
+constexpr int kBacktrackingTries = 30;  // the full step and 29 halvings
 // Points spanning less than this fraction of their largest extent in some
 // direction count as coplanar (sphere) / collinear (circle).
 constexpr double kFlatRatio = 1e-9;
@@ -21,57 +24,60 @@ Eigen::Vector3d mean_of(const std::vector<Eigen::Vector3d>& pts) {
   return m / static_cast<double>(pts.size());
 }
 
-/// Geometric Gauss-Newton for a hypersphere of dimension D (2: circle,
-/// 3: sphere) through points x (already centred, D x n): minimises
-/// sum (|x_i - c| - r)^2 from (c, r). Step halving keeps the cost falling.
+/// The geometric fit of a hypersphere of dimension D (2: circle, 3: sphere)
+/// through points x (already centred, D x n), unknowns (c, r): residuals
+/// |x_i - c| - r.
+template <int D>
+struct HypersphereProblem {
+  const Eigen::Matrix<double, D, Eigen::Dynamic>& x;
+  mutable bool degenerate = false;  // a point at the centre: no Jacobian there
+
+  int num_residuals() const { return static_cast<int>(x.cols()); }
+  bool residual(const Eigen::VectorXd& p, Eigen::VectorXd& f) const {
+    f.resize(x.cols());
+    for (Eigen::Index i = 0; i < x.cols(); ++i) f(i) = (x.col(i) - p.template head<D>()).norm() - p(D);
+    return true;
+  }
+  bool jacobian(const Eigen::VectorXd& p, Eigen::MatrixXd& J) const {
+    for (Eigen::Index i = 0; i < x.cols(); ++i) {
+      const Eigen::Matrix<double, D, 1> d = x.col(i) - p.template head<D>();
+      const double rho = d.norm();
+      if (!(rho > 0.0)) {
+        degenerate = true;
+        return false;
+      }
+      J.block(i, 0, 1, D) = -d.transpose() / rho;
+      J(i, D) = -1.0;
+    }
+    return true;
+  }
+};
+
+/// Minimises sum (|x_i - c| - r)^2 from (c, r) on the shared solver
+/// (kin::lsq): Gauss-Newton steps by QR of the Jacobian, halved until the
+/// cost does not rise; stops when a step is below 1e-15 max(1, r).
+/// `iterations`: the steps computed (the last may have been refused).
 /// Returns false on a degenerate configuration (a point at the centre).
 template <int D>
 bool refine(const Eigen::Matrix<double, D, Eigen::Dynamic>& x, Eigen::Matrix<double, D, 1>& c, double& r,
             int& iterations, double& rms) {
-  using Vec = Eigen::Matrix<double, D, 1>;
-  const Eigen::Index n = x.cols();
-  auto residuals = [&](const Vec& cc, double rr, Eigen::VectorXd& f) {
-    f.resize(n);
-    for (Eigen::Index i = 0; i < n; ++i) f(i) = (x.col(i) - cc).norm() - rr;
-  };
-  Eigen::VectorXd f;
-  residuals(c, r, f);
-  double cost = f.squaredNorm();
+  HypersphereProblem<D> problem{x};
+  Eigen::VectorXd p(D + 1);
+  p << c, r;
+  kin::lsq::Options o;
+  o.method = kin::lsq::Method::GaussNewton;
+  o.linear_solver = kin::lsq::LinearSolver::Qr;
+  o.scale_columns = false;
+  o.max_iterations = kMaxIterations;
+  o.backtracking_tries = kBacktrackingTries;
   const double scale = std::max(1.0, r);
-  iterations = 0;
-  for (int it = 0; it < kMaxIterations; ++it) {
-    Eigen::MatrixXd J(n, D + 1);
-    for (Eigen::Index i = 0; i < n; ++i) {
-      const Vec d = x.col(i) - c;
-      const double rho = d.norm();
-      if (!(rho > 0.0)) return false;
-      J.block(i, 0, 1, D) = -d.transpose() / rho;
-      J(i, D) = -1.0;
-    }
-    const Eigen::VectorXd step = J.colPivHouseholderQr().solve(-f);
-    if (!step.allFinite()) return false;
-    ++iterations;
-    double t = 1.0;
-    bool accepted = false;
-    Eigen::VectorXd f_new;
-    for (int h = 0; h < 30; ++h) {
-      const Vec c_new = c + t * step.template head<D>();
-      const double r_new = r + t * step(D);
-      residuals(c_new, r_new, f_new);
-      const double cost_new = f_new.squaredNorm();
-      if (cost_new <= cost) {
-        c = c_new;
-        r = r_new;
-        f = f_new;
-        cost = cost_new;
-        accepted = true;
-        break;
-      }
-      t *= 0.5;
-    }
-    if (!accepted || t * step.norm() <= 1e-15 * scale) break;
-  }
-  rms = std::sqrt(cost / static_cast<double>(n));
+  o.converged = [scale](const kin::lsq::Iteration& it) { return it.step_norm <= 1e-15 * scale; };
+  const kin::lsq::Summary s = kin::lsq::solve(problem, p, o);
+  if (problem.degenerate || !s.usable()) return false;
+  iterations = s.iterations + (s.termination == kin::lsq::Termination::NoProgress ? 1 : 0);
+  c = p.template head<D>();
+  r = p(D);
+  rms = std::sqrt(2.0 * s.final_cost / static_cast<double>(x.cols()));
   return r > 0.0 && std::isfinite(r) && c.allFinite();
 }
 

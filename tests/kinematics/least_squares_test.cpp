@@ -249,3 +249,92 @@ TEST(LeastSquares, StrictDecreaseTakesNoStepAtTheMinimum) {
   EXPECT_EQ(x(0), 1.0);
   EXPECT_EQ(x(1), 1.0);
 }
+
+namespace {
+
+// Lauchli's matrix: J = [1 1; e 0; 0 e]. Its normal equations J^T J =
+// [1+e^2 1; 1 1+e^2] round to a singular matrix for e = 1e-8 (1 + 1e-16 ==
+// 1); QR of J itself keeps the full rank. r = J x - y with y = J (1, 2).
+struct Lauchli {
+  double e = 1e-8;
+  int num_residuals() const { return 3; }
+  bool residual(const Eigen::VectorXd& x, Eigen::VectorXd& r) const {
+    r << x(0) + x(1) - 3.0, e * x(0) - e * 1.0, e * x(1) - e * 2.0;
+    return true;
+  }
+  bool jacobian(const Eigen::VectorXd&, Eigen::MatrixXd& J) const {
+    J << 1.0, 1.0, e, 0.0, 0.0, e;
+    return true;
+  }
+};
+
+// r(x) = atan(x): a Gauss-Newton (here Newton) step from |x| > 1.39 lands
+// farther out on the other side, so full steps diverge; halving converges.
+struct Atan {
+  int num_residuals() const { return 1; }
+  bool residual(const Eigen::VectorXd& x, Eigen::VectorXd& r) const {
+    r(0) = std::atan(x(0));
+    return true;
+  }
+  bool jacobian(const Eigen::VectorXd& x, Eigen::MatrixXd& J) const {
+    J(0, 0) = 1.0 / (1.0 + x(0) * x(0));
+    return true;
+  }
+};
+
+}  // namespace
+
+TEST(LeastSquares, QrSolvesWhatTheNormalEquationsLose) {
+  lsq::Options o;
+  o.method = lsq::Method::GaussNewton;
+  o.scale_columns = false;
+  o.max_iterations = 1;
+  o.linear_solver = lsq::LinearSolver::Qr;
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(2);
+  lsq::solve(Lauchli{}, x, o);
+  EXPECT_NEAR(x(0), 1.0, 1e-6);
+  EXPECT_NEAR(x(1), 2.0, 1e-6);
+  // The normal equations see J^T J as singular and cannot resolve x0 - x1.
+  o.linear_solver = lsq::LinearSolver::Cholesky;
+  Eigen::VectorXd xc = Eigen::VectorXd::Zero(2);
+  lsq::solve(Lauchli{}, xc, o);
+  EXPECT_FALSE(std::abs(xc(0) - 1.0) < 1e-6 && std::abs(xc(1) - 2.0) < 1e-6) << xc.transpose();
+}
+
+TEST(LeastSquares, DampedQrStepsFindRosenbrocksMinimum) {
+  lsq::Options o;
+  o.linear_solver = lsq::LinearSolver::Qr;
+  o.max_iterations = 200;
+  o.absolute_cost = 1e-30;
+  Eigen::VectorXd x(2);
+  x << -1.2, 1.0;
+  const lsq::Summary s = lsq::solve(Rosenbrock{}, x, o);
+  EXPECT_EQ(s.termination, lsq::Termination::Converged);
+  EXPECT_NEAR(x(0), 1.0, 1e-8);
+  EXPECT_NEAR(x(1), 1.0, 1e-8);
+}
+
+TEST(LeastSquares, BacktrackingKeepsGaussNewtonFromDiverging) {
+  lsq::Options o;
+  o.method = lsq::Method::GaussNewton;
+  o.linear_solver = lsq::LinearSolver::Qr;
+  o.max_iterations = 5;
+  Eigen::VectorXd x = Eigen::VectorXd::Constant(1, 2.0);
+  const lsq::Summary full = lsq::solve(Atan{}, x, o);
+  EXPECT_GT(full.final_cost, full.initial_cost);  // full steps: |x| grows
+  EXPECT_GT(std::abs(x(0)), 2.0);
+
+  o.backtracking_tries = 30;
+  o.max_iterations = 100;
+  double last_cost = 0.5 * std::atan(2.0) * std::atan(2.0);
+  bool rose = false;
+  o.on_iteration = [&](const lsq::Iteration& it) {
+    rose = rose || it.cost > last_cost;
+    last_cost = it.cost;
+  };
+  x(0) = 2.0;
+  const lsq::Summary s = lsq::solve(Atan{}, x, o);
+  EXPECT_FALSE(rose);
+  EXPECT_NEAR(x(0), 0.0, 1e-12);
+  EXPECT_LT(s.final_cost, 1e-24);
+}

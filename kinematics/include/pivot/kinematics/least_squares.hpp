@@ -38,8 +38,11 @@ enum class Method {
 
 enum class LinearSolver {
   Cholesky,  ///< LDLT of the (scaled, damped) normal equations: fast, fixed-size friendly
-  Svd        ///< SVD of the scaled Jacobian, singular values below rank_tolerance dropped:
+  Svd,       ///< SVD of the scaled Jacobian, singular values below rank_tolerance dropped:
              ///< for near rank-deficient problems (calibration candidate sets)
+  Qr         ///< column-pivoting Householder QR of the scaled Jacobian itself (no normal
+             ///< equations: the squared condition number is avoided; probing fits); a
+             ///< damped step solves [J_s; sqrt(lambda) s0 I] z = [-r; 0]
 };
 
 enum class Differences { Forward, Central };
@@ -94,6 +97,11 @@ struct Options {
   /// Accept a damped step only if it lowers the cost (true), or also if it
   /// leaves it unchanged (false).
   bool strict_decrease = false;
+  /// Gauss-Newton with a backtracking line search: a step that raises the
+  /// cost is halved, up to this many trials in all (the full step counted),
+  /// until the cost does not rise; none does: NoProgress. 0: every full step
+  /// is taken (the papers' iterated least squares).
+  int backtracking_tries = 0;
   /// Columns whose norm is at or below this are not scaled (D = 1).
   double min_column_norm = 1e-300;
   /// Converged when the cost drops by less than function_tolerance * cost,
@@ -253,14 +261,30 @@ Summary solve(const Problem& problem, typename S::Vector& x, const Options& o = 
         Utr = svd.matrixU().transpose() * Eigen::VectorXd(r);
       }
     }
+    // Qr: the undamped step once per iteration (it does not change between
+    // backtracking trials).
+    Eigen::VectorXd z_qr;
+    if (o.linear_solver == LinearSolver::Qr)
+      z_qr = Eigen::MatrixXd(Js).colPivHouseholderQr().solve(-Eigen::VectorXd(r));
     const Square JtJ = Js.transpose() * Js;
     const double s0 = o.linear_solver == LinearSolver::Svd
                           ? (svd.singularValues().size() > 0 ? svd.singularValues()(0) : 1.0)
                           : std::sqrt(std::max(JtJ.diagonal().maxCoeff(), 1e-300));
+    double t = 1.0;  // backtracking: fraction of the step tried
     for (int tries = 0;; ++tries) {
       if (o.max_damping_tries > 0 && tries >= o.max_damping_tries) break;
       Vector z(n);
-      if (o.linear_solver == LinearSolver::Svd) {
+      if (o.linear_solver == LinearSolver::Qr) {
+        if (lambda == 0.0) {
+          z = z_qr;
+        } else {
+          Eigen::MatrixXd A(m + n, n);
+          A << Eigen::MatrixXd(Js), std::sqrt(lambda) * s0 * Eigen::MatrixXd::Identity(n, n);
+          Eigen::VectorXd b = Eigen::VectorXd::Zero(m + n);
+          b.head(m) = -Eigen::VectorXd(r);
+          z = A.colPivHouseholderQr().solve(b);
+        }
+      } else if (o.linear_solver == LinearSolver::Svd) {
         const Eigen::VectorXd& sv = svd.singularValues();
         Eigen::VectorXd w = Eigen::VectorXd::Zero(sv.size());
         for (Eigen::Index k = 0; k < sv.size(); ++k)
@@ -272,9 +296,11 @@ Summary solve(const Problem& problem, typename S::Vector& x, const Options& o = 
         z = A.ldlt().solve(-g);
       }
       step = D.cwiseInverse().asDiagonal() * z;
+      if (t != 1.0) step *= t;
       const bool ok = step.allFinite() && plus(x, step, x_try) && eval(x_try, r_try);
       const double cost_try = ok ? 0.5 * r_try.squaredNorm() : 0.0;
-      if (ok && (!damped || cost_try < cost || (!o.strict_decrease && cost_try == cost))) {
+      const bool downhill = cost_try < cost || (!o.strict_decrease && cost_try == cost);
+      if (ok && (damped ? downhill : (o.backtracking_tries == 0 || cost_try <= cost))) {
         const double drop = cost - cost_try;
         step_norm = step.norm();
         x = x_try;
@@ -293,7 +319,11 @@ Summary solve(const Problem& problem, typename S::Vector& x, const Options& o = 
                 step_norm <= o.parameter_tolerance * (last.x_norm + o.parameter_tolerance) || cost <= o.absolute_cost;
         break;
       }
-      if (!damped) break;
+      if (!damped) {
+        if (tries + 1 >= o.backtracking_tries) break;
+        t *= 0.5;
+        continue;
+      }
       lambda = lambda == 0.0 ? 1e-9 : lambda * o.lambda_up;
       if (lambda > o.max_lambda) break;
     }
