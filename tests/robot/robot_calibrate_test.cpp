@@ -100,9 +100,33 @@ bool has(const std::vector<std::string>& v, const std::string& s) {
   return std::find(v.begin(), v.end(), s) != v.end();
 }
 
+/// The calibration tests' set-up: fit poses 1..fit_last, validate on the
+/// rest up to `last`, measured joints, no distance comparison; the report,
+/// model and diagnostics of calibrate().
+class RobotCalibrate : public testing::Test {
+ protected:
+  static calib::RobotCalibrationOptions options(int fit_last, int last, std::vector<std::string> candidates = {}) {
+    calib::RobotCalibrationOptions o;
+    o.fit_first = 1;
+    o.fit_last = fit_last;
+    o.validation_first = fit_last + 1;
+    o.validation_last = last;
+    o.joints = calib::JointSource::Measured;
+    if (!candidates.empty()) o.candidates = std::move(candidates);
+    o.distance_comparison = false;
+    return o;
+  }
+  bool calibrate(const calib::RobotData& d, const calib::RobotCalibrationOptions& o) {
+    return calib::calibrate_robot(d, irb120(), o, r, m, diags);
+  }
+  calib::RobotCalibrationReport r;
+  calib::RobotModel m;
+  std::vector<Diagnostic> diags;
+};
+
 }  // namespace
 
-TEST(RobotCalibrate, PlantedGeometryAndGravityComplianceAreRecovered) {
+TEST_F(RobotCalibrate, PlantedGeometryAndGravityComplianceAreRecovered) {
   calib::RobotModel truth = truth_model();
   // Geometric errors of a real arm's size (tens of um, tens of urad) ...
   truth.p(rp::link(1, rp::kDTheta)) = 3e-4;
@@ -117,17 +141,7 @@ TEST(RobotCalibrate, PlantedGeometryAndGravityComplianceAreRecovered) {
   truth.p(re::kComplianceJ3) = 3.3e-7;
   const double noise = 0.005;
   const calib::RobotData d = synth(truth, 450, noise, 13);
-  calib::RobotCalibrationOptions o;
-  o.fit_first = 1;
-  o.fit_last = 300;
-  o.validation_first = 301;
-  o.validation_last = 450;
-  o.joints = calib::JointSource::Measured;
-  o.distance_comparison = false;
-  calib::RobotCalibrationReport r;
-  calib::RobotModel m;
-  std::vector<Diagnostic> diags;
-  ASSERT_TRUE(calib::calibrate_robot(d, irb120(), o, r, m, diags));
+  ASSERT_TRUE(calibrate(d, options(300, 450)));
   EXPECT_TRUE(has(r.final_effects, "compliance.J2"));
   EXPECT_TRUE(has(r.final_effects, "compliance.J3"));
   EXPECT_FALSE(has(r.final_effects, "backlash"));
@@ -148,24 +162,14 @@ TEST(RobotCalibrate, PlantedGeometryAndGravityComplianceAreRecovered) {
   EXPECT_NEAR(r.noise_floor_um, 5.0, 0.5);
 }
 
-TEST(RobotCalibrate, IdentifiableCountIsEverettsPlusTheReflectorTriangle) {
+TEST_F(RobotCalibrate, IdentifiableCountIsEverettsPlusTheReflectorTriangle) {
   // Everett, Driels & Mooring (1987): a complete, minimal model of an
   // R-revolute arm with full-pose measurement has 4R + 6 parameters (base
   // and tool frames included): 30 for six joints. Three points on the tool
   // instead of its frame add 3 (the triangle's shape): 33.
   const calib::RobotModel truth = truth_model();
   const calib::RobotData d = synth(truth, 120, 0.0, 5);
-  calib::RobotCalibrationOptions o;
-  o.fit_first = 1;
-  o.fit_last = 120;
-  o.validation_first = 121;
-  o.validation_last = 120;
-  o.joints = calib::JointSource::Measured;
-  o.distance_comparison = false;
-  calib::RobotCalibrationReport r;
-  calib::RobotModel m;
-  std::vector<Diagnostic> diags;
-  ASSERT_TRUE(calib::calibrate_robot(d, irb120(), o, r, m, diags));
+  ASSERT_TRUE(calibrate(d, options(120, 120)));
   EXPECT_EQ(r.identifiability.candidates, 45);
   EXPECT_EQ(r.identifiability.rank, 33);
   bool j1 = false, j6 = false;
@@ -186,7 +190,7 @@ TEST(RobotCalibrate, IdentifiableCountIsEverettsPlusTheReflectorTriangle) {
   EXPECT_LT(r.steps[0].fit.max_mm, 1e-6);
 }
 
-TEST(RobotCalibrate, SettlingDriftTimeConstantIsFitted) {
+TEST_F(RobotCalibrate, SettlingDriftTimeConstantIsFitted) {
   // A first-order settling drift (amplitude 60 um, tau 120 poses) with no
   // fixed reflectors to correct it: drift.settling recovers tau within its
   // uncertainty, and extrapolates to the later (validation) poses better
@@ -197,18 +201,7 @@ TEST(RobotCalibrate, SettlingDriftTimeConstantIsFitted) {
   truth.p(re::kDriftSettling + 2) = 0.02;
   truth.p(re::kDriftSettling + 3) = 120;
   const calib::RobotData d = synth(truth, 600, 0.004, 21);
-  calib::RobotCalibrationOptions o;
-  o.fit_first = 1;
-  o.fit_last = 400;
-  o.validation_first = 401;
-  o.validation_last = 600;
-  o.joints = calib::JointSource::Measured;
-  o.candidates = {"drift.linear", "drift.settling", "compliance.J2"};
-  o.distance_comparison = false;
-  calib::RobotCalibrationReport r;
-  calib::RobotModel m;
-  std::vector<Diagnostic> diags;
-  ASSERT_TRUE(calib::calibrate_robot(d, irb120(), o, r, m, diags));
+  ASSERT_TRUE(calibrate(d, options(400, 600, {"drift.linear", "drift.settling", "compliance.J2"})));
   EXPECT_TRUE(has(r.final_effects, "drift.settling"));
   EXPECT_FALSE(has(r.final_effects, "drift.linear"));
   const auto* tau = estimate(r, "drift.settling.tau");
@@ -224,21 +217,10 @@ TEST(RobotCalibrate, SettlingDriftTimeConstantIsFitted) {
   EXPECT_LT(set_val, lin_val);
 }
 
-TEST(RobotCalibrate, FixedReflectorsCorrectTheTrackerDrift) {
+TEST_F(RobotCalibrate, FixedReflectorsCorrectTheTrackerDrift) {
   const calib::RobotModel truth = truth_model();
   const calib::RobotData d = synth(truth, 400, 0.004, 8, Eigen::Vector3d(0.06, -0.04, 0.03), 80);
-  calib::RobotCalibrationOptions o;
-  o.fit_first = 1;
-  o.fit_last = 250;
-  o.validation_first = 251;
-  o.validation_last = 400;
-  o.joints = calib::JointSource::Measured;
-  o.candidates = {"drift.fixed", "compliance.J2"};
-  o.distance_comparison = false;
-  calib::RobotCalibrationReport r;
-  calib::RobotModel m;
-  std::vector<Diagnostic> diags;
-  ASSERT_TRUE(calib::calibrate_robot(d, irb120(), o, r, m, diags));
+  ASSERT_TRUE(calibrate(d, options(250, 400, {"drift.fixed", "compliance.J2"})));
   EXPECT_TRUE(has(r.final_effects, "drift.fixed"));
   EXPECT_FALSE(has(r.final_effects, "compliance.J2"));
   // Noise of the point plus that of the mean of three fixed points.
@@ -274,25 +256,14 @@ TEST(RobotModel, JsonRoundTripPredictsIdentically) {
   EXPECT_NE(format(diags[0]).find("bad.json:4:"), std::string::npos) << format(diags[0]);
 }
 
-TEST(RobotCalibrate, LocalBumpIsFlaggedWithItsRegion) {
+TEST_F(RobotCalibrate, LocalBumpIsFlaggedWithItsRegion) {
   // A local error outside every model family: J3 reads 80 urad off, raised
   // cosine, only for q3 in [0, 12] deg (~9 % of the poses; ~25 um at the tool).
   // The loop cannot explain it; the residual study must flag q3 and say where.
   const calib::RobotModel truth = truth_model();
   auto bump = +[](double q3) { return (q3 > 0 && q3 < 12) ? 80e-6 * 0.5 * (1 - std::cos(2 * M_PI * q3 / 12)) : 0.0; };
   const calib::RobotData d = synth(truth, 900, 0.005, 31, Eigen::Vector3d::Zero(), 0, bump);
-  calib::RobotCalibrationOptions o;
-  o.fit_first = 1;
-  o.fit_last = 450;
-  o.validation_first = 451;
-  o.validation_last = 900;
-  o.joints = calib::JointSource::Measured;
-  o.candidates = {"compliance.J2"};
-  o.distance_comparison = false;
-  calib::RobotCalibrationReport r;
-  calib::RobotModel m;
-  std::vector<Diagnostic> diags;
-  ASSERT_TRUE(calib::calibrate_robot(d, irb120(), o, r, m, diags));
+  ASSERT_TRUE(calibrate(d, options(450, 900, {"compliance.J2"})));
   const calib::StudyFactor* q3 = nullptr;
   double others = 1;
   for (const auto& f : r.study_after) {
