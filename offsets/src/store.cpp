@@ -62,6 +62,8 @@
 // ---------------------------------------------------------------------------
 
 #include "pivot/offsets/store.hpp"
+
+#include "pivot/offsets/record_reader.hpp"
 #include "pivot/kinematics/units.hpp"
 
 #include <fcntl.h>
@@ -87,8 +89,6 @@ namespace {
 
 constexpr std::string_view kMagic = "pivot-offsets";
 constexpr int kFormatVersion = 1;
-// Beyond this many errors the rest of a broken file is noise.
-constexpr int kMaxErrors = 20;
 
 constexpr long double kRadPerDeg = kin::units::kRadPerDegL;
 constexpr long double kDegPerRad = kin::units::kDegPerRadL;
@@ -185,66 +185,23 @@ std::string format_degrees(double rad) {
 
 // ---- parsing ---------------------------------------------------------------
 
-class Parser {
+class Parser : public RecordReader {
  public:
   Parser(std::string file, Store& into, std::vector<Diagnostic>& diags)
-      : file_(std::move(file)), store_(into), diags_(diags) {}
-
-  // Returns true when the whole text is valid; `store_` is then filled.
-  bool run(std::string_view text) {
-    int line_no = 0;
-    int last_line = 1, last_col = 1;
-    size_t pos = 0;
-    while (pos < text.size() && !stop_) {
-      size_t nl = text.find('\n', pos);
-      std::string_view line = text.substr(pos, nl == std::string_view::npos ? std::string_view::npos : nl - pos);
-      pos = nl == std::string_view::npos ? text.size() : nl + 1;
-      ++line_no;
-      if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
-      last_line = line_no;
-      last_col = static_cast<int>(line.size()) + 1;
-      if (size_t semi = line.find(';'); semi != std::string_view::npos) line = line.substr(0, semi);
-      std::vector<Token> toks = tokenize(line);
-      if (toks.empty()) continue;
-      line_ = line_no;
-      line_end_col_ = toks.back().column + static_cast<int>(toks.back().text.size());
-      record(toks);
-    }
-    if (!stop_) {
-      if (state_ == State::Header) {
-        error(last_line, last_col, "missing header: expected 'pivot-offsets 1' as the first record");
-      } else if (state_ != State::Done) {
-        error(last_line, last_col, "file ends without an 'end' record (truncated?)");
-      }
-    }
-    return errors_ == 0;
-  }
+      : RecordReader(std::move(file), diags), store_(into) {}
 
  private:
   enum class State { Header, Axes, Records, Done };
 
-  void error(int line, int column, std::string message) {
-    ++errors_;
-    if (errors_ > kMaxErrors) {
-      if (!stop_) {
-        diags_.push_back(make_diag(file_, line, column, "too many errors; giving up on this file"));
-      }
-      stop_ = true;
-      return;
+  void at_end(int last_line, int last_col) override {
+    if (state_ == State::Header) {
+      error(last_line, last_col, "missing header: expected 'pivot-offsets 1' as the first record");
+    } else if (state_ != State::Done) {
+      error(last_line, last_col, "file ends without an 'end' record (truncated?)");
     }
-    diags_.push_back(make_diag(file_, line, column, std::move(message)));
-  }
-  void error(const Token& t, std::string message) { error(line_, t.column, std::move(message)); }
-  void error_at_end(std::string message) { error(line_, line_end_col_, std::move(message)); }
-
-  // Reports trailing tokens after a fixed-arity record.
-  bool no_more(const std::vector<Token>& toks, size_t from, std::string_view what) {
-    if (toks.size() <= from) return true;
-    error(toks[from], "unexpected '" + std::string(toks[from].text) + "' after " + std::string(what));
-    return false;
   }
 
-  void record(const std::vector<Token>& toks) {
+  void record(const std::vector<Token>& toks) override {
     const Token& kw = toks[0];
     switch (state_) {
       case State::Header:
@@ -470,14 +427,8 @@ class Parser {
     store_.set_common(*n, MacroValue{v, false});
   }
 
-  std::string file_;
   Store& store_;
-  std::vector<Diagnostic>& diags_;
   State state_ = State::Header;
-  int line_ = 0;
-  int line_end_col_ = 1;
-  int errors_ = 0;
-  bool stop_ = false;
   // Line of the first occurrence of each record, 0 = not seen yet.
   std::array<int, kWorkCount> work_seen_{};
   std::array<int, kMaxTools> tool_seen_{};

@@ -3,6 +3,8 @@
 
 #include "pivot/offsets/text_file.hpp"
 
+#include "pivot/offsets/record_reader.hpp"
+
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -70,6 +72,44 @@ bool read_file(const std::filesystem::path& path, std::string& out, std::vector<
   }
   ::close(fd);
   return true;
+}
+
+bool RecordReader::run(std::string_view text) {
+  int line_no = 0, last_line = 1, last_col = 1;
+  size_t pos = 0;
+  while (pos < text.size() && !stop_) {
+    const size_t nl = text.find('\n', pos);
+    std::string_view line = text.substr(pos, nl == std::string_view::npos ? std::string_view::npos : nl - pos);
+    pos = nl == std::string_view::npos ? text.size() : nl + 1;
+    ++line_no;
+    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+    last_line = line_no;
+    last_col = static_cast<int>(line.size()) + 1;
+    if (const size_t semi = line.find(';'); semi != std::string_view::npos) line = line.substr(0, semi);
+    const std::vector<Token> toks = tokenize(line);
+    if (toks.empty()) continue;
+    line_ = line_no;
+    line_end_col_ = toks.back().column + static_cast<int>(toks.back().text.size());
+    record(toks);
+  }
+  if (!stop_) at_end(last_line, last_col);
+  return errors_ == 0;
+}
+
+void RecordReader::error(int line, int column, std::string message) {
+  ++errors_;
+  if (errors_ > kMaxErrors) {
+    if (!stop_) diags_.push_back(make_diag(file_, line, column, "too many errors; giving up on this file"));
+    stop_ = true;
+    return;
+  }
+  diags_.push_back(make_diag(file_, line, column, std::move(message)));
+}
+
+bool RecordReader::no_more(const std::vector<Token>& toks, size_t from, std::string_view what) {
+  if (toks.size() <= from) return true;
+  error(toks[from], "unexpected '" + std::string(toks[from].text) + "' after " + std::string(what));
+  return false;
 }
 
 }  // namespace pivot::offsets

@@ -127,6 +127,7 @@
 
 #include "pivot/params/store.hpp"
 #include "pivot/kinematics/pivot.hpp"
+#include "pivot/offsets/record_reader.hpp"
 #include "pivot/offsets/text_file.hpp"
 #include "pivot/kinematics/units.hpp"
 
@@ -150,7 +151,6 @@ namespace {
 
 constexpr std::string_view kMagic = "pivot-params";
 constexpr int kFormatVersion = 1;
-constexpr int kMaxErrors = 20;
 constexpr int kPweNumber = 8000;  // #0 mirrors the store's PWE flag
 
 constexpr double kRealMax = 999999.999;
@@ -477,60 +477,22 @@ bool is_number_record(std::string_view t) {
   return !t.empty() && (t[0] == 'N' || t[0] == 'n') && (t.size() == 1 || (t[1] >= '0' && t[1] <= '9'));
 }
 
-class Parser {
+class Parser : public offsets::RecordReader {
  public:
   Parser(std::string file, std::vector<double>& values, bool& pwe, std::vector<Diagnostic>& diags)
-      : file_(std::move(file)), values_(values), pwe_(pwe), diags_(diags), seen_(values.size(), 0) {}
-
-  bool run(std::string_view text) {
-    int line_no = 0, last_line = 1, last_col = 1;
-    size_t pos = 0;
-    while (pos < text.size() && !stop_) {
-      const size_t nl = text.find('\n', pos);
-      std::string_view line = text.substr(pos, nl == std::string_view::npos ? std::string_view::npos : nl - pos);
-      pos = nl == std::string_view::npos ? text.size() : nl + 1;
-      ++line_no;
-      if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
-      last_line = line_no;
-      last_col = static_cast<int>(line.size()) + 1;
-      if (const size_t semi = line.find(';'); semi != std::string_view::npos) line = line.substr(0, semi);
-      const std::vector<Token> toks = tokenize(line);
-      if (toks.empty()) continue;
-      line_ = line_no;
-      line_end_col_ = toks.back().column + static_cast<int>(toks.back().text.size());
-      record(toks);
-    }
-    if (!stop_) {
-      if (state_ == State::Header)
-        error(last_line, last_col, "missing header: expected 'pivot-params 1' as the first record");
-      else if (state_ != State::Done)
-        error(last_line, last_col, "file ends without an 'end' record (truncated?)");
-    }
-    return errors_ == 0;
-  }
+      : RecordReader(std::move(file), diags), values_(values), pwe_(pwe), seen_(values.size(), 0) {}
 
  private:
   enum class State { Header, Pwe, Records, Done };
 
-  void error(int line, int column, std::string message) {
-    ++errors_;
-    if (errors_ > kMaxErrors) {
-      if (!stop_) diags_.push_back(make_diag(file_, line, column, "too many errors; giving up on this file"));
-      stop_ = true;
-      return;
-    }
-    diags_.push_back(make_diag(file_, line, column, std::move(message)));
-  }
-  void error(const Token& t, std::string message) { error(line_, t.column, std::move(message)); }
-  void error_at_end(std::string message) { error(line_, line_end_col_, std::move(message)); }
-
-  bool no_more(const std::vector<Token>& toks, size_t from, std::string_view what) {
-    if (toks.size() <= from) return true;
-    error(toks[from], "unexpected '" + std::string(toks[from].text) + "' after " + std::string(what));
-    return false;
+  void at_end(int last_line, int last_col) override {
+    if (state_ == State::Header)
+      error(last_line, last_col, "missing header: expected 'pivot-params 1' as the first record");
+    else if (state_ != State::Done)
+      error(last_line, last_col, "file ends without an 'end' record (truncated?)");
   }
 
-  void record(const std::vector<Token>& toks) {
+  void record(const std::vector<Token>& toks) override {
     const Token& kw = toks[0];
     switch (state_) {
       case State::Header:
@@ -643,16 +605,10 @@ class Parser {
     values_[index_of(d)] = v + 0.0;  // no -0 in the store
   }
 
-  std::string file_;
   std::vector<double>& values_;
   bool& pwe_;
-  std::vector<Diagnostic>& diags_;
   std::vector<int> seen_;  // line of each parameter's record, 0 = not yet
   State state_ = State::Header;
-  int line_ = 0;
-  int line_end_col_ = 1;
-  int errors_ = 0;
-  bool stop_ = false;
 };
 
 std::string clean_field(const std::string& s) {
