@@ -57,10 +57,7 @@ Outcome run(const std::string& program, MotionSink* sink = nullptr) {
   const std::string path = (dir / "p.nc").string();
   test::write_file(path, program);
   const kin::MachineModel& m = mill().nominal;
-  std::vector<std::string> names;
-  std::vector<bool> rot;
-  for (const kin::Axis& a : m.axes) names.push_back(a.name), rot.push_back(a.type == kin::AxisType::Rotary);
-  offsets::Store store(names, rot);
+  offsets::Store store = interp::make_store(m);
   Options o;
   o.max_loop_iterations = 100000;
   Controller c(m, store, o);

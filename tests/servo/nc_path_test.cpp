@@ -34,19 +34,9 @@ const machines::MachineConfig& machine() {
   return mc;
 }
 
-offsets::Store store_for(const kin::MachineModel& m) {
-  std::vector<std::string> names;
-  std::vector<bool> rotary;
-  for (const kin::Axis& a : m.axes) {
-    names.push_back(a.name);
-    rotary.push_back(a.type == kin::AxisType::Rotary);
-  }
-  return offsets::Store(names, rotary);
-}
-
 bool build(const fs::path& program, JointPath& path, std::vector<Diagnostic>& diags,
            JoinMode cutting = JoinMode::Continuous) {
-  offsets::Store store = store_for(machine().nominal);
+  offsets::Store store = interp::make_store(machine().nominal);
   interp::Controller c(machine().nominal, store);
   NcPathOptions o;
   o.cutting = cutting;

@@ -1,7 +1,8 @@
 #pragma once
 // For tests that run NC text through interp::Controller in-process: a sink
 // that keeps every motion, the shipped machines (machines/*.yaml) loaded once
-// by name, and an empty offsets store with a machine's axes.
+// by name, and (interp::make_store) an empty offsets store with a machine's
+// axes.
 
 #include <map>
 #include <stdexcept>
@@ -32,15 +33,7 @@ inline const machines::MachineConfig& machine(const std::string& name) {
 }
 #endif
 
-/// An empty offsets store with the axes (names, rotary or not) of `m`.
-inline offsets::Store make_store(const kin::MachineModel& m) {
-  std::vector<std::string> names;
-  std::vector<bool> rot;
-  for (const kin::Axis& a : m.axes) {
-    names.push_back(a.name);
-    rot.push_back(a.type == kin::AxisType::Rotary);
-  }
-  return offsets::Store(names, rot);
-}
+/// An empty offsets store with the axes of a machine (interp::make_store).
+using interp::make_store;
 
 }  // namespace pivot::test

@@ -165,7 +165,7 @@ int apply_pivots(const CalibrateRequest& rq, const machines::MachineConfig& mc, 
     return kInput;
   }
 
-  offsets::Store off = offsets_for(mc.nominal);
+  offsets::Store off = interp::make_store(mc.nominal);
   if (fs::exists(*rq.offsets, ec) && !off.load(*rq.offsets, diags)) {
     print(err, diags);
     return kInput;

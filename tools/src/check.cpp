@@ -59,6 +59,39 @@ struct Call {
 
 }  // namespace
 
+namespace {
+
+/// The calls in `block` (source line `n`) whose program number is written
+/// literally: M98 P, G65 P, M codes that call a subprogram.
+void literal_calls(const interp::Block& block, int n, const interp::MCodeTable& m_codes, std::vector<Call>& calls) {
+  const interp::Word* p = nullptr;
+  const interp::Word* l = nullptr;
+  bool g65 = false;
+  int g65_col = 0;
+  for (const interp::Word& w : block.words) {
+    if (w.letter == 'P') p = &w;
+    if (w.letter == 'L') l = &w;
+    if (w.letter == 'G' && w.expr < 0 && std::abs(w.literal - 65.0) < 1e-9) {
+      g65 = true;
+      g65_col = w.column;
+    }
+  }
+  for (const interp::Word& w : block.words) {
+    if (w.letter != 'M' || w.expr >= 0 || g65) continue;
+    const int m = static_cast<int>(std::lround(w.literal));
+    if (m == 98 && p && p->expr < 0 && !p->has_decimal) {
+      long prog = std::lround(p->literal);
+      if (!l && prog > 9999) prog %= 10000;  // M98 P LLLLPPPP
+      calls.push_back({prog, n, w.column, "M98"});
+    } else if (long prog = m_codes.subprogram(m); prog >= 0) {
+      calls.push_back({prog, n, w.column, "M" + std::to_string(m)});
+    }
+  }
+  if (g65 && p && p->expr < 0 && !p->has_decimal) calls.push_back({std::lround(p->literal), n, g65_col, "G65"});
+}
+
+}  // namespace
+
 bool check_program(const std::string& path, int max_errors, CheckResult& r, std::vector<Diagnostic>& diags) {
   CheckRequest rq;
   rq.program = path;
@@ -112,31 +145,7 @@ bool check_program(const CheckRequest& rq, CheckResult& r, std::vector<Diagnosti
       if (++r.errors >= rq.max_errors) break;
       continue;
     }
-    // Calls whose program number is written literally.
-    const interp::Word* p = nullptr;
-    const interp::Word* l = nullptr;
-    bool g65 = false;
-    int g65_col = 0;
-    for (const interp::Word& w : block.words) {
-      if (w.letter == 'P') p = &w;
-      if (w.letter == 'L') l = &w;
-      if (w.letter == 'G' && w.expr < 0 && std::abs(w.literal - 65.0) < 1e-9) {
-        g65 = true;
-        g65_col = w.column;
-      }
-    }
-    for (const interp::Word& w : block.words) {
-      if (w.letter != 'M' || w.expr >= 0 || g65) continue;
-      const int m = static_cast<int>(std::lround(w.literal));
-      if (m == 98 && p && p->expr < 0 && !p->has_decimal) {
-        long prog = std::lround(p->literal);
-        if (!l && prog > 9999) prog %= 10000;  // M98 P LLLLPPPP
-        calls.push_back({prog, n, w.column, "M98"});
-      } else if (long prog = m_codes.subprogram(m); prog >= 0) {
-        calls.push_back({prog, n, w.column, "M" + std::to_string(m)});
-      }
-    }
-    if (g65 && p && p->expr < 0 && !p->has_decimal) calls.push_back({std::lround(p->literal), n, g65_col, "G65"});
+    literal_calls(block, n, m_codes, calls);
   }
   r.bytes = reader.consumed();
   // Calls the run could not follow: not in this file, not in its folder or the program path.

@@ -339,7 +339,7 @@ int check_pivots(const ParamsRequest& r, const std::string& time, std::ostream& 
       return kInput;
     }
   }
-  offsets::Store off = offsets_for(m);
+  offsets::Store off = interp::make_store(m);
   std::vector<Diagnostic> diags;
   const bool ok = off.load(r.offsets, diags);
   print(err, diags);

@@ -41,7 +41,7 @@ int post_command(const PostRequest& rq, std::ostream& out, std::ostream& err) {
   const machines::MachineConfig& mc = *lr.config;
   post::PostOptions options = rq.options;
   if (rq.offsets) {
-    offsets::Store store = offsets_for(mc.nominal);
+    offsets::Store store = interp::make_store(mc.nominal);
     std::error_code ec;
     if (!std::filesystem::is_regular_file(*rq.offsets, ec)) {
       err << rq.offsets->string() << ": error: cannot open offsets file (no such file)\n";

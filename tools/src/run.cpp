@@ -127,16 +127,6 @@ std::string state_json(const interp::Controller& c, const machines::MachineConfi
 
 }  // namespace
 
-offsets::Store offsets_for(const kin::MachineModel& m) {
-  std::vector<std::string> names;
-  std::vector<bool> rotary;
-  for (const kin::Axis& a : m.axes) {
-    names.push_back(a.name);
-    rotary.push_back(a.type == kin::AxisType::Rotary);
-  }
-  return offsets::Store(names, rotary);
-}
-
 std::vector<std::filesystem::path> machine_search_dirs(const std::filesystem::path& near) {
   namespace fs = std::filesystem;
   std::vector<fs::path> dirs;
@@ -175,102 +165,90 @@ std::filesystem::path resolve_machine(const std::string& arg, const std::filesys
   return {};
 }
 
-int run_program(const RunRequest& rq, std::ostream& out, std::ostream& err) {
+namespace {
+
+/// An output that is an input of the same run would destroy it (--trace on
+/// the program, --state-json on the offsets file): true (with the message)
+/// when the request asks for that.
+bool overwrites_an_input(const RunRequest& rq, std::ostream& err) {
   namespace fs = std::filesystem;
-  std::error_code ec;
-  if (!fs::is_regular_file(rq.program, ec)) {
-    err << rq.program.string() << ": error: cannot open program ("
-        << (fs::is_directory(rq.program, ec) ? "it is a directory, not a file"
-            : fs::exists(rq.program, ec)     ? "not a regular file"
-                                             : "no such file")
-        << ")\n";
-    return 1;
-  }
-  // An output that is an input of the same run would destroy it (--trace on
-  // the program, --state-json on the offsets file): refuse before anything.
-  {
-    auto same = [&](const std::optional<fs::path>& a, const fs::path& b) {
-      if (!a || b.empty()) return false;
-      std::error_code e1, e2;
-      const fs::path ca = fs::weakly_canonical(*a, e1), cb = fs::weakly_canonical(b, e2);
-      return !e1 && !e2 && ca == cb;
-    };
-    const std::pair<const char*, std::optional<fs::path>> outputs[] = {
-        {"--trace", rq.trace}, {"--programmed", rq.programmed}, {"--state-json", rq.state_json}, {"--dprnt", rq.dprnt}};
-    const std::pair<const char*, fs::path> inputs[] = {
-        {"the program", rq.program},
-        {"--offsets", rq.offsets.value_or(fs::path())},
-        {"--params", rq.params.value_or(fs::path())},
-        {"--setup", rq.setup.value_or(fs::path())},
-        {"--machine", fs::path(rq.machine.find('/') != std::string::npos || rq.machine.find('.') != std::string::npos
-                                   ? rq.machine
-                                   : std::string())}};
-    for (const auto& [oname, opath] : outputs)
-      for (const auto& [iname, ipath] : inputs)
-        if (same(opath, ipath)) {
-          err << "error: " << oname << " " << opath->string() << " is " << iname
-              << " of this run: writing it would destroy it; choose another output file\n";
-          return 2;
-        }
-  }
+  auto same = [&](const std::optional<fs::path>& a, const fs::path& b) {
+    if (!a || b.empty()) return false;
+    std::error_code e1, e2;
+    const fs::path ca = fs::weakly_canonical(*a, e1), cb = fs::weakly_canonical(b, e2);
+    return !e1 && !e2 && ca == cb;
+  };
+  const std::pair<const char*, std::optional<fs::path>> outputs[] = {
+      {"--trace", rq.trace}, {"--programmed", rq.programmed}, {"--state-json", rq.state_json}, {"--dprnt", rq.dprnt}};
+  const std::pair<const char*, fs::path> inputs[] = {
+      {"the program", rq.program},
+      {"--offsets", rq.offsets.value_or(fs::path())},
+      {"--params", rq.params.value_or(fs::path())},
+      {"--setup", rq.setup.value_or(fs::path())},
+      {"--machine", fs::path(rq.machine.find('/') != std::string::npos || rq.machine.find('.') != std::string::npos
+                                 ? rq.machine
+                                 : std::string())}};
+  for (const auto& [oname, opath] : outputs)
+    for (const auto& [iname, ipath] : inputs)
+      if (same(opath, ipath)) {
+        err << "error: " << oname << " " << opath->string() << " is " << iname
+            << " of this run: writing it would destroy it; choose another output file\n";
+        return true;
+      }
+  return false;
+}
+
+/// The machine of a run: a serial machine file, a hybrid machine run as
+/// Cartesian X Y Z A C (docs/hybrid.md), or a probing setup's machine.
+struct RunMachine {
+  std::filesystem::path path;
+  std::optional<machines::Setup> setup;
+  machines::LoadResult lr;
+  machines::HybridLoadResult hybrid;
+  machines::HybridRunConfig hybrid_run;
+};
+
+/// 0 with `m` loaded, else the exit code (the message printed).
+int load_run_machine(const RunRequest& rq, RunMachine& m, std::ostream& err) {
+  namespace fs = std::filesystem;
   std::string machine_arg = rq.machine;
   if (machine_arg.empty()) machine_arg = interp::Controller::machine_hint(rq.program.string());
   if (machine_arg.empty() && !rq.setup) {
     err << "error: no machine: give --machine M.yaml or put a (MACHINE name) comment in the program header\n";
     return 2;
   }
-  fs::path machine_path = rq.setup ? fs::path() : resolve_machine(machine_arg, rq.program);
-  if (machine_path.empty() && !rq.setup) {
+  m.path = rq.setup ? fs::path() : resolve_machine(machine_arg, rq.program);
+  if (m.path.empty() && !rq.setup) {
     err << "error: machine '" << machine_arg << "' not found (a path, or a name in machines/)\n";
     return rq.machine.empty() ? 1 : 2;
   }
-  std::optional<machines::Setup> setup;
-  machines::LoadResult lr;
-  machines::HybridLoadResult hybrid;  // a hybrid machine: run as Cartesian X Y Z A C (docs/hybrid.md)
-  machines::HybridRunConfig hybrid_run;
   if (rq.setup) {
     machines::SetupLoadResult sr = machines::load_setup(*rq.setup);
     print(err, sr.diagnostics);
     if (!sr.setup) return 1;
-    setup = std::move(sr.setup);
-    lr.config = setup->machine;
-    machine_path = setup->machine_file;
-  } else if (machines::machine_kind(machine_path) == machines::kHybridKind) {
-    hybrid = machines::load_hybrid(machine_path);  // run as Cartesian X Y Z A C (docs/hybrid.md)
-    if (!hybrid.config) {
-      print(err, hybrid.diagnostics);
+    m.setup = std::move(sr.setup);
+    m.lr.config = m.setup->machine;
+    m.path = m.setup->machine_file;
+  } else if (machines::machine_kind(m.path) == machines::kHybridKind) {
+    m.hybrid = machines::load_hybrid(m.path);  // run as Cartesian X Y Z A C (docs/hybrid.md)
+    if (!m.hybrid.config) {
+      print(err, m.hybrid.diagnostics);
       return 1;
     }
-    hybrid_run = machines::run_config(*hybrid.config, hybrid.config->nominal);
-    lr.config = hybrid_run.config;
+    m.hybrid_run = machines::run_config(*m.hybrid.config, m.hybrid.config->nominal);
+    m.lr.config = m.hybrid_run.config;
   } else {
-    lr = machines::load(machine_path);
+    m.lr = machines::load(m.path);
   }
-  if (!lr.config) {
-    print(err, lr.diagnostics);
+  if (!m.lr.config) {
+    print(err, m.lr.diagnostics);
     return 1;
   }
-  const machines::MachineConfig& mc = *lr.config;
-  offsets::Store store = offsets_for(mc.nominal);
-  std::vector<Diagnostic> diags;
-  // The stored files are this run's from load to save: a concurrent run
-  // waits (no lost update).
-  std::vector<offsets::FileLock> locks;
-  {
-    std::vector<fs::path> stored;
-    if (rq.offsets && rq.save_offsets) stored.push_back(*rq.offsets);
-    if (rq.params && rq.save_offsets) stored.push_back(*rq.params);
-    if (!lock_stores(stored, locks, err)) return 1;
-  }
-  if (rq.offsets && fs::exists(*rq.offsets, ec)) {
-    if (!store.load(*rq.offsets, diags)) {
-      print(err, diags);
-      return 1;
-    }
-  }
+  return 0;
+}
 
-  params::Store param_store;
-  std::unique_ptr<StoreParameters> param_access;
+/// The controller's options: the request's, with what the machine file says.
+interp::Options controller_options(const RunRequest& rq, const machines::MachineConfig& mc) {
   interp::Options options = rq.controller;
   if (mc.tool_length_from_table) {  // machine key tool_length_reference: table
     options.tool_length_reference = interp::ToolLengthReference::Table;
@@ -289,90 +267,77 @@ int run_program(const RunRequest& rq, std::ostream& out, std::ostream& err) {
     options.clock = [] {
       return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
     };
-  if (rq.params) {
-    if (fs::exists(*rq.params, ec)) {
-      if (!param_store.load(*rq.params, diags)) {
-        print(err, diags);
-        return 1;
-      }
-    } else {
-      param_store = params::Store::from_machine(mc.nominal);
-    }
-    if (hybrid.config) {  // the controller's model: nominal + pivot's hybrid block No. 97000- (calibrate --apply)
-      hybrid_run = machines::run_config(*hybrid.config, params::hybrid_model(param_store, hybrid.config->nominal));
-      lr.config = hybrid_run.config;
-    }
-    param_access = std::make_unique<StoreParameters>(param_store, mc.nominal, utc_timestamp());
-    // Parameters that the controller reads as options.
-    options.pocket_calculator = options.pocket_calculator || param_store.bit(3401, 0);
-    options.nat = options.nat || param_store.bit(6004, 0);
-    if (param_store.value(3410) > 0) options.arc_tolerance_mm = param_store.value(3410);
-  }
+  return options;
+}
 
-  sim::SummarySink summary(mc.nominal, mc.actual);
-  AtomicOutput trace_file;
+/// Parameters that the controller reads as options.
+void parameter_options(const params::Store& p, interp::Options& options) {
+  options.pocket_calculator = options.pocket_calculator || p.bit(3401, 0);
+  options.nat = options.nat || p.bit(6004, 0);
+  if (p.value(3410) > 0) options.arc_tolerance_mm = p.value(3410);
+}
+
+/// Where a run's motions and DPRNT lines go: the trace (serial or through a
+/// hybrid transformation), the programmed contour, the summary.
+struct RunOutputs {
+  explicit RunOutputs(const machines::MachineConfig& mc) : summary(mc.nominal, mc.actual) {}
+  sim::SummarySink summary;
+  AtomicOutput trace_file, programmed_file, dprnt_file;
   std::unique_ptr<sim::TraceWriter> writer;
   std::unique_ptr<sim::HybridOutput> hybrid_out;  // a hybrid machine: trace and summary through its transformation
+  std::unique_ptr<sim::ProgrammedPathWriter> programmed;
+  interp::MotionSink* sink = nullptr;  // the first sink of the chain
+};
+
+/// Opens the outputs the request names; false (with the message) when one cannot be opened.
+bool open_outputs(const RunRequest& rq, const machines::MachineConfig& mc, const machines::HybridRunConfig& hybrid_run,
+                  RunOutputs& o, std::ostream& err) {
   std::string error;
-  if (rq.trace && !trace_file.open(*rq.trace, error)) {
+  if (rq.trace && !o.trace_file.open(*rq.trace, error)) {
     err << "error: " << error << '\n';
-    return 1;
+    return false;
   }
   if (hybrid_run.nominal)
-    hybrid_out = std::make_unique<sim::HybridOutput>(mc.nominal, *hybrid_run.nominal, *hybrid_run.actual,
-                                                     rq.trace_options, rq.trace ? &trace_file : nullptr, summary);
+    o.hybrid_out = std::make_unique<sim::HybridOutput>(mc.nominal, *hybrid_run.nominal, *hybrid_run.actual,
+                                                       rq.trace_options, rq.trace ? &o.trace_file : nullptr, o.summary);
   else if (rq.trace)
-    writer = std::make_unique<sim::TraceWriter>(mc.nominal, mc.actual, rq.trace_options, trace_file, &summary);
+    o.writer = std::make_unique<sim::TraceWriter>(mc.nominal, mc.actual, rq.trace_options, o.trace_file, &o.summary);
   if (rq.trace) {
     const std::string header =
         fmt::format("pivot trace v1; program {}; machine {}; samples {}; units mm deg s", rq.program.string(), mc.name,
                     rq.trace_options.endpoints_only
                         ? std::string("block end points")
                         : fmt::format("step {} mm / {} deg", rq.trace_options.step_mm, rq.trace_options.step_deg));
-    if (writer) writer->write_header(header);
-    if (hybrid_out) hybrid_out->write_header(header);
+    if (o.writer) o.writer->write_header(header);
+    if (o.hybrid_out) o.hybrid_out->write_header(header);
   }
-  interp::MotionSink& traced = hybrid_out ? static_cast<interp::MotionSink&>(*hybrid_out)
-                               : writer   ? static_cast<interp::MotionSink&>(*writer)
-                                          : summary;
+  interp::MotionSink& traced = o.hybrid_out ? static_cast<interp::MotionSink&>(*o.hybrid_out)
+                               : o.writer   ? static_cast<interp::MotionSink&>(*o.writer)
+                                            : o.summary;
   // --programmed: the programmed contour beside the tool-centre path (cutter compensation)
-  AtomicOutput programmed_file;
-  std::unique_ptr<sim::ProgrammedPathWriter> programmed;
   if (rq.programmed) {
-    if (!programmed_file.open(*rq.programmed, error)) {
+    if (!o.programmed_file.open(*rq.programmed, error)) {
       err << "error: " << error << '\n';
-      return 1;
+      return false;
     }
-    programmed = std::make_unique<sim::ProgrammedPathWriter>(mc.nominal, mc.actual, rq.trace_options.decimals,
-                                                             programmed_file, &traced);
+    o.programmed = std::make_unique<sim::ProgrammedPathWriter>(mc.nominal, mc.actual, rq.trace_options.decimals,
+                                                               o.programmed_file, &traced);
   }
-  interp::MotionSink& sink = programmed ? static_cast<interp::MotionSink&>(*programmed) : traced;
-  interp::Controller controller(mc.nominal, store, options, param_access.get());
-  std::unique_ptr<sim::VirtualProbe> probe;
-  if (setup) {
-    probe = std::make_unique<sim::VirtualProbe>(mc, *setup);
-    controller.attach_skip_sensor(probe.get());
-  }
-  AtomicOutput dprnt_file;
-  if (rq.dprnt && !dprnt_file.open(*rq.dprnt, error)) {
+  o.sink = o.programmed ? static_cast<interp::MotionSink*>(o.programmed.get()) : &traced;
+  if (rq.dprnt && !o.dprnt_file.open(*rq.dprnt, error)) {
     err << "error: " << error << '\n';
-    return 1;
+    return false;
   }
-  LinePrinter printer(rq.dprnt ? &dprnt_file : nullptr, rq.dprnt_lines);
-  controller.attach_print_device(&printer);
-  bool ok = controller.run_file(rq.program.string(), sink, diags);
-  if (hybrid_out && hybrid_out->alarm()) {  // the first pose the legs cannot reach ends the run
-    diags.push_back(*hybrid_out->alarm());
-    ok = false;
-  }
-  if (rq.dprnt && !dprnt_file.commit(error)) {  // also after an alarm, like a punched tape
-    err << rq.dprnt->string() << ": error: " << error << '\n';
-    ok = false;
-  }
-  if (writer) writer->flush();
-  if (programmed) programmed->flush();
-  if (hybrid_out) hybrid_out->flush();
-  print(err, diags);
+  return true;
+}
+
+/// After the run: the stored files saved, the outputs committed (or, after
+/// an alarm, abandoned), --state-json written. The exit code; `complete`
+/// false when the run ends there (an alarm, an output not written).
+int finish_run(const RunRequest& rq, bool ok, const interp::Controller& controller, const machines::MachineConfig& mc,
+               params::Store& param_store, offsets::Store& store, RunOutputs& o, std::ostream& err, bool& complete) {
+  std::string error;
+  complete = false;
   int code = ok ? 0 : 1;
   if (rq.params && rq.save_offsets) {
     std::vector<Diagnostic> save_diags;
@@ -389,15 +354,15 @@ int run_program(const RunRequest& rq, std::ostream& out, std::ostream& err) {
     }
   }
   if (!ok) {
-    trace_file.abandon();
-    programmed_file.abandon();
+    o.trace_file.abandon();
+    o.programmed_file.abandon();
     return code;
   }
-  if (programmed && !programmed_file.commit(error)) {
+  if (o.programmed && !o.programmed_file.commit(error)) {
     err << "error: " << error << '\n';
     return 1;
   }
-  if (rq.trace && !trace_file.commit(error)) {
+  if (rq.trace && !o.trace_file.commit(error)) {
     err << "error: " << error << '\n';
     return 1;
   }
@@ -408,30 +373,117 @@ int run_program(const RunRequest& rq, std::ostream& out, std::ostream& err) {
       return 1;
     }
   }
-  if (!rq.quiet) {
-    const interp::RunSummary& r = controller.summary();
-    out << fmt::format("program  {}\nmachine  {} ({})\n", rq.program.string(), mc.name, machine_path.string());
-    out << fmt::format("blocks   {}   motions {}   time {:.3f} s at programmed feed{}\n", r.blocks, r.motions, r.time_s,
-                       r.ended_by_m30 ? "" : "   (no M02/M30)");
-    if (r.skips > 0 || r.printed_lines > 0)
-      out << fmt::format("probing  {} G31 skips, {} DPRNT lines{}\n", r.skips, r.printed_lines,
-                         rq.dprnt         ? " -> " + rq.dprnt->string()
-                         : rq.dprnt_lines ? ""
-                                          : " (discarded; --dprnt FILE)");
-    if (summary.motions > 0) {
-      out << fmt::format(
-          "tool tip (commanded, workpiece frame) x {:.4f}..{:.4f}  y {:.4f}..{:.4f}  z {:.4f}..{:.4f} mm\n",
-          summary.min_tip.x(), summary.max_tip.x(), summary.min_tip.y(), summary.max_tip.y(), summary.min_tip.z(),
-          summary.max_tip.z());
-      out << fmt::format("actual - commanded at block ends: max {:.4f} um, rms {:.4f} um, tool axis max {:.3f} urad\n",
-                         summary.max_tip_dev_mm * 1000.0,
-                         std::sqrt(summary.sum_tip_dev2 / static_cast<double>(summary.motions)) * 1000.0,
-                         summary.max_axis_dev_rad * 1e6);
-    }
-    if (rq.trace)
-      out << fmt::format("trace    {} ({} samples)\n", rq.trace->string(),
-                         writer ? writer->samples() : hybrid_out->samples());
+  complete = true;
+  return code;
+}
+
+/// The summary on stdout.
+void print_run_summary(const RunRequest& rq, const interp::Controller& controller, const machines::MachineConfig& mc,
+                       const std::filesystem::path& machine_path, const RunOutputs& o, std::ostream& out) {
+  const interp::RunSummary& r = controller.summary();
+  const sim::SummarySink& summary = o.summary;
+  out << fmt::format("program  {}\nmachine  {} ({})\n", rq.program.string(), mc.name, machine_path.string());
+  out << fmt::format("blocks   {}   motions {}   time {:.3f} s at programmed feed{}\n", r.blocks, r.motions, r.time_s,
+                     r.ended_by_m30 ? "" : "   (no M02/M30)");
+  if (r.skips > 0 || r.printed_lines > 0)
+    out << fmt::format("probing  {} G31 skips, {} DPRNT lines{}\n", r.skips, r.printed_lines,
+                       rq.dprnt         ? " -> " + rq.dprnt->string()
+                       : rq.dprnt_lines ? ""
+                                        : " (discarded; --dprnt FILE)");
+  if (summary.motions > 0) {
+    out << fmt::format(
+        "tool tip (commanded, workpiece frame) x {:.4f}..{:.4f}  y {:.4f}..{:.4f}  z {:.4f}..{:.4f} mm\n",
+        summary.min_tip.x(), summary.max_tip.x(), summary.min_tip.y(), summary.max_tip.y(), summary.min_tip.z(),
+        summary.max_tip.z());
+    out << fmt::format("actual - commanded at block ends: max {:.4f} um, rms {:.4f} um, tool axis max {:.3f} urad\n",
+                       summary.max_tip_dev_mm * 1000.0,
+                       std::sqrt(summary.sum_tip_dev2 / static_cast<double>(summary.motions)) * 1000.0,
+                       summary.max_axis_dev_rad * 1e6);
   }
+  if (rq.trace)
+    out << fmt::format("trace    {} ({} samples)\n", rq.trace->string(),
+                       o.writer ? o.writer->samples() : o.hybrid_out->samples());
+}
+
+}  // namespace
+
+int run_program(const RunRequest& rq, std::ostream& out, std::ostream& err) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (!fs::is_regular_file(rq.program, ec)) {
+    err << rq.program.string() << ": error: cannot open program ("
+        << (fs::is_directory(rq.program, ec) ? "it is a directory, not a file"
+            : fs::exists(rq.program, ec)     ? "not a regular file"
+                                             : "no such file")
+        << ")\n";
+    return 1;
+  }
+  if (overwrites_an_input(rq, err)) return 2;
+  RunMachine rm;
+  if (const int code = load_run_machine(rq, rm, err)) return code;
+  const machines::MachineConfig& mc = *rm.lr.config;
+  offsets::Store store = interp::make_store(mc.nominal);
+  std::vector<Diagnostic> diags;
+  // The stored files are this run's from load to save: a concurrent run
+  // waits (no lost update).
+  std::vector<offsets::FileLock> locks;
+  {
+    std::vector<fs::path> stored;
+    if (rq.offsets && rq.save_offsets) stored.push_back(*rq.offsets);
+    if (rq.params && rq.save_offsets) stored.push_back(*rq.params);
+    if (!lock_stores(stored, locks, err)) return 1;
+  }
+  if (rq.offsets && fs::exists(*rq.offsets, ec) && !store.load(*rq.offsets, diags)) {
+    print(err, diags);
+    return 1;
+  }
+  params::Store param_store;
+  std::unique_ptr<StoreParameters> param_access;
+  interp::Options options = controller_options(rq, mc);
+  if (rq.params) {
+    if (fs::exists(*rq.params, ec)) {
+      if (!param_store.load(*rq.params, diags)) {
+        print(err, diags);
+        return 1;
+      }
+    } else {
+      param_store = params::Store::from_machine(mc.nominal);
+    }
+    if (rm.hybrid.config) {  // the controller's model: nominal + pivot's hybrid block No. 97000- (calibrate --apply)
+      rm.hybrid_run =
+          machines::run_config(*rm.hybrid.config, params::hybrid_model(param_store, rm.hybrid.config->nominal));
+      rm.lr.config = rm.hybrid_run.config;
+    }
+    param_access = std::make_unique<StoreParameters>(param_store, mc.nominal, utc_timestamp());
+    parameter_options(param_store, options);
+  }
+  RunOutputs o(mc);
+  if (!open_outputs(rq, mc, rm.hybrid_run, o, err)) return 1;
+  interp::Controller controller(mc.nominal, store, options, param_access.get());
+  std::unique_ptr<sim::VirtualProbe> probe;
+  if (rm.setup) {
+    probe = std::make_unique<sim::VirtualProbe>(mc, *rm.setup);
+    controller.attach_skip_sensor(probe.get());
+  }
+  LinePrinter printer(rq.dprnt ? &o.dprnt_file : nullptr, rq.dprnt_lines);
+  controller.attach_print_device(&printer);
+  bool ok = controller.run_file(rq.program.string(), *o.sink, diags);
+  if (o.hybrid_out && o.hybrid_out->alarm()) {  // the first pose the legs cannot reach ends the run
+    diags.push_back(*o.hybrid_out->alarm());
+    ok = false;
+  }
+  std::string error;
+  if (rq.dprnt && !o.dprnt_file.commit(error)) {  // also after an alarm, like a punched tape
+    err << rq.dprnt->string() << ": error: " << error << '\n';
+    ok = false;
+  }
+  if (o.writer) o.writer->flush();
+  if (o.programmed) o.programmed->flush();
+  if (o.hybrid_out) o.hybrid_out->flush();
+  print(err, diags);
+  bool complete = false;
+  const int code = finish_run(rq, ok, controller, mc, param_store, store, o, err, complete);
+  if (complete && !rq.quiet) print_run_summary(rq, controller, mc, rm.path, o, out);
   return code;
 }
 

@@ -51,7 +51,7 @@ struct ServoArgs {
 /// Run the NC program through the controller on the machine's nominal model
 /// and collect its joint-space path (servo_nc). false: alarm / not 5 axes.
 bool nc_path(const ServoArgs& a, const machines::MachineConfig& mc, servo::JointPath& path, std::ostream& err) {
-  offsets::Store store = offsets_for(mc.nominal);
+  offsets::Store store = interp::make_store(mc.nominal);
   interp::Options options;
   options.clock = [] {
     return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
@@ -214,17 +214,11 @@ bool write_plots(const std::filesystem::path& dir, const std::vector<servo::Serv
 
 void print_diag(std::ostream& err, const Diagnostic& d) { err << format(d) << '\n'; }
 
-int run_servo(const ServoArgs& a, std::ostream& out, std::ostream& err) {
-  const bool builtin = a.path == kBuiltinPath;
-  if (!builtin) {
-    std::error_code ec;
-    if (!std::filesystem::is_regular_file(a.path, ec)) {
-      err << "error: --path '" << a.path << "': neither the built-in path '" << kBuiltinPath
-          << "' nor an NC program file\n";
-      return kUsageErr;
-    }
-  }
-  const std::filesystem::path mpath = resolve_machine(a.machine, std::filesystem::path("."));
+/// The machine file (`mpath`, `lr`) and its drives as the options set them
+/// (`d`), checked: kOk, else the exit code (the message printed).
+int load_drives(const ServoArgs& a, std::filesystem::path& mpath, machines::LoadResult& lr, machines::Drives& d,
+                std::ostream& err) {
+  mpath = resolve_machine(a.machine, std::filesystem::path("."));
   if (mpath.empty()) {
     err << "error: machine '" << a.machine << "' not found (a path, or a name in machines/)\n";
     return kUsageErr;
@@ -237,7 +231,7 @@ int run_servo(const ServoArgs& a, std::ostream& out, std::ostream& err) {
         << "' has no drives: section (pivot servo needs one)\n";
     return kInput;
   }
-  machines::Drives d = *lr.config->drives;
+  d = *lr.config->drives;
   if (d.axes.size() != 5 || lr.config->name.empty()) {
     err << mpath.string() << ": error: pivot servo needs a five-axis AC table machine (X Y Z A C)\n";
     return kInput;
@@ -276,6 +270,42 @@ int run_servo(const ServoArgs& a, std::ostream& out, std::ostream& err) {
           << s.used_rho << ")\n";
       return kInput;
     }
+  return kOk;
+}
+
+/// --beyond: the peak and rms contour errors with friction feed-forward,
+/// contour control, both (JSON object text).
+std::string beyond_report(const ServoArgs& a, const machines::Drives& d, const servo::RunOptions& opt,
+                          const servo::Reference& reference) {
+  auto one = [&](bool ff, double gain) {
+    servo::RunOptions o = opt;
+    o.friction_feedforward = ff;
+    o.contour_gain = gain;
+    std::vector<servo::ServoSample> r;
+    servo::run_reference(d, o, reference, r);
+    const servo::Summary x = servo::summarise(d, o, r);
+    return fmt::format("{{\"peak_um\": {}, \"rms_um\": {}}}", num(x.peak_um), num(x.rms_um));
+  };
+  const double k = a.contour_gain > 0 ? a.contour_gain : 1.0;
+  return fmt::format(
+      "{{\"contour_gain\": {}, \"baseline\": {}, \"friction_ff\": {}, \"contour_control\": {}, \"both\": {}}}", num(k),
+      one(false, 0.0), one(true, 0.0), one(false, k), one(true, k));
+}
+
+int run_servo(const ServoArgs& a, std::ostream& out, std::ostream& err) {
+  const bool builtin = a.path == kBuiltinPath;
+  if (!builtin) {
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(a.path, ec)) {
+      err << "error: --path '" << a.path << "': neither the built-in path '" << kBuiltinPath
+          << "' nor an NC program file\n";
+      return kUsageErr;
+    }
+  }
+  std::filesystem::path mpath;
+  machines::LoadResult lr;
+  machines::Drives d;
+  if (const int code = load_drives(a, mpath, lr, d, err)) return code;
 
   // The NC program's path first (an alarm should not wait for the tuning).
   std::unique_ptr<servo::Reference> reference;
@@ -319,22 +349,7 @@ int run_servo(const ServoArgs& a, std::ostream& out, std::ostream& err) {
   servo::run_reference(d, opt, *reference, run);
   const servo::Summary s = servo::summarise(d, opt, run);
 
-  std::string beyond;
-  if (a.beyond) {
-    auto one = [&](bool ff, double gain) {
-      servo::RunOptions o = opt;
-      o.friction_feedforward = ff;
-      o.contour_gain = gain;
-      std::vector<servo::ServoSample> r;
-      servo::run_reference(d, o, *reference, r);
-      const servo::Summary x = servo::summarise(d, o, r);
-      return fmt::format("{{\"peak_um\": {}, \"rms_um\": {}}}", num(x.peak_um), num(x.rms_um));
-    };
-    const double k = a.contour_gain > 0 ? a.contour_gain : 1.0;
-    beyond = fmt::format(
-        "{{\"contour_gain\": {}, \"baseline\": {}, \"friction_ff\": {}, \"contour_control\": {}, \"both\": {}}}",
-        num(k), one(false, 0.0), one(true, 0.0), one(false, k), one(true, k));
-  }
+  const std::string beyond = a.beyond ? beyond_report(a, d, opt, *reference) : std::string();
 
   out << fmt::format("{} samples, {:.3f} s at T = {} s; peak true tool-tip contour error {:.3f} um (rms {:.3f})\n",
                      s.samples, s.duration_s, d.period_s, s.peak_um, s.rms_um);

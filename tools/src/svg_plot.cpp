@@ -74,10 +74,9 @@ std::string tick_label(double v, double step) {
   return fmt::format("{:.{}f}", v, decimals);
 }
 
-void panel(std::string& svg, const Chart& c, double ox, double oy, double w, double h) {
-  const double left = 62, right = 12, top = 28, bottom = 44;
-  const double pw = w - left - right, ph = h - top - bottom;
-  Range rx, ry;
+/// The axis ranges of a plot area pw x ph for the data of `c` (padded; equal
+/// units on both axes, or rounded to the tick steps stx, sty).
+void axis_ranges(const Chart& c, double pw, double ph, Range& rx, Range& ry, double& stx, double& sty) {
   for (const Series& s : c.series)
     for (size_t i = 0; i < s.x.size() && i < s.y.size(); ++i)
       if (std::isfinite(s.x[i]) && std::isfinite(s.y[i])) {
@@ -96,13 +95,22 @@ void panel(std::string& svg, const Chart& c, double ox, double oy, double w, dou
     ry.lo = cy - 0.5 * s * ph;
     ry.hi = cy + 0.5 * s * ph;
   }
-  const double stx = nice_step(rx.hi - rx.lo, 6), sty = nice_step(ry.hi - ry.lo, 5);
+  stx = nice_step(rx.hi - rx.lo, 6);
+  sty = nice_step(ry.hi - ry.lo, 5);
   if (!c.equal_axes) {
     rx.lo = std::floor(rx.lo / stx) * stx;
     rx.hi = std::ceil(rx.hi / stx) * stx;
     ry.lo = std::floor(ry.lo / sty) * sty;
     ry.hi = std::ceil(ry.hi / sty) * sty;
   }
+}
+
+void panel(std::string& svg, const Chart& c, double ox, double oy, double w, double h) {
+  const double left = 62, right = 12, top = 28, bottom = 44;
+  const double pw = w - left - right, ph = h - top - bottom;
+  Range rx, ry;
+  double stx = 1, sty = 1;
+  axis_ranges(c, pw, ph, rx, ry, stx, sty);
   auto X = [&](double v) { return ox + left + (v - rx.lo) / (rx.hi - rx.lo) * pw; };
   auto Y = [&](double v) { return oy + top + ph - (v - ry.lo) / (ry.hi - ry.lo) * ph; };
 

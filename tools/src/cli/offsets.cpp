@@ -30,7 +30,7 @@ int offsets_command(const OffsetsCli& c, bool show) {
   }
   std::vector<offsets::FileLock> locks;  // load -> set -> save is one step
   if (!app::lock_stores({c.file}, locks, std::cerr)) return kInputError;
-  offsets::Store store = app::offsets_for(lr.config->nominal);
+  offsets::Store store = interp::make_store(lr.config->nominal);
   std::vector<Diagnostic> diags;
   std::error_code ec;
   if (std::filesystem::exists(c.file, ec) && !store.load(c.file, diags)) {

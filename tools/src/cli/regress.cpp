@@ -86,6 +86,55 @@ int merge(const State& st) {
   return finish(all, fmt::format("{} merged JUnit files", st.inputs.size()), "", 0, all.seconds(), st.junit, st.json);
 }
 
+/// The runs' folder: --keep, else a fresh one on tmpfs (`remove`: delete it
+/// afterwards); false with the message.
+bool scratch_folder(const State& st, fs::path& scratch, bool& remove) {
+  std::error_code ec;
+  remove = false;
+  if (!st.keep.empty()) {
+    scratch = fs::absolute(st.keep, ec);
+    fs::create_directories(scratch, ec);
+    if (ec) {
+      std::cerr << "error: --keep " << st.keep << ": " << ec.message() << '\n';
+      return false;
+    }
+    return true;
+  }
+  // The runs' files are scratch: on tmpfs (/dev/shm) their fsyncs cost
+  // nothing, on a shared disk they dominate the run time.
+  const fs::path base = fs::is_directory("/dev/shm", ec) && ::access("/dev/shm", W_OK) == 0
+                            ? fs::path("/dev/shm")
+                            : fs::temp_directory_path(ec);
+  std::string templ = (base / "pivot-regress-XXXXXX").string();
+  if (::mkdtemp(templ.data()) == nullptr) {
+    std::cerr << "error: cannot create a scratch folder in " << base.string() << '\n';
+    return false;
+  }
+  scratch = templ;
+  remove = true;
+  return true;
+}
+
+/// One entry of the manifest through `pivot run` (in-process); its exit code.
+int run_entry(const regress::RunSpec& spec, std::string& log) {
+  app::RunRequest rq;
+  rq.program = spec.program;
+  rq.machine = spec.entry->machine;
+  rq.offsets = spec.offsets;
+  rq.params = spec.params;
+  rq.setup = spec.setup;
+  rq.trace = spec.trace;
+  rq.state_json = spec.state_json;
+  rq.trace_options.step_mm = spec.entry->step_mm;
+  rq.trace_options.step_deg = spec.entry->step_deg;
+  rq.trace_options.endpoints_only = spec.entry->endpoints;
+  rq.quiet = true;
+  std::ostringstream out, err;
+  const int code = app::run_program(rq, out, err);
+  log += err.str();
+  return code;
+}
+
 int run(const State& st) {
   if (st.inputs.size() != 1) {
     std::cerr << "error: pivot regress takes one MANIFEST (or --merge A.xml B.xml ...)\n";
@@ -114,27 +163,7 @@ int run(const State& st) {
   const fs::path json = st.json.empty() ? fs::path() : fs::absolute(st.json, ec);
   fs::path scratch;
   bool remove_scratch = false;
-  if (!st.keep.empty()) {
-    scratch = fs::absolute(st.keep, ec);
-    fs::create_directories(scratch, ec);
-    if (ec) {
-      std::cerr << "error: --keep " << st.keep << ": " << ec.message() << '\n';
-      return kInputError;
-    }
-  } else {
-    // The runs' files are scratch: on tmpfs (/dev/shm) their fsyncs cost
-    // nothing, on a shared disk they dominate the run time.
-    const fs::path base = fs::is_directory("/dev/shm", ec) && ::access("/dev/shm", W_OK) == 0
-                              ? fs::path("/dev/shm")
-                              : fs::temp_directory_path(ec);
-    std::string templ = (base / "pivot-regress-XXXXXX").string();
-    if (::mkdtemp(templ.data()) == nullptr) {
-      std::cerr << "error: cannot create a scratch folder in " << base.string() << '\n';
-      return kInputError;
-    }
-    scratch = templ;
-    remove_scratch = true;
-  }
+  if (!scratch_folder(st, scratch, remove_scratch)) return kInputError;
   const fs::path root = fs::absolute(m.root, ec);
   fs::current_path(root, ec);
   if (ec) {
@@ -147,24 +176,7 @@ int run(const State& st) {
   o.keep = !st.keep.empty();
   o.update = st.update;
   o.clock = now_s;
-  const regress::Runner runner = [](const regress::RunSpec& spec, std::string& log) {
-    app::RunRequest rq;
-    rq.program = spec.program;
-    rq.machine = spec.entry->machine;
-    rq.offsets = spec.offsets;
-    rq.params = spec.params;
-    rq.setup = spec.setup;
-    rq.trace = spec.trace;
-    rq.state_json = spec.state_json;
-    rq.trace_options.step_mm = spec.entry->step_mm;
-    rq.trace_options.step_deg = spec.entry->step_deg;
-    rq.trace_options.endpoints_only = spec.entry->endpoints;
-    rq.quiet = true;
-    std::ostringstream out, err;
-    const int code = app::run_program(rq, out, err);
-    log += err.str();
-    return code;
-  };
+  const regress::Runner runner = run_entry;
   const double t0 = now_s();
   const std::vector<regress::Result> results = regress::run_entries(m, selected, runner, o);
   const double wall = now_s() - t0;

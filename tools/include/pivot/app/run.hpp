@@ -43,9 +43,6 @@ struct RunRequest {
   std::vector<std::string>* dprnt_lines = nullptr;
 };
 
-/// An empty offsets store with the axes (names, rotary or not) of `m`.
-offsets::Store offsets_for(const kin::MachineModel& m);
-
 /// Exit codes: 0 ok, 1 input diagnostics (NC, YAML, offsets), 2 usage.
 int run_program(const RunRequest& request, std::ostream& out, std::ostream& err);
 
