@@ -98,7 +98,9 @@ fs::path tagged_copy(const TempDir& d, int k, const std::string& name,
                      const std::function<std::string(std::string)>& edit = {}) {
   std::string text = read_file(kPrograms[k]);
   text = replaced(text, "(TIP AT THE SPHERE CENTRE)", "(TIP AT THE SPHERE CENTRE) (TAG VISIT)");
-  text = replaced(text, "\nG0 B0 C0\n", "\nG0 B0 C0\nG1 X0 Y0 Z200. F2000. (TAG TOP)\n");
+  const size_t end = text.rfind("\nG0 B0 C0\n");  // the last one (RTCP also has one before G43.4)
+  EXPECT_NE(end, std::string::npos);
+  text.insert(end + 10, "G1 X0 Y0 Z200. F2000. (TAG TOP)\n");
   if (edit) text = edit(text);
   const fs::path p = d / name;
   write_file(p, text);
