@@ -45,7 +45,8 @@ TipSample HybridOutput::tips(const interp::Motion& m, const kin::Joints& q) cons
 }
 
 void HybridOutput::row(const interp::Motion& m, const kin::Joints& q, double t) {
-  detail::trace_row(buf_, sample_++, m, cartesian_.axes, q, t, tips(m, q), options_.decimals, motion_, put);
+  detail::trace_row(buf_, sample_++, m, cartesian_.axes, q, t, tips(m, q), options_.decimals, motion_, put,
+                    [](double rad) { return rad / kDeg; });
   if (buf_.size() > (1u << 20)) flush();
 }
 

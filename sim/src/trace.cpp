@@ -81,7 +81,7 @@ void TraceWriter::write_header(const std::string& comment) { detail::trace_heade
 
 void TraceWriter::row(const interp::Motion& m, const kin::Joints& q, double t) {
   detail::trace_row(buf_, sample_++, m, nominal_.axes, q, t, evaluate_tip(nominal_, actual_, m, q), options_.decimals,
-                    motion_, put_fixed);
+                    motion_, put_fixed, [](double rad) { return rad * (180.0 / std::numbers::pi); });
   if (buf_.size() > (1u << 20)) flush();
 }
 

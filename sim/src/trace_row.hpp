@@ -1,14 +1,14 @@
 #pragma once
 // The rows of trace v1 (trace.hpp), written by sim::TraceWriter (serial
 // machines) and sim::HybridOutput (through a hybrid transformation): one
-// layout, the number formatting the writer's own (`put(buf, value,
-// decimals)`, without the separator).
+// layout, the number formatting and the degree conversion the writer's own
+// (`put(buf, value, decimals)` without the separator, `to_deg(rad)`), so
+// that each writes the bytes it always wrote.
 
 #include <fmt/format.h>
 
 #include <algorithm>
 #include <iterator>
-#include <numbers>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -36,11 +36,12 @@ inline void trace_tag(fmt::memory_buffer& buf, const interp::Motion& m, const st
   fmt::format_to(std::back_inserter(buf), "# tag {} {}\n", m.tag_line, *m.tag);
 }
 
-/// One row: sample, source, n, kind, time, the axes (rotaries in degrees),
-/// the tips (`decimals`) and axes (`decimals` + 4, at most 12), motion.
-template <typename Put>
+/// One row: sample, source, n, kind, time, the axes (rotaries in degrees,
+/// `to_deg(rad)`), the tips (`decimals`) and axes (`decimals` + 4, at most
+/// 12), motion.
+template <typename Put, typename ToDeg>
 void trace_row(fmt::memory_buffer& buf, long sample, const interp::Motion& m, const std::vector<kin::Axis>& axes,
-               const kin::Joints& q, double t, const TipSample& s, int decimals, long motion, Put put) {
+               const kin::Joints& q, double t, const TipSample& s, int decimals, long motion, Put put, ToDeg to_deg) {
   auto it = std::back_inserter(buf);
   fmt::format_to(it, "{},{}:{},", sample, m.file ? *m.file : std::string_view("?"), m.line);
   if (m.n_number >= 0) fmt::format_to(it, "{}", m.n_number);
@@ -50,7 +51,7 @@ void trace_row(fmt::memory_buffer& buf, long sample, const interp::Motion& m, co
   put(buf, t, decimals);
   for (int i = 0; i < q.size(); ++i) {
     double v = q(i);
-    if (axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary) v *= 180.0 / std::numbers::pi;
+    if (axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary) v = to_deg(v);
     buf.push_back(',');
     put(buf, v, decimals);
   }
