@@ -223,8 +223,8 @@ int load_drives(const ServoArgs& a, std::filesystem::path& mpath, machines::Load
     err << "error: machine '" << a.machine << "' not found (a path, or a name in machines/)\n";
     return kUsageErr;
   }
-  machines::LoadResult lr = machines::load(mpath);
-  for (const Diagnostic& d : lr.diagnostics) print_diag(err, d);
+  lr = machines::load(mpath);
+  for (const Diagnostic& diag : lr.diagnostics) print_diag(err, diag);
   if (!lr.config) return kInput;
   if (!lr.config->drives) {
     err << mpath.string() << ": error: machine '" << lr.config->name
