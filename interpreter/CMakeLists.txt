@@ -4,5 +4,5 @@ pivot_library(interpreter SOURCES
   src/words.cpp src/macro.cpp src/decode.cpp src/plan.cpp src/flow.cpp src/program_library.cpp
   src/devices.cpp src/controller.cpp src/cutter_comp.cpp src/dialect.cpp src/cycles.cpp
   src/modes/five_axis.cpp src/modes/dpp.cpp src/modes/fixture_offset.cpp src/modes/tcp.cpp
-  src/modes/tilted_plane.cpp
+  src/modes/tilted_plane.cpp src/modes/hybrid.cpp
   PUBLIC pivot_kinematics pivot_offsets pivot_diag)

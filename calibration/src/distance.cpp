@@ -8,6 +8,7 @@
 #include <numeric>
 
 #include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 
 #include "pivot/calibration/distance.hpp"
 #include "pivot/kinematics/least_squares.hpp"
@@ -72,7 +73,7 @@ bool synthesize_aacmm(const HybridModel& truth, const AacmmPlan& plan, AacmmData
                               (rng.uniform() - 0.5) * 2000.0);
   const double sigma = plan.accuracy_mm / std::sqrt(3.0);
   const double d2r = M_PI / 180.0;
-  const bool optimal = plan.design == AacmmPlan::Design::DOptimal;
+  const bool optimal = plan.design != AacmmPlan::Design::Random;
   if (optimal && plan.candidates < plan.poses) {
     error = "plan: candidates (" + std::to_string(plan.candidates) + ") must be >= poses (" +
             std::to_string(plan.poses) + ")";
@@ -107,9 +108,12 @@ bool synthesize_aacmm(const HybridModel& truth, const AacmmPlan& plan, AacmmData
     cand.reserve(out.poses.size());
     for (const AacmmPose& p : out.poses) cand.push_back(p.q);
     DesignSummary summary;
-    const std::vector<int> chosen = d_optimal_poses(design_model ? *design_model : truth, cand, plan.poses, summary);
+    const HybridModel& dm = design_model ? *design_model : truth;
+    const std::vector<int> chosen = plan.design == AacmmPlan::Design::EOptimal
+                                        ? e_optimal_poses(dm, cand, plan.poses, summary)
+                                        : d_optimal_poses(dm, cand, plan.poses, summary);
     if (chosen.empty()) {
-      error = "plan: the D-optimal selection failed (a candidate pose does not close on the design model)";
+      error = "plan: the optimal selection failed (a candidate pose does not close on the design model)";
       return false;
     }
     std::vector<AacmmPose> kept;
@@ -625,13 +629,51 @@ double log_det_spd(const Eigen::MatrixXd& M) {
   return 2.0 * llt.matrixLLT().diagonal().array().log().sum();
 }
 
+double min_eigenvalue(const Eigen::MatrixXd& M) {
+  return Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(M, Eigen::EigenvaluesOnly).eigenvalues()(0);
+}
+
+// An exchange's state: the chosen candidates, membership, information matrix.
+struct Exchange {
+  std::vector<int> chosen;
+  std::vector<char> in;
+  Eigen::MatrixXd M;
+};
+
+// Starts from the first n candidates (the random plan); fills the summary's "first" figures.
+Exchange start_exchange(const std::vector<Eigen::MatrixXd>& R, int n, int p, DesignSummary& summary) {
+  Exchange x;
+  x.chosen.resize(static_cast<std::size_t>(n));
+  std::iota(x.chosen.begin(), x.chosen.end(), 0);
+  x.in.assign(R.size(), 0);
+  for (int i : x.chosen) x.in[static_cast<std::size_t>(i)] = 1;
+  x.M = Eigen::MatrixXd::Identity(p, p) * 1e-10;  // a ridge: n < p stays finite
+  for (int i : x.chosen) x.M.noalias() += R[static_cast<std::size_t>(i)].transpose() * R[static_cast<std::size_t>(i)];
+  summary.log_det_first = log_det_spd(x.M);
+  summary.min_eig_first = min_eigenvalue(x.M);
+  return x;
+}
+
+// The chosen poses in increasing order; the summary's "selected" figures.
+std::vector<int> finish_exchange(Exchange& x, int K, int p, DesignSummary& summary) {
+  summary.candidates = K;
+  summary.selected = static_cast<int>(x.chosen.size());
+  summary.log_det_selected = log_det_spd(x.M);
+  summary.d_efficiency_gain = std::exp((summary.log_det_selected - summary.log_det_first) / p);
+  summary.min_eig_selected = min_eigenvalue(x.M);
+  std::sort(x.chosen.begin(), x.chosen.end());
+  return x.chosen;
+}
+
 }  // namespace
 
-std::vector<int> d_optimal_poses(const HybridModel& m, const std::vector<hyb::HybridJoints>& candidates, int n,
-                                 DesignSummary& summary, int max_passes) {
-  summary = DesignSummary{};
+// The design's rows: per candidate R_k = d tool point_k / d (identifiable
+// parameters, arm placement), 3 x p, columns scaled to unit norm over the
+// candidates (summary.identifiable filled). False when a candidate does not
+// close on m.
+bool design_rows(const HybridModel& m, const std::vector<hyb::HybridJoints>& candidates, DesignSummary& summary,
+                 std::vector<Eigen::MatrixXd>& R) {
   const int K = static_cast<int>(candidates.size());
-  if (n < 1 || n > K) return {};
   constexpr int kArm = 6;  // the arm's unknown rigid placement: rotation, translation
   constexpr int kCols = hyb::kPaperParams + kArm;
   // Point Jacobians: central differences of the tool point per parameter
@@ -640,7 +682,7 @@ std::vector<int> d_optimal_poses(const HybridModel& m, const std::vector<hyb::Hy
   std::vector<hyb::Passive> seeds(static_cast<std::size_t>(K));
   for (int k = 0; k < K; ++k) {
     const hyb::HybridFk f = hyb::forward_unchecked(m, candidates[static_cast<std::size_t>(k)], m.home_passive);
-    if (f.status != hyb::HybridStatus::Ok) return {};
+    if (f.status != hyb::HybridStatus::Ok) return false;
     seeds[static_cast<std::size_t>(k)] = f.passive;
     Eigen::Matrix<double, 3, kCols>& a = A[static_cast<std::size_t>(k)];
     a.setZero();
@@ -658,7 +700,7 @@ std::vector<int> d_optimal_poses(const HybridModel& m, const std::vector<hyb::Hy
       const hyb::HybridJoints& q = candidates[static_cast<std::size_t>(k)];
       const hyb::HybridFk fp = hyb::forward_unchecked(mp, q, seeds[static_cast<std::size_t>(k)]);
       const hyb::HybridFk fm = hyb::forward_unchecked(mm, q, seeds[static_cast<std::size_t>(k)]);
-      if (fp.status != hyb::HybridStatus::Ok || fm.status != hyb::HybridStatus::Ok) return {};
+      if (fp.status != hyb::HybridStatus::Ok || fm.status != hyb::HybridStatus::Ok) return false;
       A[static_cast<std::size_t>(k)].col(j) = (fp.tip - fm.tip) / (2.0 * h);
     }
   }
@@ -687,20 +729,26 @@ std::vector<int> d_optimal_poses(const HybridModel& m, const std::vector<hyb::Hy
     if (c < hyb::kPaperParams) summary.identifiable.push_back(c);
   }
   const int p = static_cast<int>(cols.size());
-  std::vector<Eigen::MatrixXd> R(static_cast<std::size_t>(K), Eigen::MatrixXd(3, p));
+  R.assign(static_cast<std::size_t>(K), Eigen::MatrixXd(3, p));
   for (int k = 0; k < K; ++k)
     for (int c = 0; c < p; ++c)
       R[static_cast<std::size_t>(k)].col(c) = A[static_cast<std::size_t>(k)].col(cols[static_cast<std::size_t>(c)]) *
                                               scale(cols[static_cast<std::size_t>(c)]);
+  return true;
+}
 
+std::vector<int> d_optimal_poses(const HybridModel& m, const std::vector<hyb::HybridJoints>& candidates, int n,
+                                 DesignSummary& summary, int max_passes) {
+  summary = DesignSummary{};
+  const int K = static_cast<int>(candidates.size());
+  std::vector<Eigen::MatrixXd> R;
+  if (n < 1 || n > K || !design_rows(m, candidates, summary, R)) return {};
+  const int p = static_cast<int>(R.front().cols());
   // Fedorov exchange from the first n candidates (the random plan).
-  std::vector<int> chosen(static_cast<std::size_t>(n));
-  std::iota(chosen.begin(), chosen.end(), 0);
-  std::vector<char> in(static_cast<std::size_t>(K), 0);
-  for (int i : chosen) in[static_cast<std::size_t>(i)] = 1;
-  Eigen::MatrixXd M = Eigen::MatrixXd::Identity(p, p) * 1e-10;  // a ridge: n < p stays finite
-  for (int i : chosen) M.noalias() += R[static_cast<std::size_t>(i)].transpose() * R[static_cast<std::size_t>(i)];
-  summary.log_det_first = log_det_spd(M);
+  Exchange x = start_exchange(R, n, p, summary);
+  std::vector<int>& chosen = x.chosen;
+  std::vector<char>& in = x.in;
+  Eigen::MatrixXd& M = x.M;
   Eigen::MatrixXd B(p, 3);
   auto gain = [&](const Eigen::LLT<Eigen::MatrixXd>& llt, int k) {
     // log det(M + R_k^T R_k) - log det(M) = log det(I3 + R_k M^-1 R_k^T)
@@ -737,12 +785,52 @@ std::vector<int> d_optimal_poses(const HybridModel& m, const std::vector<hyb::Hy
     }
     if (!improved) break;
   }
-  summary.candidates = K;
-  summary.selected = n;
-  summary.log_det_selected = log_det_spd(M);
-  summary.d_efficiency_gain = std::exp((summary.log_det_selected - summary.log_det_first) / p);
-  std::sort(chosen.begin(), chosen.end());
-  return chosen;
+  return finish_exchange(x, K, p, summary);
+}
+
+std::vector<int> e_optimal_poses(const HybridModel& m, const std::vector<hyb::HybridJoints>& candidates, int n,
+                                 DesignSummary& summary, int max_passes) {
+  summary = DesignSummary{};
+  const int K = static_cast<int>(candidates.size());
+  std::vector<Eigen::MatrixXd> R;
+  if (n < 1 || n > K || !design_rows(m, candidates, summary, R)) return {};
+  const int p = static_cast<int>(R.front().cols());
+  Exchange x = start_exchange(R, n, p, summary);
+  constexpr int kTry = 8;  // candidates tried exactly per chosen pose
+  std::vector<std::pair<double, int>> score(static_cast<std::size_t>(K));
+  for (int pass = 0; pass < max_passes; ++pass) {
+    ++summary.passes;
+    bool improved = false;
+    for (int s = 0; s < n; ++s) {
+      const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(x.M);
+      const Eigen::VectorXd v = es.eigenvectors().col(0);
+      const int i = x.chosen[static_cast<std::size_t>(s)];
+      const Eigen::MatrixXd Mi = x.M - R[static_cast<std::size_t>(i)].transpose() * R[static_cast<std::size_t>(i)];
+      int m_out = 0;
+      for (int k = 0; k < K; ++k)
+        if (!x.in[static_cast<std::size_t>(k)])
+          score[static_cast<std::size_t>(m_out++)] = {-(R[static_cast<std::size_t>(k)] * v).squaredNorm(), k};
+      const int tries = std::min(kTry, m_out);
+      std::partial_sort(score.begin(), score.begin() + tries, score.begin() + m_out);
+      double best = es.eigenvalues()(0) * (1.0 + 1e-9);
+      int best_k = -1;
+      for (int t = 0; t < tries; ++t) {
+        const int k = score[static_cast<std::size_t>(t)].second;
+        const double e =
+            min_eigenvalue(Mi + R[static_cast<std::size_t>(k)].transpose() * R[static_cast<std::size_t>(k)]);
+        if (e > best) best = e, best_k = k;
+      }
+      if (best_k < 0) continue;
+      x.in[static_cast<std::size_t>(i)] = 0;
+      x.in[static_cast<std::size_t>(best_k)] = 1;
+      x.chosen[static_cast<std::size_t>(s)] = best_k;
+      x.M = Mi + R[static_cast<std::size_t>(best_k)].transpose() * R[static_cast<std::size_t>(best_k)];
+      ++summary.exchanges;
+      improved = true;
+    }
+    if (!improved) break;
+  }
+  return finish_exchange(x, K, p, summary);
 }
 
 }  // namespace pivot::calib

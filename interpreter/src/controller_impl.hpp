@@ -34,6 +34,7 @@
 #include "pivot/interp/twp.hpp"
 #include "pivot/kinematics/arc.hpp"
 #include "pivot/kinematics/euler.hpp"
+#include "pivot/kinematics/hybrid_transform.hpp"
 #include "pivot/kinematics/kinematics.hpp"
 #include "pivot/kinematics/pivot.hpp"
 #include "cutter_comp.hpp"
@@ -452,6 +453,29 @@ struct Controller::Impl {
   bool finish_skip(BlockPlan& p, int column);
   bool dprnt(const Block& b);
 
+  // ---- a hybrid machine's kinematic transformation (modes/hybrid.cpp) ----
+  /// The controller's model of a hybrid machine (Options::hybrid), or null.
+  const kin::hybrid::HybridModel* hybrid() const { return options.hybrid.get(); }
+  /// The tool pose (table frame; axis tip -> holder) at the axes q with a
+  /// tool of length L: FK of the serial model `bel`, or on a hybrid machine
+  /// the transformation's (q = its Cartesian X Y Z A C).
+  kin::ToolPose tip_pose(const kin::MachineModel& bel, const kin::Joints& q, double L) const;
+  /// Hybrid machine: the Cartesian axes q that put the tip of a tool of
+  /// length L at `tip` (table = base frame), with the rotaries of q kept
+  /// (axis_to_holder null) or solved for that tool axis (tip -> holder).
+  /// PV0006 at `column` when the legs cannot reach it.
+  bool hybrid_place(const Eigen::Vector3d& tip, double L, const Eigen::Vector3d* axis_to_holder, kin::Joints& q,
+                    int column);
+  /// The same without the alarm: the status of the placement (q unchanged unless Ok).
+  kin::hybrid::HybridStatus place_hybrid(const Eigen::Vector3d& tip, double L, const Eigen::Vector3d* axis_to_holder,
+                                         kin::Joints& q) const;
+  /// Hybrid machine: samples the planned motion `mo` at 1 mm / 1 deg through
+  /// the transformation's IK (PV0006 at the block for the first pose outside
+  /// the legs' or the wrist's strokes, a passive joint's range, or without a
+  /// closure) and fills its drive positions. No-op on a serial machine.
+  bool check_workspace(Motion& mo, int column);
+  static constexpr double kWorkspaceStepMm = 1.0, kWorkspaceStepDeg = 1.0;
+
   // ---- five-axis modes (modes/*.cpp) ----
   const kin::MachineModel& p1970x() const { return five.params->p1970x_model(); }
   Eigen::Vector3d active_pivot(const ModalState& m) const {
@@ -514,6 +538,7 @@ struct Controller::Impl {
   bool setup_tw(BlockPlan& p, int code, const ResolvedWord* const* axis_word, const ResolvedWord* const* by_letter,
                 int column);
   bool plan_g53_1(BlockPlan& p, bool hold_tip, int column);
+  bool plan_g53_1_hybrid(BlockPlan& p, five_axis::TiltedPlane& tw, bool hold_tip, int column);
   /// A tool-tip motion of a mode from p.q to `target` along `path`, its
   /// tip travel `tip_dist` (mm) giving the feed time (modes/five_axis.cpp).
   bool finish_tip_motion(BlockPlan& p, MotionKind kind, const kin::Joints& target, double tip_dist, Path path,
@@ -764,6 +789,7 @@ struct Controller::Impl {
     mo.work_origin_mm = work_origin(p.modal, p.frame);
     mo.belief = &belief(p.modal);
     mo.path = path::Joint{};
+    mo.hybrid = hybrid();
   }
   /// The length of the tool in the spindle (Motion::physical_tool_length_mm):
   /// the applied length, except under G44, where H is the tool's length but

@@ -169,15 +169,21 @@ Controller::Impl::Step Controller::Impl::plan_cycle([[maybe_unused]] const Block
   long count = 0;
   kin::Joints q_end = p.q;
   Eigen::Vector3d tip_end = start;
-  const bool ok = walk_cycle(p, col,
-                             [&](MotionKind, const kin::Joints&, const kin::Joints& to, const Eigen::Vector3d&,
-                                 const Eigen::Vector3d& tip_to, double, double) {
-                               if (!check_limits(to, col)) return false;
-                               ++count;
-                               q_end = to;
-                               tip_end = tip_to;
-                               return true;
-                             });
+  const bool ok =
+      walk_cycle(p, col,
+                 [&](MotionKind kind, const kin::Joints& from, const kin::Joints& to, const Eigen::Vector3d& tip_from,
+                     const Eigen::Vector3d& tip_to, double dist, double dwell_s) {
+                   if (!check_limits(to, col)) return false;
+                   if (hybrid()) {  // the legs along the cycle's motions (modes/hybrid.cpp)
+                     Motion mo;
+                     make_cycle_motion(mo, p, kind, from, to, tip_from, tip_to, dist, dwell_s);
+                     if (!check_workspace(mo, col)) return false;
+                   }
+                   ++count;
+                   q_end = to;
+                   tip_end = tip_to;
+                   return true;
+                 });
   if (!ok) return done(false);
   run.motions = count;
   p.q = q_end;
@@ -195,6 +201,11 @@ bool Controller::Impl::cycle_target(const BlockPlan& p, const Eigen::Vector3d& p
     const Eigen::Vector3d table = work_origin(m, p.frame) + tw.origin + tw.rotation * prog;
     q = p.cycle.q_start;
     tip = prog;
+    if (hybrid()) {  // through the transformation, the tool axis held after G53.1 (modes/hybrid.cpp)
+      const Eigen::Vector3d feature_z = tw.rotation.col(2);
+      return place_hybrid(table, length_for(m), tw.hold_axis ? &feature_z : nullptr, q) ==
+             kin::hybrid::HybridStatus::Ok;
+    }
     return kin::place_tip(p1970x(), table, length_for(m), q) <= 1e-6;
   }
   kin::Joints w = program_position(m, p.cycle.q_start, p.frame);
@@ -321,9 +332,14 @@ bool Controller::Impl::walk_cycle(const BlockPlan& p, int column, Emit&& emit) {
 }
 
 void Controller::Impl::make_cycle_motion(Motion& mo, const BlockPlan& p, MotionKind kind, const kin::Joints& from,
-                                         const kin::Joints& to, const Eigen::Vector3d& /*tip_from*/,
-                                         const Eigen::Vector3d& /*tip_to*/, double dist_mm, double dwell_s) const {
+                                         const kin::Joints& to, const Eigen::Vector3d& tip_from,
+                                         const Eigen::Vector3d& tip_to, double dist_mm, double dwell_s) const {
   fill_motion(mo, kind, from, to, p);
+  const auto* tw = std::get_if<five_axis::TiltedPlane>(&p.modal.five_axis);
+  if (hybrid() && tw && kind != MotionKind::Dwell) {  // the tip on the line in the feature frame (cycle_target)
+    const Eigen::Vector3d o = work_origin(p.modal, p.frame) + tw->origin;
+    mo.path = path::TipLinear{o + tw->rotation * tip_from, o + tw->rotation * tip_to};
+  }
   if (kind == MotionKind::Dwell) {
     mo.duration_s = dwell_s;
   } else if (kind == MotionKind::Rapid) {
@@ -341,6 +357,7 @@ void Controller::Impl::emit_cycle(const BlockPlan& p, MotionSink& sink) {
                  const Eigen::Vector3d& tip_to, double dist, double dwell_s) {
                Motion mo;
                make_cycle_motion(mo, p, kind, from, to, tip_from, tip_to, dist, dwell_s);
+               if (!check_workspace(mo, 1)) return false;  // fills the legs (checked in prepare: cannot fail)
                mo.start_time_s = time_s;
                time_s += mo.duration_s;
                ++summary.motions;

@@ -261,6 +261,10 @@ Controller::Impl::Step Controller::Impl::five_axis_modes([[maybe_unused]] const 
     long n = 0;
     if (!pw) return done(alarm(d.group_col[23], alarm::kIllegalOffsetNumber, "G54.2 needs P0..P8"));
     if (!int_word(pw, "G54.2 P", 0, offsets::kFixtureCount, n)) return done(false);
+    if (n > 0 && hybrid())
+      return done(alarm(d.group_col[23], alarm::kFiveAxisConflict,
+                        "G54.2 (rotary table dynamic fixture offset) needs a rotary table; this hybrid machine has "
+                        "none (its transformation is always on: docs/hybrid.md)"));
     if (std::holds_alternative<five_axis::TiltedPlane>(m.five_axis) || n > 0)
       if (const char* clash = five_axis::start_conflict(m.five_axis, kin::ProgrammingMode::Rtdfo))
         return done(alarm(d.group_col[23], alarm::kFiveAxisConflict, clash));

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "pivot/kinematics/hybrid_transform.hpp"
 #include "pivot/kinematics/kinematics.hpp"
 
 namespace pivot::interp {
@@ -47,13 +48,25 @@ struct Interpolate {
   }
   void operator()(const path::TipLinear& t) const {
     const Eigen::Vector3d tip = t.tip_start + u * (t.tip_end - t.tip_start);
-    kin::place_tip(*m.belief, tip, m.tool_length_mm, q);
+    place(tip);
   }
   void operator()(const path::TipArc& t) const {
     const double a = t.start_angle + u * t.sweep;
     const double r = t.radius_start + u * (t.radius_end - t.radius_start);
     const Eigen::Vector3d tip = t.center + r * (std::cos(a) * t.e1 + std::sin(a) * t.e2) + (u * t.rise) * t.e3;
-    kin::place_tip(*m.belief, tip, m.tool_length_mm, q);
+    place(tip);
+  }
+  // The tip at `tip` with the rotaries of q (their linear blend): the serial
+  // chain's linear axes, or a hybrid machine's tool point (its legs by the
+  // IK with the tool length; the controller checked the motion's samples).
+  void place(const Eigen::Vector3d& tip) const {
+    if (!m.hybrid) {
+      kin::place_tip(*m.belief, tip, m.tool_length_mm, q);
+      return;
+    }
+    const kin::hybrid::TipPlacement pl =
+        kin::hybrid::place_tip(*m.hybrid, tip, q(3), q(4), m.tool_length_mm, m.drives_start);
+    if (pl.status == kin::hybrid::HybridStatus::Ok) q.head<3>() = pl.cartesian.head<3>();
   }
   void operator()(const path::MachineLinear& l) const {
     const Eigen::Vector3d p = l.prog_start + u * (l.prog_end - l.prog_start) + l.origin;
@@ -95,6 +108,12 @@ void interpolate(const Motion& m, double u, kin::Joints& q) {
   }
   q = m.start + u * (m.end - m.start);
   std::visit(Interpolate{m, u, q}, m.path);
+}
+
+kin::hybrid::HybridIk drives_at(const Motion& m, double u, const kin::hybrid::HybridJoints& seed) {
+  kin::Joints q;
+  interpolate(m, u, q);
+  return kin::hybrid::drives(*m.hybrid, q, seed);
 }
 
 int subdivisions(const Motion& m, const kin::MachineModel& model, double step_mm, double step_rad) {

@@ -171,6 +171,7 @@ bool Controller::Impl::plan_motion(BlockPlan& p, int kind, const kin::Joints& ta
   }
   if (!std::isfinite(mo.duration_s))
     return alarm(column, alarm::kOverflow, "the motion's time overflows (a value too large for this move)");
+  if (!check_workspace(mo, column)) return false;  // a hybrid machine: the legs (modes/hybrid.cpp)
   p.q = target;
   ++p.motion_count;
   return true;

@@ -5,8 +5,6 @@
 #include <iterator>
 #include <numbers>
 
-#include "pivot/interp/alarms.hpp"
-
 namespace pivot::sim {
 
 namespace hyb = kin::hybrid;
@@ -38,11 +36,6 @@ void HybridOutput::write_header(const std::string& comment) {
   fmt::format_to(it, ",cmd_x,cmd_y,cmd_z,cmd_i,cmd_j,cmd_k,act_x,act_y,act_z,act_i,act_j,act_k,motion\n");
 }
 
-void HybridOutput::raise(const interp::Motion& m, const char* code, std::string message) {
-  alarm_ = Diagnostic{SourceLocation{m.file ? *m.file : std::string(), m.line, 1}, std::move(message), code,
-                      Severity::Error};
-}
-
 TipSample HybridOutput::tips(const interp::Motion& m, const kin::Joints& q) const {
   const kin::ToolPose c = hyb::tool_pose(nominal_, q, m.tool_length_mm);
   const kin::ToolPose a = hyb::tool_pose(actual_, q, m.physical_tool_length_mm);
@@ -68,29 +61,6 @@ void HybridOutput::row(const interp::Motion& m, const kin::Joints& q, double t) 
 }
 
 void HybridOutput::on_motion(const interp::Motion& m) {
-  if (alarm_) return;
-  if (!std::holds_alternative<interp::path::Joint>(m.path) && !std::holds_alternative<interp::path::Arc>(m.path)) {
-    raise(m, interp::alarm::kFiveAxisConflict,
-          "this five-axis mode (G43.4/G43.5, G54.2, an arc under G68.2) is not available on a hybrid machine: its "
-          "kinematic transformation is always on (X Y Z are the tool point, A C the wrist; docs/hybrid.md)");
-    return;
-  }
-  if (m.kind != interp::MotionKind::Dwell) {
-    const int n = interp::subdivisions(m, cartesian_, kCheckStepMm, kCheckStepDeg * kDeg);
-    hyb::HybridJoints seed = nominal_.control.home;
-    for (int j = 1; j <= n; ++j) {
-      interp::interpolate(m, static_cast<double>(j) / n, q_);
-      const hyb::HybridIk r = hyb::inverse(nominal_.control, q_.head<3>(), q_(3), q_(4), seed);
-      if (r.status != hyb::HybridStatus::Ok) {
-        raise(m, interp::alarm::kUnreachable,
-              fmt::format("the hybrid machine cannot reach X{:.4f} Y{:.4f} Z{:.4f} A{:.4f} C{:.4f} (tool point, "
-                          "base frame, mm / deg; {:.0f} % along the move): {}",
-                          q_(0), q_(1), q_(2), q_(3) / kDeg, q_(4) / kDeg, 100.0 * j / n, hyb::status_name(r.status)));
-        return;
-      }
-      seed = r.q;
-    }
-  }
   if (out_) {
     if (options_.endpoints_only || m.kind == interp::MotionKind::Dwell) {
       row(m, m.end, m.start_time_s + m.duration_s);

@@ -126,4 +126,100 @@ TEST(DOptimal, MeasuredGainOverTheSeedsPlanAtTheSameNumberOfDistances) {
   EXPECT_LT(rd.rms_after_um, 1.25 * rd.noise_floor_um);
 }
 
+// E-optimal: with 4 candidates outside the 12 chosen every swap is tried
+// exactly, so no single swap may raise the smallest eigenvalue. Oracle for
+// a subset's smallest eigenvalue: the D routine with no passes on that
+// subset first (the same information matrix, computed apart from the
+// E exchange).
+TEST(EOptimal, NoSingleSwapRaisesTheSmallestEigenvalue) {
+  const auto c = exechon();
+  calib::AacmmPlan plan;
+  plan.poses = 16;
+  plan.distances = 10;
+  calib::AacmmData d;
+  std::string err;
+  ASSERT_TRUE(calib::synthesize_aacmm(c.actual, plan, d, err)) << err;
+  const std::vector<hyb::HybridJoints> cand = joints(d);
+  const int n = 12;
+  calib::DesignSummary s;
+  const std::vector<int> chosen = calib::e_optimal_poses(c.nominal, cand, n, s);
+  ASSERT_EQ(static_cast<int>(chosen.size()), n);
+  EXPECT_GE(s.min_eig_selected, s.min_eig_first);
+  auto min_eig_of = [&](const std::vector<int>& subset) {
+    std::vector<hyb::HybridJoints> order;
+    std::vector<char> used(cand.size(), 0);
+    for (int i : subset) {
+      order.push_back(cand[static_cast<std::size_t>(i)]);
+      used[static_cast<std::size_t>(i)] = 1;
+    }
+    for (std::size_t k = 0; k < cand.size(); ++k)
+      if (!used[k]) order.push_back(cand[k]);
+    calib::DesignSummary t;
+    EXPECT_EQ(calib::d_optimal_poses(c.nominal, order, n, t, 0).size(), static_cast<std::size_t>(n));
+    return t.min_eig_first;
+  };
+  std::vector<int> first(n);
+  std::iota(first.begin(), first.end(), 0);
+  EXPECT_NEAR(min_eig_of(first), s.min_eig_first, 1e-9 * std::max(1.0, s.min_eig_first));
+  EXPECT_NEAR(min_eig_of(chosen), s.min_eig_selected, 1e-9 * std::max(1.0, s.min_eig_selected));
+  for (int out = 0; out < n; ++out)
+    for (int in = 0; in < static_cast<int>(cand.size()); ++in) {
+      if (std::find(chosen.begin(), chosen.end(), in) != chosen.end()) continue;
+      std::vector<int> swapped = chosen;
+      swapped[static_cast<std::size_t>(out)] = in;
+      EXPECT_LE(min_eig_of(swapped), s.min_eig_selected * (1.0 + 1e-6))
+          << "swap " << chosen[static_cast<std::size_t>(out)] << " -> " << in;
+    }
+}
+
+// The seed's plan against 102 E-optimal poses of 1000 candidates, same 2432
+// distances, same seed: the smallest eigenvalue of the design and the
+// identification's own sigmas (sandwich covariance on the distances).
+TEST(EOptimal, MeasuredGainOverTheSeedsPlanAtTheSameNumberOfDistances) {
+  const auto c = exechon();
+  calib::AacmmPlan random_plan;
+  calib::AacmmPlan e_plan = random_plan;
+  e_plan.design = calib::AacmmPlan::Design::EOptimal;
+  e_plan.candidates = 1000;
+  calib::AacmmData dr, de;
+  std::string err;
+  calib::DesignSummary design;
+  ASSERT_TRUE(calib::synthesize_aacmm(c.actual, random_plan, dr, err)) << err;
+  ASSERT_TRUE(calib::synthesize_aacmm(c.actual, e_plan, de, err, &c.nominal, &design)) << err;
+  ASSERT_EQ(de.poses.size(), 102u);
+  ASSERT_EQ(de.pairs.size(), 2432u);
+  calib::DistanceOptions opt;
+  opt.effect_loop = false;
+  calib::DistanceReport rr, re;
+  std::vector<pivot::Diagnostic> diags;
+  ASSERT_TRUE(calib::identify_distances(c.nominal, dr, opt, rr, diags));
+  ASSERT_TRUE(calib::identify_distances(c.nominal, de, opt, re, diags));
+  EXPECT_EQ(re.identified, rr.identified);
+  EXPECT_GT(design.min_eig_selected, design.min_eig_first);
+  std::cout << "[ design ] E-optimal: smallest eigenvalue " << design.min_eig_first << " -> " << design.min_eig_selected
+            << " (x" << design.min_eig_selected / design.min_eig_first << ", " << design.exchanges << " exchanges, "
+            << design.passes << " passes); condition number random " << rr.condition_number << ", E-optimal "
+            << re.condition_number << "\n";
+  double worst_r = 0.0, worst_e = 0.0, geo = 0.0;
+  int count = 0;
+  for (std::size_t k = 0; k < rr.parameters.size(); ++k) {
+    const calib::ParameterResult& a = rr.parameters[k];
+    const calib::ParameterResult& b = re.parameters[k];
+    ASSERT_EQ(a.index, b.index);
+    if (!a.estimated) continue;
+    std::cout << "[ design ] sigma " << hyb::kParamNames[static_cast<std::size_t>(a.index)] << ": " << a.sigma << " -> "
+              << b.sigma << "\n";
+    if (hyb::param_unit(a.index) == hyb::Unit::Mm)
+      worst_r = std::max(worst_r, a.sigma), worst_e = std::max(worst_e, b.sigma);
+    geo += std::log(b.sigma / a.sigma);
+    ++count;
+  }
+  geo = std::exp(geo / count);
+  std::cout << "[ design ] E-optimal / random: largest length sigma " << worst_r << " -> " << worst_e
+            << " mm, geometric mean sigma ratio " << geo << "\n";
+  EXPECT_LT(re.condition_number, rr.condition_number);
+  EXPECT_LT(worst_e, worst_r);
+  EXPECT_LT(re.rms_after_um, 1.25 * re.noise_floor_um);
+}
+
 }  // namespace

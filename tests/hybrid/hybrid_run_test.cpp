@@ -108,22 +108,22 @@ TEST(HybridRun, APoseOutsideTheWorkspaceIsAnAlarmAtItsBlock) {
   EXPECT_FALSE(fs::exists(tmp / "t.csv"));  // an alarmed run leaves no trace file
 }
 
-TEST(HybridRun, FiveAxisModesOfSerialMachinesAreRefused) {
+TEST(HybridRun, G54_2IsRefusedAtItsBlockAndG43_4RunsThroughTheTransformation) {
   TempDir tmp("pivot-hybrid-run");
-  // G43.4 / G54.2 drive a serial chain's tool axis: on the hybrid machine
-  // their first motion is an alarm (neither is silently run on the
-  // Cartesian axes).
-  for (const std::string block : {"G43.4 H1", "G54.2 P1"}) {
-    fs::remove(tmp / "t.csv");
-    pivot::test::write_file(tmp / "m.nc", "(MACHINE " + (kSource / "machines/exechon.yaml").string() +
-                                              ")\nG90 G0 X0 Y45. Z-1000.\n" + block + "\nG1 X1. F100.\nM30\n");
-    std::string out, err;
-    EXPECT_EQ(run(tmp / "m.nc", tmp / "t.csv", out, err), 1) << block;
-    EXPECT_TRUE(contains(err, "m.nc:3:") || contains(err, "m.nc:4:")) << err;
-    EXPECT_TRUE(contains(err, "error: PS")) << err;
-    EXPECT_FALSE(fs::exists(tmp / "t.csv")) << block;
-    EXPECT_TRUE(contains(err, "m.nc:4:1: error: PS5421")) << err;
-  }
+  // G54.2 needs a rotary table: refused by the controller at its code, no
+  // trace. G43.4 runs through the controller's transformation
+  // (tests/hybrid/hybrid_tcp_test.cpp checks its tips).
+  fs::remove(tmp / "t.csv");
+  pivot::test::write_file(tmp / "m.nc", "(MACHINE " + (kSource / "machines/exechon.yaml").string() +
+                                            ")\nG90 G0 X0 Y45. Z-1000.\nG54.2 P1\nG1 X1. F100.\nM30\n");
+  std::string out, err;
+  EXPECT_EQ(run(tmp / "m.nc", tmp / "t.csv", out, err), 1);
+  EXPECT_TRUE(contains(err, "m.nc:3:1: error: PS5421")) << err;
+  EXPECT_FALSE(fs::exists(tmp / "t.csv"));
+  pivot::test::write_file(tmp / "m.nc", "(MACHINE " + (kSource / "machines/exechon.yaml").string() +
+                                            ")\nG90 G0 X0 Y45. Z-1000.\nG43.4 H1\nG1 X1. A10. F100.\nG49\nM30\n");
+  EXPECT_EQ(run(tmp / "m.nc", tmp / "t.csv", out, err), 0) << err;
+  EXPECT_TRUE(fs::exists(tmp / "t.csv"));
 }
 
 // synth -> calibrate --apply (refused while locked, then through the lock)

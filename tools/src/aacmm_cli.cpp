@@ -190,7 +190,9 @@ int synth_command(std::ostream& out, std::ostream& err) {
   plan.distances = s.distances;
   plan.accuracy_mm = s.accuracy_mm;
   plan.seed = static_cast<std::uint64_t>(s.seed);
-  plan.design = s.synth_plan == "d-optimal" ? calib::AacmmPlan::Design::DOptimal : calib::AacmmPlan::Design::Random;
+  plan.design = s.synth_plan == "d-optimal"   ? calib::AacmmPlan::Design::DOptimal
+                : s.synth_plan == "e-optimal" ? calib::AacmmPlan::Design::EOptimal
+                                              : calib::AacmmPlan::Design::Random;
   plan.candidates = s.candidates;
   calib::AacmmData data;
   std::string why;
@@ -199,13 +201,14 @@ int synth_command(std::ostream& out, std::ostream& err) {
     err << "error: " << why << "\n";
     return kUsage;
   }
-  if (plan.design == calib::AacmmPlan::Design::DOptimal)
+  if (plan.design != calib::AacmmPlan::Design::Random)
     out << fmt::format(
-        "D-optimal: {} of {} candidate poses (chosen on the nominal model, {} identifiable parameters + 6 of the "
+        "{}-optimal: {} of {} candidate poses (chosen on the nominal model, {} identifiable parameters + 6 of the "
         "arm's placement), {} exchanges in {} passes, log det {:.2f} (the first {} = the random plan) -> {:.2f}, "
-        "D-efficiency x{:.3f}\n",
-        design.selected, design.candidates, design.identifiable.size(), design.exchanges, design.passes,
-        design.log_det_first, design.selected, design.log_det_selected, design.d_efficiency_gain);
+        "D-efficiency x{:.3f}, smallest eigenvalue {:.4g} -> {:.4g}\n",
+        plan.design == calib::AacmmPlan::Design::EOptimal ? 'E' : 'D', design.selected, design.candidates,
+        design.identifiable.size(), design.exchanges, design.passes, design.log_det_first, design.selected,
+        design.log_det_selected, design.d_efficiency_gain, design.min_eig_first, design.min_eig_selected);
   data.machine = cfg.name;
   if (!write_atomic(s.synth_out, calib::format_aacmm_csv(data), err)) return kInput;
   if (!s.synth_pairs.empty() && !write_atomic(s.synth_pairs, calib::format_pairs_csv(data), err)) return kInput;
@@ -292,9 +295,10 @@ void add_aacmm_commands(CLI::App& app, CLI::App* calibrate) {
   g->add_option("--seed", s.seed, "noise / pose seed (default 1)")->check(CLI::NonNegativeNumber);
   g->add_option("--plan", s.synth_plan,
                 "random (the seed's plan: the first --poses drawn) | d-optimal (--poses of --candidates drawn, chosen "
-                "by Fedorov exchange on det of the information matrix; docs/hybrid.md)")
-      ->check(CLI::IsMember({"random", "d-optimal"}));
-  g->add_option("--candidates", s.candidates, "with --plan d-optimal: candidate poses drawn (default 1000)")
+                "by Fedorov exchange on det of the information matrix) | e-optimal (the same on its smallest "
+                "eigenvalue; docs/hybrid.md)")
+      ->check(CLI::IsMember({"random", "d-optimal", "e-optimal"}));
+  g->add_option("--candidates", s.candidates, "with --plan d-optimal / e-optimal: candidate poses drawn (default 1000)")
       ->check(CLI::Range(2, 100000));
   g->add_option("--effects", s.synth_effects,
                 "effects added to the true machine, NAME=VALUE,...: sL1 sL2 sL3 (ppm), C0 (deg), or any of the 26");

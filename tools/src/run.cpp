@@ -347,6 +347,8 @@ int run_program(const RunRequest& rq, std::ostream& out, std::ostream& err) {
                                                              programmed_file, &traced);
   }
   interp::MotionSink& sink = programmed ? static_cast<interp::MotionSink&>(*programmed) : traced;
+  if (hybrid_run.nominal)  // the controller's kinematic transformation: its model of the tripod (docs/hybrid.md)
+    options.hybrid = std::shared_ptr<const kin::hybrid::HybridModel>(hybrid_run.nominal, &hybrid_run.nominal->control);
   interp::Controller controller(mc.nominal, store, options, param_access.get());
   std::unique_ptr<sim::VirtualProbe> probe;
   if (setup) {
@@ -361,10 +363,6 @@ int run_program(const RunRequest& rq, std::ostream& out, std::ostream& err) {
   LinePrinter printer(rq.dprnt ? &dprnt_file : nullptr, rq.dprnt_lines);
   controller.attach_print_device(&printer);
   bool ok = controller.run_file(rq.program.string(), sink, diags);
-  if (hybrid_out && hybrid_out->alarm()) {  // the first pose the legs cannot reach ends the run
-    diags.push_back(*hybrid_out->alarm());
-    ok = false;
-  }
   if (rq.dprnt && !dprnt_file.commit(error)) {  // also after an alarm, like a punched tape
     err << rq.dprnt->string() << ": error: " << error << '\n';
     ok = false;

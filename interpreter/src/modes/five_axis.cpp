@@ -60,6 +60,7 @@ bool Controller::Impl::finish_tip_motion(BlockPlan& p, MotionKind kind, const ki
     mo.feed_mm_per_min = f;
     mo.duration_s = (tip_dist > 1e-9 ? tip_dist : max_rotary_travel_deg(mo)) / f * 60.0;
   }
+  if (!check_workspace(mo, column)) return false;  // a hybrid machine: the legs (modes/hybrid.cpp)
   p.q = target;
   ++p.motion_count;
   return true;

@@ -3,7 +3,8 @@
 // frame (origin five_axis::Tcp::origin in the table frame; with No.
 // 19696#5 WKP = 1 the frame does not turn with the table). Refuses work
 // coordinate changes, G68 / G68.2 / G69, G54.2, G52, G92, G10, G28 and
-// G53.1 / G53.6 while on (PS5421).
+// G53.1 / G53.6 while on (PS5421). On a hybrid machine the tip and the
+// G43.5 tool axis go through its transformation (modes/hybrid.cpp).
 
 #include "../controller_impl.hpp"
 
@@ -14,9 +15,9 @@ five_axis::Tcp Controller::Impl::start_tcp(const BlockPlan& p, int code, const M
   t.code = code;
   t.length_mm = tcp_length(m);
   t.origin = work_origin(m, p.frame);
-  const kin::ToolPose tp = kin::tool_pose(p1970x(), p.q, t.length_mm);
+  const kin::ToolPose tp = tip_pose(p1970x(), p.q, t.length_mm);
   t.prog_tip = tp.tip - t.origin;
-  if (five.params->bit(19696, 5))  // WKP = 1: the work frame does not turn with the table
+  if (five.params->bit(19696, 5) && !hybrid())  // WKP = 1: the work frame does not turn with the table
     t.prog_tip = kin::machine_table<double>(p1970x(), p.q) * tp.tip - t.origin;
   t.tool_vector = tp.axis;
   return t;
@@ -70,6 +71,18 @@ bool Controller::Impl::plan_in_mode(BlockPlan& p, five_axis::Tcp& t, const ModeW
       if (v.norm() < 1e-12) return alarm(w.column, alarm::kFiveAxisConflict, "I J K is the zero vector");
       t.tool_vector = v.normalized();
     }
+  }
+  const MotionKind kind = m.motion == g::kG00 ? MotionKind::Rapid : MotionKind::Linear;
+  if (hybrid()) {  // the tip through the transformation; G43.5: A, C by the wrist's inverse (modes/hybrid.cpp)
+    const Eigen::Vector3d tip_start = tip_pose(bel, p.q, t.length_mm).tip;
+    if (!hybrid_place(tip_end, t.length_mm, t.code == g::kG43_5 ? &t.tool_vector : nullptr, target, w.column) ||
+        !finish_tip_motion(p, kind, target, (tip_end - tip_start).norm(), path::TipLinear{tip_start, tip_end},
+                           w.column))
+      return false;
+    t.prog_tip = prog;
+    return true;
+  }
+  if (t.code == g::kG43_5) {
     kin::IkResult r = kin::inverse(bel, tip_end, t.tool_vector, t.length_mm, p.q);
     if (r.status == kin::IkStatus::Unreachable)
       return alarm(w.column, alarm::kUnreachable,
@@ -85,7 +98,6 @@ bool Controller::Impl::plan_in_mode(BlockPlan& p, five_axis::Tcp& t, const ModeW
   if (kin::place_tip(bel, tip_end_table, t.length_mm, target) > 1e-6)
     return alarm(w.column, alarm::kUnreachable, "the tool tip cannot be placed there with these rotary angles");
   const Eigen::Vector3d tip_start = kin::tool_pose(bel, p.q, t.length_mm).tip;
-  const MotionKind kind = m.motion == g::kG00 ? MotionKind::Rapid : MotionKind::Linear;
   const bool ok = wkp ? finish_tip_motion(p, kind, target, (prog - t.prog_tip).norm(),
                                           path::MachineLinear{t.prog_tip, prog, t.origin}, w.column)
                       : finish_tip_motion(p, kind, target, (tip_end_table - tip_start).norm(),

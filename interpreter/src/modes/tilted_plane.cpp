@@ -29,18 +29,24 @@ bool Controller::Impl::plan_in_mode(BlockPlan& p, five_axis::TiltedPlane& tw, co
   const Eigen::Vector3d origin = work_origin(m, p.frame);
   auto to_table = [&](const Eigen::Vector3d& f) -> Eigen::Vector3d { return origin + tw.origin + tw.rotation * f; };
   const double L = length_for(m);
-  const Eigen::Vector3d tip_start = kin::tool_pose(bel, p.q, L).tip;
+  const Eigen::Vector3d tip_start = tip_pose(bel, p.q, L).tip;
   const Eigen::Vector3d tip_end = to_table(prog);
   kin::Joints target = p.q;
-  if (kin::place_tip(bel, tip_end, L, target) > 1e-6)
+  const Eigen::Vector3d feature_z = tw.rotation.col(2);
+  if (hybrid()) {
+    if (!hybrid_place(tip_end, L, tw.hold_axis ? &feature_z : nullptr, target, column)) return false;
+  } else if (kin::place_tip(bel, tip_end, L, target) > 1e-6) {
     return alarm(column, alarm::kUnreachable, "the tool tip cannot be placed there with the present rotary angles");
+  }
   MotionKind kind = m.motion == g::kG00   ? MotionKind::Rapid
                     : m.motion == g::kG01 ? MotionKind::Linear
                     : m.motion == g::kG02 ? MotionKind::ArcCw
                                           : MotionKind::ArcCcw;
   if (kind == MotionKind::Rapid || kind == MotionKind::Linear) {
-    // rotaries fixed, linear tool chain: joint interpolation is the straight line
-    if (!finish_tip_motion(p, kind, target, (tip_end - tip_start).norm(), path::Joint{}, column)) return false;
+    // Serial: rotaries fixed, linear tool chain: joint interpolation is the
+    // straight line. Hybrid: the tip is placed per sample (the platform tilts).
+    const Path line = hybrid() ? Path(path::TipLinear{tip_start, tip_end}) : Path(path::Joint{});
+    if (!finish_tip_motion(p, kind, target, (tip_end - tip_start).norm(), line, column)) return false;
     tw.prog_tip = prog;
     return true;
   }
@@ -116,7 +122,7 @@ bool Controller::Impl::setup_tw(BlockPlan& p, int code, const ResolvedWord* cons
   const kin::MachineModel& bel = p1970x();
   const double L = length_for(m);
   const Eigen::Vector3d origin_w = work_origin(m, p.frame);
-  const kin::ToolPose now = kin::tool_pose(bel, p.q, L);
+  const kin::ToolPose now = tip_pose(bel, p.q, L);
   auto lin = [&](char l, double dflt) {
     const ResolvedWord* w = word(l);
     return w ? length_mm(*w, m) : dflt;
@@ -203,6 +209,7 @@ bool Controller::Impl::plan_g53_1(BlockPlan& p, bool hold_tip, int column) {
   if (!tw)
     return alarm(column, alarm::kFiveAxisConflict,
                  std::string(hold_tip ? "G53.6" : "G53.1") + " needs an active G68.2 plane");
+  if (hybrid()) return plan_g53_1_hybrid(p, *tw, hold_tip, column);
   const kin::MachineModel& bel = p1970x();
   const double L = length_for(m);
   const kin::ToolPose now = kin::tool_pose(bel, p.q, L);
@@ -234,6 +241,28 @@ bool Controller::Impl::plan_g53_1(BlockPlan& p, bool hold_tip, int column) {
     return false;
   const Eigen::Vector3d origin_w = work_origin(m, p.frame);
   tw->prog_tip = tw->rotation.transpose() * (tip_end - origin_w - tw->origin);
+  return true;
+}
+
+// A hybrid machine: the tool axis along the feature Z through the
+// transformation. G53.1 holds the tool point (the Cartesian X Y Z; the tip
+// of a tool of length L swings with the wrist, as on a head-head machine),
+// G53.6 the tool tip; from then on the plane's points keep that axis.
+bool Controller::Impl::plan_g53_1_hybrid(BlockPlan& p, five_axis::TiltedPlane& tw, bool hold_tip, int column) {
+  const ModalState& m = p.modal;
+  const double L = length_for(m);
+  const kin::ToolPose now = tip_pose(p1970x(), p.q, L);
+  const Eigen::Vector3d axis = tw.rotation.col(2);
+  kin::Joints target = p.q;
+  const Eigen::Vector3d point = xyz(p.q);
+  if (!hybrid_place(hold_tip ? now.tip : point, hold_tip ? L : 0.0, &axis, target, column)) return false;
+  const Eigen::Vector3d tip_end = hold_tip ? now.tip : tip_pose(p1970x(), target, L).tip;
+  const double dist = (tip_end - now.tip).norm();
+  if (!(hold_tip ? finish_tip_motion(p, MotionKind::Rapid, target, dist, path::TipLinear{now.tip, tip_end}, column)
+                 : finish_tip_motion(p, MotionKind::Rapid, target, dist, path::Joint{}, column)))
+    return false;
+  tw.hold_axis = true;
+  tw.prog_tip = tw.rotation.transpose() * (tip_end - work_origin(m, p.frame) - tw.origin);
   return true;
 }
 

@@ -86,7 +86,8 @@ struct AacmmPlan {
   /// the Random plan), then `poses` of them chosen by d_optimal_poses on
   /// the design model (synthesize_aacmm's `design_model`: the nominal, what
   /// the experimenter knows), then the pairs drawn among those.
-  enum class Design { Random, DOptimal } design = Design::Random;
+  /// EOptimal: the same with e_optimal_poses.
+  enum class Design { Random, DOptimal, EOptimal } design = Design::Random;
   int candidates = 1000;
 };
 
@@ -104,6 +105,9 @@ struct DesignSummary {
   double log_det_first = 0.0, log_det_selected = 0.0;
   /// (det selected / det first)^(1/p): the D-efficiency gain per parameter.
   double d_efficiency_gain = 1.0;
+  /// The smallest eigenvalue of the same information matrix, first and
+  /// chosen poses (the E criterion; both designs report it).
+  double min_eig_first = 0.0, min_eig_selected = 0.0;
 };
 
 /// Chooses `n` of the candidate joint vectors maximising det of the
@@ -114,6 +118,16 @@ struct DesignSummary {
 /// `max_passes` sweeps). Returns the chosen indices in increasing order;
 /// empty when a candidate does not close on `m` or n is out of range.
 std::vector<int> d_optimal_poses(const hyb::HybridModel& m, const std::vector<hyb::HybridJoints>& candidates, int n,
+                                 DesignSummary& summary, int max_passes = 8);
+
+/// The same selection on the E criterion: maximise the smallest eigenvalue
+/// of that information matrix (the worst-determined direction of the
+/// parameters). Exchange from the first n candidates: for each chosen pose,
+/// the 8 outside candidates with the largest first-order gain |R_k v|^2 (v
+/// the eigenvector of the smallest eigenvalue) are tried exactly and the
+/// best is swapped in when it raises the smallest eigenvalue (relative
+/// 1e-9); until a pass swaps nothing (at most `max_passes`).
+std::vector<int> e_optimal_poses(const hyb::HybridModel& m, const std::vector<hyb::HybridJoints>& candidates, int n,
                                  DesignSummary& summary, int max_passes = 8);
 
 /// Poses drawn on `truth` (rejecting any outside its workspace), points from

@@ -20,6 +20,7 @@
 #include "pivot/interp/motion.hpp"
 #include "pivot/interp/parameters.hpp"
 #include "pivot/interp/source.hpp"
+#include "pivot/kinematics/hybrid.hpp"
 #include "pivot/kinematics/model.hpp"
 #include "pivot/offsets/store.hpp"
 
@@ -117,6 +118,15 @@ struct Options {
   bool cycle_axis_by_plane = true;
   /// No. 5200#0 G84: true -> G84 / G74 are always rigid tapping (no M29).
   bool rigid_tap_without_m29 = false;
+  /// A hybrid (parallel) machine (docs/hybrid.md): the controller's
+  /// kinematic transformation, its model of the machine. The controller's
+  /// MachineModel is then the Cartesian X Y Z A C of
+  /// kin::hybrid::cartesian_model; every motion is checked through this
+  /// model's IK to the leg lengths at the block (alarm PV0006 outside the
+  /// workspace), carries its drive positions (Motion::drives_*), and G43.4 /
+  /// G43.5 / G68.2 + G53.1 place the tool tip and axis through it. Null: a
+  /// serial machine.
+  std::shared_ptr<const kin::hybrid::HybridModel> hybrid;
 };
 
 /// Canned-cycle data (group 09), kept from block to block until G80 or a

@@ -51,6 +51,11 @@ struct TiltedPlane {
   Eigen::Vector3d origin = Eigen::Vector3d::Zero();
   /// Last programmed tool tip (feature frame).
   Eigen::Vector3d prog_tip = Eigen::Vector3d::Zero();
+  /// A hybrid machine after G53.1 / G53.6: every tip of the plane is placed
+  /// with the tool axis along the feature Z (the wrist's A, C solved per
+  /// point: the platform's parasitic tilt changes along a move). Serial
+  /// machines keep their rotaries where G53.1 put them.
+  bool hold_axis = false;
 };
 
 /// The active mode. The order of the alternatives is the order of

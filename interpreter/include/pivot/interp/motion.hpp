@@ -8,6 +8,7 @@
 #include <utility>
 #include <variant>
 
+#include "pivot/kinematics/hybrid.hpp"
 #include "pivot/kinematics/model.hpp"
 
 namespace pivot::interp {
@@ -102,6 +103,16 @@ struct Motion {
   const kin::MachineModel* belief = nullptr;
   /// How the axes move between start and end.
   Path path;
+  /// A hybrid (parallel) machine (docs/hybrid.md): the controller's
+  /// kinematic transformation, null on a serial machine. `start` / `end` are
+  /// then its Cartesian X Y Z (the tool point, base frame) A C, and
+  /// `drives_start` / `drives_end` the drive positions L1 L2 L3 (mm) A C
+  /// (rad) the transformation gives there (checked over the whole motion by
+  /// the controller: a motion that leaves the workspace is never emitted).
+  /// The tool-tip paths (TipLinear, TipArc) are placed through it.
+  const kin::hybrid::HybridModel* hybrid = nullptr;
+  kin::hybrid::HybridJoints drives_start = kin::hybrid::HybridJoints::Zero();
+  kin::hybrid::HybridJoints drives_end = kin::hybrid::HybridJoints::Zero();
 
   /// A motion along `path` from `start` to `end` (the other fields are the
   /// block's context: source, lengths, frame, belief, feed and time).
@@ -143,6 +154,12 @@ class MotionSink {
 /// control's interpolation: linear in every axis for G00/G01, along the
 /// (spiral) arc in the plane axes for G02/G03 with the other axes linear.
 void interpolate(const Motion& m, double u, kin::Joints& q);
+
+/// A hybrid machine's drive positions (L1 L2 L3 mm, A C rad) at fraction `u`
+/// of the motion: the axes at u (interpolate), then the IK of the
+/// controller's transformation from `seed` (a nearby drive vector:
+/// the previous sample's, or drives_start). `m.hybrid` must be set.
+kin::hybrid::HybridIk drives_at(const Motion& m, double u, const kin::hybrid::HybridJoints& seed);
 
 /// Number of sub-steps so that no step exceeds `step_mm` of linear travel
 /// (arc length for arcs) nor `step_rad` of any rotary axis; at least 1.
