@@ -665,8 +665,6 @@ std::vector<int> finish_exchange(Exchange& x, int K, int p, DesignSummary& summa
   return x.chosen;
 }
 
-}  // namespace
-
 // The design's rows: per candidate R_k = d tool point_k / d (identifiable
 // parameters, arm placement), 3 x p, columns scaled to unit norm over the
 // candidates (summary.identifiable filled). False when a candidate does not
@@ -737,49 +735,31 @@ bool design_rows(const HybridModel& m, const std::vector<hyb::HybridJoints>& can
   return true;
 }
 
-std::vector<int> d_optimal_poses(const HybridModel& m, const std::vector<hyb::HybridJoints>& candidates, int n,
-                                 DesignSummary& summary, int max_passes) {
+// The exchange of both designs: from the first n candidates (the random
+// plan), each chosen pose in turn is replaced by the candidate
+// `best_swap(x, Mi, i)` returns (Mi: the information without pose i; -1:
+// keep it), until a pass swaps nothing or after max_passes passes.
+template <class BestSwap>
+std::vector<int> exchange_design(const HybridModel& m, const std::vector<hyb::HybridJoints>& candidates, int n,
+                                 DesignSummary& summary, int max_passes, std::vector<Eigen::MatrixXd>& R,
+                                 BestSwap&& best_swap) {
   summary = DesignSummary{};
   const int K = static_cast<int>(candidates.size());
-  std::vector<Eigen::MatrixXd> R;
   if (n < 1 || n > K || !design_rows(m, candidates, summary, R)) return {};
   const int p = static_cast<int>(R.front().cols());
-  // Fedorov exchange from the first n candidates (the random plan).
   Exchange x = start_exchange(R, n, p, summary);
-  std::vector<int>& chosen = x.chosen;
-  std::vector<char>& in = x.in;
-  Eigen::MatrixXd& M = x.M;
-  Eigen::MatrixXd B(p, 3);
-  auto gain = [&](const Eigen::LLT<Eigen::MatrixXd>& llt, int k) {
-    // log det(M + R_k^T R_k) - log det(M) = log det(I3 + R_k M^-1 R_k^T)
-    B = llt.matrixL().solve(R[static_cast<std::size_t>(k)].transpose());
-    const Eigen::Matrix3d S = Eigen::Matrix3d::Identity() + B.transpose() * B;
-    return std::log(S.determinant());
-  };
   for (int pass = 0; pass < max_passes; ++pass) {
     ++summary.passes;
     bool improved = false;
     for (int s = 0; s < n; ++s) {
-      const int i = chosen[static_cast<std::size_t>(s)];
-      const Eigen::MatrixXd Mi = M - R[static_cast<std::size_t>(i)].transpose() * R[static_cast<std::size_t>(i)];
-      const Eigen::LLT<Eigen::MatrixXd> llt(Mi);
-      if (llt.info() != Eigen::Success) continue;
-      const double keep = gain(llt, i);
-      double best = keep + 1e-9;
-      int best_k = -1;
-      for (int k = 0; k < K; ++k) {
-        if (in[static_cast<std::size_t>(k)]) continue;
-        const double g = gain(llt, k);
-        if (g > best) {
-          best = g;
-          best_k = k;
-        }
-      }
-      if (best_k < 0) continue;
-      in[static_cast<std::size_t>(i)] = 0;
-      in[static_cast<std::size_t>(best_k)] = 1;
-      chosen[static_cast<std::size_t>(s)] = best_k;
-      M = Mi + R[static_cast<std::size_t>(best_k)].transpose() * R[static_cast<std::size_t>(best_k)];
+      const int i = x.chosen[static_cast<std::size_t>(s)];
+      const Eigen::MatrixXd Mi = x.M - R[static_cast<std::size_t>(i)].transpose() * R[static_cast<std::size_t>(i)];
+      const int k = best_swap(x, Mi, i);
+      if (k < 0) continue;
+      x.in[static_cast<std::size_t>(i)] = 0;
+      x.in[static_cast<std::size_t>(k)] = 1;
+      x.chosen[static_cast<std::size_t>(s)] = k;
+      x.M = Mi + R[static_cast<std::size_t>(k)].transpose() * R[static_cast<std::size_t>(k)];
       ++summary.exchanges;
       improved = true;
     }
@@ -788,49 +768,58 @@ std::vector<int> d_optimal_poses(const HybridModel& m, const std::vector<hyb::Hy
   return finish_exchange(x, K, p, summary);
 }
 
+}  // namespace
+
+std::vector<int> d_optimal_poses(const HybridModel& m, const std::vector<hyb::HybridJoints>& candidates, int n,
+                                 DesignSummary& summary, int max_passes) {
+  std::vector<Eigen::MatrixXd> R;
+  Eigen::MatrixXd B;
+  auto gain = [&](const Eigen::LLT<Eigen::MatrixXd>& llt, int k) {
+    // log det(M + R_k^T R_k) - log det(M) = log det(I3 + R_k M^-1 R_k^T)
+    B = llt.matrixL().solve(R[static_cast<std::size_t>(k)].transpose());
+    const Eigen::Matrix3d S = Eigen::Matrix3d::Identity() + B.transpose() * B;
+    return std::log(S.determinant());
+  };
+  return exchange_design(m, candidates, n, summary, max_passes, R,
+                         [&](const Exchange& x, const Eigen::MatrixXd& Mi, int i) {
+                           const Eigen::LLT<Eigen::MatrixXd> llt(Mi);
+                           if (llt.info() != Eigen::Success) return -1;
+                           double best = gain(llt, i) + 1e-9;
+                           int best_k = -1;
+                           for (int k = 0; k < static_cast<int>(R.size()); ++k) {
+                             if (x.in[static_cast<std::size_t>(k)]) continue;
+                             const double g = gain(llt, k);
+                             if (g > best) best = g, best_k = k;
+                           }
+                           return best_k;
+                         });
+}
+
 std::vector<int> e_optimal_poses(const HybridModel& m, const std::vector<hyb::HybridJoints>& candidates, int n,
                                  DesignSummary& summary, int max_passes) {
-  summary = DesignSummary{};
-  const int K = static_cast<int>(candidates.size());
-  std::vector<Eigen::MatrixXd> R;
-  if (n < 1 || n > K || !design_rows(m, candidates, summary, R)) return {};
-  const int p = static_cast<int>(R.front().cols());
-  Exchange x = start_exchange(R, n, p, summary);
   constexpr int kTry = 8;  // candidates tried exactly per chosen pose
-  std::vector<std::pair<double, int>> score(static_cast<std::size_t>(K));
-  for (int pass = 0; pass < max_passes; ++pass) {
-    ++summary.passes;
-    bool improved = false;
-    for (int s = 0; s < n; ++s) {
-      const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(x.M);
-      const Eigen::VectorXd v = es.eigenvectors().col(0);
-      const int i = x.chosen[static_cast<std::size_t>(s)];
-      const Eigen::MatrixXd Mi = x.M - R[static_cast<std::size_t>(i)].transpose() * R[static_cast<std::size_t>(i)];
-      int m_out = 0;
-      for (int k = 0; k < K; ++k)
-        if (!x.in[static_cast<std::size_t>(k)])
-          score[static_cast<std::size_t>(m_out++)] = {-(R[static_cast<std::size_t>(k)] * v).squaredNorm(), k};
-      const int tries = std::min(kTry, m_out);
-      std::partial_sort(score.begin(), score.begin() + tries, score.begin() + m_out);
-      double best = es.eigenvalues()(0) * (1.0 + 1e-9);
-      int best_k = -1;
-      for (int t = 0; t < tries; ++t) {
-        const int k = score[static_cast<std::size_t>(t)].second;
-        const double e =
-            min_eigenvalue(Mi + R[static_cast<std::size_t>(k)].transpose() * R[static_cast<std::size_t>(k)]);
-        if (e > best) best = e, best_k = k;
-      }
-      if (best_k < 0) continue;
-      x.in[static_cast<std::size_t>(i)] = 0;
-      x.in[static_cast<std::size_t>(best_k)] = 1;
-      x.chosen[static_cast<std::size_t>(s)] = best_k;
-      x.M = Mi + R[static_cast<std::size_t>(best_k)].transpose() * R[static_cast<std::size_t>(best_k)];
-      ++summary.exchanges;
-      improved = true;
-    }
-    if (!improved) break;
-  }
-  return finish_exchange(x, K, p, summary);
+  std::vector<Eigen::MatrixXd> R;
+  std::vector<std::pair<double, int>> score;
+  return exchange_design(
+      m, candidates, n, summary, max_passes, R, [&](const Exchange& x, const Eigen::MatrixXd& Mi, int) {
+        const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(x.M);
+        const Eigen::VectorXd v = es.eigenvectors().col(0);
+        score.clear();
+        for (int k = 0; k < static_cast<int>(R.size()); ++k)
+          if (!x.in[static_cast<std::size_t>(k)])
+            score.emplace_back(-(R[static_cast<std::size_t>(k)] * v).squaredNorm(), k);
+        const int tries = std::min(kTry, static_cast<int>(score.size()));
+        std::partial_sort(score.begin(), score.begin() + tries, score.end());
+        double best = es.eigenvalues()(0) * (1.0 + 1e-9);
+        int best_k = -1;
+        for (int t = 0; t < tries; ++t) {
+          const int k = score[static_cast<std::size_t>(t)].second;
+          const double e =
+              min_eigenvalue(Mi + R[static_cast<std::size_t>(k)].transpose() * R[static_cast<std::size_t>(k)]);
+          if (e > best) best = e, best_k = k;
+        }
+        return best_k;
+      });
 }
 
 }  // namespace pivot::calib

@@ -32,69 +32,102 @@ std::vector<hyb::HybridJoints> joints(const calib::AacmmData& d) {
   return q;
 }
 
-TEST(DOptimal, NoSingleSwapImprovesTheChosenSetAndTheStartIsTheRandomPlan) {
-  const auto c = exechon();
+// The candidates of a small plan: the first 16 poses of the seed's draw.
+std::vector<hyb::HybridJoints> small_candidates(const pivot::machines::HybridConfig& c) {
   calib::AacmmPlan plan;
   plan.poses = 16;
   plan.distances = 10;
   calib::AacmmData d;
   std::string err;
-  ASSERT_TRUE(calib::synthesize_aacmm(c.actual, plan, d, err)) << err;
-  const std::vector<hyb::HybridJoints> cand = joints(d);
+  EXPECT_TRUE(calib::synthesize_aacmm(c.actual, plan, d, err)) << err;
+  return joints(d);
+}
+
+// The design figures of `subset` of `cand` (n = its size) on the same
+// scaling, computed apart from any exchange: that subset first, no passes.
+calib::DesignSummary subset_summary(const pivot::machines::HybridConfig& c, const std::vector<hyb::HybridJoints>& cand,
+                                    const std::vector<int>& subset) {
+  std::vector<hyb::HybridJoints> order;
+  std::vector<char> used(cand.size(), 0);
+  for (int i : subset) {
+    order.push_back(cand[static_cast<std::size_t>(i)]);
+    used[static_cast<std::size_t>(i)] = 1;
+  }
+  for (std::size_t k = 0; k < cand.size(); ++k)
+    if (!used[k]) order.push_back(cand[k]);
+  calib::DesignSummary t;
+  EXPECT_EQ(calib::d_optimal_poses(c.nominal, order, static_cast<int>(subset.size()), t, 0).size(), subset.size());
+  return t;
+}
+
+// Every single swap of a chosen pose for an outside candidate: the
+// criterion `value_of(swapped set)` stays at most `bound`.
+template <class ValueOf>
+void expect_no_better_swap(const std::vector<int>& chosen, int candidates, ValueOf&& value_of, double bound) {
+  for (std::size_t out = 0; out < chosen.size(); ++out)
+    for (int in = 0; in < candidates; ++in) {
+      if (std::find(chosen.begin(), chosen.end(), in) != chosen.end()) continue;
+      std::vector<int> swapped = chosen;
+      swapped[out] = in;
+      EXPECT_LE(value_of(swapped), bound) << "swap " << chosen[out] << " -> " << in;
+    }
+}
+
+TEST(DOptimal, NoSingleSwapImprovesTheChosenSetAndTheStartIsTheRandomPlan) {
+  const auto c = exechon();
+  const std::vector<hyb::HybridJoints> cand = small_candidates(c);
   const int n = 12;
   calib::DesignSummary s;
   const std::vector<int> chosen = calib::d_optimal_poses(c.nominal, cand, n, s);
   ASSERT_EQ(static_cast<int>(chosen.size()), n);
   EXPECT_GE(s.log_det_selected, s.log_det_first);
-  // log det of any subset on the same scaling: that subset first, no passes.
-  auto log_det_of = [&](const std::vector<int>& subset) {
-    std::vector<hyb::HybridJoints> order;
-    std::vector<char> used(cand.size(), 0);
-    for (int i : subset) {
-      order.push_back(cand[static_cast<std::size_t>(i)]);
-      used[static_cast<std::size_t>(i)] = 1;
-    }
-    for (std::size_t k = 0; k < cand.size(); ++k)
-      if (!used[k]) order.push_back(cand[k]);
-    calib::DesignSummary t;
-    EXPECT_EQ(calib::d_optimal_poses(c.nominal, order, n, t, 0).size(), static_cast<std::size_t>(n));
-    return t.log_det_first;
-  };
+  auto log_det_of = [&](const std::vector<int>& subset) { return subset_summary(c, cand, subset).log_det_first; };
   std::vector<int> first(n);
   std::iota(first.begin(), first.end(), 0);
   EXPECT_NEAR(log_det_of(first), s.log_det_first, 1e-6);
   EXPECT_NEAR(log_det_of(chosen), s.log_det_selected, 1e-6);
-  for (int out = 0; out < n; ++out)
-    for (int in = 0; in < static_cast<int>(cand.size()); ++in) {
-      if (std::find(chosen.begin(), chosen.end(), in) != chosen.end()) continue;
-      std::vector<int> swapped = chosen;
-      swapped[static_cast<std::size_t>(out)] = in;
-      EXPECT_LE(log_det_of(swapped), s.log_det_selected + 1e-6)
-          << "swap " << chosen[static_cast<std::size_t>(out)] << " -> " << in;
-    }
+  expect_no_better_swap(chosen, static_cast<int>(cand.size()), log_det_of, s.log_det_selected + 1e-6);
+}
+
+// The seed's plan (defaults: 102 random poses, 2432 distances, 0.018 mm,
+// seed 1) and the same plan with its 102 poses chosen by `design` of 1000
+// candidates, both identified on the nominal without the effect loop.
+struct PlanComparison {
+  bool ok = false;
+  calib::DistanceReport random, optimal;
+  calib::DesignSummary design;
+};
+PlanComparison compare_plans(const pivot::machines::HybridConfig& c, calib::AacmmPlan::Design design) {
+  PlanComparison pc;
+  calib::AacmmPlan random_plan;
+  calib::AacmmPlan optimal_plan = random_plan;
+  optimal_plan.design = design;
+  optimal_plan.candidates = 1000;
+  calib::AacmmData dr, dd;
+  std::string err;
+  if (!calib::synthesize_aacmm(c.actual, random_plan, dr, err) ||
+      !calib::synthesize_aacmm(c.actual, optimal_plan, dd, err, &c.nominal, &pc.design)) {
+    ADD_FAILURE() << err;
+    return pc;
+  }
+  EXPECT_EQ(dd.poses.size(), 102u);
+  EXPECT_EQ(dd.pairs.size(), 2432u);
+  calib::DistanceOptions opt;
+  opt.effect_loop = false;
+  std::vector<pivot::Diagnostic> diags;
+  pc.ok = calib::identify_distances(c.nominal, dr, opt, pc.random, diags) &&
+          calib::identify_distances(c.nominal, dd, opt, pc.optimal, diags);
+  return pc;
 }
 
 // The seed's plan (102 random poses, 2432 distances) against 102 D-optimal
 // poses of 1000 candidates with the same 2432 distances, same seed, same run.
 TEST(DOptimal, MeasuredGainOverTheSeedsPlanAtTheSameNumberOfDistances) {
   const auto c = exechon();
-  calib::AacmmPlan random_plan;  // defaults: 102 poses, 2432 distances, 0.018 mm, seed 1
-  calib::AacmmPlan optimal_plan = random_plan;
-  optimal_plan.design = calib::AacmmPlan::Design::DOptimal;
-  optimal_plan.candidates = 1000;
-  calib::AacmmData dr, dd;
-  std::string err;
-  calib::DesignSummary design;
-  ASSERT_TRUE(calib::synthesize_aacmm(c.actual, random_plan, dr, err)) << err;
-  ASSERT_TRUE(calib::synthesize_aacmm(c.actual, optimal_plan, dd, err, &c.nominal, &design)) << err;
-  ASSERT_EQ(dd.poses.size(), 102u);
-  ASSERT_EQ(dd.pairs.size(), 2432u);
-  calib::DistanceOptions opt;
-  opt.effect_loop = false;
-  calib::DistanceReport rr, rd;
-  std::vector<pivot::Diagnostic> diags;
-  ASSERT_TRUE(calib::identify_distances(c.nominal, dr, opt, rr, diags));
-  ASSERT_TRUE(calib::identify_distances(c.nominal, dd, opt, rd, diags));
+  const PlanComparison pc = compare_plans(c, calib::AacmmPlan::Design::DOptimal);
+  ASSERT_TRUE(pc.ok);
+  const calib::DistanceReport &rr = pc.random, &rd = pc.optimal;
+  const calib::DesignSummary& design = pc.design;
   // The design's identifiable subset is the identification's (found apart).
   EXPECT_EQ(design.identifiable, rr.identified);
   EXPECT_EQ(rd.identified, rr.identified);
@@ -133,43 +166,18 @@ TEST(DOptimal, MeasuredGainOverTheSeedsPlanAtTheSameNumberOfDistances) {
 // E exchange).
 TEST(EOptimal, NoSingleSwapRaisesTheSmallestEigenvalue) {
   const auto c = exechon();
-  calib::AacmmPlan plan;
-  plan.poses = 16;
-  plan.distances = 10;
-  calib::AacmmData d;
-  std::string err;
-  ASSERT_TRUE(calib::synthesize_aacmm(c.actual, plan, d, err)) << err;
-  const std::vector<hyb::HybridJoints> cand = joints(d);
+  const std::vector<hyb::HybridJoints> cand = small_candidates(c);
   const int n = 12;
   calib::DesignSummary s;
   const std::vector<int> chosen = calib::e_optimal_poses(c.nominal, cand, n, s);
   ASSERT_EQ(static_cast<int>(chosen.size()), n);
   EXPECT_GE(s.min_eig_selected, s.min_eig_first);
-  auto min_eig_of = [&](const std::vector<int>& subset) {
-    std::vector<hyb::HybridJoints> order;
-    std::vector<char> used(cand.size(), 0);
-    for (int i : subset) {
-      order.push_back(cand[static_cast<std::size_t>(i)]);
-      used[static_cast<std::size_t>(i)] = 1;
-    }
-    for (std::size_t k = 0; k < cand.size(); ++k)
-      if (!used[k]) order.push_back(cand[k]);
-    calib::DesignSummary t;
-    EXPECT_EQ(calib::d_optimal_poses(c.nominal, order, n, t, 0).size(), static_cast<std::size_t>(n));
-    return t.min_eig_first;
-  };
+  auto min_eig_of = [&](const std::vector<int>& subset) { return subset_summary(c, cand, subset).min_eig_first; };
   std::vector<int> first(n);
   std::iota(first.begin(), first.end(), 0);
   EXPECT_NEAR(min_eig_of(first), s.min_eig_first, 1e-9 * std::max(1.0, s.min_eig_first));
   EXPECT_NEAR(min_eig_of(chosen), s.min_eig_selected, 1e-9 * std::max(1.0, s.min_eig_selected));
-  for (int out = 0; out < n; ++out)
-    for (int in = 0; in < static_cast<int>(cand.size()); ++in) {
-      if (std::find(chosen.begin(), chosen.end(), in) != chosen.end()) continue;
-      std::vector<int> swapped = chosen;
-      swapped[static_cast<std::size_t>(out)] = in;
-      EXPECT_LE(min_eig_of(swapped), s.min_eig_selected * (1.0 + 1e-6))
-          << "swap " << chosen[static_cast<std::size_t>(out)] << " -> " << in;
-    }
+  expect_no_better_swap(chosen, static_cast<int>(cand.size()), min_eig_of, s.min_eig_selected * (1.0 + 1e-6));
 }
 
 // The seed's plan against 102 E-optimal poses of 1000 candidates, same 2432
@@ -177,23 +185,10 @@ TEST(EOptimal, NoSingleSwapRaisesTheSmallestEigenvalue) {
 // identification's own sigmas (sandwich covariance on the distances).
 TEST(EOptimal, MeasuredGainOverTheSeedsPlanAtTheSameNumberOfDistances) {
   const auto c = exechon();
-  calib::AacmmPlan random_plan;
-  calib::AacmmPlan e_plan = random_plan;
-  e_plan.design = calib::AacmmPlan::Design::EOptimal;
-  e_plan.candidates = 1000;
-  calib::AacmmData dr, de;
-  std::string err;
-  calib::DesignSummary design;
-  ASSERT_TRUE(calib::synthesize_aacmm(c.actual, random_plan, dr, err)) << err;
-  ASSERT_TRUE(calib::synthesize_aacmm(c.actual, e_plan, de, err, &c.nominal, &design)) << err;
-  ASSERT_EQ(de.poses.size(), 102u);
-  ASSERT_EQ(de.pairs.size(), 2432u);
-  calib::DistanceOptions opt;
-  opt.effect_loop = false;
-  calib::DistanceReport rr, re;
-  std::vector<pivot::Diagnostic> diags;
-  ASSERT_TRUE(calib::identify_distances(c.nominal, dr, opt, rr, diags));
-  ASSERT_TRUE(calib::identify_distances(c.nominal, de, opt, re, diags));
+  const PlanComparison pc = compare_plans(c, calib::AacmmPlan::Design::EOptimal);
+  ASSERT_TRUE(pc.ok);
+  const calib::DistanceReport &rr = pc.random, &re = pc.optimal;
+  const calib::DesignSummary& design = pc.design;
   EXPECT_EQ(re.identified, rr.identified);
   EXPECT_GT(design.min_eig_selected, design.min_eig_first);
   std::cout << "[ design ] E-optimal: smallest eigenvalue " << design.min_eig_first << " -> " << design.min_eig_selected
