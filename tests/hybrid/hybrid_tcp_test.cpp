@@ -46,13 +46,10 @@ struct Outcome {
   std::string file;
 };
 
-// The program on exechon's Cartesian model with its transformation in the controller.
-Outcome run(const std::string& body) {
-  static pivot::test::TempDir tmp("pivot-hybrid-tcp");
-  static int n = 0;
+// The program in `file` on exechon's Cartesian model with its transformation in the controller.
+Outcome run_file(const std::string& file) {
   Outcome r;
-  r.file = (tmp / ("p" + std::to_string(n++) + ".nc")).string();
-  pivot::test::write_file(r.file, kHeader + body + "M30\n");
+  r.file = file;
   const pivot::machines::HybridRunConfig rc = pivot::machines::run_config(exechon(), exechon().nominal);
   pivot::offsets::Store store = pivot::test::make_store(rc.config.nominal);
   pivot::interp::Options o;
@@ -62,6 +59,15 @@ Outcome run(const std::string& body) {
   r.ok = c.run_file(r.file, rec, r.diags);
   r.motions = rec.motions;
   return r;
+}
+
+// The header above, `body`, M30.
+Outcome run(const std::string& body) {
+  static pivot::test::TempDir tmp("pivot-hybrid-tcp");
+  static int n = 0;
+  const std::string file = (tmp / ("p" + std::to_string(n++) + ".nc")).string();
+  pivot::test::write_file(file, kHeader + body + "M30\n");
+  return run_file(file);
 }
 
 std::string text(const std::vector<pivot::Diagnostic>& d) {
@@ -233,6 +239,17 @@ TEST(HybridTcp, G68_2DrillingOnExechonMakesHolesAlongTheFeatureZ) {
   const Eigen::Vector2d ac = wrist_closed_form(g531.drives_end, fz);
   EXPECT_NEAR(g531.end(3), ac(0), 1e-8);
   EXPECT_NEAR(wrapped(g531.end(4), ac(1)), 0.0, 1e-8);
+}
+
+// The shipped program (golden exechon_tcp): it runs, and its G43.5 block
+// ends hold the programmed tool axes (lines 18-20 of the file).
+TEST(HybridTcp, TheShippedTcpProgramRunsWithItsToolAxes) {
+  const Outcome r = run_file((fs::path(PIVOT_SOURCE_DIR) / "programs/hybrid/exechon_tcp.nc").string());
+  ASSERT_TRUE(r.ok) << text(r.diags);
+  const std::pair<int, Eigen::Vector3d> ends[] = {
+      {18, Eigen::Vector3d(0, -0.3, 1)}, {19, Eigen::Vector3d(-0.3, 0, 1)}, {20, Eigen::Vector3d(0, 0, 1)}};
+  for (const auto& [line, ijk] : ends)
+    EXPECT_LT(angle(-fk_tool(motion_of_line(r, line).drives_end).axis, ijk.normalized()), 1e-9) << line;
 }
 
 TEST(HybridTcp, G54_2IsRefusedAtItsCodeOnTheHybridMachine) {
