@@ -459,6 +459,9 @@ int run_program(const RunRequest& rq, std::ostream& out, std::ostream& err) {
   }
   RunOutputs o(mc);
   if (!open_outputs(rq, mc, rm.hybrid_run, o, err)) return 1;
+  if (rm.hybrid_run.nominal)  // the controller's kinematic transformation: its model of the tripod (docs/hybrid.md)
+    options.hybrid =
+        std::shared_ptr<const kin::hybrid::HybridModel>(rm.hybrid_run.nominal, &rm.hybrid_run.nominal->control);
   interp::Controller controller(mc.nominal, store, options, param_access.get());
   std::unique_ptr<sim::VirtualProbe> probe;
   if (rm.setup) {
@@ -468,10 +471,6 @@ int run_program(const RunRequest& rq, std::ostream& out, std::ostream& err) {
   LinePrinter printer(rq.dprnt ? &o.dprnt_file : nullptr, rq.dprnt_lines);
   controller.attach_print_device(&printer);
   bool ok = controller.run_file(rq.program.string(), *o.sink, diags);
-  if (o.hybrid_out && o.hybrid_out->alarm()) {  // the first pose the legs cannot reach ends the run
-    diags.push_back(*o.hybrid_out->alarm());
-    ok = false;
-  }
   std::string error;
   if (rq.dprnt && !o.dprnt_file.commit(error)) {  // also after an alarm, like a punched tape
     err << rq.dprnt->string() << ": error: " << error << '\n';
