@@ -141,6 +141,13 @@ inline constexpr GInfo kGCodes[] = {
     {684, 16, true},
     {531, 0, true},
     {536, 0, true},
+    {300, 0, true},   // G30 2nd-4th reference position (reference.cpp)
+    {500, 11, true},  // G50 / G51 scaling (scaling.cpp)
+    {510, 11, true},
+    {501, 22, true},  // G50.1 / G51.1 programmable mirror image (mirror.cpp)
+    {511, 22, true},
+    {150, 17, true},  // G15 / G16 polar coordinates (polar.cpp)
+    {160, 17, true},
     // known Fanuc codes not simulated (yet)
     {50, 0, false},
     {51, 0, false},
@@ -148,13 +155,10 @@ inline constexpr GInfo kGCodes[] = {
     {101, 0, false},
     {121, 0, false},
     {130, 0, false},
-    {150, 0, false},
-    {160, 0, false},
     {220, 0, false},
     {230, 0, false},
     {270, 0, false},
     {290, 0, false},
-    {300, 0, false},
     {310, 0, true},
     {330, 0, false},
     {410, 7, true},
@@ -164,9 +168,6 @@ inline constexpr GInfo kGCodes[] = {
     {460, 0, false},
     {470, 0, false},
     {480, 0, false},
-    {500, 0, false},
-    {510, 0, false},
-    {511, 0, false},
     {600, 0, false},
     {660, 0, false},
     {661, 0, false},
@@ -645,6 +646,35 @@ struct Controller::Impl {
     if (az >= 0) o.z() += reference_shift(m);
     return o;
   }
+  // ---- programmable transforms (mirror.cpp, scaling.cpp, polar.cpp) ----
+  // Program frame -> work frame: mirror image (G51.1), scaling (G51), then
+  // the G68 rotation [U: the order, docs/dialect.md]; and back.
+  void mirror(const ModalState& m, kin::Joints& p) const;               // self-inverse
+  void scale(const ModalState& m, kin::Joints& p, bool inverse) const;  // about the G51 centre
+  void program_to_work(const ModalState& m, kin::Joints& p) const {
+    mirror(m, p);
+    scale(m, p, false);
+    rotate(m, p, 1.0);
+  }
+  void work_to_program(const ModalState& m, kin::Joints& p) const {
+    rotate(m, p, -1.0);
+    scale(m, p, true);
+    mirror(m, p);
+  }
+  /// The factor the transforms put on a length along `axis` (mirror -1,
+  /// scale), and whether they reverse arcs and G41 / G42 in the plane (pa, pb).
+  double axis_factor(const ModalState& m, int axis) const;
+  /// A five-axis mode cannot start while a transform is on (transforms.cpp).
+  static const char* transform_clash(const ModalState& m) {
+    const ProgramTransforms& t = m.transforms;
+    return t.mirror_axes || t.scaling || t.polar
+               ? "a five-axis mode cannot start while mirror image (G51.1), scaling (G51) or polar coordinates "
+                 "(G16) are on; cancel them with G50.1 / G50 / G15 first"
+               : nullptr;
+  }
+  bool plane_flipped(const ModalState& m, int pa, int pb) const {
+    return (axis_factor(m, pa) < 0) != (axis_factor(m, pb) < 0);
+  }
   // G68: program frame -> work frame in the rotation plane
   void rotate(const ModalState& m, kin::Joints& p, double sign) const {
     if (m.rotation != g::kG68) return;
@@ -658,7 +688,7 @@ struct Controller::Impl {
     const kin::Joints o = origins(m, f);
     for (int i = 0; i < q.size(); ++i) p(i) = q(i) - o(i);
     if (az >= 0) p(az) -= tool_offset(az, m);
-    rotate(m, p, -1.0);
+    work_to_program(m, p);
     if (const Eigen::Vector3d* tip = five_axis::prog_tip(m.five_axis)) {
       if (ax >= 0) p(ax) = tip->x();
       if (ay >= 0) p(ay) = tip->y();
@@ -712,6 +742,14 @@ struct Controller::Impl {
   Step feed_spindle_tool_m(const Block& b, Decoded& d, BlockPlan& p);
   Step plane_definitions(const Block& b, Decoded& d, BlockPlan& p);
   Step group0(const Block& b, Decoded& d, BlockPlan& p);
+  Step transforms(const Block& b, Decoded& d, BlockPlan& p);  // STEP 8b: G50.1/G51.1, G50/G51, G15/G16
+  Step mirror_codes(Decoded& d, BlockPlan& p);                // mirror.cpp
+  Step scaling_codes(Decoded& d, BlockPlan& p);               // scaling.cpp
+  Step polar_codes(Decoded& d, BlockPlan& p);                 // polar.cpp
+  /// G16: the block's plane words as radius and angle (polar.cpp): rewrites
+  /// prog's plane axes; `base` is the program position the block starts from.
+  bool polar_point(const Decoded& d, BlockPlan& p, const kin::Joints& base, kin::Joints& prog);
+  Step reference_return(Decoded& d, BlockPlan& p);  // G28 / G30 P2-P4 (reference.cpp)
   // ---- canned cycles (cycles.cpp) ----
   bool cycle_modal(const Decoded& d, ModalState& m);          // STEP 4: cancel, G80, M29, G28 check
   Step plan_cycle(const Block& b, Decoded& d, BlockPlan& p);  // STEP 10 in cycle mode

@@ -315,7 +315,7 @@ bool Controller::Impl::cutter_comp(BlockPlan& p) {
   CompOutput& out = p.comp_out;
   out.routed = false;
   const ModalState& m = p.modal;
-  const int new_side = m.cutter == g::kG41 ? 1 : m.cutter == g::kG42 ? -1 : 0;
+  int new_side = m.cutter == g::kG41 ? 1 : m.cutter == g::kG42 ? -1 : 0;
   if (!comp.engaged() && new_side == 0) return true;
   const int column = words.empty() ? 1 : words.front().column;
   int g_col = column;
@@ -338,6 +338,7 @@ bool Controller::Impl::cutter_comp(BlockPlan& p) {
   const int pb = m.plane == g::kG17 ? ay : m.plane == g::kG18 ? ax : az;
   if (pa < 0 || pb < 0)
     return alarm(g_col, alarm::kIllegalPlaneAxis, "the compensation plane's axes are not on this machine");
+  if (plane_flipped(m, pa, pb)) new_side = -new_side;  // G51.1 / negative G51 scale: G41 and G42 swap
   if (comp.engaged() && comp.pa >= 0 && (comp.pa != pa || comp.pb != pb))
     return alarm(column, alarm::kCompPlaneChange, "the plane cannot change under cutter compensation (G40 first)");
   if (new_side != 0 && m.d == 0 && options.cutter_comp_d0_alarm)
@@ -351,7 +352,7 @@ bool Controller::Impl::cutter_comp(BlockPlan& p) {
   }
   {
     const int g0 = decoded.g0;
-    if (p.motion_count > 0 && (g0 == g::kG28 || g0 == g::kG53))
+    if (p.motion_count > 0 && (g0 == g::kG28 || g0 == g::kG30 || g0 == g::kG53))
       return alarm(decoded.g0_col, alarm::kNotSimulated,
                    gcode_name(g0) + " under cutter compensation is not simulated; cancel it with G40 first");
   }

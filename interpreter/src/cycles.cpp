@@ -39,9 +39,10 @@ bool Controller::Impl::cycle_modal(const Decoded& d, ModalState& m) {
   if (m.canned == g::kG80 && (modal.canned != g::kG80 || g09)) m.cycle = CycleState{};
   for (int k = 0; k < d.m_count; ++k)
     if (d.m_codes[k] == 29) m.cycle.rigid = true;
-  if (m.canned != g::kG80 && d.g0 == g::kG28)
+  if (m.canned != g::kG80 && (d.g0 == g::kG28 || d.g0 == g::kG30))
     return alarm(d.g0_col, alarm::kCycleReferenceReturn,
-                 "G28 is not allowed in canned cycle mode (" + gcode_name(m.canned) + "); cancel it with G80 first");
+                 gcode_name(d.g0) + " is not allowed in canned cycle mode (" + gcode_name(m.canned) +
+                     "); cancel it with G80 first");
   return true;
 }
 
@@ -165,6 +166,15 @@ Controller::Impl::Step Controller::Impl::plan_cycle([[maybe_unused]] const Block
     run.step(k) = inc ? v : 0.0;
     run.hole(k) = inc ? start(k) + v : v;
   }
+  if (m.transforms.polar && (aw || bw)) {  // G16: the plane words are radius and angle (polar.cpp)
+    if (holes > 1)
+      return done(alarm(kw->column, alarm::kCycleFormat,
+                        name + ": K repeats are not simulated under polar coordinates (G16); program each hole"));
+    const kin::Joints base = incremental_base(m, p.q, p.frame);
+    kin::Joints prog = base;
+    if (!polar_point(d, p, base, prog)) return done(false);
+    for (int k : {ca.a, ca.b}) run.hole(k) = prog(prog_axis[k]);
+  }
   run.active = true;
   long count = 0;
   kin::Joints q_end = p.q;
@@ -201,7 +211,7 @@ bool Controller::Impl::cycle_target(const BlockPlan& p, const Eigen::Vector3d& p
   if (ax >= 0) w(ax) = prog.x();
   if (ay >= 0) w(ay) = prog.y();
   if (az >= 0) w(az) = prog.z();
-  rotate(m, w, 1.0);
+  program_to_work(m, w);
   q = to_machine(w, m, p.frame);
   tip = prog;
   return true;

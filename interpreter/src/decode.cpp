@@ -29,6 +29,7 @@ bool Controller::Impl::prepare(const Block& b, BlockPlan& p) {
   if (s == Step::Next) s = five_axis_modes(b, d, p);      // STEP 6
   if (s == Step::Next) s = feed_spindle_tool_m(b, d, p);  // STEP 7
   if (s == Step::Next) s = plane_definitions(b, d, p);    // STEP 8
+  if (s == Step::Next) s = transforms(b, d, p);           // STEP 8b (transforms.cpp)
   if (s == Step::Next) s = group0(b, d, p);               // STEP 9
   if (s == Step::Alarm) return false;
   // STEP 10: motion.
@@ -233,6 +234,7 @@ Controller::Impl::Step Controller::Impl::five_axis_modes([[maybe_unused]] const 
     if (code == g::kG43_4 || code == g::kG43_5) {
       if (const char* clash = five_axis::start_conflict(m.five_axis, kin::ProgrammingMode::Rtcp))
         return done(alarm(d.group_col[8], alarm::kFiveAxisConflict, clash));
+      if (const char* clash = transform_clash(m)) return done(alarm(d.group_col[8], alarm::kFiveAxisConflict, clash));
       if (d.group_code[16] >= 0 && d.group_code[16] != g::kG69)
         return done(alarm(d.group_col[8], alarm::kFiveAxisConflict,
                           "G43.4/G43.5 cannot start while a tilted working plane (G68.2) is on"));
@@ -264,6 +266,8 @@ Controller::Impl::Step Controller::Impl::five_axis_modes([[maybe_unused]] const 
     if (std::holds_alternative<five_axis::TiltedPlane>(m.five_axis) || n > 0)
       if (const char* clash = five_axis::start_conflict(m.five_axis, kin::ProgrammingMode::Rtdfo))
         return done(alarm(d.group_col[23], alarm::kFiveAxisConflict, clash));
+    if (const char* clash = n > 0 ? transform_clash(m) : nullptr)
+      return done(alarm(d.group_col[23], alarm::kFiveAxisConflict, clash));
     if (n > 0) {
       if (!start_fixture(p, static_cast<int>(n))) return done(false);
     } else if (std::holds_alternative<five_axis::FixtureOffset>(m.five_axis)) {
@@ -330,6 +334,7 @@ Controller::Impl::Step Controller::Impl::feed_spindle_tool_m([[maybe_unused]] co
 Controller::Impl::Step Controller::Impl::plane_definitions([[maybe_unused]] const Block& b, Decoded& d, BlockPlan& p) {
   ModalState& m = p.modal;
   if (d.group_code[16] == g::kG68_2 || d.group_code[16] == g::kG68_3 || d.group_code[16] == g::kG68_4) {
+    if (const char* clash = transform_clash(m)) return done(alarm(d.group_col[16], alarm::kFiveAxisConflict, clash));
     if (!setup_tw(p, d.group_code[16], d.axis_word, d.by_letter, d.group_col[16])) return done(false);
     return done(true);  // the block only defines the plane
   }
@@ -472,24 +477,9 @@ Controller::Impl::Step Controller::Impl::group0([[maybe_unused]] const Block& b,
         if (d.axis_word[i]) target(i) = axis_value(i, *d.axis_word[i], m);
       return done(plan_motion(p, 0, target, nullptr, nullptr, nullptr, nullptr, d.g0_col));
     }
-    case g::kG28: {  // reference return via the intermediate point
-      if (!d.any_axis) return done(true);
-      kin::Joints prog = m.distance == g::kG91 ? incremental_base(m, p.q, p.frame) : program_position(m, p.q, p.frame);
-      for (int i = 0; i < machine.axis_count(); ++i)
-        if (d.axis_word[i]) {
-          double v = axis_value(i, *d.axis_word[i], m);
-          prog(i) = m.distance == g::kG91 ? prog(i) + v : v;
-        }
-      rotate(m, prog, 1.0);
-      kin::Joints mid = p.q;
-      for (int i = 0; i < machine.axis_count(); ++i)
-        if (d.axis_word[i]) mid(i) = to_machine(i, prog(i), m, p.frame);
-      if (!plan_motion(p, 0, mid, nullptr, nullptr, nullptr, nullptr, d.g0_col)) return done(false);
-      kin::Joints home = mid;
-      for (int i = 0; i < machine.axis_count(); ++i)
-        if (d.axis_word[i]) home(i) = machine.axes[static_cast<size_t>(i)].home;
-      return done(plan_motion(p, 0, home, nullptr, nullptr, nullptr, nullptr, d.g0_col));
-    }
+    case g::kG28:  // reference returns via the intermediate point (reference.cpp)
+    case g::kG30:
+      return reference_return(d, p);
     default:
       break;
   }
@@ -554,18 +544,24 @@ bool Controller::Impl::plan_block_motion([[maybe_unused]] const Block& b, Decode
   bool arc_words = arc && (iw || jw || kw || rw);
   if (!d.any_axis && !arc_words) return true;
   kin::Joints prog = m.distance == g::kG91 ? incremental_base(m, p.q, p.frame) : program_position(m, p.q, p.frame);
+  const kin::Joints base = prog;
   for (int i = 0; i < machine.axis_count(); ++i) {
     if (!d.axis_word[i]) continue;
     double v = axis_value(i, *d.axis_word[i], m);
     prog(i) = m.distance == g::kG91 ? prog(i) + v : v;
   }
-  rotate(m, prog, 1.0);
+  if (!polar_point(d, p, base, prog)) return false;
+  program_to_work(m, prog);
   const kin::Joints target = to_machine(prog, m, p.frame);
   int col = words.empty() ? 1 : words.front().column;
   if (arc && !iw && !jw && !kw && !rw)
     return alarm(d.group_col[1] > 0 ? d.group_col[1] : col, alarm::kNoCircleRadius,
                  "G02/G03 needs I/J/K or R; none given");
-  return done(plan_motion(p, m.motion, target, iw, jw, kw, rw, col));
+  int kind = m.motion;  // a mirrored plane (G51.1, negative G51 scale) reverses the arc
+  const int pa = m.plane == g::kG17 ? ax : m.plane == g::kG18 ? az : ay;
+  const int pb = m.plane == g::kG17 ? ay : m.plane == g::kG18 ? ax : az;
+  if (arc && pa >= 0 && pb >= 0 && plane_flipped(m, pa, pb)) kind = kind == g::kG02 ? g::kG03 : g::kG02;
+  return done(plan_motion(p, kind, target, iw, jw, kw, rw, col));
 }
 
 }  // namespace pivot::interp

@@ -69,10 +69,16 @@ bool Controller::Impl::plan_motion(BlockPlan& p, int kind, const kin::Joints& ta
     int pb = p.modal.plane == g::kG17 ? ay : p.modal.plane == g::kG18 ? ax : az;
     if (pa < 0 || pb < 0)
       return alarm(column, alarm::kIllegalPlaneAxis, "the selected plane's axes are not on this machine");
+    if (std::abs(std::abs(axis_factor(p.modal, pa)) - std::abs(axis_factor(p.modal, pb))) > 1e-12)
+      return alarm(column, alarm::kTransformFormat,
+                   "an arc under scaling (G51) needs the same magnification on both axes of its plane (" +
+                       machine.axes[static_cast<size_t>(pa)].name + " x" + format_value(axis_factor(p.modal, pa)) +
+                       ", " + machine.axes[static_cast<size_t>(pb)].name + " x" +
+                       format_value(axis_factor(p.modal, pb)) + "): an ellipse is not an arc");
     double sa = from(pa), sb = from(pb), ea = target(pa), eb = target(pb);
     double ca, cb;
     if (r_w) {
-      const double r = length_mm(*r_w, p.modal);
+      const double r = length_mm(*r_w, p.modal) * std::abs(axis_factor(p.modal, pa));  // G51 scales R
       const kin::ArcCentre ac = kin::arc_centre_from_radius(
           {sa, sb}, {ea, eb}, r, mk == MotionKind::ArcCcw ? kin::ArcDirection::Ccw : kin::ArcDirection::Cw,
           options.arc_tolerance_mm);
@@ -100,7 +106,7 @@ bool Controller::Impl::plan_motion(BlockPlan& p, int kind, const kin::Joints& ta
                          (stray ? std::string(1, stray->letter) + " is not in the " + kName[k] + " plane"
                                 : std::string("none given")));
       }
-      double oa = off(pa), ob = off(pb);
+      double oa = off(pa) * axis_factor(p.modal, pa), ob = off(pb) * axis_factor(p.modal, pb);  // G51.1 / G51
       if (p.modal.rotation == g::kG68) {  // offsets are in the rotated program frame
         double cr = std::cos(p.modal.rot_angle), sr = std::sin(p.modal.rot_angle);
         double ra = cr * oa - sr * ob, rb = sr * oa + cr * ob;

@@ -45,6 +45,8 @@
 //     unknown: alarm             # alarm (PV0015) | warning. Without the key every M passes.
 //   interface_signals: {UI000: 1} # optional: input signals read by #1000-#1035 (default 0)
 //   extended_common_variables: false  # optional: #100000-#199999 exist (30i option)
+//   reference_positions:         # optional: G30 P2 / P3 / P4 (No. 1241-1243), machine
+//     P2: {X: 0, Z: -50}         # coordinates (mm / deg); an axis not named is 0
 //   true_geometry:               # optional: the virtual machine's ISO 230-7
 //                                # location errors (the controller does not know)
 //     C:                         # an axis name
@@ -154,7 +156,7 @@ constexpr double kMaxBallRadiusMm = 12.5;         // a 25 mm stylus ball, the la
 constexpr std::size_t kMaxFileBytes = 16u << 20;  // machine files are a few kB
 constexpr std::size_t kMaxEchoChars = 40;
 
-constexpr std::array<std::string_view, 12> kTopKeys = {"name",
+constexpr std::array<std::string_view, 13> kTopKeys = {"name",
                                                        "kind",
                                                        "axes",
                                                        "tool_direction",
@@ -165,7 +167,8 @@ constexpr std::array<std::string_view, 12> kTopKeys = {"name",
                                                        "drives",
                                                        "m_codes",
                                                        "interface_signals",
-                                                       "extended_common_variables"};
+                                                       "extended_common_variables",
+                                                       "reference_positions"};
 constexpr std::array<std::string_view, 3> kMCodeKeys = {"known", "subprogram_calls", "unknown"};
 constexpr std::array<std::string_view, 7> kLinearKeys = {
     "name", "type", "direction", "limits_mm", "rapid_mm_per_min", "home_mm", "sense"};
@@ -733,6 +736,8 @@ class Loader {
     if (const Entry* e = top.find("m_codes")) read_m_codes(*e, m_codes);
     std::array<uint32_t, 4> signals{};
     if (const Entry* e = top.find("interface_signals")) read_signals(*e, signals);
+    std::array<std::array<double, kin::kMaxAxes>, 3> references{};
+    if (const Entry* e = top.find("reference_positions"); e && axes_ok) read_references(*e, axes, references);
     bool extended_common = false;
     if (const Entry* e = top.find("extended_common_variables"))
       extended_common = read_.boolean(*e, "the machine file").value_or(false);
@@ -756,6 +761,7 @@ class Loader {
     config.m_codes = std::move(m_codes);
     config.input_signals = signals;
     config.extended_common_variables = extended_common;
+    config.reference_positions = references;
     result.config = std::move(config);
   }
 
@@ -818,6 +824,51 @@ class Loader {
         else if (*t != "alarm")
           reporter_.error(k->value_mark(),
                           fmt::format("key 'unknown' in m_codes: expected one of alarm, warning, got '{}'", echo(*t)));
+      }
+    }
+  }
+
+  // reference_positions: {P2: {X: 0, Z: -50}, P3: ...}: G30 P2-P4 (No. 1241-1243), machine
+  // coordinates in mm / deg, within the axis limits; an axis not named is 0.
+  void read_references(const Entry& e, const std::vector<ParsedAxis>& axes,
+                       std::array<std::array<double, kin::kMaxAxes>, 3>& out) {
+    if (!e.value.IsMap()) {
+      reporter_.error(e.value_mark(), fmt::format("key 'reference_positions' in the machine file: expected a map "
+                                                  "P2 / P3 / P4 -> {{axis: position}}, got {}",
+                                                  describe(e.value)));
+      return;
+    }
+    Fields f(e.value, reporter_);
+    f.check_duplicates("reference_positions");
+    for (const Entry& p : f.entries()) {
+      const int which = p.key == "P2" ? 0 : p.key == "P3" ? 1 : p.key == "P4" ? 2 : -1;
+      if (which < 0 || !p.value.IsMap()) {
+        reporter_.error(which < 0 ? p.key_node.Mark() : p.value_mark(),
+                        fmt::format("reference_positions: expected P2, P3 or P4 with a map of axis positions, got "
+                                    "'{}'",
+                                    echo(p.key)));
+        continue;
+      }
+      Fields g(p.value, reporter_);
+      g.check_duplicates("reference_positions");
+      for (const Entry& x : g.entries()) {
+        std::size_t i = 0;
+        while (i < axes.size() && axes[i].axis.name != x.key) ++i;
+        if (i == axes.size()) {
+          reporter_.error(x.key_node.Mark(),
+                          fmt::format("reference_positions {}: unknown axis '{}'", p.key, echo(x.key)));
+          continue;
+        }
+        const std::optional<double> v = read_.number(x, "reference_positions");
+        if (!v) continue;
+        const Axis& a = axes[i].axis;
+        const double q = a.type == AxisType::Rotary ? *v * kRadPerDeg : *v;
+        if (q < a.min - 1e-9 || q > a.max + 1e-9) {
+          reporter_.error(x.value_mark(),
+                          fmt::format("reference_positions {}: {} {} is outside the axis limits", p.key, a.name, *v));
+          continue;
+        }
+        out[static_cast<std::size_t>(which)][i] = q;
       }
     }
   }

@@ -6,3 +6,4 @@ pivot_add_test(interpreter_cutter_comp_cli_test SOURCES cutter_comp_cli_test.cpp
 add_dependencies(interpreter_cutter_comp_cli_test pivot)
 pivot_add_test(interpreter_dialect_test SOURCES dialect_test.cpp LIBS pivot_app)
 pivot_add_test(interpreter_cycles_test SOURCES cycles_test.cpp LIBS pivot_interpreter pivot_machines)
+pivot_add_test(interpreter_transforms_test SOURCES transforms_test.cpp LIBS pivot_interpreter pivot_machines)

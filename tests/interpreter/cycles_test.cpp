@@ -33,38 +33,7 @@ using test::machine;
 using test::make_store;
 using test::Recorder;
 
-fs::path write(const std::string& text) {
-  static const fs::path dir = [] {
-    fs::path p = fs::temp_directory_path() / ("pivot-cycles-" + std::to_string(::getpid()));
-    fs::create_directories(p);
-    return p;
-  }();
-  static int counter = 0;
-  fs::path p = dir / ("c" + std::to_string(counter++) + ".nc");
-  std::ofstream(p) << text;
-  return p;
-}
-
-struct Prog {
-  explicit Prog(const std::string& text, const std::string& m = "mill-3axis", Options o = {})
-      : cfg(machine(m)), store(make_store(cfg.nominal)), ctl(cfg.nominal, store, o) {
-    path = write(text);
-    ok = ctl.run_file(path.string(), rec, diags);
-  }
-  std::string first_error() const {
-    for (const Diagnostic& d : diags)
-      if (d.severity == Severity::Error)
-        return d.code + " " + std::to_string(d.where.line) + ":" + std::to_string(d.where.column) + " " + d.message;
-    return "";
-  }
-  const machines::MachineConfig& cfg;
-  offsets::Store store;
-  Controller ctl;
-  Recorder rec;
-  std::vector<Diagnostic> diags;
-  fs::path path;
-  bool ok = false;
-};
+using Prog = test::ProgramRun;
 
 // G54 at (-100, -50, -300) on mill-3axis; no tool length (G49).
 constexpr const char* kHead = "G21 G90 G17 G40 G49 G80\nG10 L2 P1 X-100. Y-50. Z-300.\nG54 G0 X0 Y0 Z20.\n";

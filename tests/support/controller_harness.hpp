@@ -3,6 +3,10 @@
 // that keeps every motion, the shipped machines (machines/*.yaml) loaded once
 // by name, and an empty offsets store with a machine's axes.
 
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
 #include <map>
 #include <stdexcept>
 #include <string>
@@ -18,6 +22,17 @@ struct Recorder : interp::MotionSink {
   void on_motion(const interp::Motion& m) override { motions.push_back(m); }
 };
 
+/// An empty offsets store with the axes (names, rotary or not) of `m`.
+inline offsets::Store make_store(const kin::MachineModel& m) {
+  std::vector<std::string> names;
+  std::vector<bool> rot;
+  for (const kin::Axis& a : m.axes) {
+    names.push_back(a.name);
+    rot.push_back(a.type == kin::AxisType::Rotary);
+  }
+  return offsets::Store(names, rot);
+}
+
 #ifdef PIVOT_SOURCE_DIR
 /// A shipped machine by name, loaded once per test binary.
 inline const machines::MachineConfig& machine(const std::string& name) {
@@ -30,17 +45,41 @@ inline const machines::MachineConfig& machine(const std::string& name) {
   }
   return it->second;
 }
-#endif
 
-/// An empty offsets store with the axes (names, rotary or not) of `m`.
-inline offsets::Store make_store(const kin::MachineModel& m) {
-  std::vector<std::string> names;
-  std::vector<bool> rot;
-  for (const kin::Axis& a : m.axes) {
-    names.push_back(a.name);
-    rot.push_back(a.type == kin::AxisType::Rotary);
-  }
-  return offsets::Store(names, rot);
+/// `text` written to a fresh file in this process's temporary folder.
+inline std::filesystem::path write_program(const std::string& text) {
+  static const std::filesystem::path dir = [] {
+    std::filesystem::path p = std::filesystem::temp_directory_path() / ("pivot-test-" + std::to_string(::getpid()));
+    std::filesystem::create_directories(p);
+    return p;
+  }();
+  static int counter = 0;
+  std::filesystem::path p = dir / ("c" + std::to_string(counter++) + ".nc");
+  std::ofstream(p) << text;
+  return p;
 }
+
+/// NC text run to its end on a shipped machine with empty offsets.
+struct ProgramRun {
+  explicit ProgramRun(const std::string& text, const std::string& m = "mill-3axis", interp::Options o = {})
+      : cfg(machine(m)), store(make_store(cfg.nominal)), ctl(cfg.nominal, store, std::move(o)) {
+    path = write_program(text);
+    ok = ctl.run_file(path.string(), rec, diags);
+  }
+  std::string first_error() const {
+    for (const Diagnostic& d : diags)
+      if (d.severity == Severity::Error)
+        return d.code + " " + std::to_string(d.where.line) + ":" + std::to_string(d.where.column) + " " + d.message;
+    return "";
+  }
+  const machines::MachineConfig& cfg;
+  offsets::Store store;
+  interp::Controller ctl;
+  Recorder rec;
+  std::vector<Diagnostic> diags;
+  std::filesystem::path path;
+  bool ok = false;
+};
+#endif
 
 }  // namespace pivot::test

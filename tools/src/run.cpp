@@ -284,6 +284,9 @@ int run_program(const RunRequest& rq, std::ostream& out, std::ostream& err) {
   }
   options.input_signals = mc.input_signals;
   options.extended_common_variables = mc.extended_common_variables;
+  for (std::size_t k = 0; k < 3; ++k)  // G30 P2-P4 (machine key reference_positions)
+    for (std::size_t i = 0; i < options.reference_positions[k].size() && i < mc.reference_positions[k].size(); ++i)
+      options.reference_positions[k][i] = mc.reference_positions[k][i];
   if (!options.date_time) options.date_time = local_date_time;  // #3011 / #3012 (pivot run --date fixes it)
   if (!options.clock)  // the run-time guard's clock (the interpreter reads none itself)
     options.clock = [] {

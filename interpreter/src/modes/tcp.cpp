@@ -40,7 +40,8 @@ const char* Controller::Impl::refused_code(const five_axis::Tcp&, const Decoded&
       column = d.g0_col, what = "G10";
       break;
     case g::kG28:
-      column = d.g0_col, what = "G28";
+    case g::kG30:
+      column = d.g0_col, what = d.g0 == g::kG28 ? "G28" : "G30";
       break;
     case g::kG53_1:
     case g::kG53_6:

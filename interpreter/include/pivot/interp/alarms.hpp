@@ -71,4 +71,8 @@ inline constexpr const char* kRigidTapNoS = "PS0200";           // rigid tapping
 inline constexpr const char* kRigidTapNoF = "PS0201";           // rigid tapping without F [U]
 inline constexpr const char* kCycleFormat = "PV0031";           // no R / Z, K out of range, other axes
 
+// Programmable transforms and reference returns (mirror.cpp, scaling.cpp, polar.cpp, reference.cpp).
+inline constexpr const char* kTransformFormat = "PV0032";  // G51 / G51.1 / G16 format, arc under unequal scaling
+inline constexpr const char* kReferenceReturn = "PS0046";  // G30 P other than 2-4 [U]
+
 }  // namespace pivot::interp::alarm

@@ -117,6 +117,10 @@ struct Options {
   bool cycle_axis_by_plane = true;
   /// No. 5200#0 G84: true -> G84 / G74 are always rigid tapping (no M29).
   bool rigid_tap_without_m29 = false;
+  /// G30 P2 / P3 / P4: the 2nd, 3rd and 4th reference positions, No. 1241,
+  /// 1242, 1243 (machine coordinates per axis, mm / rad; machine key
+  /// `reference_positions`, docs/dialect.md). Unset: machine zero.
+  std::array<std::array<double, offsets::kMaxAxes>, 3> reference_positions{};
 };
 
 /// Canned-cycle data (group 09), kept from block to block until G80 or a
@@ -133,6 +137,21 @@ struct CycleState {
 };
 
 /// Modal state with Fanuc G codes stored as code*10 (G54.1 -> 541).
+/// The programmable coordinate transforms of the program frame
+/// (docs/dialect.md): G50.1 / G51.1 mirror image (mirror.cpp), G50 / G51
+/// scaling (scaling.cpp), G15 / G16 polar coordinate input (polar.cpp).
+/// Centres are program coordinates (mm, rad) per machine axis.
+struct ProgramTransforms {
+  uint32_t mirror_axes = 0;  // bit i: axis i mirrored (G51.1)
+  std::array<double, offsets::kMaxAxes> mirror_centre{};
+  bool scaling = false;                           // G51
+  std::array<double, offsets::kMaxAxes> scale{};  // factor per axis (1 on the axes G51 leaves alone)
+  std::array<double, offsets::kMaxAxes> scale_centre{};
+  bool polar = false;            // G16
+  double polar_radius_mm = 0.0;  // the last polar radius and angle (about the work origin)
+  double polar_angle_rad = 0.0;
+};
+
 struct ModalState {
   int motion = 0;       // 01: 0 10 20 30
   int plane = 170;      // 02
@@ -160,8 +179,9 @@ struct ModalState {
   // G43.4/G43.5 or G68.2. Query it through interp::programming_mode(modal)
   // (modes.hpp) unless a mode's data is needed.
   five_axis::Mode five_axis;
-  int g10_l52 = 0;   // 52 / 50 while programmable parameter input is on (until G11)
-  CycleState cycle;  // group 09 data (cycles.cpp)
+  int g10_l52 = 0;               // 52 / 50 while programmable parameter input is on (until G11)
+  CycleState cycle;              // group 09 data (cycles.cpp)
+  ProgramTransforms transforms;  // G51.1 mirror, G51 scaling, G16 polar (docs/dialect.md)
 };
 
 /// "G01" style name of a code*10 value ("G54.1").

@@ -48,6 +48,9 @@ struct MachineConfig {
   std::array<uint32_t, 4> input_signals{};
   /// `extended_common_variables: true`: #100000-#199999 exist (30i option).
   bool extended_common_variables = false;
+  /// `reference_positions:` G30 P2 / P3 / P4 (No. 1241-1243), machine
+  /// coordinates per axis (mm / rad, machine axis order); default 0.
+  std::array<std::array<double, kin::kMaxAxes>, 3> reference_positions{};
 };
 
 struct LoadResult {
