@@ -344,6 +344,7 @@ struct Frame {
   long repeat = 1;         // remaining executions incl. the current one
   bool macro = false;      // G65: owns a local-variable level
   bool by_m_code = false;  // called by an M code (No. 6071-): that M code is ordinary inside
+  bool by_g_code = false;  // called by a G code (No. 6050-): every G code is ordinary inside
   std::vector<Loop> loops;
 };
 // GOTO / M99 P targets, exact key: (file, program start, N)
@@ -664,6 +665,10 @@ struct Controller::Impl {
   /// The factor the transforms put on a length along `axis` (mirror -1,
   /// scale), and whether they reverse arcs and G41 / G42 in the plane (pa, pb).
   double axis_factor(const ModalState& m, int axis) const;
+  /// The machine axes (a, b) of the plane of group 02: G17 X Y, G18 Z X, G19 Y Z (-1: not on the machine).
+  std::pair<int, int> plane_axes(const ModalState& m) const {
+    return m.plane == g::kG17 ? std::pair{ax, ay} : m.plane == g::kG18 ? std::pair{az, ax} : std::pair{ay, az};
+  }
   /// A five-axis mode cannot start while a transform is on (transforms.cpp).
   static const char* transform_clash(const ModalState& m) {
     const ProgramTransforms& t = m.transforms;
@@ -731,6 +736,26 @@ struct Controller::Impl {
     const ResolvedWord* word(char letter) const { return by_letter[letter - 'A']; }
   };
   Decoded decoded;  // reused per block
+  /// G-code macro call (No. 6050-6059): the program the block's G code calls
+  /// (O9010-O9019) as G65 does, or -1; its G word (decode.cpp, flow.cpp).
+  long g_call_program = -1;
+  const ResolvedWord* g_call_word = nullptr;
+  std::array<double, 10> g_call_codes{};  // No. 6050-6059, read at the run start and after G10 L52
+  bool any_g_call = false;
+  void refresh_g_calls() {
+    any_g_call = false;
+    for (int k = 0; k < 10; ++k) {
+      g_call_codes[static_cast<size_t>(k)] = five.params->value(6050 + k);
+      any_g_call = any_g_call || g_call_codes[static_cast<size_t>(k)] > 0;
+    }
+  }
+  long g_code_call(double g) const {
+    if (!any_g_call || (!flow.frames.empty() && flow.frames.back().by_g_code)) return -1;  // ordinary inside
+    for (int k = 0; k < 10; ++k)
+      if (g_call_codes[static_cast<size_t>(k)] > 0 && std::abs(g - g_call_codes[static_cast<size_t>(k)]) < 1e-9)
+        return 9010 + k;
+    return -1;
+  }
   // The codes a mode refuses while it is on (STEP 5, modes/<mode>.cpp): what
   // is refused and the column of the first such code, or nullptr.
   const char* refused_code(const five_axis::Tcp& t, const Decoded& d, int& column) const;

@@ -67,6 +67,7 @@ Controller::Impl::Step Controller::Impl::parameter_input([[maybe_unused]] const 
     int bitno = qw ? static_cast<int>(std::lround(qw->value)) : -1;
     std::string err = five.params->write(static_cast<int>(b.n_number), rw->value, bitno, src);
     if (!err.empty()) return done(alarm(b.n_column > 0 ? b.n_column : 1, alarm::kParameterInput, err));
+    refresh_g_calls();
     return done(true);
   }
 
@@ -85,10 +86,28 @@ Controller::Impl::Step Controller::Impl::decode([[maybe_unused]] const Block& b,
   d.g0 = -1;
   d.g0_col = d.m_count = 0;
   d.is_g65 = d.p_used = d.any_axis = false;
+  g_call_program = -1;
+  g_call_word = nullptr;
   for (const ResolvedWord& w : words)
-    if (w.letter == 'G' && std::abs(w.value - 65.0) < 1e-9) d.is_g65 = true;
+    if (w.letter == 'G' && std::abs(w.value - 65.0) < 1e-9) {
+      d.is_g65 = true;
+    } else if (w.letter == 'G' && !g_call_word) {
+      if (const long prog = g_code_call(w.value); prog >= 0) {  // G-code macro call: a G65 of O9010-O9019
+        d.is_g65 = true;
+        g_call_program = prog;
+        g_call_word = &w;
+      }
+    }
+  if (g_call_program >= 0)  // the G code of the call and G65 cannot share a block
+    for (const ResolvedWord& w : words)
+      if (w.letter == 'G' && &w != g_call_word)
+        return done(alarm(w.column, alarm::kIllegalArgument,
+                          "G cannot be an argument of the G-code macro call " +
+                              gcode_name(static_cast<int>(std::lround(g_call_word->value * 10))) + " (No. " +
+                              std::to_string(6050 + g_call_program - 9010) + ")"));
 
   for (const ResolvedWord& w : words) {
+    if (&w == g_call_word) continue;  // the calling G code (No. 6050-6059)
     if (d.is_g65 && (w.letter == 'N' || w.letter == 'O' || (w.letter == 'G' && std::abs(w.value - 65.0) > 1e-9)))
       return done(alarm(w.column, alarm::kIllegalArgument, std::string(1, w.letter) + " cannot be a G65 argument"));
     if (w.letter == 'G') {
@@ -558,8 +577,7 @@ bool Controller::Impl::plan_block_motion([[maybe_unused]] const Block& b, Decode
     return alarm(d.group_col[1] > 0 ? d.group_col[1] : col, alarm::kNoCircleRadius,
                  "G02/G03 needs I/J/K or R; none given");
   int kind = m.motion;  // a mirrored plane (G51.1, negative G51 scale) reverses the arc
-  const int pa = m.plane == g::kG17 ? ax : m.plane == g::kG18 ? az : ay;
-  const int pb = m.plane == g::kG17 ? ay : m.plane == g::kG18 ? ax : az;
+  const auto [pa, pb] = plane_axes(m);
   if (arc && pa >= 0 && pb >= 0 && plane_flipped(m, pa, pb)) kind = kind == g::kG02 ? g::kG03 : g::kG02;
   return done(plan_motion(p, kind, target, iw, jw, kw, rw, col));
 }

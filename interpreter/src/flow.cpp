@@ -250,6 +250,7 @@ bool Controller::run_file(const std::string& path, MotionSink& sink, std::vector
   I.vars.level = 0;
   I.flow.since_clock = 0;
   I.flow.run_start_s = I.options.clock ? I.options.clock() : 0.0;
+  I.refresh_g_calls();  // G-code macro calls (No. 6050-6059)
   {
     std::vector<std::string> folders{std::filesystem::path(path).parent_path().string()};
     folders.insert(folders.end(), I.options.program_path.begin(), I.options.program_path.end());
@@ -461,6 +462,10 @@ bool Controller::run_file(const std::string& path, MotionSink& sink, std::vector
         flow_col = w.column;
       }
     }
+    if (I.g_call_program >= 0) {  // a G code of No. 6050-6059: G65 P90xx with the block's words
+      g65 = true;
+      flow_col = I.g_call_word->column;
+    }
     if (m_call >= 0 && !m98 && !m99) {
       I.commit(plan, sink);
       if (!I.call(block, m_call, 1, false, flow_col)) return false;
@@ -468,17 +473,18 @@ bool Controller::run_file(const std::string& path, MotionSink& sink, std::vector
       continue;
     }
     if (g65 || m98) {
-      if (!pw)
+      const bool by_g = I.g_call_program >= 0;
+      if (!pw && !by_g)
         return I.alarm(flow_col, alarm::kProgramNotFound,
                        std::string(g65 ? "G65" : "M98") + " needs P (program number)");
-      long prog = std::lround(pw->value), repeat = 1;
+      long prog = by_g ? I.g_call_program : std::lround(pw->value), repeat = 1;
       if (lw)
         repeat = std::lround(lw->value);
       else if (m98 && prog > 9999 && !pw->from_expr) {
         repeat = prog / 10000;
         prog %= 10000;
       }  // M98 P LLLLPPPP
-      if (prog < 1 || prog > 99999999 || (pw->has_decimal && !pw->from_expr))
+      if (!by_g && (prog < 1 || prog > 99999999 || (pw->has_decimal && !pw->from_expr)))
         return I.alarm(pw->column, alarm::kProgramNotFound, "bad program number P");
       if (repeat < 0 || repeat > 9999)
         return I.alarm(lw ? lw->column : pw->column, alarm::kIllegalArgument, "repeat count L out of range 0..9999");
@@ -486,6 +492,7 @@ bool Controller::run_file(const std::string& path, MotionSink& sink, std::vector
       if (sink.failed()) return output_failed();
       if (repeat == 0) continue;
       if (!I.call(block, prog, repeat, g65, flow_col)) return false;
+      I.flow.frames.back().by_g_code = by_g;
       continue;
     }
     I.commit(plan, sink);

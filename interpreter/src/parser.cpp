@@ -57,6 +57,11 @@ class Lexer {
       if (up(s_[i_ + k]) != kw[k]) return false;
     return true;
   }
+  /// The length of `full` or of its two-letter abbreviation `abbr` (the
+  /// Macro B short forms, docs/dialect.md) at the cursor, or 0.
+  size_t keyword_or(const char* full, const char* abbr) const {
+    return keyword(full) ? std::strlen(full) : keyword(abbr) ? 2 : 0;
+  }
   bool error(int column, const char* code, std::string msg) {
     if (!failed_)
       diags_.push_back(Diagnostic{SourceLocation{file_, line_, column}, std::move(msg), code, Severity::Error});
@@ -285,11 +290,40 @@ bool Lexer::primary(int32_t& out) {
     const char* name;
     Op op;
   };
-  static constexpr Fn kFns[] = {{"ASIN", Op::Asin}, {"ACOS", Op::Acos},   {"ATAN", Op::Atan}, {"SIN", Op::Sin},
-                                {"COS", Op::Cos},   {"TAN", Op::Tan},     {"SQRT", Op::Sqrt}, {"SQR", Op::Sqrt},
-                                {"ABS", Op::Abs},   {"ROUND", Op::Round}, {"RND", Op::Round}, {"FIX", Op::Fix},
-                                {"FUP", Op::Fup},   {"LN", Op::Ln},       {"EXP", Op::Exp},   {"POW", Op::Pow},
-                                {"BIN", Op::Bin},   {"BCD", Op::Bcd}};
+  static constexpr Fn kFns[] = {{"ASIN", Op::Asin},
+                                {"ACOS", Op::Acos},
+                                {"ATAN", Op::Atan},
+                                {"SIN", Op::Sin},
+                                {"COS", Op::Cos},
+                                {"TAN", Op::Tan},
+                                {"SQRT", Op::Sqrt},
+                                {"SQR", Op::Sqrt},
+                                {"ABS", Op::Abs},
+                                {"ROUND", Op::Round},
+                                {"RND", Op::Round},
+                                {"FIX", Op::Fix},
+                                {"FUP", Op::Fup},
+                                {"LN", Op::Ln},
+                                {"EXP", Op::Exp},
+                                {"POW", Op::Pow},
+                                {"BIN", Op::Bin},
+                                {"BCD", Op::Bcd},
+                                // the two-letter abbreviations, after every full name [U]
+                                {"AS", Op::Asin},
+                                {"AC", Op::Acos},
+                                {"AT", Op::Atan},
+                                {"SI", Op::Sin},
+                                {"CO", Op::Cos},
+                                {"TA", Op::Tan},
+                                {"SQ", Op::Sqrt},
+                                {"AB", Op::Abs},
+                                {"RO", Op::Round},
+                                {"FI", Op::Fix},
+                                {"FU", Op::Fup},
+                                {"EX", Op::Exp},
+                                {"PO", Op::Pow},
+                                {"BI", Op::Bin},
+                                {"BC", Op::Bcd}};
   for (const Fn& f : kFns)
     if (keyword(f.name)) return function(f.op, std::strlen(f.name), out);
   if (at_end()) return error(col(), alarm::kIllegalExpression, "expression ends too early");
@@ -322,12 +356,12 @@ bool Lexer::term(int32_t& out) {
       op = Op::Mul;
     else if (peek() == '/')
       op = Op::Div;
-    else if (keyword("AND")) {
+    else if (const size_t a = keyword_or("AND", "AN")) {
       op = Op::And;
-      len = 3;
-    } else if (keyword("MOD")) {
+      len = a;
+    } else if (const size_t m = keyword_or("MOD", "MO")) {
       op = Op::Mod;
-      len = 3;
+      len = m;
     } else
       return true;
     int c = col();
@@ -351,9 +385,9 @@ bool Lexer::sum(int32_t& out) {
     else if (keyword("OR")) {
       op = Op::Or;
       len = 2;
-    } else if (keyword("XOR")) {
+    } else if (const size_t x = keyword_or("XOR", "XO")) {
       op = Op::Xor;
-      len = 3;
+      len = x;
     } else
       return true;
     int c = col();
@@ -414,15 +448,15 @@ bool Lexer::statement() {
     i_ += 2;
     if (!bracket_condition(b_.cond)) return false;
     skip_blanks();
-    if (keyword("GOTO")) {
-      i_ += 4;
+    if (const size_t n = keyword_or("GOTO", "GO")) {
+      i_ += n;
       b_.kind = StatementKind::IfGoto;
       skip_blanks();
       if (at_end()) return error(col(), alarm::kMacroFormat, "GOTO needs a sequence number");
       return expr(b_.target);
     }
-    if (keyword("THEN")) {
-      i_ += 4;
+    if (const size_t n = keyword_or("THEN", "TH")) {
+      i_ += n;
       b_.kind = StatementKind::IfThen;
       return assignment(b_.lhs, b_.rhs);
     }
@@ -443,21 +477,21 @@ bool Lexer::statement() {
     b_.kind = StatementKind::Dprnt;
     return dprnt();
   }
-  if (keyword("WHILE")) {
-    i_ += 5;
+  if (const size_t n = keyword_or("WHILE", "WH")) {
+    i_ += n;
     if (!bracket_condition(b_.cond)) return false;
     skip_blanks();
     if (!keyword("DO")) return error(col(), alarm::kMacroFormat, "WHILE [..] must be followed by DOm");
     i_ += 2;
     b_.kind = StatementKind::While;
-  } else if (keyword("GOTO")) {
-    i_ += 4;
+  } else if (const size_t g = keyword_or("GOTO", "GO")) {
+    i_ += g;
     b_.kind = StatementKind::Goto;
     skip_blanks();
     if (at_end()) return error(col(), alarm::kMacroFormat, "GOTO needs a sequence number");
     return expr(b_.target);
-  } else if (keyword("END")) {
-    i_ += 3;
+  } else if (const size_t e = keyword_or("END", "EN")) {
+    i_ += e;
     b_.kind = StatementKind::End;
   } else if (keyword("DO")) {
     i_ += 2;

@@ -23,8 +23,7 @@ Controller::Impl::Step Controller::Impl::polar_codes(Decoded& d, BlockPlan& p) {
     t.polar = false;
     return Step::Next;
   }
-  const int pa = m.plane == g::kG17 ? ax : m.plane == g::kG18 ? az : ay;
-  const int pb = m.plane == g::kG17 ? ay : m.plane == g::kG18 ? ax : az;
+  const auto [pa, pb] = plane_axes(m);
   if (pa < 0 || pb < 0)
     return done(alarm(d.group_col[17], alarm::kIllegalPlaneAxis, "G16: the plane's axes are not on this machine"));
   if (!t.polar) {
@@ -40,8 +39,7 @@ bool Controller::Impl::polar_point(const Decoded& d, BlockPlan& p, const kin::Jo
   ModalState& m = p.modal;
   ProgramTransforms& t = m.transforms;
   if (!t.polar) return true;
-  const int pa = m.plane == g::kG17 ? ax : m.plane == g::kG18 ? az : ay;
-  const int pb = m.plane == g::kG17 ? ay : m.plane == g::kG18 ? ax : az;
+  const auto [pa, pb] = plane_axes(m);
   if (pa < 0 || pb < 0) return alarm(1, alarm::kIllegalPlaneAxis, "G16: the plane's axes are not on this machine");
   const ResolvedWord* rw = d.axis_word[pa];
   const ResolvedWord* aw = d.axis_word[pb];

@@ -39,13 +39,15 @@ std::vector<Case> discover() {
       cases.push_back({e.path().stem().string(), fs::path(dir) / e.path().filename(), "",
                        src / "tests/golden/programs" / e.path().stem()});
     }
-  // programs/cam/: CAM-post style programs; goldens in tests/golden/programs/cam_<name>/
-  if (fs::is_directory(src / "programs/cam"))
-    for (const auto& e : fs::directory_iterator(src / "programs/cam")) {
-      if (e.path().extension() != ".nc" || e.path().filename().string()[0] == '_') continue;
-      const std::string name = "cam_" + e.path().stem().string();
-      cases.push_back({name, fs::path("programs/cam") / e.path().filename(), "", src / "tests/golden/programs" / name});
-    }
+  // programs/cam/: CAM-post style programs; goldens in tests/golden/programs/cam_<name>/;
+  // programs/shop/: hand-written shop programs (docs/dialect.md), goldens shop_<name>/
+  for (const auto& [dir, prefix] : {std::pair{"programs/cam", "cam_"}, std::pair{"programs/shop", "shop_"}})
+    if (fs::is_directory(src / dir))
+      for (const auto& e : fs::directory_iterator(src / dir)) {
+        if (e.path().extension() != ".nc" || e.path().filename().string()[0] == '_') continue;
+        const std::string name = prefix + e.path().stem().string();
+        cases.push_back({name, fs::path(dir) / e.path().filename(), "", src / "tests/golden/programs" / name});
+      }
   for (const auto& e : fs::directory_iterator(src / "tests/golden/programs")) {
     if (!e.is_directory() || !fs::exists(e.path() / "input.nc") || e.path().filename().string()[0] == '_') continue;
     std::string name = e.path().filename().string();

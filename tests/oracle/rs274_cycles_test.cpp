@@ -19,6 +19,9 @@
 // - LinuxCNC rises to the G98 level (or R) while positioning when the tool
 //   is below it (a G99 -> G98 switch inside one series, or a start below R);
 //   Fanuc positions at the present level first. The programs avoid both.
+// - G30 (2nd reference position, reference.cpp) shares the dialect: through
+//   the intermediate point, then the named axes to the position (LinuxCNC
+//   #5181-, 0 here; pivot's No. 1241 is set to pivot's G54 point, work 0).
 // - Zero-length traverses (rs274 traverses to R after G85 / G89 even when
 //   the tool is there; a G0 to the present point) and DWELL(0) are dropped
 //   on both sides; pivot's cycles emit no zero-length motion.
@@ -105,6 +108,7 @@ std::vector<Step> run_pivot(const std::string& body, const fs::path& dir, std::s
   Options o;
   o.cycle_g73_retract_mm = 0.254;  // LinuxCNC's G73 / G83 delta
   o.cycle_g83_clearance_mm = 0.254;
+  for (int i = 0; i < 3; ++i) o.reference_positions[0][static_cast<size_t>(i)] = kOff[i];  // G30 at work 0
   Controller ctl(m, store, o);
   const fs::path p = dir / "fanuc.nc";
   test::write_file(p, "G10 L2 P1 X-100. Y-50. Z-300.\nG54\n" + with_dwells(body, true));
@@ -176,6 +180,8 @@ const Case kCases[] = {
     {"cam_style_mixed",
      "G21 G90 G17 G40 G80\nG0 X-20. Y-20. Z30.\nG98 G81 X0 Y0 Z-2.5 R5. F300.\nX20.\nY20.\nX0\nG80\nG0 Z30.\nG0 "
      "X50. Y0\nG99 G83 X50. Y0 Z-18. R3. Q5. F150.\nX60.\nX70. Y10.\nG80\nG0 Z100.\nM2\n"},
+    {"g30_via_point",
+     "G21 G90 G17 G80\nG0 X10. Y20. Z30.\nG30 X40. Z50.\nG0 X5. Y5. Z5.\nG91 G30 Z0\nG90 G0 X15.\nM2\n"},
 };
 
 class Rs274Cycles : public ::testing::TestWithParam<Case> {};

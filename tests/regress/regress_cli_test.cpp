@@ -28,7 +28,8 @@ const std::string kManifest = "tests/regress/goldens.manifest";
 /// The golden cases as tests/golden/golden_programs_test.cpp discovers them.
 std::set<std::string> golden_cases() {
   std::set<std::string> out;
-  for (const auto& [dir, prefix] : {std::pair{"programs", ""}, {"programs/hybrid", ""}, {"programs/cam", "cam_"}})
+  for (const auto& [dir, prefix] :
+       {std::pair{"programs", ""}, {"programs/hybrid", ""}, {"programs/cam", "cam_"}, {"programs/shop", "shop_"}})
     for (const auto& e : fs::directory_iterator(kSrc / dir))
       if (e.path().extension() == ".nc" && e.path().filename().string()[0] != '_')
         out.insert(prefix + e.path().stem().string());
