@@ -142,6 +142,13 @@ inline constexpr GInfo kGCodes[] = {
     {684, 16, true},
     {531, 0, true},
     {536, 0, true},
+    {300, 0, true},   // G30 2nd-4th reference position (reference.cpp)
+    {500, 11, true},  // G50 / G51 scaling (scaling.cpp)
+    {510, 11, true},
+    {501, 22, true},  // G50.1 / G51.1 programmable mirror image (mirror.cpp)
+    {511, 22, true},
+    {150, 17, true},  // G15 / G16 polar coordinates (polar.cpp)
+    {160, 17, true},
     // known Fanuc codes not simulated (yet)
     {50, 0, false},
     {51, 0, false},
@@ -149,13 +156,10 @@ inline constexpr GInfo kGCodes[] = {
     {101, 0, false},
     {121, 0, false},
     {130, 0, false},
-    {150, 0, false},
-    {160, 0, false},
     {220, 0, false},
     {230, 0, false},
     {270, 0, false},
     {290, 0, false},
-    {300, 0, false},
     {310, 0, true},
     {330, 0, false},
     {410, 7, true},
@@ -165,9 +169,6 @@ inline constexpr GInfo kGCodes[] = {
     {460, 0, false},
     {470, 0, false},
     {480, 0, false},
-    {500, 0, false},
-    {510, 0, false},
-    {511, 0, false},
     {600, 0, false},
     {660, 0, false},
     {661, 0, false},
@@ -344,6 +345,7 @@ struct Frame {
   long repeat = 1;         // remaining executions incl. the current one
   bool macro = false;      // G65: owns a local-variable level
   bool by_m_code = false;  // called by an M code (No. 6071-): that M code is ordinary inside
+  bool by_g_code = false;  // called by a G code (No. 6050-): every G code is ordinary inside
   std::vector<Loop> loops;
 };
 // GOTO / M99 P targets, exact key: (file, program start, N)
@@ -673,6 +675,39 @@ struct Controller::Impl {
     if (az >= 0) o.z() += reference_shift(m);
     return o;
   }
+  // ---- programmable transforms (mirror.cpp, scaling.cpp, polar.cpp) ----
+  // Program frame -> work frame: mirror image (G51.1), scaling (G51), then
+  // the G68 rotation [U: the order, docs/dialect.md]; and back.
+  void mirror(const ModalState& m, kin::Joints& p) const;               // self-inverse
+  void scale(const ModalState& m, kin::Joints& p, bool inverse) const;  // about the G51 centre
+  void program_to_work(const ModalState& m, kin::Joints& p) const {
+    mirror(m, p);
+    scale(m, p, false);
+    rotate(m, p, 1.0);
+  }
+  void work_to_program(const ModalState& m, kin::Joints& p) const {
+    rotate(m, p, -1.0);
+    scale(m, p, true);
+    mirror(m, p);
+  }
+  /// The factor the transforms put on a length along `axis` (mirror -1,
+  /// scale), and whether they reverse arcs and G41 / G42 in the plane (pa, pb).
+  double axis_factor(const ModalState& m, int axis) const;
+  /// The machine axes (a, b) of the plane of group 02: G17 X Y, G18 Z X, G19 Y Z (-1: not on the machine).
+  std::pair<int, int> plane_axes(const ModalState& m) const {
+    return m.plane == g::kG17 ? std::pair{ax, ay} : m.plane == g::kG18 ? std::pair{az, ax} : std::pair{ay, az};
+  }
+  /// A five-axis mode cannot start while a transform is on (transforms.cpp).
+  static const char* transform_clash(const ModalState& m) {
+    const ProgramTransforms& t = m.transforms;
+    return t.mirror_axes || t.scaling || t.polar
+               ? "a five-axis mode cannot start while mirror image (G51.1), scaling (G51) or polar coordinates "
+                 "(G16) are on; cancel them with G50.1 / G50 / G15 first"
+               : nullptr;
+  }
+  bool plane_flipped(const ModalState& m, int pa, int pb) const {
+    return (axis_factor(m, pa) < 0) != (axis_factor(m, pb) < 0);
+  }
   // G68: program frame -> work frame in the rotation plane
   void rotate(const ModalState& m, kin::Joints& p, double sign) const {
     if (m.rotation != g::kG68) return;
@@ -686,7 +721,7 @@ struct Controller::Impl {
     const kin::Joints o = origins(m, f);
     for (int i = 0; i < q.size(); ++i) p(i) = q(i) - o(i);
     if (az >= 0) p(az) -= tool_offset(az, m);
-    rotate(m, p, -1.0);
+    work_to_program(m, p);
     if (const Eigen::Vector3d* tip = five_axis::prog_tip(m.five_axis)) {
       if (ax >= 0) p(ax) = tip->x();
       if (ay >= 0) p(ay) = tip->y();
@@ -729,6 +764,26 @@ struct Controller::Impl {
     const ResolvedWord* word(char letter) const { return by_letter[letter - 'A']; }
   };
   Decoded decoded;  // reused per block
+  /// G-code macro call (No. 6050-6059): the program the block's G code calls
+  /// (O9010-O9019) as G65 does, or -1; its G word (decode.cpp, flow.cpp).
+  long g_call_program = -1;
+  const ResolvedWord* g_call_word = nullptr;
+  std::array<double, 10> g_call_codes{};  // No. 6050-6059, read at the run start and after G10 L52
+  bool any_g_call = false;
+  void refresh_g_calls() {
+    any_g_call = false;
+    for (int k = 0; k < 10; ++k) {
+      g_call_codes[static_cast<size_t>(k)] = five.params->value(6050 + k);
+      any_g_call = any_g_call || g_call_codes[static_cast<size_t>(k)] > 0;
+    }
+  }
+  long g_code_call(double g) const {
+    if (!any_g_call || (!flow.frames.empty() && flow.frames.back().by_g_code)) return -1;  // ordinary inside
+    for (int k = 0; k < 10; ++k)
+      if (g_call_codes[static_cast<size_t>(k)] > 0 && std::abs(g - g_call_codes[static_cast<size_t>(k)]) < 1e-9)
+        return 9010 + k;
+    return -1;
+  }
   // The codes a mode refuses while it is on (STEP 5, modes/<mode>.cpp): what
   // is refused and the column of the first such code, or nullptr.
   const char* refused_code(const five_axis::Tcp& t, const Decoded& d, int& column) const;
@@ -740,6 +795,14 @@ struct Controller::Impl {
   Step feed_spindle_tool_m(const Block& b, Decoded& d, BlockPlan& p);
   Step plane_definitions(const Block& b, Decoded& d, BlockPlan& p);
   Step group0(const Block& b, Decoded& d, BlockPlan& p);
+  Step transforms(const Block& b, Decoded& d, BlockPlan& p);  // STEP 8b: G50.1/G51.1, G50/G51, G15/G16
+  Step mirror_codes(Decoded& d, BlockPlan& p);                // mirror.cpp
+  Step scaling_codes(Decoded& d, BlockPlan& p);               // scaling.cpp
+  Step polar_codes(Decoded& d, BlockPlan& p);                 // polar.cpp
+  /// G16: the block's plane words as radius and angle (polar.cpp): rewrites
+  /// prog's plane axes; `base` is the program position the block starts from.
+  bool polar_point(const Decoded& d, BlockPlan& p, const kin::Joints& base, kin::Joints& prog);
+  Step reference_return(Decoded& d, BlockPlan& p);  // G28 / G30 P2-P4 (reference.cpp)
   // ---- canned cycles (cycles.cpp) ----
   bool cycle_modal(const Decoded& d, ModalState& m);          // STEP 4: cancel, G80, M29, G28 check
   Step plan_cycle(const Block& b, Decoded& d, BlockPlan& p);  // STEP 10 in cycle mode
