@@ -83,6 +83,7 @@ inline constexpr GInfo kGCodes[] = {
     {20, 1, true},
     {30, 1, true},
     {40, 0, true},
+    {51, 0, true},
     {90, 0, true},
     {100, 0, true},
     {110, 0, true},
@@ -143,7 +144,6 @@ inline constexpr GInfo kGCodes[] = {
     {536, 0, true},
     // known Fanuc codes not simulated (yet)
     {50, 0, false},
-    {51, 0, false},
     {71, 0, false},
     {101, 0, false},
     {121, 0, false},
@@ -764,6 +764,7 @@ struct Controller::Impl {
     mo.work_origin_mm = work_origin(p.modal, p.frame);
     mo.belief = &belief(p.modal);
     mo.path = path::Joint{};
+    mo.exact_stop_block = p.modal.exact_stop_block;
   }
   /// The length of the tool in the spindle (Motion::physical_tool_length_mm):
   /// the applied length, except under G44, where H is the tool's length but

@@ -8,6 +8,7 @@ namespace pivot::interp {
 bool Controller::Impl::prepare(const Block& b, BlockPlan& p) {
   // STEP 1: the plan starts from the current state; evaluate the words.
   p.modal = modal;
+  p.modal.exact_stop_block = false;  // G09 is one shot
   p.q = q_machine;
   p.frame = frame;
   p.motion_count = 0;
@@ -382,9 +383,21 @@ Controller::Impl::Step Controller::Impl::group0([[maybe_unused]] const Block& b,
       p.motion_count = 1;
       return done(true);
     }
-    case g::kG09:
+    case g::kG09:  // exact stop at the end of this block (one shot)
+      m.exact_stop_block = true;
+      break;
+    case g::kG05_1: {  // AI contour control: Q1 on, Q0 off (docs/servo.md)
+      const ResolvedWord* qw = d.word('Q');
+      const char* code = nullptr;
+      if (std::string msg =
+              g05_1_q_problem(qw != nullptr, qw ? qw->value : 0.0, qw && qw->has_decimal && !qw->from_expr, code);
+          !msg.empty())
+        return done(alarm(qw ? qw->column : d.g0_col, code, std::move(msg)));
+      m.ai_contour = qw->value == 1.0;
+      break;
+    }
     case g::kG11:
-      break;  // G09 exact stop, G11: no effect here
+      break;  // G11: no effect here
     case g::kG53_1:
     case g::kG53_6:
       return done(plan_g53_1(p, d.g0 == g::kG53_6, d.g0_col));

@@ -3,6 +3,8 @@
 
 #include "pivot/interp/dialect.hpp"
 
+#include <cstdio>
+
 #include "controller_impl.hpp"
 
 namespace pivot::interp {
@@ -15,6 +17,21 @@ std::string g_code_problem(double value, const char*& code) {
   const GInfo* g = find_g(code10);
   if (!g) return gcode_name(code10) + " is not a G code of this control";
   if (!g->supported) return gcode_name(code10) + " is not available: pivot does not simulate it (see README)";
+  return {};
+}
+
+std::string g05_1_q_problem(bool present, double value, bool decimal_point, const char*& code) {
+  code = alarm::kImproperGCode;
+  if (!present) return "G05.1 needs Q1 (look-ahead on) or Q0 (off)";
+  if (decimal_point) {
+    code = alarm::kIllegalDecimal;
+    return "G05.1 Q takes no decimal point";
+  }
+  if (value != 0.0 && value != 1.0) {
+    char q[32];
+    std::snprintf(q, sizeof q, "%g", value);
+    return std::string("G05.1 Q") + q + ": Q1 (look-ahead on) or Q0 (off)";
+  }
   return {};
 }
 
@@ -59,6 +76,16 @@ bool check_block_text(const Block& b, const std::string& file, const MCodeTable&
         std::string msg = m_code_problem(static_cast<int>(std::lround(w.literal)), m_codes, machine);
         if (!msg.empty()) return fail(w.column, alarm::kUnknownMCode, std::move(msg));
       }
+  for (const Word& w : b.words)  // G05.1 needs Q0 or Q1 (as in run)
+    if (w.letter == 'G' && w.expr < 0 && std::abs(w.literal - 5.1) < 1e-9) {
+      const Word* q = nullptr;
+      for (const Word& x : b.words)
+        if (x.letter == 'Q') q = &x;
+      if (q && q->expr >= 0) break;  // its value needs the run
+      const char* code = nullptr;
+      std::string msg = g05_1_q_problem(q != nullptr, q ? q->literal : 0.0, q && q->has_decimal, code);
+      if (!msg.empty()) return fail(q ? q->column : w.column, code, std::move(msg));
+    }
   if (g04)
     for (const Word& w : b.words)
       if (w.letter == 'P' && w.expr < 0 && w.has_decimal)

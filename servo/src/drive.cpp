@@ -145,3 +145,56 @@ double used_ks(const machines::AxisDrive& a, const machines::Drives& d) {
 }
 
 }  // namespace pivot::servo
+
+namespace pivot::servo {
+namespace {
+
+double quantise(double x, double res) { return res > 0 ? std::round(x / res) * res : x; }
+
+}  // namespace
+
+DriveSet::DriveSet(const machines::Drives& d, const Vec5& q0, double rotary_coulomb_V, bool friction_feedforward)
+    : d_(d), friction_ff_(friction_feedforward) {
+  for (std::size_t i = 0; i < 5; ++i) {
+    const machines::AxisDrive& a = d.axes[i];
+    ks_[i] = used_ks(a, d);
+    fc_[i] = (i >= 3 && rotary_coulomb_V >= 0) ? rotary_coulomb_V : a.coulomb_V;
+    plant_[i].q = q0(static_cast<int>(i));
+  }
+  before_ = plant_;
+}
+
+Vec5 DriveSet::position() const {
+  Vec5 q;
+  for (int i = 0; i < 5; ++i) q(i) = plant_[static_cast<std::size_t>(i)].q;
+  return q;
+}
+
+Vec5 DriveSet::step(const Vec5& q_ref, const Vec5& qd_ref, const Vec5& qdd_ref) {
+  const double T = d_.period_s;
+  before_ = plant_;
+  for (int i = 0; i < 5; ++i) {
+    const std::size_t iu = static_cast<std::size_t>(i);
+    const machines::AxisDrive& a = d_.axes[iu];
+    const double y = d_.encoder_quantisation ? quantise(plant_[iu].q, a.encoder) : plant_[iu].q;
+    double u = d_.controller == machines::ServoController::Smc
+                   ? smc_control(a, ks_[iu], T, smc_[iu], q_ref(i), qd_ref(i), qdd_ref(i), y)
+                   : ppi_control(a, T, ppi_[iu], q_ref(i), qd_ref(i), y);
+    if (friction_ff_ && qd_ref(i) != 0.0) u += std::copysign(fc_[iu], qd_ref(i)) + a.bias_V;
+    u_(i) = u;
+    plant_[iu] = step_plant(plant_[iu], u, T, a.m, a.c, fc_[iu], a.bias_V);
+  }
+  return u_;
+}
+
+Vec5 DriveSet::position_in_last_period(double dt) const {
+  Vec5 q;
+  for (int i = 0; i < 5; ++i) {
+    const std::size_t iu = static_cast<std::size_t>(i);
+    const machines::AxisDrive& a = d_.axes[iu];
+    q(i) = dt <= 0.0 ? before_[iu].q : step_plant(before_[iu], u_(i), dt, a.m, a.c, fc_[iu], a.bias_V).q;
+  }
+  return q;
+}
+
+}  // namespace pivot::servo

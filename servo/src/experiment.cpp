@@ -11,11 +11,6 @@ namespace {
 
 constexpr double kUmPerMm = 1000.0;
 constexpr double kUradPerRad = 1e6;
-constexpr int kAxes = 5;
-
-double quantise(double x, double res) { return res > 0 ? std::round(x / res) * res : x; }
-
-bool is_rotary(int i) { return i >= 3; }
 
 }  // namespace
 
@@ -58,19 +53,8 @@ void run_reference(const machines::Drives& d, const RunOptions& opt, const Refer
   out.resize(static_cast<std::size_t>(n));
   const bool differenced = ref.differenced_feedforward();
 
-  std::array<machines::AxisDrive, kAxes> ax;
-  std::array<double, kAxes> ks{}, fc{};
-  for (int i = 0; i < kAxes; ++i) {
-    ax[static_cast<std::size_t>(i)] = d.axes[static_cast<std::size_t>(i)];
-    ks[static_cast<std::size_t>(i)] = used_ks(ax[static_cast<std::size_t>(i)], d);
-    fc[static_cast<std::size_t>(i)] =
-        (is_rotary(i) && opt.rotary_coulomb_V >= 0) ? opt.rotary_coulomb_V : ax[static_cast<std::size_t>(i)].coulomb_V;
-  }
-  std::array<PlantState, kAxes> plant{};
-  std::array<SmcState, kAxes> smc{};
-  std::array<PpiState, kAxes> ppi{};
   RefSample prev = ref.at(0.0), next = ref.at(0.0);
-  for (int i = 0; i < kAxes; ++i) plant[static_cast<std::size_t>(i)].q = prev.q(i);
+  DriveSet drives(d, prev.q, opt.rotary_coulomb_V, opt.friction_feedforward);
 
   Vec5 correction = Vec5::Zero();  // cross-coupled contour correction of the joint reference
   for (int k = 0; k < n; ++k) {
@@ -78,16 +62,11 @@ void run_reference(const machines::Drives& d, const RunOptions& opt, const Refer
     s.ref = next;  // the reference at t_k
     next = ref.at((k + 1) * T);
     if (differenced) {
-      // The interpolator's positions every T; velocity and acceleration
-      // feed-forward by central differences of them.
-      s.ref.qd = (next.q - prev.q) / (2.0 * T);
-      s.ref.qdd = (next.q - 2.0 * s.ref.q + prev.q) / (T * T);
-      s.ref.ad = s.ref.qd(3);
-      s.ref.cd = s.ref.qd(4);
+      differenced_feedforward(s.ref, prev.q, next.q, T);
       prev = s.ref;
     }
     const RefSample& r = s.ref;
-    for (int i = 0; i < kAxes; ++i) s.q(i) = plant[static_cast<std::size_t>(i)].q;
+    s.q = drives.position();
 
     // Analysis of the actual pose at t_k (what a real-time estimator sees).
     s.tip = tip_from_drives(opt.geometry, s.q);
@@ -106,20 +85,15 @@ void run_reference(const machines::Drives& d, const RunOptions& opt, const Refer
       x.head<3>() = s.est.compensated_vec;
       correction = opt.contour_gain * pose_jacobian(opt.geometry, s.q).partialPivLu().solve(x);
     }
-
-    for (int i = 0; i < kAxes; ++i) {
-      const std::size_t iu = static_cast<std::size_t>(i);
-      const machines::AxisDrive& a = ax[iu];
-      const double y = d.encoder_quantisation ? quantise(plant[iu].q, a.encoder) : plant[iu].q;
-      const double qr = r.q(i) + correction(i);
-      double u = d.controller == machines::ServoController::Smc
-                     ? smc_control(a, ks[iu], T, smc[iu], qr, r.qd(i), r.qdd(i), y)
-                     : ppi_control(a, T, ppi[iu], qr, r.qd(i), y);
-      if (opt.friction_feedforward && r.qd(i) != 0.0) u += std::copysign(fc[iu], r.qd(i)) + a.bias_V;
-      s.u(i) = u;
-      plant[iu] = step_plant(plant[iu], u, T, a.m, a.c, fc[iu], a.bias_V);
-    }
+    s.u = drives.step(r.q + correction, r.qd, r.qdd);
   }
+}
+
+void differenced_feedforward(RefSample& r, const Vec5& q_prev, const Vec5& q_next, double T) {
+  r.qd = (q_next - q_prev) / (2.0 * T);
+  r.qdd = (q_next - 2.0 * r.q + q_prev) / (T * T);
+  r.ad = r.qd(3);
+  r.cd = r.qd(4);
 }
 
 std::vector<double> reversal_times(const std::vector<double>& t, const std::vector<double>& v) {

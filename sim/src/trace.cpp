@@ -49,9 +49,16 @@ TipSample evaluate_tip(const kin::MachineModel& nominal, const kin::MachineModel
   // The commanded tip is where the controller believes the tip is: FK of the
   // model it computes with in this mode (G54 pivot or P1970x page).
   kin::ToolPose c = kin::tool_pose(m.belief ? *m.belief : nominal, q, m.tool_length_mm);
+  TipSample s{c.tip - m.work_origin_mm, c.axis, {}, {}};
+  actual_tip(actual, m, q, s);
+  return s;
+}
+
+void actual_tip(const kin::MachineModel& actual, const interp::Motion& m, const kin::Joints& q, TipSample& s) {
   // The actual tip is where the physical tool is (it differs under G44).
-  kin::ToolPose a = kin::tool_pose(actual, q, m.physical_tool_length_mm);
-  return TipSample{c.tip - m.work_origin_mm, c.axis, a.tip - m.work_origin_mm, a.axis};
+  const kin::ToolPose a = kin::tool_pose(actual, q, m.physical_tool_length_mm);
+  s.act_tip = a.tip - m.work_origin_mm;
+  s.act_axis = a.axis;
 }
 
 void SummarySink::on_motion(const interp::Motion& m) {
@@ -78,17 +85,21 @@ void TraceWriter::write_header(const std::string& comment) {
   if (!comment.empty()) fmt::format_to(it, "# {}\n", comment);
   fmt::format_to(it, "sample,source,n,kind,time_s");
   for (const kin::Axis& a : nominal_.axes) fmt::format_to(it, ",{}", a.name);
-  fmt::format_to(it, ",cmd_x,cmd_y,cmd_z,cmd_i,cmd_j,cmd_k,act_x,act_y,act_z,act_i,act_j,act_k,motion\n");
+  fmt::format_to(it, ",cmd_x,cmd_y,cmd_z,cmd_i,cmd_j,cmd_k,act_x,act_y,act_z,act_i,act_j,act_k,motion{}\n",
+                 options_.servo_time ? ",servo_t_s" : "");
 }
 
 void TraceWriter::row(const interp::Motion& m, const kin::Joints& q, double t) {
-  TipSample s = evaluate_tip(nominal_, actual_, m, q);
+  write_row(RowSource{m.file, m.line, m.n_number, m.kind, motion_}, q, t, evaluate_tip(nominal_, actual_, m, q));
+}
+
+void TraceWriter::write_row(const RowSource& src, const kin::Joints& q, double t, const TipSample& s, double servo_t) {
   auto it = std::back_inserter(buf_);
   const int d = options_.decimals;
-  fmt::format_to(it, "{},{}:{},", sample_++, m.file ? *m.file : std::string_view("?"), m.line);
-  if (m.n_number >= 0) fmt::format_to(it, "{}", m.n_number);
+  fmt::format_to(it, "{},{}:{},", sample_++, src.file ? *src.file : std::string_view("?"), src.line);
+  if (src.n_number >= 0) fmt::format_to(it, "{}", src.n_number);
   buf_.push_back(',');
-  buf_.append(std::string_view(interp::motion_kind_name(m.kind)));
+  buf_.append(std::string_view(interp::motion_kind_name(src.kind)));
   buf_.push_back(',');
   put_fixed(buf_, t, d);
   for (int i = 0; i < q.size(); ++i) {
@@ -107,7 +118,12 @@ void TraceWriter::row(const interp::Motion& m, const kin::Joints& q, double t) {
   vec(s.cmd_axis, std::min(d + 4, 12));
   vec(s.act_tip, d);
   vec(s.act_axis, std::min(d + 4, 12));
-  fmt::format_to(it, ",{}\n", motion_);
+  fmt::format_to(it, ",{}", src.motion);
+  if (options_.servo_time) {
+    buf_.push_back(',');
+    put_fixed(buf_, servo_t, std::max(d, 6));
+  }
+  buf_.push_back('\n');
   if (buf_.size() > (1u << 20)) flush();
 }
 

@@ -685,3 +685,40 @@ TEST(Controller, FiveAxisModesAreOneValueAndExcludeEachOther) {
         << body << ": the mode on before the alarm stays on";
   }
 }
+
+// G09 (group 00, one shot) and G05.1 Q1 / Q0 (AI contour control, modal)
+// decoded into ModalState; the motion of a G09 block carries its flag
+// (docs/servo.md "Segment joins"; FANUC.md: both legal, also under TCP).
+TEST(Controller, G09IsOneShotAndG051IsModal) {
+  Prog r(std::string(kHead) + "G1 X10. F600.\nG09 X20.\nX30.\nM30\n");
+  ASSERT_TRUE(r.ok) << r.first_error();
+  ASSERT_EQ(r.rec.motions.size(), 3u);
+  EXPECT_FALSE(r.rec.motions[0].exact_stop_block);
+  EXPECT_TRUE(r.rec.motions[1].exact_stop_block);  // its block only
+  EXPECT_FALSE(r.rec.motions[2].exact_stop_block);
+  EXPECT_FALSE(r.ctl.modal().exact_stop_block);
+  Prog g09_last(std::string(kHead) + "G1 X10. F600.\nG09 X20.\n");
+  ASSERT_TRUE(g09_last.ok);
+  EXPECT_TRUE(g09_last.ctl.modal().exact_stop_block);  // the state after the G09 block
+
+  Prog on(std::string(kHead) + "G05.1 Q1\nG1 X10. F600.\nX20.\n");
+  ASSERT_TRUE(on.ok) << on.first_error();
+  EXPECT_TRUE(on.ctl.modal().ai_contour);
+  EXPECT_EQ(on.ctl.modal().path_mode, 640);  // group 15 kept underneath
+  Prog off(std::string(kHead) + "G61\nG05.1 Q1\nG1 X10. F600.\nG05.1 Q0\nX20.\n");
+  ASSERT_TRUE(off.ok) << off.first_error();
+  EXPECT_FALSE(off.ctl.modal().ai_contour);
+  EXPECT_EQ(off.ctl.modal().path_mode, 610);  // back to G61
+
+  Prog no_q(std::string(kHead) + "G05.1\n");
+  EXPECT_FALSE(no_q.ok);
+  EXPECT_EQ(no_q.first_error(), "PS0010 G05.1 needs Q1 (look-ahead on) or Q0 (off)");
+  ASSERT_FALSE(no_q.diags.empty());
+  EXPECT_EQ(no_q.diags[0].where.line, 4);
+  EXPECT_EQ(no_q.diags[0].where.column, 1);
+  Prog q2(std::string(kHead) + "G05.1 Q2\n");
+  EXPECT_FALSE(q2.ok);
+  EXPECT_EQ(q2.first_error(), "PS0010 G05.1 Q2: Q1 (look-ahead on) or Q0 (off)");
+  Prog q_dot(std::string(kHead) + "G05.1 Q1.\n");
+  EXPECT_EQ(q_dot.first_error(), "PS0007 G05.1 Q takes no decimal point");
+}

@@ -244,6 +244,10 @@ TEST(Dialect, CheckGivesRunsAcceptance) {
       {"g_in_g65", "G65 G01 P7000 A1.\nM30\n"},
       {"found_later_in_file", "M98 P7100\nM30\nO7100\nM99\n"},
       {"after_tape_end", "G0 X1.\nM30\n%\nG12.3\n"},
+      {"g09_g051", "G05.1 Q1\nG1 X1. F600.\nG09 X2.\nG05.1 Q0\nM30\n"},
+      {"g051_without_q", "G0 X1.\nG05.1\nM30\n"},
+      {"g051_q2", "G0 X1.\nG05.1 Q2\nM30\n"},
+      {"g051_q_decimal", "G0 X1.\nG05.1 Q1.\nM30\n"},
   };
   for (const auto& [name, body] : programs) {
     fs::path p = d / (name + ".nc");

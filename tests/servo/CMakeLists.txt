@@ -4,3 +4,5 @@ pivot_add_test(servo_path_test SOURCES joint_path_test.cpp LIBS pivot_servo pivo
 # NC programs through the controller (pivot_servo_nc) and `pivot servo --path PROGRAM.nc`
 pivot_add_test(servo_nc_test SOURCES nc_path_test.cpp LIBS pivot_servo_nc pivot_servo pivot_interpreter pivot_machines
   pivot_offsets pivot_kinematics)
+# pivot run --servo: the trace through the drives (app::run_program, the CLI)
+pivot_add_test(servo_run_test SOURCES servo_run_test.cpp LIBS pivot_app)

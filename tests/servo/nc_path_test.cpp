@@ -100,6 +100,70 @@ TEST(NcPath, ExactStopModeG61StopsEveryJoin) {
   EXPECT_NEAR(r.plans()[4].v0, 10000 * 1e-3, 1e-9);  // amax T of X and Y, as in servo_path_test
 }
 
+// G09: exact stop at the end of its block only (a one-shot G code); the
+// neighbouring G64 corners are passed at the corner speed amax T / |du| =
+// 10000 * 1e-3 = 10 mm/s (the closed form of the G61 test above).
+TEST(NcPath, G09StopsAtTheEndOfItsBlockOnly) {
+  test::TempDir dir;
+  const fs::path prog = dir / "g09.nc";
+  test::write_file(prog,
+                   "G21 G90 G94 G49 G54 G64\nG10 L2 P1 X0 Y0 Z0 A0 C0\nG0 X0 Y0 Z-70. A0 C0\nG1 X10. F1200.\n"
+                   "G09 Y10.\nX0\nY0\nM30\n");
+  JointPath path;
+  std::vector<Diagnostic> diags;
+  ASSERT_TRUE(build(prog, path, diags));
+  ASSERT_EQ(path.blocks().size(), 5u);
+  EXPECT_EQ(path.blocks()[1].join, JoinMode::Continuous);
+  EXPECT_EQ(path.blocks()[2].join, JoinMode::ExactStop);  // G09
+  EXPECT_EQ(path.blocks()[3].join, JoinMode::Continuous);
+  const PolylineReference r(path, *machine().drives);
+  ASSERT_EQ(r.plans().size(), 5u);
+  EXPECT_NEAR(r.plans()[2].v0, 10.0, 1e-9);  // G64 corner before the G09 block
+  EXPECT_EQ(r.plans()[2].v1, 0.0);           // the G09 block ends at rest
+  EXPECT_EQ(r.plans()[3].v0, 0.0);
+  EXPECT_NEAR(r.plans()[4].v0, 10.0, 1e-9);  // the next G64 corner again at speed
+  // The reference velocity itself: zero at the end of the G09 block, the
+  // corner speed at the ends of its neighbours.
+  auto speed_at_end = [&](int i) {
+    const BlockPlan& p = r.plans()[static_cast<std::size_t>(i)];
+    return r.feed_at(p.t0 + p.duration()).sd;
+  };
+  EXPECT_NEAR(speed_at_end(1), 10.0, 1e-6);
+  EXPECT_NEAR(speed_at_end(2), 0.0, 1e-9);
+  EXPECT_NEAR(speed_at_end(3), 10.0, 1e-6);
+}
+
+// G05.1 Q1 (AI contour): the corners blend within the corner tolerance at
+// sqrt(A R), R = tol sin h / (1 - sin h), h = 45 deg, A = 1500 mm/s^2,
+// tol = 0.01 mm: 6.0184 mm/s (the closed form of servo_path_test); G05.1 Q0
+// returns to G64. It blends also where G64 is told to stop (--join exact).
+TEST(NcPath, G051Q1BlendsTheCornersAndQ0ReturnsToG64) {
+  test::TempDir dir;
+  const fs::path prog = dir / "g051.nc";
+  test::write_file(prog,
+                   "G21 G90 G94 G49 G54 G64\nG10 L2 P1 X0 Y0 Z0 A0 C0\nG0 X0 Y0 Z-70. A0 C0\nG1 X10. F1200.\n"
+                   "Y10.\nG05.1 Q1\nX0\nY0\nG05.1 Q0\nX10.\nY10.\nM30\n");
+  const double sh = std::sin(std::numbers::pi / 4);
+  const double v_blend = std::sqrt(1500.0 * 0.01 * sh / (1.0 - sh));
+  for (JoinMode g64 : {JoinMode::Continuous, JoinMode::ExactStop}) {
+    JointPath path;
+    std::vector<Diagnostic> diags;
+    ASSERT_TRUE(build(prog, path, diags, g64));
+    ASSERT_EQ(path.blocks().size(), 7u);
+    EXPECT_EQ(path.blocks()[2].join, g64);
+    EXPECT_EQ(path.blocks()[3].join, JoinMode::LookAhead);  // G05.1 Q1
+    EXPECT_EQ(path.blocks()[4].join, JoinMode::LookAhead);
+    EXPECT_EQ(path.blocks()[5].join, g64);  // G05.1 Q0: G64 again
+    const PolylineReference r(path, *machine().drives);
+    ASSERT_EQ(r.plans().size(), 7u);
+    const double g64_corner = g64 == JoinMode::Continuous ? 10.0 : 0.0;
+    EXPECT_NEAR(r.plans()[3].v0, g64_corner, 1e-9);
+    EXPECT_NEAR(r.plans()[4].v0, v_blend, 1e-9);
+    EXPECT_NEAR(r.plans()[5].v0, v_blend, 1e-9);
+    EXPECT_NEAR(r.plans()[6].v0, g64_corner, 1e-9);
+  }
+}
+
 struct Route {
   std::vector<ServoSample> run;
   Summary sum;

@@ -22,6 +22,7 @@
 #include "pivot/probing/probe.hpp"
 #include "pivot/sim/hybrid_check.hpp"
 #include "pivot/sim/programmed_path.hpp"
+#include "pivot/sim/servo_trace.hpp"
 #include "pivot/sim/virtual_probe.hpp"
 #include "pivot/offsets/store.hpp"
 
@@ -123,6 +124,38 @@ std::string state_json(const interp::Controller& c, const machines::MachineConfi
                    r.blocks, r.motions, json_number(r.time_s), r.ended_by_m30 ? "true" : "false");
   o += "}\n";
   return o;
+}
+
+/// pivot run --servo: what the run needs (a trace, a plain machine with a
+/// five-axis drives: section), the drives prepared as pivot servo prepares
+/// them. Returns an exit code (0: go on).
+int prepare_servo(const RunRequest& rq, const machines::MachineConfig& mc, const std::filesystem::path& machine_path,
+                  bool plain_machine, machines::Drives& drives, sim::ServoTraceOptions& so, std::ostream& out,
+                  std::ostream& err) {
+  if (!rq.trace) {
+    err << "error: --servo changes the trace's act_* columns: give --trace T.csv\n";
+    return 2;
+  }
+  if (!plain_machine) {
+    err << "error: --servo runs on a machine file with a drives: section, not on a probing setup or a hybrid "
+           "machine\n";
+    return 2;
+  }
+  if (!mc.drives || mc.drives->axes.size() != 5 || mc.nominal.axis_count() != 5) {
+    err << "error: machine '" << mc.name << "' (" << machine_path.string() << ") "
+        << (mc.drives ? "is not a five-axis X Y Z A C machine" : "has no drives: section")
+        << "; pivot run --servo needs one (docs/servo.md)\n";
+    return 2;
+  }
+  if (!prepare_drives(*rq.servo, *mc.drives, machine_path, drives, err)) return 1;
+  servo::RunOptions opt;
+  if (!resolve_friction(*rq.servo, drives, machine_path, opt, out, err)) return 1;
+  so.path.cutting = join_mode_named(rq.servo->join);
+  so.plan.corner_tolerance_mm = rq.servo->corner_tol_mm;
+  so.stream.rotary_coulomb_V = opt.rotary_coulomb_V;
+  so.stream.friction_feedforward = rq.servo->friction_ff;
+  so.stream.ideal = rq.servo_ideal;
+  return 0;
 }
 
 }  // namespace
@@ -251,6 +284,13 @@ int run_program(const RunRequest& rq, std::ostream& out, std::ostream& err) {
     return 1;
   }
   const machines::MachineConfig& mc = *lr.config;
+  machines::Drives servo_drives;  // pivot run --servo
+  sim::ServoTraceOptions servo_options;
+  if (rq.servo) {
+    const int code =
+        prepare_servo(rq, mc, machine_path, !rq.setup && !hybrid.config, servo_drives, servo_options, out, err);
+    if (code != 0) return code;
+  }
   offsets::Store store = offsets_for(mc.nominal);
   std::vector<Diagnostic> diags;
   // The stored files are this run's from load to save: a concurrent run
@@ -312,6 +352,7 @@ int run_program(const RunRequest& rq, std::ostream& out, std::ostream& err) {
   sim::SummarySink summary(mc.nominal, mc.actual);
   AtomicOutput trace_file;
   std::unique_ptr<sim::TraceWriter> writer;
+  std::unique_ptr<sim::ServoTraceWriter> servo_writer;  // --servo: act_* through the drives
   std::unique_ptr<sim::HybridOutput> hybrid_out;  // a hybrid machine: trace and summary through its transformation
   std::string error;
   if (rq.trace && !trace_file.open(*rq.trace, error)) {
@@ -321,20 +362,33 @@ int run_program(const RunRequest& rq, std::ostream& out, std::ostream& err) {
   if (hybrid_run.nominal)
     hybrid_out = std::make_unique<sim::HybridOutput>(mc.nominal, *hybrid_run.nominal, *hybrid_run.actual,
                                                      rq.trace_options, rq.trace ? &trace_file : nullptr, summary);
-  else if (rq.trace)
+  else if (rq.servo) {
+    sim::TraceOptions to = rq.trace_options;
+    to.servo_time = true;
+    writer = std::make_unique<sim::TraceWriter>(mc.nominal, mc.actual, to, trace_file, nullptr);
+    servo_writer =
+        std::make_unique<sim::ServoTraceWriter>(mc.nominal, mc.actual, servo_drives, servo_options, *writer, &summary);
+  } else if (rq.trace)
     writer = std::make_unique<sim::TraceWriter>(mc.nominal, mc.actual, rq.trace_options, trace_file, &summary);
   if (rq.trace) {
-    const std::string header =
+    std::string header =
         fmt::format("pivot trace v1; program {}; machine {}; samples {}; units mm deg s", rq.program.string(), mc.name,
                     rq.trace_options.endpoints_only
                         ? std::string("block end points")
                         : fmt::format("step {} mm / {} deg", rq.trace_options.step_mm, rq.trace_options.step_deg));
+    if (servo_writer)
+      header += fmt::format(
+          "; servo: act_* at the drives' actual joints (T = {} s, {}{}), servo_t_s when the "
+          "reference passes the row",
+          servo_drives.period_s, servo_drives.controller == machines::ServoController::Smc ? "smc" : "ppi",
+          rq.servo_ideal ? ", ideal drives" : "");
     if (writer) writer->write_header(header);
     if (hybrid_out) hybrid_out->write_header(header);
   }
-  interp::MotionSink& traced = hybrid_out ? static_cast<interp::MotionSink&>(*hybrid_out)
-                               : writer   ? static_cast<interp::MotionSink&>(*writer)
-                                          : summary;
+  interp::MotionSink& traced = hybrid_out     ? static_cast<interp::MotionSink&>(*hybrid_out)
+                               : servo_writer ? static_cast<interp::MotionSink&>(*servo_writer)
+                               : writer       ? static_cast<interp::MotionSink&>(*writer)
+                                              : summary;
   // --programmed: the programmed contour beside the tool-centre path (cutter compensation)
   AtomicOutput programmed_file;
   std::unique_ptr<sim::ProgrammedPathWriter> programmed;
@@ -348,6 +402,7 @@ int run_program(const RunRequest& rq, std::ostream& out, std::ostream& err) {
   }
   interp::MotionSink& sink = programmed ? static_cast<interp::MotionSink&>(*programmed) : traced;
   interp::Controller controller(mc.nominal, store, options, param_access.get());
+  if (servo_writer) servo_writer->attach(&controller);
   std::unique_ptr<sim::VirtualProbe> probe;
   if (setup) {
     probe = std::make_unique<sim::VirtualProbe>(mc, *setup);
@@ -369,6 +424,7 @@ int run_program(const RunRequest& rq, std::ostream& out, std::ostream& err) {
     err << rq.dprnt->string() << ": error: " << error << '\n';
     ok = false;
   }
+  if (servo_writer && ok) servo_writer->finish();  // the last window, the drives to its end
   if (writer) writer->flush();
   if (programmed) programmed->flush();
   if (hybrid_out) hybrid_out->flush();
@@ -431,6 +487,15 @@ int run_program(const RunRequest& rq, std::ostream& out, std::ostream& err) {
     if (rq.trace)
       out << fmt::format("trace    {} ({} samples)\n", rq.trace->string(),
                          writer ? writer->samples() : hybrid_out->samples());
+    if (servo_writer)
+      out << fmt::format(
+          "servo    {} periods of {} s ({:.3f} s), rotary Coulomb friction {} V; held at most {} rows, "
+          "{} planning windows\n",
+          servo_writer->periods(), servo_drives.period_s,
+          static_cast<double>(servo_writer->periods()) * servo_drives.period_s,
+          servo_options.stream.rotary_coulomb_V >= 0 ? servo_options.stream.rotary_coulomb_V
+                                                     : servo_drives.axes[3].coulomb_V,
+          servo_writer->max_rows_held(), servo_writer->max_windows_held());
   }
   return code;
 }

@@ -20,6 +20,7 @@
 
 #include "pivot/app/output.hpp"
 #include "pivot/app/run.hpp"
+#include "pivot/app/servo_cli.hpp"
 #include "pivot/app/svg_plot.hpp"
 #include "pivot/machines/config.hpp"
 #include "pivot/servo/drive.hpp"
@@ -38,13 +39,11 @@ struct ServoArgs {
   std::string path = "sencer-helix";
   std::string machine = "sencer-ac";
   std::string json, csv, plots;
-  std::string controller;  // override: smc | ppi
-  bool strict = false, quantise = false, no_tune = false, friction_ff = false, printed_normal = false;
-  bool beyond = false;
-  double rotary_friction = -1.0, contour_gain = 0.0;
+  ServoDriveArgs drive;  // shared with pivot run --servo
+  bool printed_normal = false, beyond = false;
+  double contour_gain = 0.0;
   // NC programs (--path PROGRAM.nc)
-  std::string join = "continuous";  // what G64 means: continuous | look-ahead; exact: every join stops
-  double corner_tol_mm = 0.01, step_mm = 0.1, step_deg = 0.05;
+  double step_mm = 0.1, step_deg = 0.05;
   double td_min_speed = 1.0, td_max = 0.05;
 };
 
@@ -60,9 +59,7 @@ bool nc_path(const ServoArgs& a, const machines::MachineConfig& mc, servo::Joint
   servo::NcPathOptions o;
   o.step_mm = a.step_mm;
   o.step_deg = a.step_deg;
-  o.cutting = a.join == "look-ahead" ? servo::JoinMode::LookAhead
-              : a.join == "exact"    ? servo::JoinMode::ExactStop
-                                     : servo::JoinMode::Continuous;
+  o.cutting = join_mode_named(a.drive.join);
   servo::NcPathBuilder builder(mc.nominal, path, o);
   builder.attach(&controller);
   std::vector<Diagnostic> diags;
@@ -106,7 +103,7 @@ std::string json_report(const servo::Summary& s, const ServoArgs& a, const machi
   std::string j = "{\n";
   j += fmt::format("  \"schema\": \"pivot servo v1\",\n  \"path\": {},\n  \"machine\": {},\n", json_string(a.path),
                    json_string(a.machine));
-  j += fmt::format("  \"join\": \"{}\",\n", a.path == kBuiltinPath ? "analytic" : a.join);
+  j += fmt::format("  \"join\": \"{}\",\n", a.path == kBuiltinPath ? "analytic" : a.drive.join);
   j += fmt::format("  \"controller\": \"{}\",\n  \"period_s\": {},\n  \"samples\": {},\n  \"duration_s\": {},\n",
                    d.controller == machines::ServoController::Smc ? "smc" : "ppi", num(d.period_s), s.samples,
                    num(s.duration_s));
@@ -237,46 +234,12 @@ int run_servo(const ServoArgs& a, std::ostream& out, std::ostream& err) {
         << "' has no drives: section (pivot servo needs one)\n";
     return kInput;
   }
-  machines::Drives d = *lr.config->drives;
-  if (d.axes.size() != 5 || lr.config->name.empty()) {
+  if (lr.config->drives->axes.size() != 5 || lr.config->name.empty()) {
     err << mpath.string() << ": error: pivot servo needs a five-axis AC table machine (X Y Z A C)\n";
     return kInput;
   }
-  if (a.controller == "smc") d.controller = machines::ServoController::Smc;
-  if (a.controller == "ppi") d.controller = machines::ServoController::Ppi;
-  if (a.quantise) {
-    d.encoder_quantisation = true;
-    for (const machines::AxisDrive& x : d.axes)
-      if (!(x.encoder > 0)) {
-        Diagnostic diag{x.where, fmt::format("drives.axes.{}: --quantise needs 'encoder' (resolution)", x.axis), "",
-                        Severity::Error};
-        print_diag(err, diag);
-        return kInput;
-      }
-  }
-  const std::vector<servo::AxisStability> st = servo::check_stability(d);
-  if (a.strict) {
-    bool bad = false;
-    for (std::size_t i = 0; i < st.size(); ++i) {
-      if (st[i].printed_stable) continue;
-      bad = true;
-      const machines::AxisDrive& x = d.axes[i];
-      Diagnostic diag{d.controller == machines::ServoController::Smc ? x.where_ks : x.where,
-                      fmt::format("drives.axes.{}: the sampled loop at T = {} s is unstable with the gains as written "
-                                  "(spectral radius {:.4f} >= 1; --strict refuses it; clamp would use ks = {:.6g})",
-                                  x.axis, d.period_s, st[i].printed_rho, st[i].used_ks),
-                      "", Severity::Error};
-      print_diag(err, diag);
-    }
-    if (bad) return kInput;
-  }
-  for (const servo::AxisStability& s : st)
-    if (!s.used_stable) {
-      err << mpath.string() << ": error: axis " << s.axis << ": the gain set used is unstable at T (spectral radius "
-          << s.used_rho << ")\n";
-      return kInput;
-    }
-
+  machines::Drives d;
+  if (!prepare_drives(a.drive, *lr.config->drives, mpath, d, err)) return kInput;
   // The NC program's path first (an alarm should not wait for the tuning).
   std::unique_ptr<servo::Reference> reference;
   if (builtin) {
@@ -285,7 +248,7 @@ int run_servo(const ServoArgs& a, std::ostream& out, std::ostream& err) {
     servo::JointPath path;
     if (!nc_path(a, *lr.config, path, err)) return kInput;
     servo::PlanOptions po;
-    po.corner_tolerance_mm = a.corner_tol_mm;
+    po.corner_tolerance_mm = a.drive.corner_tol_mm;
     reference = std::make_unique<servo::PolylineReference>(std::move(path), d, po);
   }
 
@@ -293,29 +256,10 @@ int run_servo(const ServoArgs& a, std::ostream& out, std::ostream& err) {
   opt.td_min_speed_mm_s = a.td_min_speed;
   opt.td_max_s = a.td_max;
   opt.printed_normal = a.printed_normal;
-  opt.friction_feedforward = a.friction_ff;
   opt.contour_gain = a.contour_gain;
+  opt.friction_feedforward = a.drive.friction_ff;
+  if (!resolve_friction(a.drive, d, mpath, opt, out, err)) return kInput;
   std::vector<servo::ServoSample> run;
-  if (a.rotary_friction >= 0) {
-    opt.rotary_coulomb_V = a.rotary_friction;
-  } else if (d.friction_tune_peak_um && !a.no_tune) {
-    // Tuned on the paper's setup (its helix, no feed-forward, no contour
-    // control): the friction is the machine's, whatever path then runs.
-    servo::RunOptions base;
-    base.printed_normal = a.printed_normal;
-    base.td_min_speed_mm_s = opt.td_min_speed_mm_s;
-    base.td_max_s = opt.td_max_s;
-    const servo::TuneResult t = servo::tune_rotary_friction(d, base, *d.friction_tune_peak_um, run);
-    if (!t.ok) {
-      err << mpath.string() << ": error: friction_tune_peak_um " << *d.friction_tune_peak_um
-          << ": no rotary Coulomb friction reaches it (best " << t.rotary_coulomb_V << " V gives " << t.peak_um
-          << " um)\n";
-      return kInput;
-    }
-    opt.rotary_coulomb_V = t.rotary_coulomb_V;
-    out << fmt::format("tuned rotary Coulomb friction: {:.6f} V (peak {:.4f} um, {} runs)\n", t.rotary_coulomb_V,
-                       t.peak_um, t.iterations);
-  }
   servo::run_reference(d, opt, *reference, run);
   const servo::Summary s = servo::summarise(d, opt, run);
 
@@ -364,25 +308,11 @@ void add_servo_command(CLI::App& app, int& exit_code) {
   c->add_option("--json", g_args.json, "write the JSON summary here");
   c->add_option("--csv", g_args.csv, "write the time series here");
   c->add_option("--plots", g_args.plots, "write fig9/fig10 SVG plots into this folder");
-  c->add_option("--controller", g_args.controller, "override drives.controller")->check(CLI::IsMember({"smc", "ppi"}));
-  c->add_flag("--strict", g_args.strict, "refuse a gain set whose sampled loop is unstable as written");
-  c->add_flag("--quantise", g_args.quantise, "encoder quantisation on");
-  c->add_flag("--no-tune", g_args.no_tune, "use the YAML's rotary coulomb_V instead of the friction root search");
-  c->add_option("--rotary-friction", g_args.rotary_friction, "rotary Coulomb friction in V (skips the tuning)")
-      ->check(CLI::NonNegativeNumber);
-  c->add_flag("--friction-ff", g_args.friction_ff, "beyond the paper: Coulomb friction feed-forward");
+  add_servo_drive_options(c, g_args.drive);
   c->add_option("--contour-gain", g_args.contour_gain, "beyond the paper: cross-coupled contour gain (0 = off)")
       ->check(CLI::Range(0.0, 2.0));
   c->add_flag("--printed-normal", g_args.printed_normal, "eq. 17 as printed: n = Pdd/|Pdd|");
   c->add_flag("--beyond", g_args.beyond, "also run friction feed-forward / contour control and report before/after");
-  c->add_option("--join", g_args.join,
-                "NC joins in G64: continuous (axis velocity difference), look-ahead (also the corner tolerance), "
-                "exact (stop at every join)")
-      ->check(CLI::IsMember({"continuous", "look-ahead", "exact"}))
-      ->capture_default_str();
-  c->add_option("--corner-tol", g_args.corner_tol_mm, "look-ahead corner tolerance (mm)")
-      ->check(CLI::PositiveNumber)
-      ->capture_default_str();
   c->add_option("--step-mm", g_args.step_mm, "NC path knot step, linear (mm)")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
@@ -397,6 +327,96 @@ void add_servo_command(CLI::App& app, int& exit_code) {
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   c->callback([&exit_code]() { exit_code = run_servo(g_args, std::cout, std::cerr); });
+}
+
+std::vector<CLI::Option*> add_servo_drive_options(CLI::App* c, ServoDriveArgs& a) {
+  return {
+      c->add_option("--controller", a.controller, "override drives.controller")->check(CLI::IsMember({"smc", "ppi"})),
+      c->add_flag("--strict", a.strict, "refuse a gain set whose sampled loop is unstable as written"),
+      c->add_flag("--quantise", a.quantise, "encoder quantisation on"),
+      c->add_flag("--no-tune", a.no_tune, "use the YAML's rotary coulomb_V instead of the friction root search"),
+      c->add_option("--rotary-friction", a.rotary_friction, "rotary Coulomb friction in V (skips the tuning)")
+          ->check(CLI::NonNegativeNumber),
+      c->add_flag("--friction-ff", a.friction_ff, "beyond the paper: Coulomb friction feed-forward"),
+      c->add_option("--join", a.join,
+                    "NC joins in G64: continuous (axis velocity difference), look-ahead (also the corner tolerance), "
+                    "exact (stop at every join)")
+          ->check(CLI::IsMember({"continuous", "look-ahead", "exact"}))
+          ->capture_default_str(),
+      c->add_option("--corner-tol", a.corner_tol_mm, "look-ahead corner tolerance (mm)")
+          ->check(CLI::PositiveNumber)
+          ->capture_default_str()};
+}
+
+servo::JoinMode join_mode_named(const std::string& join) {
+  return join == "look-ahead" ? servo::JoinMode::LookAhead
+         : join == "exact"    ? servo::JoinMode::ExactStop
+                              : servo::JoinMode::Continuous;
+}
+
+bool prepare_drives(const ServoDriveArgs& a, const machines::Drives& yaml, const std::filesystem::path& machine_file,
+                    machines::Drives& d, std::ostream& err) {
+  d = yaml;
+  if (a.controller == "smc") d.controller = machines::ServoController::Smc;
+  if (a.controller == "ppi") d.controller = machines::ServoController::Ppi;
+  if (a.quantise) {
+    d.encoder_quantisation = true;
+    for (const machines::AxisDrive& x : d.axes)
+      if (!(x.encoder > 0)) {
+        print_diag(
+            err, Diagnostic{x.where, fmt::format("drives.axes.{}: --quantise needs 'encoder' (resolution)", x.axis), "",
+                            Severity::Error});
+        return false;
+      }
+  }
+  const std::vector<servo::AxisStability> st = servo::check_stability(d);
+  bool bad = false;
+  for (std::size_t i = 0; a.strict && i < st.size(); ++i) {
+    if (st[i].printed_stable) continue;
+    bad = true;
+    const machines::AxisDrive& x = d.axes[i];
+    print_diag(err, Diagnostic{d.controller == machines::ServoController::Smc ? x.where_ks : x.where,
+                               fmt::format("drives.axes.{}: the sampled loop at T = {} s is unstable with the gains "
+                                           "as written (spectral radius {:.4f} >= 1; --strict refuses it; clamp would "
+                                           "use ks = {:.6g})",
+                                           x.axis, d.period_s, st[i].printed_rho, st[i].used_ks),
+                               "", Severity::Error});
+  }
+  if (bad) return false;
+  for (const servo::AxisStability& s : st)
+    if (!s.used_stable) {
+      err << machine_file.string() << ": error: axis " << s.axis
+          << ": the gain set used is unstable at T (spectral radius " << s.used_rho << ")\n";
+      return false;
+    }
+  return true;
+}
+
+bool resolve_friction(const ServoDriveArgs& a, const machines::Drives& d, const std::filesystem::path& machine_file,
+                      servo::RunOptions& opt, std::ostream& log, std::ostream& err) {
+  if (a.rotary_friction >= 0) {
+    opt.rotary_coulomb_V = a.rotary_friction;
+    return true;
+  }
+  if (!d.friction_tune_peak_um || a.no_tune) return true;
+  // Tuned on the paper's setup (its helix, no feed-forward, no contour
+  // control): the friction is the machine's, whatever path then runs.
+  servo::RunOptions base;
+  base.printed_normal = opt.printed_normal;
+  base.td_min_speed_mm_s = opt.td_min_speed_mm_s;
+  base.td_max_s = opt.td_max_s;
+  std::vector<servo::ServoSample> scratch;
+  const servo::TuneResult t = servo::tune_rotary_friction(d, base, *d.friction_tune_peak_um, scratch);
+  if (!t.ok) {
+    err << machine_file.string() << ": error: friction_tune_peak_um " << *d.friction_tune_peak_um
+        << ": no rotary Coulomb friction reaches it (best " << t.rotary_coulomb_V << " V gives " << t.peak_um
+        << " um)\n";
+    return false;
+  }
+  opt.rotary_coulomb_V = t.rotary_coulomb_V;
+  log << fmt::format("tuned rotary Coulomb friction: {:.6f} V (peak {:.4f} um, {} runs)\n", t.rotary_coulomb_V,
+                     t.peak_um, t.iterations);
+  return true;
 }
 
 }  // namespace pivot::app

@@ -17,7 +17,9 @@ struct RunCli {
   std::string program, offsets, params, trace, programmed, state, skip_list, program_path, setup, dprnt;
   std::string date;
   bool endpoints = false, no_save = false, pocket = false, progress = false, quiet = false, resume_3006 = false;
-  double max_trace_mb = 2000;  // --max-trace-mb (docs/robustness.md)
+  bool servo = false, servo_ideal = false;
+  app::ServoDriveArgs servo_args;  // the options pivot servo shares
+  double max_trace_mb = 2000;      // --max-trace-mb (docs/robustness.md)
 };
 
 void add_options(CLI::App* run, RunCli& c) {
@@ -73,6 +75,13 @@ void add_options(CLI::App* run, RunCli& c) {
                 "a #3006 message stop warns and goes on (default: the run stops there, exit 1, PV0016)");
   run->add_flag("--progress", c.progress, "show progress on stderr (default: only when stderr is a terminal)");
   run->add_flag("--quiet,-q", c.quiet, "no summary");
+  CLI::Option* servo = run->add_flag(
+      "--servo", c.servo,
+      "act_* through the machine's drives (its drives: section): servo lag on top of the true geometry, as pivot "
+      "servo simulates it (docs/servo.md)");
+  run->add_flag("--servo-ideal", c.servo_ideal, "with --servo: the drives follow the reference exactly (no lag)")
+      ->needs(servo);
+  for (CLI::Option* o : app::add_servo_drive_options(run, c.servo_args)) o->needs(servo);
 }
 
 int execute(RunCli& c) {
@@ -91,6 +100,8 @@ int execute(RunCli& c) {
   rq.controller.pocket_calculator = c.pocket;
   rq.quiet = c.quiet;
   rq.controller.resume_after_message_stop = c.resume_3006;
+  if (c.servo) rq.servo = c.servo_args;
+  rq.servo_ideal = c.servo_ideal;
   if (!c.date.empty()) {
     long d = 0, t = 0;
     char tail = 0;

@@ -146,6 +146,12 @@ struct ModalState {
   int work = 540;       // 14
   int path_mode = 640;  // 15
   int rotation = 690;   // 16
+  /// G09 (group 00, one shot): exact stop at the end of this block only;
+  /// false again from the next block on.
+  bool exact_stop_block = false;
+  /// G05.1 Q1 (AI contour control, look-ahead) until G05.1 Q0; the G61 /
+  /// G64 state of group 15 is kept underneath (docs/servo.md, "Segment joins").
+  bool ai_contour = false;
   int work_index = offsets::kG54;
   int h = 0, d = 0;
   double feed = 0.0;  // as programmed, mm/min (G94), mm/rev (G95) or 1/min (G93)

@@ -63,6 +63,11 @@ bool check_block_text(const Block& b, const std::string& file, const MCodeTable&
 /// (`code` gets the alarm), or empty when the code is known and simulated.
 std::string g_code_problem(double value, const char*& code);
 
+/// G05.1's Q (Q1 look-ahead on, Q0 off): the message of a missing Q, a Q
+/// with a decimal point or one other than 0 / 1 (`code` gets the alarm), or
+/// empty. Run and check share it.
+std::string g05_1_q_problem(bool present, double value, bool decimal_point, const char*& code);
+
 /// The message of an M code outside the machine's list ("M61 is not an M code
 /// of machine M (machine file m_codes)"), or empty.
 std::string m_code_problem(int m, const MCodeTable& m_codes, const std::string& machine);

@@ -13,6 +13,7 @@ inline constexpr int kG01 = 10;     // linear
 inline constexpr int kG02 = 20;     // arc clockwise
 inline constexpr int kG03 = 30;     // arc counter-clockwise
 inline constexpr int kG04 = 40;     // dwell
+inline constexpr int kG05_1 = 51;   // AI contour control (look-ahead): Q1 on, Q0 off
 inline constexpr int kG09 = 90;     // exact stop (one block)
 inline constexpr int kG10 = 100;    // data setting
 inline constexpr int kG11 = 110;    // data setting off

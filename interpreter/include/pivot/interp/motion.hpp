@@ -123,6 +123,10 @@ struct Motion {
   /// the programmed contour stays available (`pivot run --programmed`).
   bool compensated = false;
   kin::Joints programmed_end;
+  /// G09 in the motion's block (ModalState::exact_stop_block): exact stop
+  /// at its end. Carried by the motion because cutter compensation releases
+  /// a block's motions with a later block.
+  bool exact_stop_block = false;
 };
 
 /// G54.2 origin for rotary angles in q: the fixture point carried by the

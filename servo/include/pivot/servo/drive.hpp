@@ -9,6 +9,7 @@
 // off), as a spectral radius.
 
 #include <Eigen/Core>
+#include <array>
 
 #include "pivot/machines/drives.hpp"
 
@@ -55,5 +56,38 @@ double ppi_spectral_radius(const machines::AxisDrive& a, double period);
 /// The ks the simulation uses under `policy`: the printed one, or
 /// min(ks, ratio * m / T) (clamp).
 double used_ks(const machines::AxisDrive& a, const machines::Drives& d);
+
+using Vec5 = Eigen::Matrix<double, 5, 1>;  // as sencer_ac.hpp
+
+/// The five drives X Y Z A C with their controllers, one servo period at a
+/// time: what every servo run (the experiment, an NC program, `pivot run
+/// --servo`) advances. Encoder quantisation (Drives::encoder_quantisation)
+/// acts on the measured position only.
+class DriveSet {
+ public:
+  /// Drives at rest at `q0`; `rotary_coulomb_V` >= 0 overrides the rotary
+  /// axes' Coulomb friction; `friction_feedforward` adds Fc sign(qd_ref).
+  DriveSet(const machines::Drives& d, const Vec5& q0, double rotary_coulomb_V, bool friction_feedforward);
+  /// Actual positions now (true, not quantised).
+  Vec5 position() const;
+  /// One period T: the control voltages for the reference (q_ref, qd_ref,
+  /// qdd_ref) and the measured positions, then the plant advanced by T
+  /// under zero-order hold. Returns the voltages held over the period.
+  Vec5 step(const Vec5& q_ref, const Vec5& qd_ref, const Vec5& qdd_ref);
+  /// Actual positions `dt` (0..T) into the period of the last step: the
+  /// exact ZOH motion from the state before it with its voltages.
+  Vec5 position_in_last_period(double dt) const;
+  /// The Coulomb friction in use on axis i (V).
+  double coulomb(int i) const { return fc_[static_cast<std::size_t>(i)]; }
+
+ private:
+  const machines::Drives& d_;
+  bool friction_ff_ = false;
+  std::array<double, 5> ks_{}, fc_{};
+  std::array<PlantState, 5> plant_{}, before_{};
+  std::array<SmcState, 5> smc_{};
+  std::array<PpiState, 5> ppi_{};
+  Vec5 u_ = Vec5::Zero();
+};
 
 }  // namespace pivot::servo

@@ -92,6 +92,11 @@ void run_experiment(const machines::Drives& d, const RunOptions& opt, std::vecto
 void run_reference(const machines::Drives& d, const RunOptions& opt, const Reference& ref,
                    std::vector<ServoSample>& out);
 
+/// The drives' feed-forward as a CNC interpolator delivers it (positions
+/// every T): velocity and acceleration of `r` by central differences of the
+/// reference positions one period before and after.
+void differenced_feedforward(RefSample& r, const Vec5& q_prev, const Vec5& q_next, double T);
+
 /// Reduce an analysed run (prominence of peaks > `prominence_um`).
 Summary summarise(const machines::Drives& d, const RunOptions& opt, const std::vector<ServoSample>& run,
                   double prominence_um = 3.0);

@@ -57,6 +57,10 @@ class JointPath {
   void end_block(double duration_s, JoinMode join, int line);
   /// A dwell of `seconds` (exact stop before it).
   void add_dwell(double seconds, int line);
+  /// The last block ends with an exact stop (a planning window closes).
+  void stop_at_end() {
+    if (!blocks_.empty()) blocks_.back().join = JoinMode::ExactStop;
+  }
 
   const AcGeometry& geometry() const { return g_; }
   const std::vector<Vec5>& knots() const { return q_; }

@@ -40,6 +40,18 @@ struct TipSample {
 /// `m` (m.belief, else `nominal`); the actual tip FK of the true machine.
 TipSample evaluate_tip(const kin::MachineModel& nominal, const kin::MachineModel& actual, const interp::Motion& m,
                        const kin::Joints& q);
+/// The actual half of evaluate_tip: where the true machine at joints `q`
+/// puts the physical tool of `m` (tip and axis, workpiece frame).
+void actual_tip(const kin::MachineModel& actual, const interp::Motion& m, const kin::Joints& q, TipSample& s);
+
+/// What a trace row says about its motion (columns source, n, kind, motion).
+struct RowSource {
+  const std::string* file = nullptr;  // stable for the whole run (Motion::file)
+  int line = 0;
+  long n_number = -1;
+  interp::MotionKind kind = interp::MotionKind::Rapid;
+  long motion = 0;  // the motion's number from 0
+};
 
 /// Collects what `pivot run` prints: counts, time, and the largest
 /// deviation of the actual from the commanded tool tip, at block ends.
@@ -69,6 +81,9 @@ struct TraceOptions {
   /// run stops with PV0017) instead of filling the disk (pivot run
   /// --max-trace-mb).
   int64_t max_bytes = 0;
+  /// One more column, servo_t_s, after `motion` (pivot run --servo: when
+  /// the servo reference passes the row).
+  bool servo_time = false;
 };
 
 /// Streams the CSV trace to `out`; also forwards every motion to `next`
@@ -79,8 +94,12 @@ class TraceWriter : public interp::MotionSink {
               TextSink& out, interp::MotionSink* next);
   void write_header(const std::string& comment);
   void on_motion(const interp::Motion& m) override;
+  /// One row from any source (sim::ServoTraceWriter writes its rows here):
+  /// joints `q` at time `t` with the tips `s`.
+  void write_row(const RowSource& src, const kin::Joints& q, double t, const TipSample& s, double servo_t = 0.0);
   void flush();
   long samples() const { return sample_; }
+  const TraceOptions& options() const { return options_; }
   /// The text sink failed, or the trace reached TraceOptions::max_bytes.
   bool failed() const override { return too_large_ || out_.failed(); }
 

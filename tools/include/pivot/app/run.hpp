@@ -10,6 +10,7 @@
 #include "pivot/offsets/store.hpp"
 #include <string>
 
+#include "pivot/app/servo_cli.hpp"
 #include "pivot/sim/trace.hpp"
 #include "pivot/interp/controller.hpp"
 
@@ -41,6 +42,11 @@ struct RunRequest {
   std::optional<std::filesystem::path> dprnt;
   /// In-memory DPRNT capture (for errormap); lines are appended.
   std::vector<std::string>* dprnt_lines = nullptr;
+  /// `pivot run --servo`: the trace's act_* through the machine's drives
+  /// (its drives: section) with these options (docs/servo.md).
+  std::optional<ServoDriveArgs> servo;
+  /// --servo-ideal: the drives follow the reference exactly (no lag).
+  bool servo_ideal = false;
 };
 
 /// An empty offsets store with the axes (names, rotary or not) of `m`.
