@@ -47,10 +47,14 @@ void zoh(double m, double c, double T, Eigen::Matrix2d& A, Eigen::Vector2d& B) {
   B << (T - tau * (1 - e)) / c, (1 - e) / c;
 }
 
-double spectral_radius(const Eigen::Matrix4d& M) {
-  Eigen::EigenSolver<Eigen::Matrix4d> es(M, false);
+// Of the leading n x n block: the fourth state (d_hat, the integral) does
+// not act on the loop when its gain is 0; its eigenvalue 1 is then a
+// constant (or an unused sum), not an instability.
+double spectral_radius(const Eigen::Matrix4d& M, int n = 4) {
+  const Eigen::MatrixXd B = M.topLeftCorner(n, n);
+  Eigen::EigenSolver<Eigen::MatrixXd> es(B, false);
   double r = 0.0;
-  for (int i = 0; i < 4; ++i) r = std::max(r, std::abs(es.eigenvalues()(i)));
+  for (int i = 0; i < n; ++i) r = std::max(r, std::abs(es.eigenvalues()(i)));
   return r;
 }
 
@@ -119,7 +123,7 @@ double smc_spectral_radius(const machines::AxisDrive& a, double ks, double T) {
   M.block<2, 4>(0, 0) += B * u;
   M.row(2) = q;
   M.row(3) = dhat;
-  return spectral_radius(M);
+  return spectral_radius(M, a.gamma == 0.0 ? 3 : 4);
 }
 
 double ppi_spectral_radius(const machines::AxisDrive& a, double T) {
@@ -136,7 +140,7 @@ double ppi_spectral_radius(const machines::AxisDrive& a, double T) {
   M.block<2, 4>(0, 0) += B * u;
   M.row(2) = Eigen::RowVector4d(1, 0, 0, 0);
   M.row(3) = integ;
-  return spectral_radius(M);
+  return spectral_radius(M, a.ki == 0.0 ? 3 : 4);
 }
 
 double used_ks(const machines::AxisDrive& a, const machines::Drives& d) {

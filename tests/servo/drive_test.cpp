@@ -140,3 +140,19 @@ TEST(Stability, PrintedXGainsAreUnstableAt1kHzAndTheClampedOnesAreNot) {
 
 }  // namespace
 }  // namespace pivot::servo
+
+// Without adaptation (Gamma = 0) or integral (ki = 0) the fourth state does
+// not act on the loop (its eigenvalue 1 is a constant d_hat / an unused
+// sum): the loop is stable when the simulation says so (it decays).
+TEST(Stability, NoAdaptationOrIntegralIsNotAnInstability) {
+  machines::AxisDrive a = x_axis();
+  a.gamma = 0;
+  a.ki = 0;
+  machines::Drives d;
+  d.axes = {a};
+  const double ks = used_ks(a, d);
+  EXPECT_LT(smc_spectral_radius(a, ks, 1e-3), 1.0);
+  EXPECT_LT(loop_growth(a, ks, true), 1e-3);
+  EXPECT_LT(ppi_spectral_radius(a, 1e-3), 1.0);
+  EXPECT_LT(loop_growth(a, 0, false), 1e-1);
+}
