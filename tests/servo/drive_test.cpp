@@ -138,9 +138,6 @@ TEST(Stability, PrintedXGainsAreUnstableAt1kHzAndTheClampedOnesAreNot) {
   EXPECT_LT(smc_spectral_radius(a, a.ks, 1e-4), 1.0);
 }
 
-}  // namespace
-}  // namespace pivot::servo
-
 // Without adaptation (Gamma = 0) or integral (ki = 0) the fourth state does
 // not act on the loop (its eigenvalue 1 is a constant d_hat / an unused
 // sum): the loop is stable when the simulation says so (it decays).
@@ -156,3 +153,6 @@ TEST(Stability, NoAdaptationOrIntegralIsNotAnInstability) {
   EXPECT_LT(ppi_spectral_radius(a, 1e-3), 1.0);
   EXPECT_LT(loop_growth(a, 0, false), 1e-1);
 }
+
+}  // namespace
+}  // namespace pivot::servo

@@ -79,7 +79,8 @@ const char* kHead = "G21 G90 G94 G17 G49 G54 G64\nG10 L2 P1 X0 Y0 Z0 A0 C0\n";
 //   SMC with Gamma = 0:  m v' = Ks wn e - Fc  ->  e = Fc / (Ks wn),
 //     Ks the used (clamped) gain min(7, 0.5 m / T) = 0.81;
 //   P-PI with ki = 0:    u = kv kp e + c v    ->  e = Fc / (kv kp).
-// The shipped X drive integrates the lag away (Gamma = 25, ki = 50): 0.
+// The shipped X drive integrates the lag away (Gamma = 25, ki = 50): 0
+// (within 1 nm in the cruise).
 TEST(RunServo, RampLagIsTheClosedFormOfTheController) {
   TempDir dir;
   const std::string yaml = read_file(kSource / "machines/sencer-ac.yaml");
@@ -120,7 +121,8 @@ TEST(RunServo, RampLagIsTheClosedFormOfTheController) {
       ++n;
     }
     EXPECT_GT(n, 50) << c.controller;
-    EXPECT_LT(worst, 1e-4 * c.lag_mm + 2e-9) << c.controller << " lag " << c.lag_mm << " mm";
+    // The integrating gains converge to 0 asymptotically (0.3 nm left after 1 s).
+    EXPECT_LT(worst, 1e-4 * c.lag_mm + 1e-6) << c.controller << " lag " << c.lag_mm << " mm";
   }
 }
 
