@@ -32,6 +32,8 @@ using test::write_file;
 
 constexpr double kTunedRotaryFriction = 0.082575;  // docs/servo.md (root search, 300 um)
 const fs::path kSource = PIVOT_SOURCE_DIR;
+// By path: programs written to a temporary folder do not find it by name.
+const std::string kMachine = (kSource / "machines/sencer-ac.yaml").string();
 
 struct Ran {
   int code = -1;
@@ -137,8 +139,8 @@ TEST(RunServo, IdealDrivesGiveThePlainTrace) {
                         "G61 X0\nG64 G05.1 Q1\nX-10. Y-10. C0\nY0\nG05.1 Q0\nG0 X0 A0\nM30\n");
   for (const fs::path& prog : {mixed, kSource / "programs/servo/helix.nc"}) {
     const fs::path plain = dir / "plain.csv", servo = dir / "servo.csv";
-    ASSERT_EQ(run(prog, "sencer-ac", plain, false).code, 0);
-    const Ran r = run(prog, "sencer-ac", servo, true, [](app::RunRequest& rq) { rq.servo_ideal = true; });
+    ASSERT_EQ(run(prog, kMachine, plain, false).code, 0);
+    const Ran r = run(prog, kMachine, servo, true, [](app::RunRequest& rq) { rq.servo_ideal = true; });
     ASSERT_EQ(r.code, 0) << r.err;
     std::vector<std::string> pc, sc;
     const std::vector<sim::TraceRow> a = rows_of(plain, &pc), b = rows_of(servo, &sc);
@@ -188,8 +190,8 @@ TEST(RunServo, DiffOfHelixTracesGivesTheServoContourErrorPeak) {
   TempDir dir;
   const fs::path prog = kSource / "programs/servo/helix.nc";
   const fs::path plain = dir / "plain.csv", servo = dir / "servo.csv";
-  ASSERT_EQ(run(prog, "sencer-ac", plain, false).code, 0);
-  const Ran r = run(prog, "sencer-ac", servo, true);
+  ASSERT_EQ(run(prog, kMachine, plain, false).code, 0);
+  const Ran r = run(prog, kMachine, servo, true);
   ASSERT_EQ(r.code, 0) << r.err;
   sim::DiffOptions o;
   o.align = sim::DiffAlign::Path;
@@ -219,7 +221,7 @@ TEST(RunServo, HoldsOneWindowAtATime) {
   const std::string body = helix.substr(a, b - a);
   const fs::path prog = dir / "three.nc";
   write_file(prog, helix.substr(0, a) + body + "G94\n" + body + "G94\n" + body + "M30\n%\n");
-  const Ran r = run(prog, "sencer-ac", dir / "three.csv", true);
+  const Ran r = run(prog, kMachine, dir / "three.csv", true);
   ASSERT_EQ(r.code, 0) << r.err;
   std::smatch m, n;
   ASSERT_TRUE(std::regex_search(r.out, m, std::regex("held at most ([0-9]+) rows, ([0-9]+) planning windows")))
