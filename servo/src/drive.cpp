@@ -47,10 +47,14 @@ void zoh(double m, double c, double T, Eigen::Matrix2d& A, Eigen::Vector2d& B) {
   B << (T - tau * (1 - e)) / c, (1 - e) / c;
 }
 
-double spectral_radius(const Eigen::Matrix4d& M) {
-  Eigen::EigenSolver<Eigen::Matrix4d> es(M, false);
+// Of the leading n x n block: the fourth state (d_hat, the integral) does
+// not act on the loop when its gain is 0; its eigenvalue 1 is then a
+// constant (or an unused sum), not an instability.
+double spectral_radius(const Eigen::Matrix4d& M, int n = 4) {
+  const Eigen::MatrixXd B = M.topLeftCorner(n, n);
+  Eigen::EigenSolver<Eigen::MatrixXd> es(B, false);
   double r = 0.0;
-  for (int i = 0; i < 4; ++i) r = std::max(r, std::abs(es.eigenvalues()(i)));
+  for (int i = 0; i < n; ++i) r = std::max(r, std::abs(es.eigenvalues()(i)));
   return r;
 }
 
@@ -119,7 +123,7 @@ double smc_spectral_radius(const machines::AxisDrive& a, double ks, double T) {
   M.block<2, 4>(0, 0) += B * u;
   M.row(2) = q;
   M.row(3) = dhat;
-  return spectral_radius(M);
+  return spectral_radius(M, a.gamma == 0.0 ? 3 : 4);
 }
 
 double ppi_spectral_radius(const machines::AxisDrive& a, double T) {
@@ -136,12 +140,65 @@ double ppi_spectral_radius(const machines::AxisDrive& a, double T) {
   M.block<2, 4>(0, 0) += B * u;
   M.row(2) = Eigen::RowVector4d(1, 0, 0, 0);
   M.row(3) = integ;
-  return spectral_radius(M);
+  return spectral_radius(M, a.ki == 0.0 ? 3 : 4);
 }
 
 double used_ks(const machines::AxisDrive& a, const machines::Drives& d) {
   if (d.ks_policy == machines::KsPolicy::Printed) return a.ks;
   return std::min(a.ks, d.ks_clamp_ratio * a.m / d.period_s);
+}
+
+}  // namespace pivot::servo
+
+namespace pivot::servo {
+namespace {
+
+double quantise(double x, double res) { return res > 0 ? std::round(x / res) * res : x; }
+
+}  // namespace
+
+DriveSet::DriveSet(const machines::Drives& d, const Vec5& q0, double rotary_coulomb_V, bool friction_feedforward)
+    : d_(d), friction_ff_(friction_feedforward) {
+  for (std::size_t i = 0; i < 5; ++i) {
+    const machines::AxisDrive& a = d.axes[i];
+    ks_[i] = used_ks(a, d);
+    fc_[i] = (i >= 3 && rotary_coulomb_V >= 0) ? rotary_coulomb_V : a.coulomb_V;
+    plant_[i].q = q0(static_cast<int>(i));
+  }
+  before_ = plant_;
+}
+
+Vec5 DriveSet::position() const {
+  Vec5 q;
+  for (int i = 0; i < 5; ++i) q(i) = plant_[static_cast<std::size_t>(i)].q;
+  return q;
+}
+
+Vec5 DriveSet::step(const Vec5& q_ref, const Vec5& qd_ref, const Vec5& qdd_ref) {
+  const double T = d_.period_s;
+  before_ = plant_;
+  for (int i = 0; i < 5; ++i) {
+    const std::size_t iu = static_cast<std::size_t>(i);
+    const machines::AxisDrive& a = d_.axes[iu];
+    const double y = d_.encoder_quantisation ? quantise(plant_[iu].q, a.encoder) : plant_[iu].q;
+    double u = d_.controller == machines::ServoController::Smc
+                   ? smc_control(a, ks_[iu], T, smc_[iu], q_ref(i), qd_ref(i), qdd_ref(i), y)
+                   : ppi_control(a, T, ppi_[iu], q_ref(i), qd_ref(i), y);
+    if (friction_ff_ && qd_ref(i) != 0.0) u += std::copysign(fc_[iu], qd_ref(i)) + a.bias_V;
+    u_(i) = u;
+    plant_[iu] = step_plant(plant_[iu], u, T, a.m, a.c, fc_[iu], a.bias_V);
+  }
+  return u_;
+}
+
+Vec5 DriveSet::position_in_last_period(double dt) const {
+  Vec5 q;
+  for (int i = 0; i < 5; ++i) {
+    const std::size_t iu = static_cast<std::size_t>(i);
+    const machines::AxisDrive& a = d_.axes[iu];
+    q(i) = dt <= 0.0 ? before_[iu].q : step_plant(before_[iu], u_(i), dt, a.m, a.c, fc_[iu], a.bias_V).q;
+  }
+  return q;
 }
 
 }  // namespace pivot::servo

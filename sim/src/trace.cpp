@@ -51,9 +51,16 @@ TipSample evaluate_tip(const kin::MachineModel& nominal, const kin::MachineModel
   // The commanded tip is where the controller believes the tip is: FK of the
   // model it computes with in this mode (G54 pivot or P1970x page).
   kin::ToolPose c = kin::tool_pose(m.belief ? *m.belief : nominal, q, m.tool_length_mm);
+  TipSample s{c.tip - m.work_origin_mm, c.axis, {}, {}};
+  actual_tip(actual, m, q, s);
+  return s;
+}
+
+void actual_tip(const kin::MachineModel& actual, const interp::Motion& m, const kin::Joints& q, TipSample& s) {
   // The actual tip is where the physical tool is (it differs under G44).
-  kin::ToolPose a = kin::tool_pose(actual, q, m.physical_tool_length_mm);
-  return TipSample{c.tip - m.work_origin_mm, c.axis, a.tip - m.work_origin_mm, a.axis};
+  const kin::ToolPose a = kin::tool_pose(actual, q, m.physical_tool_length_mm);
+  s.act_tip = a.tip - m.work_origin_mm;
+  s.act_axis = a.axis;
 }
 
 void SummarySink::on_motion(const interp::Motion& m) { add(m, evaluate_tip(nominal_, actual_, m, m.end)); }
@@ -77,11 +84,17 @@ TraceWriter::TraceWriter(const kin::MachineModel& nominal, const kin::MachineMod
   q_ = kin::Joints::Zero(nominal.axis_count());
 }
 
-void TraceWriter::write_header(const std::string& comment) { detail::trace_header(buf_, nominal_.axes, comment); }
+void TraceWriter::write_header(const std::string& comment) {
+  detail::trace_header(buf_, nominal_.axes, comment, options_.servo_time);
+}
 
 void TraceWriter::row(const interp::Motion& m, const kin::Joints& q, double t) {
-  detail::trace_row(buf_, sample_++, m, nominal_.axes, q, t, evaluate_tip(nominal_, actual_, m, q), options_.decimals,
-                    motion_, put_fixed, [](double rad) { return rad * (180.0 / std::numbers::pi); });
+  write_row(RowSource{m.file, m.line, m.n_number, m.kind, motion_}, q, t, evaluate_tip(nominal_, actual_, m, q));
+}
+
+void TraceWriter::write_row(const RowSource& src, const kin::Joints& q, double t, const TipSample& s, double servo_t) {
+  detail::trace_row(buf_, sample_++, src, nominal_.axes, q, t, s, options_.decimals, put_fixed,
+                    [](double rad) { return rad * (180.0 / std::numbers::pi); }, options_.servo_time ? &servo_t : nullptr);
   if (buf_.size() > (1u << 20)) flush();
 }
 

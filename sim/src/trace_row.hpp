@@ -19,12 +19,15 @@
 
 namespace pivot::sim::detail {
 
-inline void trace_header(fmt::memory_buffer& buf, const std::vector<kin::Axis>& axes, const std::string& comment) {
+/// The column header; `servo_time`: the `servo_t_s` column of `pivot run --servo`.
+inline void trace_header(fmt::memory_buffer& buf, const std::vector<kin::Axis>& axes, const std::string& comment,
+                         bool servo_time = false) {
   auto it = std::back_inserter(buf);
   if (!comment.empty()) fmt::format_to(it, "# {}\n", comment);
   fmt::format_to(it, "sample,source,n,kind,time_s");
   for (const kin::Axis& a : axes) fmt::format_to(it, ",{}", a.name);
-  fmt::format_to(it, ",cmd_x,cmd_y,cmd_z,cmd_i,cmd_j,cmd_k,act_x,act_y,act_z,act_i,act_j,act_k,motion\n");
+  fmt::format_to(it, ",cmd_x,cmd_y,cmd_z,cmd_i,cmd_j,cmd_k,act_x,act_y,act_z,act_i,act_j,act_k,motion{}\n",
+                 servo_time ? ",servo_t_s" : "");
 }
 
 /// The tag row "# tag <line> <name>" before the first row of a motion whose
@@ -38,10 +41,12 @@ inline void trace_tag(fmt::memory_buffer& buf, const interp::Motion& m, const st
 
 /// One row: sample, source, n, kind, time, the axes (rotaries in degrees,
 /// `to_deg(rad)`), the tips (`decimals`) and axes (`decimals` + 4, at most
-/// 12), motion.
+/// 12), motion, and (`servo_t`, when given) the servo time (at least 6
+/// decimals).
 template <typename Put, typename ToDeg>
-void trace_row(fmt::memory_buffer& buf, long sample, const interp::Motion& m, const std::vector<kin::Axis>& axes,
-               const kin::Joints& q, double t, const TipSample& s, int decimals, long motion, Put put, ToDeg to_deg) {
+void trace_row(fmt::memory_buffer& buf, long sample, const RowSource& m, const std::vector<kin::Axis>& axes,
+               const kin::Joints& q, double t, const TipSample& s, int decimals, Put put, ToDeg to_deg,
+               const double* servo_t = nullptr) {
   auto it = std::back_inserter(buf);
   fmt::format_to(it, "{},{}:{},", sample, m.file ? *m.file : std::string_view("?"), m.line);
   if (m.n_number >= 0) fmt::format_to(it, "{}", m.n_number);
@@ -63,7 +68,12 @@ void trace_row(fmt::memory_buffer& buf, long sample, const interp::Motion& m, co
       put(buf, (*v)(k), dec);
     }
   }
-  fmt::format_to(it, ",{}\n", motion);
+  fmt::format_to(it, ",{}", m.motion);
+  if (servo_t) {
+    buf.push_back(',');
+    put(buf, *servo_t, std::max(decimals, 6));
+  }
+  buf.push_back('\n');
 }
 
 }  // namespace pivot::sim::detail

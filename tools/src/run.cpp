@@ -22,6 +22,7 @@
 #include "pivot/probing/probe.hpp"
 #include "pivot/sim/hybrid_check.hpp"
 #include "pivot/sim/programmed_path.hpp"
+#include "pivot/sim/servo_trace.hpp"
 #include "pivot/sim/virtual_probe.hpp"
 #include "pivot/offsets/store.hpp"
 
@@ -123,6 +124,38 @@ std::string state_json(const interp::Controller& c, const machines::MachineConfi
                    r.blocks, r.motions, json_number(r.time_s), r.ended_by_m30 ? "true" : "false");
   o += "}\n";
   return o;
+}
+
+/// pivot run --servo: what the run needs (a trace, a plain machine with a
+/// five-axis drives: section), the drives prepared as pivot servo prepares
+/// them. Returns an exit code (0: go on).
+int prepare_servo(const RunRequest& rq, const machines::MachineConfig& mc, const std::filesystem::path& machine_path,
+                  bool plain_machine, machines::Drives& drives, sim::ServoTraceOptions& so, std::ostream& out,
+                  std::ostream& err) {
+  if (!rq.trace) {
+    err << "error: --servo changes the trace's act_* columns: give --trace T.csv\n";
+    return 2;
+  }
+  if (!plain_machine) {
+    err << "error: --servo runs on a machine file with a drives: section, not on a probing setup or a hybrid "
+           "machine\n";
+    return 2;
+  }
+  if (!mc.drives || mc.drives->axes.size() != 5 || mc.nominal.axis_count() != 5) {
+    err << "error: machine '" << mc.name << "' (" << machine_path.string() << ") "
+        << (mc.drives ? "is not a five-axis X Y Z A C machine" : "has no drives: section")
+        << "; pivot run --servo needs one (docs/servo.md)\n";
+    return 2;
+  }
+  if (!prepare_drives(*rq.servo, *mc.drives, machine_path, drives, err)) return 1;
+  servo::RunOptions opt;
+  if (!resolve_friction(*rq.servo, drives, machine_path, opt, out, err)) return 1;
+  so.path.cutting = join_mode_named(rq.servo->join);
+  so.plan.corner_tolerance_mm = rq.servo->corner_tol_mm;
+  so.stream.rotary_coulomb_V = opt.rotary_coulomb_V;
+  so.stream.friction_feedforward = rq.servo->friction_ff;
+  so.stream.ideal = rq.servo_ideal;
+  return 0;
 }
 
 }  // namespace
@@ -287,6 +320,9 @@ struct RunOutputs {
   sim::SummarySink summary;
   AtomicOutput trace_file, programmed_file, dprnt_file;
   std::unique_ptr<sim::TraceWriter> writer;
+  machines::Drives servo_drives;  // --servo: the drives and the stream's options (prepare_servo)
+  sim::ServoTraceOptions servo_options;
+  std::unique_ptr<sim::ServoTraceWriter> servo_writer;  // --servo: act_* through the drives
   std::unique_ptr<sim::HybridOutput> hybrid_out;  // a hybrid machine: trace and summary through its transformation
   std::unique_ptr<sim::ProgrammedPathWriter> programmed;
   interp::MotionSink* sink = nullptr;  // the first sink of the chain
@@ -303,20 +339,33 @@ bool open_outputs(const RunRequest& rq, const machines::MachineConfig& mc, const
   if (hybrid_run.nominal)
     o.hybrid_out = std::make_unique<sim::HybridOutput>(mc.nominal, *hybrid_run.nominal, *hybrid_run.actual,
                                                        rq.trace_options, rq.trace ? &o.trace_file : nullptr, o.summary);
-  else if (rq.trace)
+  else if (rq.servo) {
+    sim::TraceOptions to = rq.trace_options;
+    to.servo_time = true;
+    o.writer = std::make_unique<sim::TraceWriter>(mc.nominal, mc.actual, to, o.trace_file, nullptr);
+    o.servo_writer = std::make_unique<sim::ServoTraceWriter>(mc.nominal, mc.actual, o.servo_drives, o.servo_options,
+                                                             *o.writer, &o.summary);
+  } else if (rq.trace)
     o.writer = std::make_unique<sim::TraceWriter>(mc.nominal, mc.actual, rq.trace_options, o.trace_file, &o.summary);
   if (rq.trace) {
-    const std::string header =
+    std::string header =
         fmt::format("pivot trace v1; program {}; machine {}; samples {}; units mm deg s", rq.program.string(), mc.name,
                     rq.trace_options.endpoints_only
                         ? std::string("block end points")
                         : fmt::format("step {} mm / {} deg", rq.trace_options.step_mm, rq.trace_options.step_deg));
+    if (o.servo_writer)
+      header += fmt::format(
+          "; servo: act_* at the drives' actual joints (T = {} s, {}{}), servo_t_s when the "
+          "reference passes the row",
+          o.servo_drives.period_s, o.servo_drives.controller == machines::ServoController::Smc ? "smc" : "ppi",
+          rq.servo_ideal ? ", ideal drives" : "");
     if (o.writer) o.writer->write_header(header);
     if (o.hybrid_out) o.hybrid_out->write_header(header);
   }
-  interp::MotionSink& traced = o.hybrid_out ? static_cast<interp::MotionSink&>(*o.hybrid_out)
-                               : o.writer   ? static_cast<interp::MotionSink&>(*o.writer)
-                                            : o.summary;
+  interp::MotionSink& traced = o.hybrid_out     ? static_cast<interp::MotionSink&>(*o.hybrid_out)
+                               : o.servo_writer ? static_cast<interp::MotionSink&>(*o.servo_writer)
+                               : o.writer       ? static_cast<interp::MotionSink&>(*o.writer)
+                                                : o.summary;
   // --programmed: the programmed contour beside the tool-centre path (cutter compensation)
   if (rq.programmed) {
     if (!o.programmed_file.open(*rq.programmed, error)) {
@@ -402,6 +451,15 @@ void print_run_summary(const RunRequest& rq, const interp::Controller& controlle
                        summary.max_tip_dev_mm * 1000.0,
                        std::sqrt(summary.sum_tip_dev2 / static_cast<double>(summary.motions)) * 1000.0,
                        summary.max_axis_dev_rad * 1e6);
+  if (o.servo_writer)
+    out << fmt::format(
+        "servo    {} periods of {} s ({:.3f} s), rotary Coulomb friction {} V; held at most {} rows, "
+        "{} planning windows\n",
+        o.servo_writer->periods(), o.servo_drives.period_s,
+        static_cast<double>(o.servo_writer->periods()) * o.servo_drives.period_s,
+        o.servo_options.stream.rotary_coulomb_V >= 0 ? o.servo_options.stream.rotary_coulomb_V
+                                                     : o.servo_drives.axes[3].coulomb_V,
+        o.servo_writer->max_rows_held(), o.servo_writer->max_windows_held());
   }
   if (rq.trace)
     out << fmt::format("trace    {} ({} samples)\n", rq.trace->string(),
@@ -461,11 +519,17 @@ int run_program(const RunRequest& rq, std::ostream& out, std::ostream& err) {
     parameter_options(param_store, options);
   }
   RunOutputs o(mc);
+  if (rq.servo) {
+    const int code = prepare_servo(rq, mc, rm.path, !rq.setup && !rm.hybrid.config, o.servo_drives, o.servo_options,
+                                   out, err);
+    if (code != 0) return code;
+  }
   if (!open_outputs(rq, mc, rm.hybrid_run, o, err)) return 1;
   if (rm.hybrid_run.nominal)  // the controller's kinematic transformation: its model of the tripod (docs/hybrid.md)
     options.hybrid =
         std::shared_ptr<const kin::hybrid::HybridModel>(rm.hybrid_run.nominal, &rm.hybrid_run.nominal->control);
   interp::Controller controller(mc.nominal, store, options, param_access.get());
+  if (o.servo_writer) o.servo_writer->attach(&controller);
   std::unique_ptr<sim::VirtualProbe> probe;
   if (rm.setup) {
     probe = std::make_unique<sim::VirtualProbe>(mc, *rm.setup);
@@ -479,6 +543,7 @@ int run_program(const RunRequest& rq, std::ostream& out, std::ostream& err) {
     err << rq.dprnt->string() << ": error: " << error << '\n';
     ok = false;
   }
+  if (o.servo_writer && ok) o.servo_writer->finish();  // the last window, the drives to its end
   if (o.writer) o.writer->flush();
   if (o.programmed) o.programmed->flush();
   if (o.hybrid_out) o.hybrid_out->flush();
