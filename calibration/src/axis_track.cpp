@@ -9,6 +9,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <numeric>
 
@@ -18,8 +19,8 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kDegPerRad = kin::units::kDegPerRad;
 
-enum class Component { Angle, Axial, RadialBody, Tilt1, Tilt2 };
-enum class Basis { Theta, Theta2, Sin, Cos, Gravity };
+enum class Component { Angle, Axial, RadialBody, Tilt1, Tilt2, Elbow };
+enum class Basis { Theta, Theta2, Sin, Cos, Gravity, ElbowGravity };
 
 struct Term {
   EffectFamily family;
@@ -48,6 +49,10 @@ std::vector<Term> terms_of(EffectFamily f) {
               {f, Component::Tilt2, Basis::Theta, "tilt.scale.e2", "urad/rad", 1e6}};
     case EffectFamily::AngleGravity:
       return {{f, Component::Angle, Basis::Gravity, "angle.gravity", "urad", 1e6}};
+    case EffectFamily::ElbowScale:
+      return {{f, Component::Elbow, Basis::Theta, "elbow.scale", "urad/rad", 1e6}};
+    case EffectFamily::ElbowGravity:
+      return {{f, Component::Elbow, Basis::ElbowGravity, "elbow.gravity", "urad", 1e6}};
   }
   return {};
 }
@@ -63,6 +68,7 @@ double basis_value(Basis b, double theta) {
     case Basis::Cos:
       return std::cos(theta);
     case Basis::Gravity:
+    case Basis::ElbowGravity:
       return 0.0;  // needs the model; see predict()
   }
   return 0.0;
@@ -83,8 +89,9 @@ struct Model {
   Eigen::Vector3d p = Eigen::Vector3d::Zero();
   Eigen::Vector3d u = Eigen::Vector3d::UnitZ();
   std::vector<Eigen::Vector3d> s;
-  Eigen::VectorXd beta;                           // one per term, internal units
-  Eigen::Vector3d up = Eigen::Vector3d::UnitZ();  // constant, not fitted
+  Eigen::VectorXd beta;                             // one per term, internal units
+  Eigen::Vector3d up = Eigen::Vector3d::UnitZ();    // constant, not fitted
+  Eigen::Vector3d elbow = Eigen::Vector3d::Zero();  // elbow axis point at theta = 0 (constant; elbow.* terms)
 };
 
 /// Unit radial direction of the SMR centroid at theta = 0 (normal to u).
@@ -95,15 +102,26 @@ Eigen::Vector3d centroid_radial(const Model& m) {
   return c.norm() > 1e-9 ? Eigen::Vector3d(c.normalized()) : normal_to(m.u);
 }
 
+// Unit radial of the SMR centroid about the elbow axis (through m.elbow, along u) at theta = 0.
+Eigen::Vector3d elbow_radial(const Model& m) {
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3d& s : m.s) c += s - m.elbow;
+  c -= c.dot(m.u) * m.u;
+  return c.norm() > 1e-9 ? Eigen::Vector3d(c.normalized()) : normal_to(m.u);
+}
+
 Eigen::Vector3d predict(const Model& m, const std::vector<Term>& terms, size_t k, double theta) {
-  double d_ang = 0, t_ax = 0;
+  double d_ang = 0, t_ax = 0, phi = 0;
   Eigen::Vector3d t_rad = Eigen::Vector3d::Zero(), w = Eigen::Vector3d::Zero();
   const Eigen::Vector3d e1 = normal_to(m.u);
   const Eigen::Vector3d e2 = m.u.cross(e1);
   Eigen::Vector3d rc = Eigen::Vector3d::Zero();
   if (!terms.empty()) rc = Eigen::AngleAxisd(theta, m.u) * centroid_radial(m);
   for (size_t j = 0; j < terms.size(); ++j) {
-    const double b = terms[j].basis == Basis::Gravity ? -m.up.dot(m.u.cross(rc)) : basis_value(terms[j].basis, theta);
+    double b = basis_value(terms[j].basis, theta);
+    if (terms[j].basis == Basis::Gravity) b = -m.up.dot(m.u.cross(rc));
+    if (terms[j].basis == Basis::ElbowGravity)
+      b = -m.up.dot(m.u.cross(Eigen::Vector3d(Eigen::AngleAxisd(theta, m.u) * elbow_radial(m))));
     const double v = m.beta[static_cast<Eigen::Index>(j)] * b;
     switch (terms[j].component) {
       case Component::Angle:
@@ -121,10 +139,17 @@ Eigen::Vector3d predict(const Model& m, const std::vector<Term>& terms, size_t k
       case Component::Tilt2:
         w += v * e2;
         break;
+      case Component::Elbow:
+        phi += v;
+        break;
     }
   }
   const Eigen::Vector3d q = Eigen::AngleAxisd(theta + d_ang, m.u) * (m.s[k] - m.p);
-  return m.p + q + t_ax * m.u + w.cross(q) + t_rad;
+  const Eigen::Vector3d x = m.p + q + t_ax * m.u + w.cross(q) + t_rad;
+  if (phi == 0.0) return x;
+  // The elbow axis is on the upper arm: it turns with the joint.
+  const Eigen::Vector3d pe = m.p + Eigen::AngleAxisd(theta, m.u) * (m.elbow - m.p);
+  return pe + Eigen::AngleAxisd(phi, m.u) * (x - pe);
 }
 
 /// Parameter vector around a reference model: [du(2), dp(2), s(3K), beta].
@@ -138,6 +163,7 @@ struct Local {
     e1 = normal_to(u0);
     e2 = u0.cross(e1);
     up = m.up;
+    elbow = m.elbow;
   }
   Eigen::VectorXd pack(const Model& m) const {
     Eigen::VectorXd x(size());
@@ -147,9 +173,11 @@ struct Local {
     return x;
   }
   Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
+  Eigen::Vector3d elbow = Eigen::Vector3d::Zero();
   Model unpack(const Eigen::VectorXd& x) const {
     Model m;
     m.up = up;
+    m.elbow = elbow;
     m.u = (u0 + x[0] * e1 + x[1] * e2).normalized();
     m.p = p0 + x[2] * e1 + x[3] * e2;
     m.s.resize(smr_count);
@@ -202,6 +230,7 @@ struct TrackProblem {
   Model to_model(const Eigen::VectorXd& x) const {
     Model m;
     m.up = shape.up;
+    m.elbow = shape.elbow;
     m.p = x.head<3>();
     m.u = x.segment<3>(3);
     m.s.resize(shape.s.size());
@@ -453,6 +482,10 @@ std::string_view family_name(EffectFamily f) {
       return "tilt.scale";
     case EffectFamily::AngleGravity:
       return "angle.gravity";
+    case EffectFamily::ElbowScale:
+      return "elbow.scale";
+    case EffectFamily::ElbowGravity:
+      return "elbow.gravity";
   }
   return "?";
 }
@@ -465,6 +498,8 @@ ResidualComponent family_component(EffectFamily f) {
     case EffectFamily::AngleQuadratic:
     case EffectFamily::AngleHarmonic1:
     case EffectFamily::AngleGravity:
+    case EffectFamily::ElbowScale:
+    case EffectFamily::ElbowGravity:
       return ResidualComponent::Tangential;
     case EffectFamily::RadialScale:
       return ResidualComponent::Radial;
@@ -490,7 +525,7 @@ std::string_view component_name(ResidualComponent c) {
 std::vector<EffectFamily> all_families() {
   return {EffectFamily::AngleScale,   EffectFamily::AngleQuadratic, EffectFamily::AngleHarmonic1,
           EffectFamily::AngleGravity, EffectFamily::AxialScale,     EffectFamily::RadialScale,
-          EffectFamily::TiltScale};
+          EffectFamily::TiltScale,    EffectFamily::ElbowScale,     EffectFamily::ElbowGravity};
 }
 
 ModelEvaluation evaluate_model(const JointTrack& track, const std::vector<EffectFamily>& families,
@@ -502,7 +537,9 @@ ModelEvaluation evaluate_model(const JointTrack& track, const std::vector<Effect
   std::vector<size_t> all(n);
   std::iota(all.begin(), all.end(), size_t{0});
 
-  Fit fit = levenberg_marquardt(initial_model(track, all, terms.size(), options.up.normalized()), terms, track, all);
+  Model start = initial_model(track, all, terms.size(), options.up.normalized());
+  if (options.elbow_point_mm) start.elbow = *options.elbow_point_mm;
+  Fit fit = levenberg_marquardt(start, terms, track, all);
   const Model& m = fit.model;
   ev.iterations = fit.iterations;
   ev.converged = fit.converged;
@@ -564,6 +601,27 @@ JointReport analyse_joint(const JointTrack& track, const AxisTrackOptions& optio
     return rep;
   }
   rep.before = evaluate_model(track, {}, options);
+  {
+    int up_steps = 0, down_steps = 0;
+    for (size_t i = 1; i < track.angle_rad.size(); ++i) {
+      up_steps += track.angle_rad[i] > track.angle_rad[i - 1];
+      down_steps += track.angle_rad[i] < track.angle_rad[i - 1];
+    }
+    if (up_steps == 0 || down_steps == 0)
+      rep.not_testable.push_back(
+          "approach direction: every step turns the same way, so a direction-dependent error (backlash) is one "
+          "constant offset, absorbed by the SMR positions");
+    const double tilt_deg =
+        std::acos(std::min(1.0, std::abs(rep.before.line.direction.dot(options.up.normalized())))) * kDegPerRad;
+    if (tilt_deg < 5.0) {
+      char buf[200];
+      std::snprintf(buf, sizeof buf,
+                    "gravity: the axis is %.2f deg from vertical, so the gravity torque about it does not change with "
+                    "the angle",
+                    tilt_deg);
+      rep.not_testable.push_back(buf);
+    }
+  }
 
   // Is the angle residual one rigid angle error? Correlate the two
   // high-leverage SMRs with the largest radii.
@@ -626,6 +684,7 @@ JointReport analyse_joint(const JointTrack& track, const AxisTrackOptions& optio
       size_t best_trial = 0;
       for (EffectFamily f : options.candidates) {
         if (family_component(f) != component) continue;
+        if ((f == EffectFamily::ElbowScale || f == EffectFamily::ElbowGravity) && !options.elbow_point_mm) continue;
         if (std::find(chosen.begin(), chosen.end(), f) != chosen.end()) continue;
         if (used + family_terms(f) > options.max_extra_terms) continue;
         std::vector<EffectFamily> with = chosen;
@@ -672,6 +731,27 @@ JointReport analyse_joint(const JointTrack& track, const AxisTrackOptions& optio
     rep.unexplained_where = buf;
   }
   return rep;
+}
+
+std::vector<JointReport> analyse_tracks(const std::vector<JointTrack>& tracks, const AxisTrackOptions& options) {
+  std::vector<JointReport> out;
+  for (const JointTrack& t : tracks) out.push_back(analyse_joint(t, options));
+  for (size_t a = 0; a < tracks.size(); ++a) {
+    if (tracks[a].joint != 2) continue;
+    for (size_t b = 0; b < tracks.size(); ++b) {
+      if (tracks[b].joint != 3 || !out[b].before.converged || !out[a].before.converged) continue;
+      const AxisLine& l2 = out[a].before.line;
+      const AxisLine& l3 = out[b].before.line;
+      if (std::abs(l2.direction.dot(l3.direction)) < 0.999) continue;
+      // The J3 line was measured with J2 at start_deg[1]: bring it to J2 = 0.
+      const double j2 = tracks[b].start_deg[1] * kin::units::kRadPerDeg;
+      AxisTrackOptions o = options;
+      o.elbow_point_mm = l2.point_mm + Eigen::AngleAxisd(-j2, l2.direction) * (l3.point_mm - l2.point_mm);
+      out[a] = analyse_joint(tracks[a], o);
+      break;
+    }
+  }
+  return out;
 }
 
 }  // namespace pivot::calib

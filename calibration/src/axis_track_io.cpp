@@ -160,6 +160,7 @@ std::vector<JointTrack> split_by_joint(const TrackData& data, const SplitOptions
     }
     JointTrack t;
     t.joint = joint;
+    t.start_deg = q[i];
     for (size_t k = i; k < end; ++k) {
       t.lines.push_back(data.rows[k].line);
       t.angle_rad.push_back(q[k][static_cast<size_t>(joint - 1)] * kin::units::kRadPerDeg);

@@ -118,6 +118,34 @@ Eigen::Vector3d robot_predict(const RobotModel& m, const RobotVector& p, const R
   return kin::robot_reflector(m.robot, geometry(p), effective_q(p, in), k) + tracker_drift(p, in);
 }
 
+void robot_predict_jacobian(const RobotModel& m, const RobotVector& p, const RobotPoseInput& in,
+                            std::array<Eigen::Vector3d, 3>& pred, std::array<RobotJacobian, 3>& J) {
+  kin::RobotPointJacobians g;
+  kin::robot_reflector_jacobians(m.robot, geometry(p), effective_q(p, in), m.reflectors, g);
+  const Eigen::Vector3d drift = tracker_drift(p, in);
+  const double tau = p(re::kDriftSettling + 3);
+  const double e = tau > 0.0 ? std::exp(-in.t / tau) : 1.0;
+  const Eigen::Vector3d amp(p(re::kDriftSettling), p(re::kDriftSettling + 1), p(re::kDriftSettling + 2));
+  for (size_t k = 0; k < 3; ++k) {
+    if (!m.reflectors[k]) continue;
+    pred[k] = g.p[k] + drift;
+    RobotJacobian& Jk = J[k];
+    Jk.setZero();
+    Jk.leftCols<rp::kCount>() = g.J[k];
+    const Eigen::Matrix<double, 3, 6>& dq = g.dq[k];
+    Jk.col(re::kComplianceJ2) = dq.col(1) * in.lever_wrist_mm(1);
+    Jk.col(re::kComplianceJ3) = dq.col(2) * in.lever_wrist_mm(2);
+    Jk.col(re::kComplianceWrist) = dq.col(3) * in.lever_flange_mm(3);
+    Jk.col(re::kComplianceWrist + 1) = dq.col(4) * in.lever_flange_mm(4);
+    for (int i = 0; i < 6; ++i) Jk.col(re::kBacklash + i) = dq.col(i) * in.approach(i);
+    Jk.block<3, 3>(0, re::kDriftLinear) = Eigen::Matrix3d::Identity() * in.t;
+    if (tau > 0.0) {
+      Jk.block<3, 3>(0, re::kDriftSettling) = Eigen::Matrix3d::Identity() * (1.0 - e);
+      Jk.col(re::kDriftSettling + 3) = -amp * e * in.t / (tau * tau);
+    }
+  }
+}
+
 ErrorStats error_stats(std::vector<double> d) {
   ErrorStats s;
   s.n = static_cast<int>(d.size());
@@ -188,6 +216,26 @@ struct FitProblem {
     }
     return true;
   }
+  // Analytic dr/dx (robot_predict_jacobian), the free slots' columns.
+  bool jacobian(const Eigen::VectorXd& x, Eigen::MatrixXd& J) const {
+    const RobotVector p = full(x);
+    if (p(re::kDriftSettling + 3) < 0.0) return false;
+    J.resize(num_residuals(), static_cast<Eigen::Index>(free->size()));
+    std::array<Eigen::Vector3d, 3> pred;
+    std::array<RobotJacobian, 3> Jp;
+    Eigen::Index row = 0;
+    for (size_t i = 0; i < set->poses.size(); ++i) {
+      const RobotPose& pose = *set->poses[i];
+      robot_predict_jacobian(*model, p, set->inputs[i], pred, Jp);
+      for (size_t k = 0; k < 3; ++k) {
+        if (!pose.tool_ok[k] || !model->reflectors[k]) continue;
+        for (size_t j = 0; j < free->size(); ++j)
+          J.block<3, 1>(row, static_cast<Eigen::Index>(j)) = Jp[k].col((*free)[j]);
+        row += 3;
+      }
+    }
+    return true;
+  }
 };
 
 std::vector<double> distances(const RobotModel& m, const PoseSet& s, std::vector<Eigen::Vector3d>* per_pose = nullptr) {
@@ -215,9 +263,30 @@ double ssr(const RobotModel& m, const PoseSet& s) {
   return t;
 }
 
-Eigen::MatrixXd numeric_jacobian(const FitProblem& prob, const Eigen::VectorXd& x) {
+// FitProblem without jacobian(): kin::lsq then forms forward differences
+// (the loop before the analytic Jacobian; RobotCalibrationOptions::
+// analytic_jacobian = false, kept for the bench's before/after ratio).
+template <class P>
+struct WithoutJacobian {
+  const P* prob;
+  int num_residuals() const { return prob->num_residuals(); }
+  bool residual(const Eigen::VectorXd& x, Eigen::VectorXd& r) const { return prob->residual(x, r); }
+};
+
+struct FitSettings {
+  int max_iterations = 30;
+  bool analytic = true;
+};
+FitSettings fit_settings(const RobotCalibrationOptions& o) { return {o.max_iterations, o.analytic_jacobian}; }
+
+// dr/dx at x: analytic, or central differences (step 1e-6 max(1, |x_j|)).
+Eigen::MatrixXd fit_jacobian(const FitProblem& prob, const Eigen::VectorXd& x, bool analytic) {
   const Eigen::Index m = prob.num_residuals(), n = x.size();
   Eigen::MatrixXd J(m, n);
+  if (analytic) {
+    prob.jacobian(x, J);
+    return J;
+  }
   Eigen::VectorXd rp_(m), rm_(m);
   for (Eigen::Index j = 0; j < n; ++j) {
     const double h = 1e-6 * std::max(1.0, std::abs(x(j)));
@@ -280,7 +349,7 @@ std::vector<int> base_and_tool(const RobotModel& m) {
   return v;
 }
 
-Identifiability identify(const RobotModel& m, const PoseSet& s, double tol) {
+Identifiability identify(const RobotModel& m, const PoseSet& s, double tol, bool analytic) {
   Identifiability id;
   std::vector<int> cand = base_and_tool(m);
   const size_t n_forced = cand.size();
@@ -289,7 +358,7 @@ Identifiability identify(const RobotModel& m, const PoseSet& s, double tol) {
   FitProblem prob{&m, &s, &cand};
   Eigen::VectorXd x(static_cast<Eigen::Index>(cand.size()));
   for (size_t j = 0; j < cand.size(); ++j) x(static_cast<Eigen::Index>(j)) = m.p(cand[j]);
-  Eigen::MatrixXd J = numeric_jacobian(prob, x);
+  Eigen::MatrixXd J = fit_jacobian(prob, x, analytic);
   Eigen::VectorXd norms(J.cols());
   for (Eigen::Index j = 0; j < J.cols(); ++j) {
     norms(j) = J.col(j).norm();
@@ -377,18 +446,21 @@ struct FitOutcome {
   std::vector<double> sigma;  // per free slot
 };
 
-FitOutcome fit(RobotModel& m, const PoseSet& s, const std::vector<int>& free, int max_iterations, bool want_sigma) {
+FitOutcome fit(RobotModel& m, const PoseSet& s, const std::vector<int>& free, const FitSettings& fs, bool want_sigma) {
   FitProblem prob{&m, &s, &free};
   Eigen::VectorXd x(static_cast<Eigen::Index>(free.size()));
   for (size_t j = 0; j < free.size(); ++j) x(static_cast<Eigen::Index>(j)) = m.p(free[j]);
   kin::lsq::Options o;
-  o.max_iterations = max_iterations;
+  o.max_iterations = fs.max_iterations;
   o.function_tolerance = 1e-10;
   o.parameter_tolerance = 1e-10;
   o.differences = kin::lsq::Differences::Forward;
   o.linear_solver = kin::lsq::LinearSolver::Svd;
   o.rank_tolerance = 1e-10;
-  kin::lsq::solve(prob, x, o);
+  if (fs.analytic)
+    kin::lsq::solve(prob, x, o);
+  else
+    kin::lsq::solve(WithoutJacobian<FitProblem>{&prob}, x, o);
   m.p = prob.full(x);
   FitOutcome out;
   std::vector<double> d = distances(m, s);
@@ -396,7 +468,7 @@ FitOutcome fit(RobotModel& m, const PoseSet& s, const std::vector<int>& free, in
   out.readings = static_cast<int>(d.size());
   out.stats = error_stats(std::move(d));
   if (want_sigma && !free.empty()) {
-    const Eigen::MatrixXd J = numeric_jacobian(prob, x);
+    const Eigen::MatrixXd J = fit_jacobian(prob, x, fs.analytic);
     const double dof = std::max(1.0, static_cast<double>(J.rows() - J.cols()));
     const double s2 = out.ssr / dof;
     // Columns differ by orders of magnitude (mm, rad, rad/mm, poses): invert
@@ -532,12 +604,31 @@ std::vector<StudyFactor> study(const RobotModel& m, const PoseSet& s) {
   return out;
 }
 
+// The local-structure tests along the study's continuous factors.
+LocalScanReport local_study(const RobotModel& m, const PoseSet& s) {
+  std::vector<Eigen::Vector3d> res;
+  distances(m, s, &res);
+  std::vector<LocalFactor> f;
+  auto add = [&](const std::string& name, auto value) {
+    LocalFactor lf{name, {}};
+    for (size_t i = 0; i < s.inputs.size(); ++i) lf.value.push_back(value(s.inputs[i]));
+    f.push_back(std::move(lf));
+  };
+  for (int j = 0; j < 6; ++j)
+    add("q" + std::to_string(j + 1) + "_deg", [j](const RobotPoseInput& in) { return in.q_rad(j) * 180.0 / M_PI; });
+  add("gravity.lever.J2_mm", [](const RobotPoseInput& in) { return in.lever_wrist_mm(1); });
+  add("gravity.lever.J3_mm", [](const RobotPoseInput& in) { return in.lever_wrist_mm(2); });
+  add("wrist.lever.J5_mm", [](const RobotPoseInput& in) { return in.lever_flange_mm(4); });
+  add("seq", [](const RobotPoseInput& in) { return in.t + 1; });
+  return local_scan(f, res);
+}
+
 }  // namespace
 
 ErrorStats fit_robot_model(const RobotData& data, int first, int last, const std::vector<int>& free_slots_in,
                            RobotModel& model, int max_iterations) {
   const PoseSet s = make_set(data, model, first, last);
-  return fit(model, s, free_slots_in, max_iterations, false).stats;
+  return fit(model, s, free_slots_in, FitSettings{max_iterations, true}, false).stats;
 }
 
 ErrorStats predict_robot(const RobotModel& model, const RobotData& data, std::vector<RobotPrediction>& out) {
@@ -642,10 +733,10 @@ bool calibrate_robot(const RobotData& data, const kin::SerialRobot& robot, const
     const PoseSet vs = make_set(data, r.m, o.validation_first, o.validation_last);
     initial_registration(r.m, fs);
     const std::vector<int> bt = base_and_tool(r.m);
-    FitOutcome f = fit(r.m, fs, bt, o.max_iterations, false);
+    FitOutcome f = fit(r.m, fs, bt, fit_settings(o), false);
     r.reg = {"nominal + registration", static_cast<int>(bt.size()), f.stats, error_stats(distances(r.m, vs))};
-    r.id = identify(r.m, fs, o.rank_tolerance);
-    f = fit(r.m, fs, r.id.kept, o.max_iterations, false);
+    r.id = identify(r.m, fs, o.rank_tolerance, o.analytic_jacobian);
+    f = fit(r.m, fs, r.id.kept, fit_settings(o), false);
     r.geo = {"+ identifiable geometry", static_cast<int>(r.id.kept.size()), f.stats, error_stats(distances(r.m, vs))};
     return r;
   };
@@ -671,6 +762,7 @@ bool calibrate_robot(const RobotData& data, const kin::SerialRobot& robot, const
     const PoseSet fs = make_set(data, cur, o.fit_first, o.fit_last);
     const PoseSet vs = make_set(data, cur, o.validation_first, o.validation_last);
     rep.study_before = study(cur, vs.poses.empty() ? fs : vs);
+    rep.local_before = local_study(cur, vs.poses.empty() ? fs : vs);
   }
 
   // Forward selection of effects on the validation poses.
@@ -695,7 +787,7 @@ bool calibrate_robot(const RobotData& data, const kin::SerialRobot& robot, const
       const PoseSet fs = make_set(data, t, o.fit_first, o.fit_last);
       const PoseSet vs = make_set(data, t, o.validation_first, o.validation_last);
       const std::vector<int> fr = free_slots(t, kept);
-      FitOutcome f = fit(t, fs, fr, o.max_iterations, true);
+      FitOutcome f = fit(t, fs, fr, fit_settings(o), true);
       const ErrorStats vstat = error_stats(distances(t, vs));
       const double b = bic(f.ssr, 3 * f.readings, static_cast<int>(fr.size()));
       RobotEffectTrial tr;
@@ -737,6 +829,7 @@ bool calibrate_robot(const RobotData& data, const kin::SerialRobot& robot, const
     const PoseSet fs = make_set(data, cur, o.fit_first, o.fit_last);
     const PoseSet vs = make_set(data, cur, o.validation_first, o.validation_last);
     rep.study_after = study(cur, vs.poses.empty() ? fs : vs);
+    rep.local_after = local_study(cur, vs.poses.empty() ? fs : vs);
   }
 
   // Distance-only identification (no registration) vs position-based.
@@ -761,6 +854,25 @@ bool calibrate_robot(const RobotData& data, const kin::SerialRobot& robot, const
                                s->poses[static_cast<size_t>(b)]->tool_mm[static_cast<size_t>(k)])
                                   .norm();
           r(static_cast<Eigen::Index>(i)) = (pa - pb).norm() - meas;
+        }
+        return true;
+      }
+      // d|pa - pb| = u . (dpa - dpb), u the unit predicted difference.
+      bool jacobian(const Eigen::VectorXd& x, Eigen::MatrixXd& J) const {
+        RobotVector p = m->p;
+        for (size_t j = 0; j < free->size(); ++j) p((*free)[j]) = x(static_cast<Eigen::Index>(j));
+        std::vector<std::array<Eigen::Vector3d, 3>> pred(s->poses.size());
+        std::vector<std::array<RobotJacobian, 3>> Jp(s->poses.size());
+        for (size_t i = 0; i < s->poses.size(); ++i) robot_predict_jacobian(*m, p, s->inputs[i], pred[i], Jp[i]);
+        J.resize(num_residuals(), static_cast<Eigen::Index>(free->size()));
+        for (size_t i = 0; i < pairs.size(); ++i) {
+          const size_t a = static_cast<size_t>(pairs[i][0]), b = static_cast<size_t>(pairs[i][1]),
+                       k = static_cast<size_t>(pairs[i][2]);
+          const Eigen::Vector3d d = pred[a][k] - pred[b][k];
+          const Eigen::Vector3d u = d.norm() > 0 ? Eigen::Vector3d(d / d.norm()) : Eigen::Vector3d::Zero();
+          for (size_t j = 0; j < free->size(); ++j)
+            J(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) =
+                u.dot(Jp[a][k].col((*free)[j]) - Jp[b][k].col((*free)[j]));
         }
         return true;
       }
@@ -803,7 +915,7 @@ bool calibrate_robot(const RobotData& data, const kin::SerialRobot& robot, const
       RobotModel reg = base;
       reg.joints = pos.joints;
       initial_registration(reg, fs);
-      fit(reg, fs, base_and_tool(reg), o.max_iterations, false);
+      fit(reg, fs, base_and_tool(reg), fit_settings(o), false);
       dm.p = reg.p;
     }
     DistProblem dp{&dm, &fs, &dfree, fp.pairs};
@@ -814,13 +926,16 @@ bool calibrate_robot(const RobotData& data, const kin::SerialRobot& robot, const
     lo.linear_solver = kin::lsq::LinearSolver::Svd;
     lo.rank_tolerance = 1e-8;
     lo.differences = kin::lsq::Differences::Forward;
-    kin::lsq::solve(dp, x, lo);
+    if (o.analytic_jacobian)
+      kin::lsq::solve(dp, x, lo);
+    else
+      kin::lsq::solve(WithoutJacobian<DistProblem>{&dp}, x, lo);
     for (size_t j = 0; j < dfree.size(); ++j) dm.p(dfree[j]) = x(static_cast<Eigen::Index>(j));
     rep.distance.rank = static_cast<int>(dfree.size());
     rep.distance.distance_only_distance_rms_mm = dist_rms(vp, dm);
     // Positions need a frame: register the base only (6 parameters).
     std::vector<int> b6 = {0, 1, 2, 3, 4, 5};
-    fit(dm, fs, b6, o.max_iterations, false);
+    fit(dm, fs, b6, fit_settings(o), false);
     rep.distance.distance_only_validation = error_stats(distances(dm, vs));
   }
 
@@ -834,7 +949,7 @@ bool calibrate_robot(const RobotData& data, const kin::SerialRobot& robot, const
   if (model.drift_fixed) set_fixed_reference(model, data, first, last);
   const PoseSet all = make_set(data, model, first, last);
   const std::vector<int> ffree = free_slots(model, kept);
-  const FitOutcome ff = fit(model, all, ffree, o.max_iterations, true);
+  const FitOutcome ff = fit(model, all, ffree, fit_settings(o), true);
   rep.final_fit = ff.stats;
   for (size_t j = kept.size(); j < ffree.size(); ++j)
     rep.final_estimates.push_back({robot_slot_name(ffree[j]), model.p(ffree[j]), ff.sigma[j]});

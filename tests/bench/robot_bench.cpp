@@ -1,6 +1,9 @@
 // The full robot calibration loop on the 700 real poses of
 // ../shared/data/abb-irb120-lt (import excluded):
 //   cmake --build build --target robot_bench && build/tests/bench/robot_bench
+// BM_RobotLoop700/1: analytic Jacobians (the default); /0: the same loop with
+// finite-difference Jacobians (as before the analytic chain Jacobian), so one
+// run gives the before/after ratio on an equally loaded machine.
 #include <benchmark/benchmark.h>
 
 #include <filesystem>
@@ -23,11 +26,13 @@ void BM_RobotLoop700(benchmark::State& state) {
   for (auto _ : state) {
     calib::RobotCalibrationReport r;
     calib::RobotModel m;
-    calib::calibrate_robot(d, lr.config->robot, calib::RobotCalibrationOptions{}, r, m, diags);
+    calib::RobotCalibrationOptions o;
+    o.analytic_jacobian = state.range(0) != 0;
+    calib::calibrate_robot(d, lr.config->robot, o, r, m, diags);
     benchmark::DoNotOptimize(r.final_fit.rms_mm);
   }
 }
-BENCHMARK(BM_RobotLoop700)->Unit(benchmark::kSecond)->Iterations(1);
+BENCHMARK(BM_RobotLoop700)->Arg(1)->Arg(0)->Unit(benchmark::kSecond)->Iterations(1);
 
 }  // namespace
 

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -57,7 +58,7 @@ calib::RobotModel truth_model() {
 
 calib::RobotData synth(const calib::RobotModel& truth, int n, double noise_mm, std::uint64_t seed,
                        const Eigen::Vector3d& fixed_drift_amp_mm = Eigen::Vector3d::Zero(), double fixed_tau = 0,
-                       double (*bump_j3_rad)(double q3_deg) = nullptr) {
+                       double (*bump_rad)(double q_deg) = nullptr, int bump_joint0 = 2) {
   Normal nd(seed);
   calib::RobotData d;
   d.file = "synthetic";
@@ -73,7 +74,7 @@ calib::RobotData synth(const calib::RobotModel& truth, int n, double noise_mm, s
       p.q_cmd_deg[j] = p.q_deg[j];
     }
     calib::RobotPoseInput in = calib::robot_pose_input(truth, p, prev);
-    if (bump_j3_rad) in.q_rad(2) += bump_j3_rad(p.q_deg[2]);
+    if (bump_rad) in.q_rad(bump_joint0) += bump_rad(p.q_deg[static_cast<size_t>(bump_joint0)]);
     const double t = p.seq - 1.0;
     const Eigen::Vector3d fdrift =
         fixed_tau > 0 ? Eigen::Vector3d(fixed_drift_amp_mm * (1 - std::exp(-t / fixed_tau))) : Eigen::Vector3d::Zero();
@@ -101,6 +102,51 @@ bool has(const std::vector<std::string>& v, const std::string& s) {
 }
 
 }  // namespace
+
+TEST(RobotCalibrate, PredictJacobianMatchesCentralDifferences) {
+  // Every slot (geometry and effects: compliance, backlash, both drifts),
+  // analytic against central differences of robot_predict, relative 1e-6 of
+  // each column's norm, at the poses of a synthetic run (seed 7).
+  calib::RobotModel m = truth_model();
+  m.p(rp::link(1, rp::kDTheta)) = 3e-4;
+  m.p(rp::link(2, rp::kDBeta)) = -2e-4;
+  m.p(rp::link(3, rp::kDa)) = 0.1;
+  m.p(re::kComplianceJ2) = 5e-7;
+  m.p(re::kComplianceJ3) = -3e-7;
+  m.p(re::kComplianceWrist) = 2e-5;
+  m.p(re::kComplianceWrist + 1) = -1e-5;
+  for (int i = 0; i < 6; ++i) m.p(re::kBacklash + i) = 1e-5 * (i + 1);
+  m.p.segment<3>(re::kDriftLinear) = Eigen::Vector3d(1e-4, -2e-4, 5e-5);
+  m.p.segment<3>(re::kDriftSettling) = Eigen::Vector3d(0.1, -0.02, 0.12);
+  m.p(re::kDriftSettling + 3) = 170;
+  const calib::RobotData d = synth(m, 40, 0.0, 7);
+  const calib::RobotPose* prev = nullptr;
+  for (const calib::RobotPose& pose : d.poses) {
+    const calib::RobotPoseInput in = calib::robot_pose_input(m, pose, prev);
+    prev = &pose;
+    std::array<Eigen::Vector3d, 3> pred;
+    std::array<calib::RobotJacobian, 3> J;
+    calib::robot_predict_jacobian(m, m.p, in, pred, J);
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_NEAR((pred[static_cast<size_t>(k)] - calib::robot_predict(m, m.p, in, k)).norm(), 0.0, 1e-9);
+      for (int i = 0; i < re::kCount; ++i) {
+        // Steps small against each slot's scale: mm, rad, rad/mm, mm/pose, poses.
+        const double h = i < rp::kCount               ? (kin::robot_param_is_angle(i) ? 1e-6 : 1e-4)
+                         : i < re::kBacklash          ? 1e-7
+                         : i < re::kDriftLinear       ? 1e-6
+                         : i < re::kDriftSettling     ? 1e-7
+                         : i < re::kDriftSettling + 3 ? 1e-4
+                                                      : 1e-3;
+        calib::RobotVector pp = m.p, pm = m.p;
+        pp(i) += h;
+        pm(i) -= h;
+        const Eigen::Vector3d num = (calib::robot_predict(m, pp, in, k) - calib::robot_predict(m, pm, in, k)) / (2 * h);
+        EXPECT_LE((J[static_cast<size_t>(k)].col(i) - num).norm(), 1e-6 * std::max(1.0, num.norm()))
+            << "seq " << pose.seq << " reflector " << k + 1 << " " << calib::robot_slot_name(i);
+      }
+    }
+  }
+}
 
 TEST(RobotCalibrate, PlantedGeometryAndGravityComplianceAreRecovered) {
   calib::RobotModel truth = truth_model();
@@ -309,4 +355,122 @@ TEST(RobotCalibrate, LocalBumpIsFlaggedWithItsRegion) {
   EXPECT_GT(b.hi, 0.0);
   // The whole-set figure is only mildly above the noise (3-D: 5 um * sqrt 3 = 8.7 um).
   EXPECT_LT(r.steps.back().validation.rms_mm, 0.012);
+}
+
+namespace {
+
+// A J2 bump: 40 urad raised cosine for q2 in [20, 30] deg only (~7 % of the
+// synthetic poses, q2 uniform in [-60, 80]).
+double bump_j2(double q2) {
+  return (q2 > 20 && q2 < 30) ? 40e-6 * 0.5 * (1 - std::cos(2 * M_PI * (q2 - 20) / 10)) : 0.0;
+}
+
+calib::RobotCalibrationReport run_local(std::uint64_t seed, bool with_bump) {
+  const calib::RobotData d =
+      synth(truth_model(), 900, 0.005, seed, Eigen::Vector3d::Zero(), 0, with_bump ? &bump_j2 : nullptr, 1);
+  calib::RobotCalibrationOptions o;
+  o.fit_first = 1;
+  o.fit_last = 450;
+  o.validation_first = 451;
+  o.validation_last = 900;
+  o.joints = calib::JointSource::Measured;
+  o.candidates = {"compliance.J2"};
+  o.distance_comparison = false;
+  calib::RobotCalibrationReport r;
+  calib::RobotModel m;
+  std::vector<Diagnostic> diags;
+  EXPECT_TRUE(calib::calibrate_robot(d, irb120(), o, r, m, diags));
+  return r;
+}
+
+}  // namespace
+
+TEST(RobotCalibrate, LocalJ2BumpIsFlaggedByTheScanWithItsRegion) {
+  // Seed 41: the bump is flagged by the scan (permutation-corrected over
+  // every window, width and factor) on q2 with a region overlapping
+  // [20, 30] deg, while the overall residual is only mildly above the noise.
+  const calib::RobotCalibrationReport r = run_local(41, true);
+  const calib::LocalScanReport& l = r.local_after;
+  ASSERT_GE(l.worst, 0);
+  const calib::LocalScanResult& w = l.factors[static_cast<size_t>(l.worst)];
+  EXPECT_TRUE(l.flagged);
+  EXPECT_LT(l.family_p, 0.01);
+  EXPECT_EQ(w.name, "q2_deg");
+  EXPECT_LT(w.lo, 30.0);
+  EXPECT_GT(w.hi, 20.0);
+  EXPECT_LT(w.hi - w.lo, 40.0) << w.lo << " " << w.hi;
+  // Mild: validation RMS within 30 % of the noise-only 3-D figure (5 um * sqrt 3 = 8.7 um).
+  EXPECT_LT(r.steps.back().validation.rms_mm, 1.3 * 0.005 * std::sqrt(3.0));
+  // The same data without the bump: nothing flagged.
+  const calib::RobotCalibrationReport c = run_local(41, false);
+  EXPECT_FALSE(c.local_after.flagged) << c.local_after.family_p << " " << c.local_after.runs_family_p;
+}
+
+TEST(LocalScan, FalseAlarmRateOnPureNoise) {
+  // 50 seeded sets of 450 noise-only residual vectors and the ten factors'
+  // worth of independent uniform orderings: the flag's false-alarm rate at
+  // alpha = 0.01 (scan and runs together) is measured; with 50 sets, more
+  // than 3 alarms would be p < 0.002 for a true 1-2 % rate.
+  int alarms = 0, scan_alarms = 0, runs_alarms = 0;
+  for (std::uint64_t seed = 1; seed <= 50; ++seed) {
+    Normal nd(seed);
+    std::vector<Eigen::Vector3d> r(450);
+    for (Eigen::Vector3d& v : r) v = 0.005 * Eigen::Vector3d(nd(), nd(), nd());
+    std::vector<calib::LocalFactor> f(10);
+    for (size_t k = 0; k < f.size(); ++k) {
+      f[k].name = "f" + std::to_string(k);
+      for (size_t i = 0; i < r.size(); ++i) f[k].value.push_back(nd.uniform());
+    }
+    calib::LocalScanOptions o;
+    o.permutations = 199;
+    o.seed = seed;
+    const calib::LocalScanReport l = calib::local_scan(f, r, o);
+    alarms += l.flagged;
+    scan_alarms += l.family_p < o.alpha;
+    runs_alarms += l.runs_family_p < o.alpha;
+  }
+  RecordProperty("alarms_of_50", alarms);
+  std::printf("false alarms over 50 seeds: %d (scan %d, runs %d)\n", alarms, scan_alarms, runs_alarms);
+  EXPECT_LE(alarms, 3);
+}
+
+TEST(LocalScan, ClosedFormsOfTheRunsTestAndTheWindow) {
+  // Residuals alternating +-1 along the factor: the most runs possible (z >
+  // 0, p = 1); sorted halves (+ then -): 2 runs, z = -(n - 2) / sqrt(n - 1)
+  // for n/2 of each sign (mu = n/2 + 1, var = n (n - 2) / (4 (n - 1))).
+  const int n = 40;
+  std::vector<Eigen::Vector3d> r(n);
+  calib::LocalFactor f{"x", {}};
+  for (int i = 0; i < n; ++i) {
+    f.value.push_back(i);
+    r[static_cast<size_t>(i)] = Eigen::Vector3d::Constant(i % 2 ? 1.0 : -1.0);
+  }
+  calib::LocalScanOptions o;
+  o.permutations = 99;
+  calib::LocalScanReport l = calib::local_scan({f}, r, o);
+  ASSERT_EQ(l.factors.size(), 1u);
+  EXPECT_GT(l.factors[0].runs_z, -1e-12);
+  EXPECT_DOUBLE_EQ(l.factors[0].runs_p, 1.0);
+  for (int i = 0; i < n; ++i) r[static_cast<size_t>(i)] = Eigen::Vector3d::Constant(i < n / 2 ? 1.0 : -1.0);
+  l = calib::local_scan({f}, r, o);
+  const double mu = n / 2.0 + 1, var = n * (n - 2.0) / (4.0 * (n - 1.0));
+  EXPECT_NEAR(l.factors[0].runs_z, (2 - mu) / std::sqrt(var), 1e-12);
+  // The largest window (20 % = 8 poses) lies inside one half: S = 3 axes * 8 * (1/sd)^2, sd^2 = n / (n - 1).
+  EXPECT_NEAR(l.factors[0].scan_chi2, 3 * 8 * (n - 1.0) / n, 1e-9);
+  EXPECT_EQ(l.factors[0].window_n, 8);
+}
+
+// The false-alarm rate of the whole loop (fit, then the local-structure flag
+// on the validation residuals) over 50 bump-free seeds, and the detection
+// rate with the bump: ~1 min, so run on demand:
+//   build/tests/robot/robot_calibrate_test --gtest_also_run_disabled_tests --gtest_filter='*DISABLED_LocalFlagRates*'
+TEST(RobotCalibrate, DISABLED_LocalFlagRates) {
+  int false_alarms = 0, detections = 0;
+  for (std::uint64_t seed = 1; seed <= 50; ++seed) {
+    false_alarms += run_local(1000 + seed, false).local_after.flagged;
+    detections += run_local(1000 + seed, true).local_after.flagged;
+  }
+  std::printf("full loop, 50 seeds: false alarms %d, bump detected %d\n", false_alarms, detections);
+  EXPECT_LE(false_alarms, 3);
+  EXPECT_GE(detections, 45);
 }

@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <random>
 #include <sstream>
 
 #include "pivot/kinematics/serial_robot.hpp"
@@ -115,4 +116,46 @@ TEST(RobotYaml, BadInputPointsAtLineAndColumn) {
       machines::load_robot_text("name: r\nkind: serial-robot\ndh: [{d_mm: 1}]\n", "f.yaml");
   ASSERT_FALSE(five.diagnostics.empty());
   EXPECT_NE(format(five.diagnostics[0]).find("f.yaml:3:"), std::string::npos);
+}
+
+TEST(SerialRobot, ReflectorJacobianMatchesCentralDifferences) {
+  // The closed-form d p / d params (and d p / d q) against central differences
+  // of robot_reflector at seeded random poses and random small errors in every
+  // slot (seed printed on failure); relative 1e-6 of each column's norm.
+  const kin::SerialRobot r = irb120();
+  const std::uint64_t seed = 20261222;
+  std::mt19937_64 g(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  namespace rp = kin::robot_param;
+  for (int trial = 0; trial < 8; ++trial) {
+    kin::RobotParams<double> p;
+    for (int i = 0; i < rp::kCount; ++i) p(i) = (kin::robot_param_is_angle(i) ? 2e-3 : 0.3) * u(g);
+    p.head<3>() += Eigen::Vector3d(3000, 350, -620);
+    p(5) += -2.59;
+    for (int k = 0; k < 3; ++k) p.segment<3>(rp::tool(k, 0)) += Eigen::Vector3d(80 * u(g), 90 * u(g), 200);
+    Eigen::Matrix<double, 6, 1> q;
+    for (int i = 0; i < 6; ++i) q(i) = 2.5 * u(g);
+    for (int k = 0; k < 3; ++k) {
+      Eigen::Matrix<double, 3, rp::kCount> J;
+      Eigen::Matrix<double, 3, 6> dq;
+      const Eigen::Vector3d pt = kin::robot_reflector_jacobian(r, p, q, k, J, dq);
+      EXPECT_NEAR((pt - kin::robot_reflector(r, p, q, k)).norm(), 0.0, 1e-9);
+      for (int i = 0; i < rp::kCount; ++i) {
+        const double h = kin::robot_param_is_angle(i) ? 1e-6 : 1e-4;
+        kin::RobotParams<double> pp = p, pm = p;
+        pp(i) += h;
+        pm(i) -= h;
+        const Eigen::Vector3d num = (kin::robot_reflector(r, pp, q, k) - kin::robot_reflector(r, pm, q, k)) / (2 * h);
+        EXPECT_LE((J.col(i) - num).norm(), 1e-6 * std::max(1.0, num.norm()))
+            << "seed " << seed << " trial " << trial << " reflector " << k << " " << kin::robot_param_name(i);
+      }
+      for (int i = 0; i < 6; ++i) {
+        Eigen::Matrix<double, 6, 1> qp = q, qm = q;
+        qp(i) += 1e-6;
+        qm(i) -= 1e-6;
+        const Eigen::Vector3d num = (kin::robot_reflector(r, p, qp, k) - kin::robot_reflector(r, p, qm, k)) / 2e-6;
+        EXPECT_LE((dq.col(i) - num).norm(), 1e-6 * std::max(1.0, num.norm())) << "seed " << seed << " q" << i + 1;
+      }
+    }
+  }
 }

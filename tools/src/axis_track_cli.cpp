@@ -101,6 +101,8 @@ std::string joint_json(const calib::JointReport& r) {
        ",\n";
   o += fmt::format("      \"residuals\": {{\"before\": {}, \"after\": {}}},\n", residual_json(r.before),
                    residual_json(r.after));
+  o += "      \"not_testable\": " + array_of(r.not_testable, [](const std::string& t) { return json_string(t); }) +
+       ",\n";
   o += fmt::format("      \"unexplained\": {},\n      \"unexplained_where\": {}\n    }}",
                    r.unexplained ? "true" : "false", json_string(r.unexplained_where));
   return o;
@@ -204,8 +206,7 @@ int run_axis_track(const AxisTrackRequest& rq, std::ostream& out, std::ostream& 
     return 1;
   }
   const calib::AxisTrackOptions options;
-  std::vector<calib::JointReport> reports;
-  for (const calib::JointTrack& t : tracks) reports.push_back(calib::analyse_joint(t, options));
+  const std::vector<calib::JointReport> reports = calib::analyse_tracks(tracks, options);
 
   out << fmt::format("axis track: {} ({} poses, {} joint groups)\n", rq.data, rr.data->rows.size(), tracks.size());
   out << "RMS um (radial/axial/tangential), in sample and leave-one-pose-out; angle = joint angle error RMS\n";
@@ -228,6 +229,7 @@ int run_axis_track(const AxisTrackRequest& rq, std::ostream& out, std::ostream& 
         out << fmt::format("note: J{}: SMR N{} is {:.1f} mm from the axis: low leverage, left out of the angle error\n",
                            r.joint, k + 1, r.after.circles[k].radius_mm);
     if (r.unexplained) out << fmt::format("unexplained: J{}: {}\n", r.joint, r.unexplained_where);
+    for (const std::string& t : r.not_testable) out << fmt::format("not testable: J{}: {}\n", r.joint, t);
   }
 
   int rc = 0;

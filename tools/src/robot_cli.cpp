@@ -132,6 +132,35 @@ int predict(std::ostream& out, std::ostream& err) {
   return 0;
 }
 
+// "local_structure": {"after_geometry": {...}, "final": {...}} (docs/robot.md).
+std::string local_json(const calib::LocalScanReport& l) {
+  std::string j = fmt::format(
+      "{{\"permutations\": {}, \"family_p\": {:.4g}, \"runs_family_p\": {:.4g}, "
+      "\"flagged\": {}, \"factors\": [",
+      l.permutations, l.family_p, l.runs_family_p, l.flagged ? "true" : "false");
+  for (size_t i = 0; i < l.factors.size(); ++i) {
+    const calib::LocalScanResult& f = l.factors[i];
+    j += fmt::format(
+        "{}\n      {{\"factor\": {}, \"runs_z\": {:.3f}, \"runs_p\": {:.4g}, \"scan_chi2\": {:.3f}, "
+        "\"scan_p\": {:.4g}, \"region\": [{:.4g}, {:.4g}], \"region_poses\": {}, "
+        "\"region_mean_um\": [{:.2f}, {:.2f}, {:.2f}]}}",
+        i ? "," : "", json_string(f.name), f.runs_z, f.runs_p, f.scan_chi2, f.scan_p, f.lo, f.hi, f.window_n,
+        f.window_mean_um.x(), f.window_mean_um.y(), f.window_mean_um.z());
+  }
+  return j + "\n    ]}";
+}
+
+// One line: the local-structure verdict and where.
+std::string local_line(const calib::LocalScanReport& l) {
+  if (l.worst < 0) return "not tested (fewer than 20 poses)";
+  const calib::LocalScanResult& w = l.factors[static_cast<size_t>(l.worst)];
+  return fmt::format(
+      "{}: largest window S = {:.1f} in {} [{:.4g}, {:.4g}] ({} poses, mean ({:.1f}, {:.1f}, {:.1f}) "
+      "um); family p {:.3g} ({} permutations), runs p {:.3g} (Bonferroni)",
+      l.flagged ? "UNEXPLAINED local structure" : "no local structure", w.scan_chi2, w.name, w.lo, w.hi, w.window_n,
+      w.window_mean_um.x(), w.window_mean_um.y(), w.window_mean_um.z(), l.family_p, l.permutations, l.runs_family_p);
+}
+
 std::string report_json(const calib::RobotCalibrationReport& r, const std::string& data) {
   std::string j = fmt::format(
       "{{\n  \"data\": {},\n  \"poses\": {},\n  \"fit_poses\": {},\n  \"validation_poses\": {},\n  \"joints\": "
@@ -194,6 +223,8 @@ std::string report_json(const calib::RobotCalibrationReport& r, const std::strin
   };
   study("after_geometry", r.study_before, false);
   study("final", r.study_after, true);
+  j += "\n  },\n  \"local_structure\": {\n    \"after_geometry\": " + local_json(r.local_before) +
+       ",\n    \"final\": " + local_json(r.local_after);
   j += fmt::format(
       "\n  }},\n  \"distance_only\": {{\"pairs_fit\": {}, \"pairs_validation\": {}, \"parameters\": {}, "
       "\"validation_distance_rms_mm\": {{\"position_based\": {:.6f}, \"distance_only\": {:.6f}}}, "
@@ -382,6 +413,8 @@ int run_robot_calibrate(const std::string& data_file, const std::string& machine
     out << fmt::format("  {:<22} after geometry z {:5.2f} p {:8.2g} | final z {:5.2f} p {:8.2g}{}\n", a.name, a.max_z,
                        a.p_corrected, b.max_z, b.p_corrected, region);
   }
+  out << "local structure after geometry: " << local_line(r.local_before) << "\n";
+  out << "local structure, final: " << local_line(r.local_after) << "\n";
   out << fmt::format(
       "distance-only identification ({} parameters, {} pairs of consecutive poses): validation "
       "distance RMS {:.4f} mm vs position-based {:.4f} mm; 3-D after a base-only registration: rms "

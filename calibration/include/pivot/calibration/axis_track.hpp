@@ -69,6 +69,7 @@ struct JointTrack {
   std::vector<int> lines;                            ///< file line of each pose
   std::vector<double> angle_rad;                     ///< the moving joint's angle per pose
   std::vector<std::vector<Eigen::Vector3d>> smr_mm;  ///< [pose][smr]
+  std::array<double, 6> start_deg{};                 ///< physical joint angles of the first pose [deg]
 };
 
 struct SplitOptions {
@@ -108,6 +109,17 @@ enum class EffectFamily {
   /// deflection of a compliant joint under the gravity torque of a body whose
   /// centre of mass lies in the direction of the SMRs [urad at a horizontal lever].
   AngleGravity,
+  /// Two-axis families (need AxisTrackOptions::elbow_point_mm: the next,
+  /// parallel joint's axis, J3 for a J2 sweep): the body beyond the elbow
+  /// turns by phi(theta) more about the elbow axis, which itself turns with
+  /// the joint (it is on the upper arm):
+  ///   x' = pe(theta) + Rot(u, phi) (x - pe(theta)),  pe(theta) = p + Rot(u, theta) (pe0 - p)
+  /// "elbow.scale":   phi = k theta   [urad/rad] (the J2/J3 coupling ratio is not exact)
+  /// "elbow.gravity": phi = k lever_e(theta), lever_e = -up . (u x r_e(theta)), r_e the
+  ///                  unit radial of the SMR centroid about the elbow axis [urad at a
+  ///                  horizontal forearm] (elbow compliance under the forearm's weight)
+  ElbowScale,
+  ElbowGravity,
 };
 
 enum class ResidualComponent { Radial, Axial, Tangential };
@@ -141,6 +153,10 @@ struct AxisTrackOptions {
   /// Up in the tracker frame (for angle.gravity). Trackers are levelled; on
   /// fanuc-lt-cpa the fitted J1 axis is within 8 mrad of +z.
   Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
+  /// A point on the elbow axis (parallel to this joint's) at theta = 0, tracker
+  /// frame [mm]; unset: the elbow.* families are not tried. analyse_tracks sets
+  /// it for J2 from the J3 group's axis line.
+  std::optional<Eigen::Vector3d> elbow_point_mm;
 };
 
 /// One residual: measured minus model, in the local frame of the SMR's circle.
@@ -218,12 +234,24 @@ struct JointReport {
   double same_pose_repeatability_um = 0;
   bool unexplained = false;
   std::string unexplained_where;  ///< which component, where (pose), empty when explained
+  /// Effects this track's design cannot test, each with the reason from the
+  /// data: "approach direction: ..." when every step turns the same way (a
+  /// direction-dependent error is then one constant offset, absorbed by the
+  /// SMR positions); "gravity: ..." when the axis is within 5 deg of `up`
+  /// (the gravity lever does not change with the angle).
+  std::vector<std::string> not_testable;
 };
 
 /// Fits, selects effects and reports one joint. Never throws on data; a
 /// degenerate track (fewer than 4 poses, all angles equal) gives a report with
 /// converged = false and a note in unexplained_where.
 JointReport analyse_joint(const JointTrack& track, const AxisTrackOptions& options = {});
+
+/// analyse_joint for every track, where J2's two-axis (elbow.*) candidates
+/// get the elbow axis from the J3 track's base-model line, when both groups
+/// exist and their axes are parallel (|u2 . u3| > 0.999). The J3 group's
+/// own J2 angle (start_deg) places that line at J2 = 0.
+std::vector<JointReport> analyse_tracks(const std::vector<JointTrack>& tracks, const AxisTrackOptions& options = {});
 
 /// Fits the base model plus the given families (no selection) and evaluates it
 /// in sample and leave-one-pose-out.

@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "pivot/calibration/local_structure.hpp"
 #include "pivot/calibration/robot_data.hpp"
 #include "pivot/diag/diagnostic.hpp"
 #include "pivot/kinematics/serial_robot.hpp"
@@ -76,6 +77,15 @@ struct RobotPoseInput {
 RobotPoseInput robot_pose_input(const RobotModel& m, const RobotPose& pose, const RobotPose* previous);
 /// Predicted tracker reading of tool reflector k at a pose [mm].
 Eigen::Vector3d robot_predict(const RobotModel& m, const RobotVector& p, const RobotPoseInput& in, int k);
+
+/// d robot_predict / d slots for every tool reflector k the model knows
+/// (want[k]) at one pose: J[k] is 3 x robot_effect::kCount [mm per slot unit]
+/// (geometry from kin::robot_reflector_jacobians, the effects by the chain
+/// rule: a joint-angle effect is the joint's dtheta column times its input,
+/// the drifts are translations). pred[k] = robot_predict(m, p, in, k).
+using RobotJacobian = Eigen::Matrix<double, 3, robot_effect::kCount>;
+void robot_predict_jacobian(const RobotModel& m, const RobotVector& p, const RobotPoseInput& in,
+                            std::array<Eigen::Vector3d, 3>& pred, std::array<RobotJacobian, 3>& J);
 
 struct ErrorStats {
   int n = 0;
@@ -146,6 +156,9 @@ struct RobotCalibrationOptions {
   double rank_tolerance = 1e-4;         ///< column-normalised projection residual
   bool distance_comparison = true;
   int max_iterations = 30;
+  /// Analytic Jacobians (robot_predict_jacobian); false: finite differences
+  /// as before (the same fits, ~x slower: kept for the bench ratio).
+  bool analytic_jacobian = true;
 };
 
 struct RobotCalibrationReport {
@@ -161,6 +174,10 @@ struct RobotCalibrationReport {
   std::vector<RobotStep> steps;
   std::vector<RobotEffectTrial> trials;
   std::vector<StudyFactor> study_before, study_after;  ///< residual study after geometry / at the end (validation+fit)
+  /// Local structure (runs test and sliding-window scan with a permutation
+  /// correction, local_structure.hpp) along q1..q6, the gravity levers and
+  /// seq, on the same poses as study_before / study_after.
+  LocalScanReport local_before, local_after;
   DistanceComparison distance;
   ErrorStats final_fit;  ///< the chosen model refitted on all poses
   struct Estimate {

@@ -117,6 +117,31 @@ Eigen::Matrix<S, 3, 1> robot_reflector(const SerialRobot& r, const RobotParams<S
   return robot_flange(r, p, q) * t;
 }
 
+/// Analytic derivative of a point fixed in the flange frame (reflector k at
+/// tool offset t_k) with respect to the 45 parameters, at joints q [rad]:
+/// `J` (3 x 45) = d p_tracker / d params [mm per mm or per rad]; `dq`
+/// (3 x 6) = d p_tracker / d q_i [mm/rad] (equal to the J_i.dtheta columns:
+/// a joint reading and its offset error enter the chain as one sum). Only
+/// reflector k's three tool columns are non-zero. Returns p_tracker [mm].
+/// Closed form from the chain's world frames (each parameter is a small
+/// translation along, or rotation about, a known world axis), checked against
+/// central differences of robot_reflector in tests/robot/serial_robot_test.cpp.
+Eigen::Vector3d robot_reflector_jacobian(const SerialRobot& r, const RobotParams<double>& p,
+                                         const Eigen::Matrix<double, 6, 1>& q_rad, int k,
+                                         Eigen::Matrix<double, 3, robot_param::kCount>& J,
+                                         Eigen::Matrix<double, 3, kRobotJoints>& dq);
+
+/// The same for several reflectors at one pose (the chain is walked once):
+/// J[k] and dq[k] for every k with want[k]; returns false when none is wanted.
+struct RobotPointJacobians {
+  std::array<Eigen::Vector3d, kRobotReflectors> p{};
+  std::array<Eigen::Matrix<double, 3, robot_param::kCount>, kRobotReflectors> J{};
+  std::array<Eigen::Matrix<double, 3, kRobotJoints>, kRobotReflectors> dq{};
+};
+void robot_reflector_jacobians(const SerialRobot& r, const RobotParams<double>& p,
+                               const Eigen::Matrix<double, 6, 1>& q_rad, const std::array<bool, kRobotReflectors>& want,
+                               RobotPointJacobians& out);
+
 /// Joint frames at q (frames 0..6 in the base frame, nominal geometry, no
 /// registration): origin o_i and z axis z_i of DH frame i. Joint i+1 turns
 /// about z_i through o_i.
