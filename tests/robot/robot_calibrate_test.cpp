@@ -404,6 +404,11 @@ TEST(RobotCalibrate, LocalJ2BumpIsFlaggedByTheScanWithItsRegion) {
   // The same data without the bump: nothing flagged.
   const calib::RobotCalibrationReport c = run_local(41, false);
   EXPECT_FALSE(c.local_after.flagged) << c.local_after.family_p << " " << c.local_after.runs_family_p;
+  std::printf("J2 bump: validation rms %.4f mm (without %.4f); q2 window [%.1f, %.1f] deg, family p %.3g\n",
+              r.steps.back().validation.rms_mm, c.steps.back().validation.rms_mm, w.lo, w.hi, l.family_p);
+  // The fixed-bin study alone (the loop before the scan), for the record.
+  for (const auto& f : r.study_after)
+    if (f.name == "q2_deg") std::printf("fixed bins on q2: max z %.2f, Bonferroni p %.3g\n", f.max_z, f.p_corrected);
 }
 
 TEST(LocalScan, FalseAlarmRateOnPureNoise) {

@@ -228,8 +228,10 @@ Summary solve(const Problem& problem, typename S::Vector& x, const Options& o = 
       const double c = J.col(j).norm();
       D(j) = (o.scale_columns && c > o.min_column_norm) ? c : 1.0;
     }
-    // Scaled problem: J_s = J D^-1, z = D step.
-    const Jacobian Js = J * D.cwiseInverse().asDiagonal();
+    // Scaled problem: J_s = J D^-1, z = D step; scaled in place (J is formed
+    // again at the next iteration), so no m x n copy per iteration.
+    J = J * D.cwiseInverse().asDiagonal();
+    const Jacobian& Js = J;
     const Vector g = Js.transpose() * r;
     bool accepted = false;
     double step_norm = 0.0;
@@ -243,7 +245,8 @@ Summary solve(const Problem& problem, typename S::Vector& x, const Options& o = 
     Eigen::VectorXd Utr;
     if (o.linear_solver == LinearSolver::Svd) {
       if (Js.rows() > Js.cols()) {
-        const Eigen::HouseholderQR<Eigen::MatrixXd> qr{Eigen::MatrixXd(Js)};
+        // In place: the scaled J is not needed again in this iteration.
+        const Eigen::HouseholderQR<Eigen::Ref<Eigen::MatrixXd>> qr(J);
         const Eigen::VectorXd Qtr = qr.householderQ().adjoint() * Eigen::VectorXd(r);
         const Eigen::MatrixXd R = qr.matrixQR().topRows(n).template triangularView<Eigen::Upper>();
         svd.compute(R, Eigen::ComputeThinU | Eigen::ComputeThinV);
@@ -253,10 +256,15 @@ Summary solve(const Problem& problem, typename S::Vector& x, const Options& o = 
         Utr = svd.matrixU().transpose() * Eigen::VectorXd(r);
       }
     }
-    const Square JtJ = Js.transpose() * Js;
-    const double s0 = o.linear_solver == LinearSolver::Svd
-                          ? (svd.singularValues().size() > 0 ? svd.singularValues()(0) : 1.0)
-                          : std::sqrt(std::max(JtJ.diagonal().maxCoeff(), 1e-300));
+    // The normal matrix only for Cholesky (in Svd mode J now holds the QR).
+    Square JtJ(n, n);
+    double s0 = 1.0;
+    if (o.linear_solver == LinearSolver::Svd) {
+      if (svd.singularValues().size() > 0) s0 = svd.singularValues()(0);
+    } else {
+      JtJ = Js.transpose() * Js;
+      s0 = std::sqrt(std::max(JtJ.diagonal().maxCoeff(), 1e-300));
+    }
     for (int tries = 0;; ++tries) {
       if (o.max_damping_tries > 0 && tries >= o.max_damping_tries) break;
       Vector z(n);
