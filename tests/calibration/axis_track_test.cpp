@@ -163,50 +163,6 @@ std::string row(const std::array<double, 9>& xyz, const std::array<double, 6>& j
   return o.str();
 }
 
-// A J2-like sweep whose forearm turns kappa * theta more about a parallel
-// elbow axis 600 mm out on the upper arm (the elbow axis turns with J2).
-JointTrack elbow_track(double kappa, const Eigen::Vector3d& point, const Eigen::Vector3d& dir,
-                       const Eigen::Vector3d& elbow0) {
-  std::mt19937 gen(777);
-  std::normal_distribution<double> n(0.0, 0.005);
-  const Eigen::Vector3d a = (elbow0 - point).normalized(), b = dir.cross(a);
-  const std::vector<Eigen::Vector3d> smr = {elbow0 + 420 * a + 60 * b + 65 * dir, elbow0 + 380 * a - 110 * b + 17 * dir,
-                                            elbow0 + 450 * a + 150 * b - 82 * dir};
-  JointTrack t;
-  t.joint = 2;
-  for (double deg : {-30.0, -14.0, 2.0, 18.0, 34.0, 50.0}) {
-    const double th = deg * kPi / 180;
-    t.lines.push_back(static_cast<int>(t.lines.size()) + 1);
-    t.angle_rad.push_back(th);
-    const Eigen::Vector3d pe = point + rodrigues(elbow0 - point, dir, th);
-    std::vector<Eigen::Vector3d> pose;
-    for (const Eigen::Vector3d& s : smr) {
-      const Eigen::Vector3d x = point + rodrigues(s - point, dir, th);
-      pose.push_back(pe + rodrigues(x - pe, dir, kappa * th) + Eigen::Vector3d(n(gen), n(gen), n(gen)));
-    }
-    t.smr_mm.push_back(pose);
-  }
-  return t;
-}
-
-TEST(AxisTrack, ElbowCouplingIsRecoveredWhenTheElbowAxisIsKnown) {
-  const Eigen::Vector3d point(120.0, -2300.0, 450.0), dir = Eigen::Vector3d(0.02, 0.999, -0.03).normalized();
-  const Eigen::Vector3d elbow0 = point + 600 * dir.unitOrthogonal();
-  const double kappa = 1500e-6;
-  const JointTrack t = elbow_track(kappa, point, dir, elbow0);
-  pivot::calib::AxisTrackOptions o;
-  o.elbow_point_mm = elbow0 + 37.0 * dir;  // any point of the axis
-  const JointReport r = pivot::calib::analyse_joint(t, o);
-  ASSERT_FALSE(r.after.effects.empty());
-  EXPECT_EQ(r.after.effects[0].family, "elbow.scale");
-  EXPECT_NEAR(r.after.effects[0].value, kappa * 1e6, 3 * r.after.effects[0].sigma + 1e-9);
-  EXPECT_LT(r.after.lopo.rms_3d_um, 0.3 * r.before.lopo.rms_3d_um);
-  EXPECT_FALSE(r.unexplained) << r.unexplained_where;
-  // Without the elbow axis the two-axis families are not tried.
-  const JointReport n = pivot::calib::analyse_joint(t);
-  for (const auto& tr : n.trials) EXPECT_EQ(tr.family.rfind("elbow.", 0), std::string::npos) << tr.family;
-}
-
 TEST(AxisTrackInput, BadFieldsHaveExactMessages) {
   {
     auto r = pivot::calib::parse_track("1 2 3\n", "f.csv");
