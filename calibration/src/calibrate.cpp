@@ -52,21 +52,28 @@ const Structural kStructural[] = {
 
 class Problem {
  public:
-  Problem(const SphereModel& m, const ProbeData& d) : m_(m), pts_(d.points), ctx_(motion_contexts(d.points)) {
+  /// `weights` (3 per point, data order; null = all 1): the IRLS weights of
+  /// a robust fit. The problem is then the weighted one: residual rows and
+  /// Jacobian rows scaled by sqrt(w); raw_residual() is unweighted.
+  Problem(const SphereModel& m, const ProbeData& d, const Eigen::VectorXd* weights = nullptr)
+      : m_(m), pts_(d.points), ctx_(motion_contexts(d.points)) {
     const size_t n = pts_.size();
     y_.resize(static_cast<Eigen::Index>(3 * n));
     for (size_t i = 0; i < n; ++i) y_.segment<3>(static_cast<Eigen::Index>(3 * i)) = pts_[i].measured_mm;
+    if (weights) sw_ = weights->cwiseSqrt();
   }
 
   Eigen::Index n() const { return y_.size(); }
 
-  /// Prediction (um) of every observation.
-  Eigen::VectorXd prediction(const Eigen::VectorXd& theta) const {
+  /// Prediction (um) of every observation, unweighted.
+  Eigen::VectorXd prediction_raw(const Eigen::VectorXd& theta) const {
     const std::vector<Eigen::Vector3d> p = predict(m_, theta, pts_, ctx_);
     Eigen::VectorXd out(n());
     for (size_t i = 0; i < p.size(); ++i) out.segment<3>(static_cast<Eigen::Index>(3 * i)) = p[i];
     return out * 1000.0;
   }
+  /// Prediction scaled like the residual rows (Jacobian columns come from it).
+  Eigen::VectorXd prediction(const Eigen::VectorXd& theta) const { return weighted(prediction_raw(theta)); }
   /// Prediction with one structural location error (kStructural) set to `v` (urad or um).
   Eigen::VectorXd structural_prediction(const Eigen::VectorXd& theta, int which, double v) const {
     SphereModel mm = m_;
@@ -93,9 +100,12 @@ class Problem {
     for (size_t i = 0; i < pts_.size(); ++i)
       out.segment<3>(static_cast<Eigen::Index>(3 * i)) =
           kin::table_point_in_machine(located, em, joints_of(m_, pts_[i]), s, ctx_[i]) * 1000.0;
-    return out;
+    return weighted(std::move(out));
   }
-  Eigen::VectorXd residual(const Eigen::VectorXd& theta) const { return y_ * 1000.0 - prediction(theta); }
+  /// The (weighted) residual the fit minimises, um.
+  Eigen::VectorXd residual(const Eigen::VectorXd& theta) const { return weighted(raw_residual(theta)); }
+  /// Measured - model, um, unweighted (what the report shows).
+  Eigen::VectorXd raw_residual(const Eigen::VectorXd& theta) const { return y_ * 1000.0 - prediction_raw(theta); }
 
   /// d prediction / d theta for the listed columns (um per report unit).
   Eigen::MatrixXd jacobian(const Eigen::VectorXd& theta, const std::vector<int>& cols) const {
@@ -116,10 +126,15 @@ class Problem {
   const std::vector<kin::MotionContext>& contexts() const { return ctx_; }
 
  private:
+  Eigen::VectorXd weighted(Eigen::VectorXd v) const {
+    if (sw_.size() == v.size()) v.array() *= sw_.array();
+    return v;
+  }
   const SphereModel& m_;
   const std::vector<ProbePoint>& pts_;
   std::vector<kin::MotionContext> ctx_;
-  Eigen::VectorXd y_;  // mm
+  Eigen::VectorXd y_;   // mm
+  Eigen::VectorXd sw_;  // sqrt of the IRLS weights, empty: unweighted
 };
 
 struct Fit {
@@ -492,8 +507,73 @@ std::vector<Outlier> gross_outliers(const ProbeData& data, double factor) {
   return out;
 }
 
+/// The model the loop chose, with the values it started each fit from: out
+/// of the run on a large input's subsample, into the run on every point,
+/// which then fits this model instead of selecting one (calibrate()).
+struct Preset {
+  std::vector<int> base, selected;
+  Eigen::VectorXd nominal_theta, base_theta, theta;
+  std::vector<SelectionStep> steps;
+  std::vector<NotIdentifiable> not_identifiable;
+};
+
 bool calibrate_once(const ProbeData& data, const kin::MachineModel& machine_nominal, const CalibrationOptions& options,
-                    CalibrationReport& rep, std::vector<Diagnostic>& diagnostics);
+                    CalibrationReport& rep, std::vector<Diagnostic>& diagnostics,
+                    const Eigen::VectorXd* weights = nullptr, const Preset* preset = nullptr, Preset* chosen = nullptr);
+
+/// The robust sigma of residual coordinates (um): 1.4826 x their median
+/// absolute value (the MAD estimate of a normal sigma), at least `floor`.
+double robust_sigma(const std::vector<Eigen::Vector3d>& residuals, double floor) {
+  std::vector<double> abs_coord;
+  abs_coord.reserve(3 * residuals.size());
+  for (const Eigen::Vector3d& r : residuals)
+    for (int c = 0; c < 3; ++c) abs_coord.push_back(std::abs(r(c)));
+  return std::max(1.4826 * median_of(std::move(abs_coord)), floor);
+}
+
+/// IRLS over the whole loop (CalibrationOptions::robust): fit, weigh every
+/// coordinate by its standardized residual, fit again with the weights,
+/// until the weights settle. Clean data whose every |u| <= k ends after the
+/// first (plain) fit, unchanged.
+bool calibrate_robust(const ProbeData& data, const kin::MachineModel& machine_nominal, const CalibrationOptions& o,
+                      CalibrationReport& rep, std::vector<Diagnostic>& diagnostics, const Preset* preset,
+                      Preset* chosen) {
+  using kin::lsq::RobustLoss;
+  RobustReport rr;
+  rr.method = o.robust == RobustLoss::Huber ? "huber" : "tukey";
+  rr.k = o.robust_k > 0 ? o.robust_k : (o.robust == RobustLoss::Huber ? kin::lsq::kHuberK : kin::lsq::kTukeyK);
+  const Eigen::Index m = static_cast<Eigen::Index>(3 * data.points.size());
+  Eigen::VectorXd w = Eigen::VectorXd::Ones(m), u = Eigen::VectorXd::Zero(m);
+  if (!calibrate_once(data, machine_nominal, o, rep, diagnostics, nullptr, preset, chosen)) return false;
+  for (;;) {
+    const double sigma = robust_sigma(rep.residual_after_um, rep.sigma_used_um);
+    Eigen::VectorXd wn = Eigen::VectorXd::Ones(m);
+    for (Eigen::Index i = 0; sigma > 0 && i < m; ++i) {
+      u(i) = rep.residual_after_um[static_cast<size_t>(i / 3)](i % 3) / sigma;
+      wn(i) = kin::lsq::robust_weight(o.robust, u(i), rr.k);
+    }
+    rr.sigma_um = sigma;
+    if ((wn - w).cwiseAbs().maxCoeff() <= 1e-4) {
+      rr.converged = true;
+      break;
+    }
+    if (rr.iterations >= o.robust_max_iterations) break;
+    w = wn;
+    ++rr.iterations;
+    if (!calibrate_once(data, machine_nominal, o, rep, diagnostics, &w, preset, chosen)) return false;
+  }
+  rr.min_weight = w.size() ? w.minCoeff() : 1.0;
+  rr.mean_weight = w.size() ? w.mean() : 1.0;
+  for (size_t i = 0; i < data.points.size(); ++i) {
+    const Eigen::Index at = static_cast<Eigen::Index>(3 * i);
+    const double wmin = w.segment<3>(at).minCoeff();
+    if (wmin < 1.0)
+      rr.down_weighted.push_back(
+          DownWeighted{data.points[i].seq, data.points[i].line, wmin, u.segment<3>(at).cwiseAbs().maxCoeff()});
+  }
+  rep.robust = std::move(rr);
+  return true;
+}
 
 }  // namespace
 
@@ -517,8 +597,36 @@ bool calibrate(const ProbeData& data, const kin::MachineModel& machine_nominal, 
     }
     use = &kept;
   }
-  if (!calibrate_once(*use, machine_nominal, options, rep, diagnostics)) return false;
-  if (options.exclude_outliers) {
+  const bool robust = options.robust != kin::lsq::RobustLoss::None;
+  // Large inputs: the selection (step 1-3b and 5) runs on a systematic
+  // subsample, every `every`-th point in measurement order (so every sweep,
+  // angle range, direction and the whole time span stay in it); the chosen
+  // model is then fitted on every point, from the subsample's values, and
+  // reported from every point.
+  std::optional<Preset> preset;
+  size_t every = 1, selected_on = use->points.size();
+  if (options.selection_points > 0 && use->points.size() > options.selection_points) {
+    every = (use->points.size() + options.selection_points - 1) / options.selection_points;
+    ProbeData sub;
+    sub.file = use->file;
+    sub.header = use->header;
+    for (size_t i = 0; i < use->points.size(); i += every) sub.points.push_back(use->points[i]);
+    selected_on = sub.points.size();
+    Preset chosen;
+    CalibrationReport sub_rep;
+    if (!(robust ? calibrate_robust(sub, machine_nominal, options, sub_rep, diagnostics, nullptr, &chosen)
+                 : calibrate_once(sub, machine_nominal, options, sub_rep, diagnostics, nullptr, nullptr, &chosen)))
+      return false;
+    preset = std::move(chosen);
+  }
+  const Preset* pre = preset ? &*preset : nullptr;
+  if (robust) {
+    // Down-weighted, not left out: the flagged points stay in the fit.
+    if (!calibrate_robust(*use, machine_nominal, options, rep, diagnostics, pre, nullptr)) return false;
+  } else if (!calibrate_once(*use, machine_nominal, options, rep, diagnostics, nullptr, pre)) {
+    return false;
+  }
+  if (options.exclude_outliers && options.robust == kin::lsq::RobustLoss::None) {
     bool any = false;
     for (const Outlier& o : rep.outliers) any = any || o.kind == "residual";
     if (any) {
@@ -532,11 +640,13 @@ bool calibrate(const ProbeData& data, const kin::MachineModel& machine_nominal, 
         if (k < flagged.size() && flagged[k].seq == p.seq) continue;
         fewer.points.push_back(p);
       }
-      if (!calibrate_once(fewer, machine_nominal, options, rep, diagnostics)) return false;
+      if (!calibrate_once(fewer, machine_nominal, options, rep, diagnostics, nullptr, pre)) return false;
       for (Outlier& o : flagged) o.excluded = true;
       rep.outliers = std::move(flagged);
     }
   }
+  rep.selection_every = static_cast<long>(every);
+  rep.selection_points = static_cast<long>(selected_on);
   // Data order: gross ones among the flagged.
   rep.outliers.insert(rep.outliers.end(), gross.begin(), gross.end());
   std::stable_sort(rep.outliers.begin(), rep.outliers.end(),
@@ -547,7 +657,8 @@ bool calibrate(const ProbeData& data, const kin::MachineModel& machine_nominal, 
 namespace {
 
 bool calibrate_once(const ProbeData& data, const kin::MachineModel& machine_nominal, const CalibrationOptions& options,
-                    CalibrationReport& rep, std::vector<Diagnostic>& diagnostics) {
+                    CalibrationReport& rep, std::vector<Diagnostic>& diagnostics, const Eigen::VectorXd* weights,
+                    const Preset* preset, Preset* chosen) {
   rep = CalibrationReport{};
   auto fail = [&](std::string msg) {
     diagnostics.push_back(Diagnostic{SourceLocation{data.file, 0, 0}, std::move(msg), "", Severity::Error});
@@ -570,7 +681,7 @@ bool calibrate_once(const ProbeData& data, const kin::MachineModel& machine_nomi
     }
   }
 
-  const Problem pr(model, data);
+  const Problem pr(model, data, weights);
   const double n = static_cast<double>(pr.n());
   rep.points = static_cast<int>(data.points.size());
   rep.observations = static_cast<int>(pr.n());
@@ -609,13 +720,15 @@ bool calibrate_once(const ProbeData& data, const kin::MachineModel& machine_nomi
   };
 
   // Step 0: nominal pivots, sphere only.
-  Eigen::VectorXd theta = Eigen::VectorXd::Zero(full_parameter_count());
+  Eigen::VectorXd theta = preset ? preset->nominal_theta : Eigen::VectorXd::Zero(full_parameter_count());
   const Fit nominal_fit = fit(pr, theta, {4, 5, 6}, options.max_iterations);
   rep.rms_nominal_um = std::sqrt(nominal_fit.rss / static_cast<double>(data.points.size()));
 
   // Step 1: base fit, with the base parameters this data can identify.
   std::vector<int> base;
-  {
+  if (preset) {
+    base = preset->base;
+  } else {
     const std::vector<int> all = {0, 1, 2, 3, 4, 5, 6};
     const Eigen::MatrixXd J = pr.jacobian(nominal_fit.theta, all);
     for (const int c : all) {
@@ -644,215 +757,244 @@ bool calibrate_once(const ProbeData& data, const kin::MachineModel& machine_nomi
                 std::string("EX0B EZ0B EX0C EY0C is fixed: ") +
                 (rep.not_identifiable.empty() ? std::string("no") : rep.not_identifiable.front().reason) +
                 "); measure the sphere at several B and C positions");
-  Fit cur = fit(pr, nominal_fit.theta, base, options.max_iterations);
+  Fit cur = fit(pr, preset ? preset->base_theta : nominal_fit.theta, base, options.max_iterations);
+  const Eigen::VectorXd base_theta = cur.theta;
   std::vector<int> selected;
-  const Eigen::VectorXd r_before = pr.residual(cur.theta);
+  const Eigen::VectorXd r_before = pr.raw_residual(cur.theta);
   double cur_bic = bic(cur.rss, n, static_cast<double>(cur.cols.size()));
   rep.steps.push_back(
       SelectionStep{"base", "", cur_bic, std::sqrt(cur.rss / static_cast<double>(data.points.size())), "", 0});
 
   // Step 3: forward selection with backward checks.
   std::set<int> rejected_unidentifiable;
-  // Backward check: drop an effect that no longer pays.
-  auto backward = [&]() {
-    for (size_t e = 0; e < selected.size(); ++e) {
-      std::vector<int> without = selected;
-      without.erase(without.begin() + static_cast<long>(e));
-      Eigen::VectorXd t = cur.theta;
-      for (int j = 0; j < effect_size(selected[e]); ++j) t(effect_offset(selected[e]) + j) = 0.0;
-      const Fit f = fit(pr, t, active_columns(base, without), options.max_iterations);
-      const double b = bic(f.rss, n, static_cast<double>(f.cols.size()));
-      if (b < cur_bic) {
-        rep.steps.push_back(SelectionStep{"drop", effect_catalogue()[static_cast<size_t>(selected[e])].name, b,
+  if (preset) {
+    selected = preset->selected;
+    cur = fit(pr, preset->theta, active_columns(base, selected), options.max_iterations);
+    rep.steps = preset->steps;
+    rep.not_identifiable = preset->not_identifiable;
+    rejected_unidentifiable.insert(candidates.begin(), candidates.end());  // the subsample's list stands
+  } else {
+    // Backward check: drop an effect that no longer pays.
+    auto backward = [&]() {
+      for (size_t e = 0; e < selected.size(); ++e) {
+        std::vector<int> without = selected;
+        without.erase(without.begin() + static_cast<long>(e));
+        Eigen::VectorXd t = cur.theta;
+        for (int j = 0; j < effect_size(selected[e]); ++j) t(effect_offset(selected[e]) + j) = 0.0;
+        const Fit f = fit(pr, t, active_columns(base, without), options.max_iterations);
+        const double b = bic(f.rss, n, static_cast<double>(f.cols.size()));
+        if (b < cur_bic) {
+          rep.steps.push_back(SelectionStep{"drop", effect_catalogue()[static_cast<size_t>(selected[e])].name, b,
+                                            std::sqrt(f.rss / static_cast<double>(data.points.size())), "",
+                                            b - cur_bic});
+          selected = without;
+          cur = f;
+          cur_bic = b;
+          e = static_cast<size_t>(-1);  // restart the scan
+        }
+      }
+    };
+    constexpr int kMaxSwaps = 8;
+    int swaps = 0;
+    while (static_cast<int>(selected.size()) < options.max_effects) {
+      const Eigen::VectorXd r = pr.residual(cur.theta);
+      const Eigen::MatrixXd& JA = cur.J;
+      int best = -1;
+      double best_bic = 0, best_rss = 0;
+      for (const int k : candidates) {
+        if (std::find(selected.begin(), selected.end(), k) != selected.end()) continue;
+        std::vector<int> kc;
+        for (int j = 0; j < effect_size(k); ++j) kc.push_back(effect_offset(k) + j);
+        const Eigen::MatrixXd JK = pr.jacobian(cur.theta, kc);
+        Eigen::MatrixXd basis;
+        int worst = 0;
+        bool zero = false;
+        const double u = unique_fraction(JA, JK, &basis, &worst, &zero);
+        const std::string& name = effect_catalogue()[static_cast<size_t>(k)].name;
+        if (zero || u < kMinUniqueFraction) {
+          note_not_identifiable(name, zero ? "the data does not depend on it"
+                                           : "in the span of the model (1-R^2 = " + fmt_num("%.1e", u) +
+                                                 "), most like " + most_correlated(JA, cur.cols, JK.col(worst)));
+          rejected_unidentifiable.insert(k);
+          continue;
+        }
+        rejected_unidentifiable.erase(k);
+        const double gain = (basis.transpose() * r).squaredNorm();
+        const double rss = std::max(cur.rss - gain, 1e-300);
+        const double b = bic(rss, n, static_cast<double>(cur.cols.size() + kc.size()));
+        if (best < 0 || b < best_bic) {
+          best = k;
+          best_bic = b;
+          best_rss = rss;
+        }
+      }
+      (void)best_rss;
+      if ((best < 0 || best_bic > cur_bic - options.bic_margin) && !selected.empty() && swaps < kMaxSwaps) {
+        // Exchange step: a greedy first choice can sit where two true effects
+        // would be (and make one of them unidentifiable); try replacing each
+        // chosen effect by each other candidate, linearised at the current fit.
+        std::vector<int> all_cols = base;
+        for (const int k : candidates)
+          for (int j = 0; j < effect_size(k); ++j) all_cols.push_back(effect_offset(k) + j);
+        const Eigen::MatrixXd Jall = pr.jacobian(cur.theta, all_cols);
+        auto col_of = [&](int c) {
+          return static_cast<Eigen::Index>(std::find(all_cols.begin(), all_cols.end(), c) - all_cols.begin());
+        };
+        int out_e = -1, in_k = -1;
+        double swap_bic = cur_bic - options.bic_margin;
+        for (size_t e = 0; e < selected.size(); ++e) {
+          Eigen::VectorXd r0 = r;
+          for (int j = 0; j < effect_size(selected[e]); ++j) {
+            const int c = effect_offset(selected[e]) + j;
+            r0 += Jall.col(col_of(c)) * cur.theta(c);
+          }
+          for (const int k : candidates) {
+            if (std::find(selected.begin(), selected.end(), k) != selected.end()) continue;
+            std::vector<int> set = selected;
+            set[e] = k;
+            const std::vector<int> cols = active_columns(base, set);
+            Eigen::MatrixXd A(Jall.rows(), static_cast<Eigen::Index>(cols.size()) - effect_size(k));
+            Eigen::MatrixXd K(Jall.rows(), effect_size(k));
+            Eigen::Index a = 0, b = 0;
+            for (const int c : cols) {
+              if (c >= effect_offset(k) && c < effect_offset(k) + effect_size(k))
+                K.col(b++) = Jall.col(col_of(c));
+              else
+                A.col(a++) = Jall.col(col_of(c));
+            }
+            bool zero = false;
+            if (unique_fraction(A, K, nullptr, nullptr, &zero) < kMinUniqueFraction || zero) continue;
+            Eigen::MatrixXd M(Jall.rows(), static_cast<Eigen::Index>(cols.size()));
+            M << A, K;
+            for (Eigen::Index j = 0; j < M.cols(); ++j) M.col(j) /= std::max(M.col(j).norm(), 1e-300);
+            const Eigen::HouseholderQR<Eigen::MatrixXd> qr(M);
+            const Eigen::MatrixXd Q = qr.householderQ() * Eigen::MatrixXd::Identity(M.rows(), M.cols());
+            const double rss = std::max((r0 - Q * (Q.transpose() * r0)).squaredNorm(), 1e-300);
+            const double bb = bic(rss, n, static_cast<double>(cols.size()));
+            if (bb < swap_bic) {
+              swap_bic = bb;
+              out_e = static_cast<int>(e);
+              in_k = k;
+            }
+          }
+        }
+        if (out_e >= 0) {
+          ++swaps;
+          std::vector<int> set = selected;
+          Eigen::VectorXd t = cur.theta;
+          for (int j = 0; j < effect_size(selected[static_cast<size_t>(out_e)]); ++j)
+            t(effect_offset(selected[static_cast<size_t>(out_e)]) + j) = 0.0;
+          set[static_cast<size_t>(out_e)] = in_k;
+          const Fit f = fit(pr, t, active_columns(base, set), options.max_iterations);
+          const double bb = bic(f.rss, n, static_cast<double>(f.cols.size()));
+          if (bb < cur_bic - options.bic_margin) {
+            rep.steps.push_back(
+                SelectionStep{"swap",
+                              effect_catalogue()[static_cast<size_t>(selected[static_cast<size_t>(out_e)])].name +
+                                  " -> " + effect_catalogue()[static_cast<size_t>(in_k)].name,
+                              bb, std::sqrt(f.rss / static_cast<double>(data.points.size())), "", bb - cur_bic});
+            selected = set;
+            cur = f;
+            cur_bic = bb;
+            backward();
+            continue;
+          }
+        }
+      }
+      if (best < 0 || best_bic > cur_bic - options.bic_margin) {
+        SelectionStep s{"stop", "", cur_bic, std::sqrt(cur.rss / static_cast<double>(data.points.size())), "", 0};
+        if (best >= 0) {
+          s.best_rejected = effect_catalogue()[static_cast<size_t>(best)].name;
+          s.best_rejected_delta_bic = best_bic - cur_bic;
+        }
+        rep.steps.push_back(s);
+        break;
+      }
+      selected.push_back(best);
+      const double before_bic = cur_bic;
+      cur = fit(pr, cur.theta, active_columns(base, selected), options.max_iterations);
+      cur_bic = bic(cur.rss, n, static_cast<double>(cur.cols.size()));
+      rep.steps.push_back(SelectionStep{"add", effect_catalogue()[static_cast<size_t>(best)].name, cur_bic,
+                                        std::sqrt(cur.rss / static_cast<double>(data.points.size())), "",
+                                        cur_bic - before_bic});
+      backward();
+    }
+    // Step 3b: leave-one-sweep-out confirmation, linearised at the fit. BIC
+    // trusts the noise model; when structure no candidate has is present it
+    // can let a small effect absorb part of it. An effect stays only if every
+    // sweep is predicted better from the other sweeps with it than without it.
+    //
+    // Each fold's fit of the other rows comes from the normal equations of all
+    // rows less the fold's own (G - J_f^T J_f, g - J_f^T r_f): one pass over
+    // the rows per call, however many folds (sweeps) the data has, instead of a
+    // copy and an SVD of the other rows per fold (quadratic in the rows when
+    // the sweeps grow with the data). The model's columns are well conditioned
+    // here (each passed the identifiability test, 1 - R^2 >= kMinUniqueFraction),
+    // so the normal equations lose nothing that matters.
+    auto cv_rss = [&](const Eigen::VectorXd& theta, const std::vector<int>& cols) {
+      const Eigen::VectorXd r = pr.residual(theta);
+      const Eigen::MatrixXd J = pr.jacobian(theta, cols);
+      const Eigen::Index p = J.cols();
+      std::map<int, std::vector<Eigen::Index>> folds;  // sweep run -> rows
+      for (size_t i = 0; i < data.points.size(); ++i)
+        for (Eigen::Index k = 0; k < 3; ++k) folds[seg.run[i]].push_back(static_cast<Eigen::Index>(3 * i) + k);
+      const Eigen::MatrixXd G = J.transpose() * J;
+      const Eigen::VectorXd g = J.transpose() * r;
+      double total = 0;
+      for (const auto& [id, rows] : folds) {
+        Eigen::MatrixXd Gf = G;
+        Eigen::VectorXd gf = g;
+        for (const Eigen::Index row : rows) {
+          Gf.noalias() -= J.row(row).transpose() * J.row(row);
+          gf -= J.row(row).transpose() * r(row);
+        }
+        Eigen::VectorXd D = Gf.diagonal().cwiseMax(0.0).cwiseSqrt();
+        for (Eigen::Index k = 0; k < p; ++k)
+          if (D(k) < 1e-12) D(k) = 1.0;
+        const Eigen::MatrixXd A = D.cwiseInverse().asDiagonal() * Gf * D.cwiseInverse().asDiagonal();
+        const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(A);
+        const Eigen::VectorXd& lam = eig.eigenvalues();
+        const double top = lam.size() > 0 ? lam.maxCoeff() : 0.0;
+        // Pseudo-inverse: eigenvalues below 1e-12 of the largest (s < 1e-6 s_max)
+        // are rounding of a direction the other rows do not see; the model's
+        // own directions sit far above (1 - R^2 >= 1e-4).
+        Eigen::VectorXd inv = Eigen::VectorXd::Zero(lam.size());
+        for (Eigen::Index k = 0; k < lam.size(); ++k)
+          if (lam(k) > 1e-12 * top) inv(k) = 1.0 / lam(k);
+        const Eigen::VectorXd delta =
+            D.cwiseInverse().asDiagonal() *
+            (eig.eigenvectors() *
+             (inv.asDiagonal() * (eig.eigenvectors().transpose() * (D.cwiseInverse().asDiagonal() * gf))));
+        for (const Eigen::Index row : rows) {
+          const double e = r(row) - J.row(row).dot(delta);
+          total += e * e;
+        }
+      }
+      return total;
+    };
+    for (bool changed = true; changed && !selected.empty();) {
+      changed = false;
+      const double with = cv_rss(cur.theta, cur.cols);
+      for (size_t e = 0; e < selected.size(); ++e) {
+        std::vector<int> without = selected;
+        without.erase(without.begin() + static_cast<long>(e));
+        Eigen::VectorXd t = cur.theta;
+        for (int j = 0; j < effect_size(selected[e]); ++j) t(effect_offset(selected[e]) + j) = 0.0;
+        const std::vector<int> cols = active_columns(base, without);
+        if (cv_rss(t, cols) > with) continue;
+        const Fit f = fit(pr, t, cols, options.max_iterations);
+        const double b = bic(f.rss, n, static_cast<double>(f.cols.size()));
+        rep.steps.push_back(SelectionStep{"cv-drop", effect_catalogue()[static_cast<size_t>(selected[e])].name, b,
                                           std::sqrt(f.rss / static_cast<double>(data.points.size())), "", b - cur_bic});
         selected = without;
         cur = f;
         cur_bic = b;
-        e = static_cast<size_t>(-1);  // restart the scan
+        changed = true;
+        break;
       }
     }
-  };
-  constexpr int kMaxSwaps = 8;
-  int swaps = 0;
-  while (static_cast<int>(selected.size()) < options.max_effects) {
-    const Eigen::VectorXd r = pr.residual(cur.theta);
-    const Eigen::MatrixXd& JA = cur.J;
-    int best = -1;
-    double best_bic = 0, best_rss = 0;
-    for (const int k : candidates) {
-      if (std::find(selected.begin(), selected.end(), k) != selected.end()) continue;
-      std::vector<int> kc;
-      for (int j = 0; j < effect_size(k); ++j) kc.push_back(effect_offset(k) + j);
-      const Eigen::MatrixXd JK = pr.jacobian(cur.theta, kc);
-      Eigen::MatrixXd basis;
-      int worst = 0;
-      bool zero = false;
-      const double u = unique_fraction(JA, JK, &basis, &worst, &zero);
-      const std::string& name = effect_catalogue()[static_cast<size_t>(k)].name;
-      if (zero || u < kMinUniqueFraction) {
-        note_not_identifiable(name, zero ? "the data does not depend on it"
-                                         : "in the span of the model (1-R^2 = " + fmt_num("%.1e", u) + "), most like " +
-                                               most_correlated(JA, cur.cols, JK.col(worst)));
-        rejected_unidentifiable.insert(k);
-        continue;
-      }
-      rejected_unidentifiable.erase(k);
-      const double gain = (basis.transpose() * r).squaredNorm();
-      const double rss = std::max(cur.rss - gain, 1e-300);
-      const double b = bic(rss, n, static_cast<double>(cur.cols.size() + kc.size()));
-      if (best < 0 || b < best_bic) {
-        best = k;
-        best_bic = b;
-        best_rss = rss;
-      }
-    }
-    (void)best_rss;
-    if ((best < 0 || best_bic > cur_bic - options.bic_margin) && !selected.empty() && swaps < kMaxSwaps) {
-      // Exchange step: a greedy first choice can sit where two true effects
-      // would be (and make one of them unidentifiable); try replacing each
-      // chosen effect by each other candidate, linearised at the current fit.
-      std::vector<int> all_cols = base;
-      for (const int k : candidates)
-        for (int j = 0; j < effect_size(k); ++j) all_cols.push_back(effect_offset(k) + j);
-      const Eigen::MatrixXd Jall = pr.jacobian(cur.theta, all_cols);
-      auto col_of = [&](int c) {
-        return static_cast<Eigen::Index>(std::find(all_cols.begin(), all_cols.end(), c) - all_cols.begin());
-      };
-      int out_e = -1, in_k = -1;
-      double swap_bic = cur_bic - options.bic_margin;
-      for (size_t e = 0; e < selected.size(); ++e) {
-        Eigen::VectorXd r0 = r;
-        for (int j = 0; j < effect_size(selected[e]); ++j) {
-          const int c = effect_offset(selected[e]) + j;
-          r0 += Jall.col(col_of(c)) * cur.theta(c);
-        }
-        for (const int k : candidates) {
-          if (std::find(selected.begin(), selected.end(), k) != selected.end()) continue;
-          std::vector<int> set = selected;
-          set[e] = k;
-          const std::vector<int> cols = active_columns(base, set);
-          Eigen::MatrixXd A(Jall.rows(), static_cast<Eigen::Index>(cols.size()) - effect_size(k));
-          Eigen::MatrixXd K(Jall.rows(), effect_size(k));
-          Eigen::Index a = 0, b = 0;
-          for (const int c : cols) {
-            if (c >= effect_offset(k) && c < effect_offset(k) + effect_size(k))
-              K.col(b++) = Jall.col(col_of(c));
-            else
-              A.col(a++) = Jall.col(col_of(c));
-          }
-          bool zero = false;
-          if (unique_fraction(A, K, nullptr, nullptr, &zero) < kMinUniqueFraction || zero) continue;
-          Eigen::MatrixXd M(Jall.rows(), static_cast<Eigen::Index>(cols.size()));
-          M << A, K;
-          for (Eigen::Index j = 0; j < M.cols(); ++j) M.col(j) /= std::max(M.col(j).norm(), 1e-300);
-          const Eigen::HouseholderQR<Eigen::MatrixXd> qr(M);
-          const Eigen::MatrixXd Q = qr.householderQ() * Eigen::MatrixXd::Identity(M.rows(), M.cols());
-          const double rss = std::max((r0 - Q * (Q.transpose() * r0)).squaredNorm(), 1e-300);
-          const double bb = bic(rss, n, static_cast<double>(cols.size()));
-          if (bb < swap_bic) {
-            swap_bic = bb;
-            out_e = static_cast<int>(e);
-            in_k = k;
-          }
-        }
-      }
-      if (out_e >= 0) {
-        ++swaps;
-        std::vector<int> set = selected;
-        Eigen::VectorXd t = cur.theta;
-        for (int j = 0; j < effect_size(selected[static_cast<size_t>(out_e)]); ++j)
-          t(effect_offset(selected[static_cast<size_t>(out_e)]) + j) = 0.0;
-        set[static_cast<size_t>(out_e)] = in_k;
-        const Fit f = fit(pr, t, active_columns(base, set), options.max_iterations);
-        const double bb = bic(f.rss, n, static_cast<double>(f.cols.size()));
-        if (bb < cur_bic - options.bic_margin) {
-          rep.steps.push_back(
-              SelectionStep{"swap",
-                            effect_catalogue()[static_cast<size_t>(selected[static_cast<size_t>(out_e)])].name +
-                                " -> " + effect_catalogue()[static_cast<size_t>(in_k)].name,
-                            bb, std::sqrt(f.rss / static_cast<double>(data.points.size())), "", bb - cur_bic});
-          selected = set;
-          cur = f;
-          cur_bic = bb;
-          backward();
-          continue;
-        }
-      }
-    }
-    if (best < 0 || best_bic > cur_bic - options.bic_margin) {
-      SelectionStep s{"stop", "", cur_bic, std::sqrt(cur.rss / static_cast<double>(data.points.size())), "", 0};
-      if (best >= 0) {
-        s.best_rejected = effect_catalogue()[static_cast<size_t>(best)].name;
-        s.best_rejected_delta_bic = best_bic - cur_bic;
-      }
-      rep.steps.push_back(s);
-      break;
-    }
-    selected.push_back(best);
-    const double before_bic = cur_bic;
-    cur = fit(pr, cur.theta, active_columns(base, selected), options.max_iterations);
-    cur_bic = bic(cur.rss, n, static_cast<double>(cur.cols.size()));
-    rep.steps.push_back(SelectionStep{"add", effect_catalogue()[static_cast<size_t>(best)].name, cur_bic,
-                                      std::sqrt(cur.rss / static_cast<double>(data.points.size())), "",
-                                      cur_bic - before_bic});
-    backward();
-  }
-  // Step 3b: leave-one-sweep-out confirmation, linearised at the fit. BIC
-  // trusts the noise model; when structure no candidate has is present it
-  // can let a small effect absorb part of it. An effect stays only if every
-  // sweep is predicted better from the other sweeps with it than without it.
-  auto cv_rss = [&](const Eigen::VectorXd& theta, const std::vector<int>& cols) {
-    const Eigen::VectorXd r = pr.residual(theta);
-    const Eigen::MatrixXd J = pr.jacobian(theta, cols);
-    std::map<int, std::vector<Eigen::Index>> folds;  // sweep run -> rows
-    for (size_t i = 0; i < data.points.size(); ++i)
-      for (Eigen::Index k = 0; k < 3; ++k) folds[seg.run[i]].push_back(static_cast<Eigen::Index>(3 * i) + k);
-    double total = 0;
-    for (const auto& [id, rows] : folds) {
-      std::vector<char> held(static_cast<size_t>(r.size()), 0);
-      for (Eigen::Index row : rows) held[static_cast<size_t>(row)] = 1;
-      const Eigen::Index nt = r.size() - static_cast<Eigen::Index>(rows.size());
-      Eigen::MatrixXd Jt(nt, J.cols());
-      Eigen::VectorXd rt(nt);
-      for (Eigen::Index row = 0, t = 0; row < r.size(); ++row)
-        if (!held[static_cast<size_t>(row)]) {
-          Jt.row(t) = J.row(row);
-          rt(t++) = r(row);
-        }
-      Eigen::VectorXd D = Jt.colwise().norm().transpose();
-      for (Eigen::Index k = 0; k < D.size(); ++k)
-        if (D(k) < 1e-12) D(k) = 1.0;
-      Eigen::BDCSVD<Eigen::MatrixXd> svd(Jt * D.cwiseInverse().asDiagonal(), Eigen::ComputeThinU | Eigen::ComputeThinV);
-      svd.setThreshold(1e-10);
-      const Eigen::VectorXd delta = D.cwiseInverse().asDiagonal() * svd.solve(rt);
-      for (Eigen::Index row : rows) {
-        const double e = r(row) - J.row(row).dot(delta);
-        total += e * e;
-      }
-    }
-    return total;
-  };
-  for (bool changed = true; changed && !selected.empty();) {
-    changed = false;
-    const double with = cv_rss(cur.theta, cur.cols);
-    for (size_t e = 0; e < selected.size(); ++e) {
-      std::vector<int> without = selected;
-      without.erase(without.begin() + static_cast<long>(e));
-      Eigen::VectorXd t = cur.theta;
-      for (int j = 0; j < effect_size(selected[e]); ++j) t(effect_offset(selected[e]) + j) = 0.0;
-      const std::vector<int> cols = active_columns(base, without);
-      if (cv_rss(t, cols) > with) continue;
-      const Fit f = fit(pr, t, cols, options.max_iterations);
-      const double b = bic(f.rss, n, static_cast<double>(f.cols.size()));
-      rep.steps.push_back(SelectionStep{"cv-drop", effect_catalogue()[static_cast<size_t>(selected[e])].name, b,
-                                        std::sqrt(f.rss / static_cast<double>(data.points.size())), "", b - cur_bic});
-      selected = without;
-      cur = f;
-      cur_bic = b;
-      changed = true;
-      break;
-    }
-  }
+
+  }  // selection
 
   // Candidates found unidentifiable in the last round stay listed; ones that
   // became identifiable later were dropped from the list.
@@ -875,8 +1017,9 @@ bool calibrate_once(const ProbeData& data, const kin::MachineModel& machine_nomi
     }
   }
 
-  // Step 5: structural location errors against the final model + the tilts.
-  {
+  // Step 5: structural location errors against the final model + the tilts
+  // (with a preset: found on the subsample, listed already).
+  if (!preset) {
     std::vector<int> cols = cur.cols;
     for (const char* t : {"EA0B", "EC0B", "EA0C", "EB0C"}) {
       const int k = effect_index(t);
@@ -896,8 +1039,11 @@ bool calibrate_once(const ProbeData& data, const kin::MachineModel& machine_nomi
     }
   }
 
+  if (chosen)
+    *chosen = Preset{base, selected, nominal_fit.theta, base_theta, cur.theta, rep.steps, rep.not_identifiable};
+
   // Report.
-  const Eigen::VectorXd r_after = pr.residual(cur.theta);
+  const Eigen::VectorXd r_after = pr.raw_residual(cur.theta);
   rep.residual_before_um = as_points(r_before);
   rep.residual_after_um = as_points(r_after);
   const int p_before = static_cast<int>(base.size());
@@ -1009,14 +1155,11 @@ bool calibrate_once(const ProbeData& data, const kin::MachineModel& machine_nomi
 
   // Residual outliers: beyond outlier_z robust sigmas of the final fit.
   {
-    std::vector<double> abs_coord;
-    for (const Eigen::Vector3d& r : rep.residual_after_um)
-      for (int c = 0; c < 3; ++c) abs_coord.push_back(std::abs(r(c)));
-    const double robust_sigma = std::max(1.4826 * median_of(abs_coord), rep.sigma_used_um);
-    if (robust_sigma > 0)
+    const double sigma = robust_sigma(rep.residual_after_um, rep.sigma_used_um);
+    if (sigma > 0)
       for (size_t i = 0; i < rep.residual_after_um.size(); ++i) {
         const double len = rep.residual_after_um[i].norm();
-        if (rep.residual_after_um[i].cwiseAbs().maxCoeff() > options.outlier_z * robust_sigma)
+        if (rep.residual_after_um[i].cwiseAbs().maxCoeff() > options.outlier_z * sigma)
           rep.outliers.push_back(Outlier{data.points[i].seq, data.points[i].line, "residual", len, false});
       }
   }

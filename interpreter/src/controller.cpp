@@ -2,6 +2,8 @@
 
 #include "controller_impl.hpp"
 
+#include <string_view>
+
 namespace pivot::interp {
 
 // ------------------------------------------------------------------------
@@ -68,20 +70,22 @@ bool Controller::execute(const Block& b, const std::string& file, MotionSink& si
 }
 
 std::string Controller::machine_hint(const std::string& program_path) {
+  // Only the documented form names a machine: a line that is, blanks aside,
+  // exactly `(MACHINE name)` with MACHINE in capitals and one name (a
+  // machine name or a path, no blanks or parentheses). Comments that merely
+  // begin with the word ("(MACHINE COORDINATES)", "(machine zero ...)") are
+  // comments.
+  constexpr std::string_view kOpen = "(MACHINE ";
   std::ifstream in(program_path);
   std::string line;
   for (int k = 0; k < 50 && std::getline(in, line); ++k) {
-    std::string up;
-    for (char ch : line) up += static_cast<char>(std::toupper(static_cast<unsigned char>(ch)));
-    size_t at = up.find("(MACHINE");
-    if (at == std::string::npos) continue;
-    size_t start = at + 8;
-    while (start < line.size() && (line[start] == ' ' || line[start] == ':' || line[start] == '=')) ++start;
-    size_t end = line.find(')', start);
-    if (end == std::string::npos) continue;
-    std::string name = line.substr(start, end - start);
-    while (!name.empty() && name.back() == ' ') name.pop_back();
-    if (!name.empty()) return name;
+    const size_t first = line.find_first_not_of(" \t\r");
+    const size_t last = line.find_last_not_of(" \t\r");
+    if (first == std::string::npos) continue;
+    const std::string_view text = std::string_view(line).substr(first, last - first + 1);
+    if (text.size() <= kOpen.size() + 1 || text.substr(0, kOpen.size()) != kOpen || text.back() != ')') continue;
+    const std::string_view name = text.substr(kOpen.size(), text.size() - kOpen.size() - 1);
+    if (name.find_first_of(" \t()") == std::string_view::npos) return std::string(name);
   }
   return {};
 }

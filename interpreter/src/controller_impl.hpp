@@ -744,6 +744,16 @@ struct Controller::Impl {
   bool check_limits(const kin::Joints& q, int column, const std::string& where = {});
   bool check_arc_limits(const kin::Joints& target, int pa, int pb, double ca, double cb, double rs, double re,
                         double a0, double sweep, int column);
+  /// Options::max_motions: alarm PV0014 when `more` motions would pass the
+  /// limit (counted as they are executed, summary.motions).
+  bool motion_guard(long more) {
+    if (options.max_motions <= 0 || summary.motions + more <= options.max_motions) return true;
+    return alarm(1, alarm::kMotionLimit,
+                 "motion limit of " + std::to_string(options.max_motions) +
+                     " reached (Options::max_motions, pivot run --max-motions)");
+  }
+  /// Soft limits along a tool-tip path (the paths other than Joint / Arc), plan.cpp.
+  bool check_path_limits(const Motion& mo, int column);
   double rapid_time(const kin::Joints& a, const kin::Joints& b) const {
     double t = 0.0;
     for (int i = 0; i < a.size(); ++i)

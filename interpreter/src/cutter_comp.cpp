@@ -506,6 +506,7 @@ bool Controller::Impl::flush_cutter_comp(MotionSink& sink) {
   CompSettings cs;
   cs.interference_check = !five.params->bit(5008, 1);
   if (s.has_prev && !release_perpendicular(s, out, 1, cs)) return false;
+  if (!motion_guard(out.count)) return false;
   comp = s;
   for (int k = 0; k < out.count; ++k) {
     Motion& mo = out.motions[static_cast<size_t>(k)];

@@ -429,10 +429,10 @@ bool Controller::run_file(const std::string& path, MotionSink& sink, std::vector
     }
     // NC block: G65 / M98 / M99 are program flow, the rest is a transaction.
     if (!I.prepare(block, plan)) return false;
-    if (I.options.max_motions > 0 && I.summary.motions + plan.motion_count + plan.cycle.motions > I.options.max_motions)
-      return I.alarm(1, alarm::kMotionLimit,
-                     "motion limit of " + std::to_string(I.options.max_motions) +
-                         " reached (Options::max_motions, pivot run --max-motions)");
+    // What the block executes: under G41 / G42 the compensator's released
+    // motions (one block late, corner arcs added), not the planned ones.
+    if (!I.motion_guard((plan.comp_out.routed ? plan.comp_out.count : plan.motion_count) + plan.cycle.motions))
+      return false;
     const ResolvedWord* pw = nullptr;
     const ResolvedWord* lw = nullptr;
     bool g65 = false, m98 = false, m99 = false;

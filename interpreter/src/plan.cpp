@@ -3,6 +3,8 @@
 
 #include "controller_impl.hpp"
 
+#include <array>
+
 namespace pivot::interp {
 
 bool Controller::Impl::check_limits(const kin::Joints& q, int column, const std::string& where) {
@@ -46,6 +48,69 @@ bool Controller::Impl::check_arc_limits(const kin::Joints& target, int pa, int p
       q(pa) = ca + r * std::cos(theta);
       q(pb) = cb + r * std::sin(theta);
       if (!check_limits(q, column, " (on the arc, at " + std::to_string(k * 90) + " deg)")) return false;
+    }
+  }
+  return true;
+}
+
+// Stored stroke check 1 along a tool-tip path (G43.4 / G43.5 lines, G68.2
+// arcs, G53.6, G54.2): the linear axes are solved point by point, so their
+// path is not straight and its extremes can lie between end points that are
+// inside. The axes are evaluated with interpolate(), the interpolation the
+// trace and the virtual machine follow, at kPathCheckStepMm of tip travel
+// and kPathCheckStepDeg of rotary travel (at most kPathCheckSamples
+// intervals); then around the largest and the smallest interior sample of
+// each axis the extreme is found by golden-section search over the two
+// neighbouring intervals. A path whose axis has one extreme per interval is
+// so checked at its extreme (to 1e-10 of the motion), not at a sample near it.
+bool Controller::Impl::check_path_limits(const Motion& mo, int column) {
+  if (std::holds_alternative<path::Joint>(mo.path) || std::holds_alternative<path::Arc>(mo.path))
+    return true;  // end points (check_limits) and arc extremes (check_arc_limits) bound these exactly
+  constexpr double kPathCheckStepMm = 1.0, kPathCheckStepDeg = 1.0;
+  constexpr int kPathCheckSamples = 4096;
+  const int n = std::min(kPathCheckSamples, subdivisions(mo, machine, kPathCheckStepMm, kPathCheckStepDeg * kDeg));
+  const int axes = machine.axis_count();
+  kin::Joints q = mo.start;
+  std::array<double, 8> hi, lo;
+  std::array<int, 8> hi_at{}, lo_at{};
+  hi.fill(-std::numeric_limits<double>::infinity());
+  lo.fill(std::numeric_limits<double>::infinity());
+  for (int k = 0; k <= n; ++k) {
+    interpolate(mo, static_cast<double>(k) / n, q);
+    for (int i = 0; i < axes; ++i) {
+      if (q(i) > hi[static_cast<size_t>(i)]) hi[static_cast<size_t>(i)] = q(i), hi_at[static_cast<size_t>(i)] = k;
+      if (q(i) < lo[static_cast<size_t>(i)]) lo[static_cast<size_t>(i)] = q(i), lo_at[static_cast<size_t>(i)] = k;
+    }
+  }
+  // Golden-section search for the extreme of axis i (sign +1: maximum) in [a, b].
+  auto extreme = [&](int i, double sign, double a, double b) {
+    constexpr double kInvPhi = 0.6180339887498949;
+    auto f = [&](double u) {
+      interpolate(mo, u, q);
+      return sign * q(i);
+    };
+    double x1 = b - kInvPhi * (b - a), x2 = a + kInvPhi * (b - a);
+    double f1 = f(x1), f2 = f(x2);
+    for (int it = 0; it < 60 && b - a > 1e-10; ++it) {
+      if (f1 > f2) {
+        b = x2, x2 = x1, f2 = f1;
+        x1 = b - kInvPhi * (b - a), f1 = f(x1);
+      } else {
+        a = x1, x1 = x2, f1 = f2;
+        x2 = a + kInvPhi * (b - a), f2 = f(x2);
+      }
+    }
+    return f1 > f2 ? x1 : x2;
+  };
+  for (int i = 0; i < axes; ++i) {
+    if (machine.axes[static_cast<size_t>(i)].continuous) continue;
+    for (const double sign : {1.0, -1.0}) {
+      const int k = sign > 0 ? hi_at[static_cast<size_t>(i)] : lo_at[static_cast<size_t>(i)];
+      if (k == 0 || k == n) continue;  // an end point: checked as the target or the previous block's
+      const double u = extreme(i, sign, static_cast<double>(k - 1) / n, static_cast<double>(k + 1) / n);
+      interpolate(mo, u, q);
+      if (!check_limits(q, column, " (on the tool-tip path, " + std::to_string(std::lround(u * 100.0)) + "% along)"))
+        return false;
     }
   }
   return true;

@@ -440,3 +440,86 @@ TEST(Calibrate, ASinglePassDisturbanceIsDroppedByCrossValidation) {
 
 }  // namespace
 }  // namespace pivot::calib
+
+namespace pivot::calib {
+namespace {
+
+TEST(Calibrate, RobustHuberRecoversThePivotsThatPlantedOutliersPull) {
+  // No effect beyond the pivots (truth: the machine file's C line at +4, -6
+  // um, B line exact), 0.5 um noise, and every 30th point displaced by
+  // (+60, +40, 0) um in the machine frame: a stylus that bent and came back.
+  // Gross for the noise (u ~ 100), too small for the gross-outlier rule (a
+  // typing error), so the plain fit takes them in. Oracle: the generator's
+  // truth and each fit's own stated uncertainty.
+  SynthSpec spec;
+  spec.noise_um = kNoiseUm;
+  spec.seed = 41;
+  ProbeData data = synthesize(spec, machine().nominal, machine().actual);
+  std::set<long> planted;
+  for (size_t i = 15; i < data.points.size(); i += 30) {
+    data.points[i].measured_mm += Eigen::Vector3d(0.060, 0.040, 0.0);
+    planted.insert(data.points[i].seq);
+  }
+  ASSERT_GE(planted.size(), 10u);
+  const struct {
+    const char* name;
+    double truth_um;
+  } base[] = {{"EX0B", 0.0}, {"EZ0B", 0.0}, {"EX0C", 4.0}, {"EY0C", -6.0}};
+  std::vector<Diagnostic> diags;
+  CalibrationReport plain, robust;
+  ASSERT_TRUE(calibrate(data, machine().nominal, CalibrationOptions{}, plain, diags));
+  CalibrationOptions ro;
+  ro.robust = kin::lsq::RobustLoss::Huber;
+  ASSERT_TRUE(calibrate(data, machine().nominal, ro, robust, diags));
+  double worst_plain = 0;  // in the plain fit's own sigmas
+  for (const auto& b : base) {
+    const ParameterResult* p = param(plain, b.name);
+    const ParameterResult* q = param(robust, b.name);
+    ASSERT_TRUE(p && q) << b.name;
+    ASSERT_GT(q->sigma, 0.0) << b.name;
+    worst_plain = std::max(worst_plain, std::abs(p->value - b.truth_um) / p->sigma);
+    EXPECT_NEAR(q->value, b.truth_um, 3.0 * q->sigma) << b.name << "\n" << describe(robust);
+  }
+  EXPECT_GT(worst_plain, 3.0) << describe(plain);
+  // The report says what was down-weighted: every planted point, nearly to
+  // zero (weight k / u); the clean points keep most of their weight.
+  EXPECT_EQ(robust.robust.method, "huber");
+  EXPECT_NEAR(robust.robust.k, kin::lsq::kHuberK, 1e-12);
+  EXPECT_TRUE(robust.robust.converged);
+  EXPECT_GT(robust.robust.iterations, 0);
+  std::set<long> heavy;
+  for (const DownWeighted& d : robust.robust.down_weighted) {
+    if (planted.count(d.seq)) {
+      EXPECT_LT(d.weight, 0.05) << d.seq;
+      EXPECT_GT(d.standardized, 50.0) << d.seq;
+      heavy.insert(d.seq);
+    } else {
+      EXPECT_GT(d.weight, 0.2) << d.seq;
+    }
+  }
+  EXPECT_EQ(heavy, planted);
+  EXPECT_TRUE(plain.robust.method.empty());
+}
+
+TEST(Calibrate, RobustWeightsLeaveCleanDataAlone) {
+  // Tukey's biweight on data without outliers: the fit is the plain one
+  // within a small part of its uncertainty (every weight stays near 1).
+  SynthSpec spec;
+  spec.noise_um = kNoiseUm;
+  spec.seed = 42;
+  const ProbeData data = synthesize(spec, machine().nominal, machine().actual);
+  std::vector<Diagnostic> diags;
+  CalibrationReport plain, robust;
+  ASSERT_TRUE(calibrate(data, machine().nominal, CalibrationOptions{}, plain, diags));
+  CalibrationOptions ro;
+  ro.robust = kin::lsq::RobustLoss::Tukey;
+  ASSERT_TRUE(calibrate(data, machine().nominal, ro, robust, diags));
+  EXPECT_EQ(robust.robust.method, "tukey");
+  EXPECT_GT(robust.robust.min_weight, 0.0);  // no point rejected
+  EXPECT_GT(robust.robust.mean_weight, 0.8);
+  for (const char* n : {"EX0B", "EZ0B", "EX0C", "EY0C"})
+    EXPECT_NEAR(param(robust, n)->value, param(plain, n)->value, 0.5 * param(plain, n)->sigma) << n;
+}
+
+}  // namespace
+}  // namespace pivot::calib

@@ -344,3 +344,30 @@ TEST(CutterComp, ProgramEndWithoutG40ReleasesTheHeldEdge) {
   EXPECT_NEAR(e[2].x(), 40.0, 1e-9);
   EXPECT_NEAR(e[2].y(), -5.0, 1e-9);
 }
+
+TEST(CutterComp, MotionGuardCountsTheMotionsCompensationReleases) {
+  // Options::max_motions limits what is executed. Under G42 with circular
+  // corners (No. 19607#2) the compensator releases a block's motion one
+  // block later and adds a corner arc, so the planned count of a block is not
+  // what goes out; the end-of-program release goes out without any block.
+  // For every limit L: no more than L motions reach the sink, and the run
+  // alarms (PV0014) exactly when the unguarded run has more than L.
+  const std::map<std::pair<int, int>, bool> circular = {{{19607, 2}, true}};
+  Prog free(std::string(kHead) + kSquare, "mill-3axis", {}, circular);
+  ASSERT_TRUE(free.ok) << free.first_error();
+  const size_t total = free.rec.motions.size();
+  // A contour left open (no G40) is flushed at M30.
+  Prog open_free(std::string(kHead) + "G42 D1 G1 X0 Y0\nX40.\nY40.\nM30\n", "mill-3axis", {}, circular);
+  ASSERT_TRUE(open_free.ok) << open_free.first_error();
+  for (const auto* text : {kSquare, "G42 D1 G1 X0 Y0\nX40.\nY40.\nM30\n"}) {
+    const size_t all = text == kSquare ? total : open_free.rec.motions.size();
+    for (size_t limit = 1; limit <= all + 1; ++limit) {
+      Options o;
+      o.max_motions = static_cast<long>(limit);
+      Prog p(std::string(kHead) + text, "mill-3axis", o, circular);
+      EXPECT_LE(p.rec.motions.size(), limit) << "limit " << limit;
+      EXPECT_EQ(p.ok, all <= limit) << "limit " << limit << " of " << all << ": " << p.first_error();
+      if (!p.ok) EXPECT_NE(p.first_error().find(alarm::kMotionLimit), std::string::npos) << p.first_error();
+    }
+  }
+}

@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <numbers>
 #include <string>
 #include <vector>
 
@@ -52,11 +53,11 @@ struct Outcome {
   std::string code() const { return diags.empty() ? std::string() : diags.front().code; }
 };
 
-Outcome run(const std::string& program, MotionSink* sink = nullptr) {
+Outcome run(const std::string& program, MotionSink* sink = nullptr, const kin::MachineModel* model = nullptr) {
   test::TempDir dir("pivot-robust");
   const std::string path = (dir / "p.nc").string();
   test::write_file(path, program);
-  const kin::MachineModel& m = mill().nominal;
+  const kin::MachineModel& m = model ? *model : mill().nominal;
   std::vector<std::string> names;
   std::vector<bool> rot;
   for (const kin::Axis& a : m.axes) names.push_back(a.name), rot.push_back(a.type == kin::AxisType::Rotary);
@@ -113,6 +114,94 @@ TEST(ArcStrokeCheck, MinusSideAndOtherPlanes) {
   // An arc that stays inside runs.
   Outcome ok = run(std::string(kHead) + "G0 X0 Y0 Z-10.\nG2 I100. F1000.\nM30\n");
   EXPECT_TRUE(ok.ok) << ok.first();
+}
+
+// ---- stored stroke check along five-axis paths (G43.4, G68.2) -------------
+
+const kin::MachineModel& bc_trunnion() {
+  static const kin::MachineModel m = [] {
+    machines::LoadResult r = machines::load(std::string(PIVOT_SOURCE_DIR) + "/machines/bc-trunnion.yaml");
+    if (!r.config) std::abort();
+    return r.config->nominal;
+  }();
+  return m;
+}
+
+// G54 = the B pivot (-300, -200, -450) = the table frame's point on both
+// rotary lines at B = C = 0; H1 = 100 mm.
+const char* kBcHead = "G21 G90 G17 G40 G49 G80\nG10 L2 P1 X-300. Y-200. Z-450. B0 C0\nG10 L10 P1 R100.\nG54\n";
+
+TEST(PathStrokeCheck, TcpMoveWhoseJointPathLeavesTheStrokeAlarmsAtTheBlock) {
+  // G43.4, the tip held at a table point 500 mm from the C axis (work X500)
+  // while C turns from -30 to +30 deg: the table carries the point on a
+  // circle about the C line (x = -300, y = -200), so machine X goes
+  // -300 + 500 cos(30 deg) = 133.0 at both ends and -300 + 500 = 200 at
+  // C = 0 (closed form). With the X limit at 150 both end points are
+  // inside and the joint path is not.
+  const std::string prog =
+      std::string(kBcHead) + "G0 B0 C-30.\nG43.4 H1\nG0 X500. Y0 Z150. B0 C-30.\nG1 C30. F1000.\nM30\n";
+  kin::MachineModel m = bc_trunnion();
+  const double end_x = -300.0 + 500.0 * std::cos(30.0 * std::numbers::pi / 180.0), mid_x = 200.0;
+  m.axes[0].max = 0.5 * (end_x + mid_x);  // 166.5 mm
+  Outcome r = run(prog, nullptr, &m);
+  EXPECT_FALSE(r.ok);
+  EXPECT_EQ(r.code(), alarm::kOvertravelPlus) << r.first();
+  EXPECT_EQ(r.first().rfind("p.nc:8:", 0), 0u) << r.first();  // the G1 C30. block
+  ASSERT_FALSE(r.motions.empty());
+  // The move before it ended where the closed form says, inside the limit.
+  EXPECT_NEAR(r.motions.back().end(0), end_x, 1e-6);
+  // The extreme is found, not a sample near it: 200.000 in the message.
+  EXPECT_NE(r.first().find("X 200.000"), std::string::npos) << r.first();
+  // Above the path's extreme the same program runs.
+  m.axes[0].max = mid_x + 0.01;
+  Outcome fine = run(prog, nullptr, &m);
+  EXPECT_TRUE(fine.ok) << fine.first();
+}
+
+TEST(PathStrokeCheck, TiltedPlaneArcWhoseJointPathLeavesTheStrokeAlarmsAtTheBlock) {
+  // G68.2 tilted 30 deg about Y (Euler ZXZ I90 J30 K-90), G53.1 turns the
+  // table so the feature Z is the tool axis; the feature frame then lies
+  // parallel to the machine axes with its origin at the B pivot, so a full
+  // circle of radius r about the feature origin runs machine Y through
+  // -200 - r at 270 deg (closed form). r = 450: Y = -650 beyond the -600
+  // limit, both end points at Y = -200.
+  auto prog = [](double r) {
+    return std::string(kBcHead) + "G43 H1\nG68.2 X0 Y0 Z0 I90. J30. K-90.\nG53.1\nG0 X" + std::to_string(r) +
+           " Y0 Z100.\nG2 I" + std::to_string(-r) + " F1000.\nM30\n";
+  };
+  Outcome r = run(prog(450.0), nullptr, &bc_trunnion());
+  EXPECT_FALSE(r.ok);
+  EXPECT_EQ(r.code(), alarm::kOvertravelMinus) << r.first();
+  EXPECT_EQ(r.first().rfind("p.nc:9:", 0), 0u) << r.first();  // the G2 block
+  EXPECT_NE(r.first().find("Y -650.000"), std::string::npos) << r.first();
+  ASSERT_FALSE(r.motions.empty());
+  EXPECT_NEAR(r.motions.back().end(1), -200.0, 1e-6);  // the G0 before it, on the closed form
+  Outcome fine = run(prog(350.0), nullptr, &bc_trunnion());
+  EXPECT_TRUE(fine.ok) << fine.first();
+}
+
+// ---- the (MACHINE name) comment -------------------------------------------------
+
+TEST(MachineHint, OnlyTheDocumentedFormNamesAMachine) {
+  test::TempDir dir("pivot-hint");
+  auto hint = [&](const std::string& text) {
+    const std::string path = (dir / "h.nc").string();
+    test::write_file(path, text);
+    return Controller::machine_hint(path);
+  };
+  EXPECT_EQ(hint("%\nO0001 (SQUARE)\n(MACHINE mill-3axis)\nG0 X0\n"), "mill-3axis");
+  EXPECT_EQ(hint("%\n  (MACHINE bc-trunnion)  \r\nG0 X0\n"), "bc-trunnion");
+  EXPECT_EQ(hint("(MACHINE ../machines/bc-trunnion.yaml)\n"), "../machines/bc-trunnion.yaml");
+  // Comments that only begin with the word are not machine names.
+  EXPECT_EQ(hint("%\nG53 X-50. Y-50. (MACHINE COORDINATES, ONE SHOT)\nM30\n"), "");
+  EXPECT_EQ(hint("(MACHINE X Y Z FOR THE TOOL TIP WITH THE PIVOT IN G54 = THE A PIVOT.)\n"), "");
+  EXPECT_EQ(hint("(machine mill-3axis)\n"), "");
+  EXPECT_EQ(hint("(Machine mill-3axis)\n"), "");
+  EXPECT_EQ(hint("(MACHINERY)\n"), "");
+  EXPECT_EQ(hint("(MACHINE: mill-3axis)\n"), "");
+  EXPECT_EQ(hint("(MACHINE)\n"), "");
+  // The documented comment after such a comment still counts.
+  EXPECT_EQ(hint("(MACHINE ZERO IS THE HOME POSITION)\n(MACHINE mill-3axis)\n"), "mill-3axis");
 }
 
 // ---- numbers ------------------------------------------------------------------

@@ -5,10 +5,17 @@
 
 #include <gtest/gtest.h>
 
+#include <csignal>
 #include <string>
 #include <vector>
 
+#include <fcntl.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include "../support/support.hpp"
+#include "pivot/app/output.hpp"
 
 namespace {
 
@@ -155,3 +162,65 @@ TEST(RobustCli, ADirectoryAsTheProgramSaysSo) {
 }
 
 }  // namespace
+
+// ---- interrupt clean-up of every live temporary output -----------------------
+
+TEST(RobustOutput, AnInterruptRemovesTheTemporaryFileOfEveryLiveOutput) {
+  // A run can write the trace and the DPRNT file at once: SIGTERM while both
+  // are open must remove both temporary files (the handler used to know only
+  // the last one opened).
+  TempDir dir("pivot-interrupt");
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    pivot::app::install_interrupt_cleanup();
+    pivot::app::AtomicOutput trace, dprnt, third;
+    std::string e;
+    if (!trace.open(dir / "t.csv", e) || !dprnt.open(dir / "d.txt", e) || !third.open(dir / "p.csv", e)) ::_exit(3);
+    trace.write("cmd_x\n");
+    dprnt.write("X1.000\n");
+    third.abandon();  // a closed one leaves its slot free
+    ::raise(SIGTERM);
+    ::_exit(4);  // not reached
+  }
+  int status = 0;
+  ASSERT_EQ(::waitpid(child, &status, 0), child);
+  ASSERT_TRUE(WIFSIGNALED(status)) << "exit status " << status;
+  EXPECT_EQ(WTERMSIG(status), SIGTERM);
+  const std::vector<std::string> left = dir.entries();
+  EXPECT_TRUE(left.empty()) << left.size() << " left, first " << (left.empty() ? "" : left.front());
+}
+
+// ---- DPRNT output is streamed, not kept ------------------------------------------
+
+TEST(RobustCli, DiscardedDprntLinesAreNotKeptInMemory) {
+  // 400 000 DPRNT lines of about 120 characters without --dprnt: kept in
+  // memory they would hold about 60 MB (the old LinePrinter: 10^6 lines,
+  // 225 MB); streamed, the run's peak RSS stays near the interpreter's own
+  // (7 MiB for 10^6 blocks, README). Measured with wait4's ru_maxrss.
+  TempDir dir("pivot-dprnt");
+  std::string text = "%\nO0001\n(MACHINE mill-3axis)\n#1 = 0\nPOPEN\nWHILE [#1 LT 400000] DO1\n";
+  text +=
+      "DPRNT[LINE#1[60]*"
+      "AAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAA]\n";
+  text += "#1 = #1 + 1\nEND1\nPCLOS\nM30\n%\n";
+  write_file((dir / "p.nc").string(), text);
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    const int null = ::open("/dev/null", O_WRONLY);
+    ::dup2(null, 1);
+    ::dup2(null, 2);
+    const std::string bin = pivot::test::pivot_binary().string(), prog = (dir / "p.nc").string();
+    const std::string machines = std::string(PIVOT_SOURCE_DIR) + "/machines/mill-3axis.yaml";
+    ::execl(bin.c_str(), bin.c_str(), "run", prog.c_str(), "--machine", machines.c_str(), "--no-save", "-q",
+            "--max-loops", "1000000", "--max-seconds", "600", static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  int status = 0;
+  struct rusage use {};
+  ASSERT_EQ(::wait4(child, &status, 0, &use), child);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+  EXPECT_LT(use.ru_maxrss, 30 * 1024) << "peak RSS " << use.ru_maxrss << " KB";  // KB on Linux
+}

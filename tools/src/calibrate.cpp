@@ -9,6 +9,7 @@
 
 #include <CLI/CLI.hpp>
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <ostream>
 #include <sstream>
@@ -65,17 +66,39 @@ std::string study_json(const calib::ResidualStudy& st) {
       groups_json(st.coordinates));
 }
 
+/// The robust down-weighting (null when off): method, k (standardized
+/// residual units), sigma_um, iterations, converged, weights {min, mean,
+/// down_weighted}, down_weighted [{seq, line, weight, standardized}].
+std::string robust_json(const calib::RobustReport& rr) {
+  if (rr.method.empty()) return "null";
+  std::string s = fmt::format(
+      "{{\"method\": {}, \"k\": {}, \"k_unit\": \"standardized residual (residual / sigma_um)\", \"sigma_um\": {}, "
+      "\"iterations\": {}, \"converged\": {}, \"weights\": {{\"min\": {}, \"mean\": {}, \"down_weighted\": {}}}, "
+      "\"down_weighted\": [",
+      json_string(rr.method), jnum(rr.k), jnum(rr.sigma_um), rr.iterations, rr.converged ? "true" : "false",
+      jnum(rr.min_weight), jnum(rr.mean_weight), rr.down_weighted.size());
+  for (size_t i = 0; i < rr.down_weighted.size(); ++i)
+    s += fmt::format("{}\n    {{\"seq\": {}, \"line\": {}, \"weight\": {}, \"standardized\": {}}}", i ? "," : "",
+                     rr.down_weighted[i].seq, rr.down_weighted[i].line, jnum(rr.down_weighted[i].weight),
+                     jnum(rr.down_weighted[i].standardized));
+  return s + (rr.down_weighted.empty() ? "]}" : "\n  ]}");
+}
+
 // ----------------------------------------------------------------- plots
 
 std::string plots_svg(const calib::CalibrationReport& r) {
   using plot::Chart;
   using plot::Series;
   const size_t n = r.residual_before_um.size();
+  // At most about kJsonResidualRows points a series: a large input is plotted
+  // every `stride`-th point (the title says so).
+  const size_t stride = n > kJsonResidualRows ? (n + kJsonResidualRows - 1) / kJsonResidualRows : 1;
+  const std::string every = stride > 1 ? fmt::format(" (every {}th point)", stride) : std::string();
   Series bi{"before (pivots + sphere)", {}, {}, true, true}, ai{"after (final model)", {}, {}, true, true};
   Series bc{"before", {}, {}, false, true}, ac{"after", {}, {}, false, true};
   Series bb{"before", {}, {}, false, true}, ab{"after", {}, {}, false, true};
   Series ax{"x", {}, {}, true, false}, ay{"y", {}, {}, true, false}, az{"z", {}, {}, true, false};
-  for (size_t i = 0; i < n; ++i) {
+  for (size_t i = 0; i < n; i += stride) {
     const double k = static_cast<double>(i + 1);
     bi.x.push_back(k);
     bi.y.push_back(r.residual_before_um[i].norm());
@@ -101,12 +124,36 @@ std::string plots_svg(const calib::CalibrationReport& r) {
     }
   }
   std::vector<Chart> charts;
-  charts.push_back(Chart{"3-D residual by measurement", "measurement (seq order)", "|residual| (um)", {bi, ai}, false});
-  charts.push_back(Chart{"C sweeps: residual by C", "C (deg)", "|residual| (um)", {bc, ac}, false});
-  charts.push_back(Chart{"B sweeps: residual by B", "B (deg)", "|residual| (um)", {bb, ab}, false});
   charts.push_back(
-      Chart{"after: residual components", "measurement (seq order)", "residual (um)", {ax, ay, az}, false});
+      Chart{"3-D residual by measurement" + every, "measurement (seq order)", "|residual| (um)", {bi, ai}, false});
+  charts.push_back(Chart{"C sweeps: residual by C" + every, "C (deg)", "|residual| (um)", {bc, ac}, false});
+  charts.push_back(Chart{"B sweeps: residual by B" + every, "B (deg)", "|residual| (um)", {bb, ab}, false});
+  charts.push_back(
+      Chart{"after: residual components" + every, "measurement (seq order)", "residual (um)", {ax, ay, az}, false});
   return plot::render_svg(charts, 2);
+}
+
+/// Every point's residual as CSV, streamed row by row (atomic).
+bool write_residuals_csv(const std::filesystem::path& p, const calib::CalibrationReport& r, std::ostream& err) {
+  AtomicOutput file;
+  std::string e;
+  if (!file.open(p, e)) {
+    err << p.string() << ": error: " << e << '\n';
+    return false;
+  }
+  file.write("index,b_deg,c_deg,t_s,sweep,before_x_um,before_y_um,before_z_um,after_x_um,after_y_um,after_z_um\n");
+  for (size_t i = 0; i < r.residual_before_um.size() && !file.failed(); ++i) {
+    const Eigen::Vector3d& b = r.residual_before_um[i];
+    const Eigen::Vector3d& a = r.residual_after_um[i];
+    file.write(fmt::format("{},{:.6f},{:.6f},{:.3f},\"{}\",{:.4f},{:.4f},{:.4f},{:.4f},{:.4f},{:.4f}\n", i + 1,
+                           r.b_deg[i], r.c_deg[i], r.t_s[i], r.sweep_of_point[i], b.x(), b.y(), b.z(), a.x(), a.y(),
+                           a.z()));
+  }
+  if (!file.commit(e)) {
+    err << p.string() << ": error: " << e << '\n';
+    return false;
+  }
+  return true;
 }
 
 bool write_atomic(const std::filesystem::path& p, const std::string& text, std::ostream& err) {
@@ -194,7 +241,7 @@ int apply_pivots(const CalibrateRequest& rq, const machines::MachineConfig& mc, 
 // ------------------------------------------------------------------ report
 
 std::string calibration_json(const calib::CalibrationReport& r, const std::string& data_file,
-                             const std::string& machine) {
+                             const std::string& machine, const std::string& residuals_csv) {
   std::string s = "{\n";
   s += "  \"format\": \"pivot calibrate report v1\",\n";
   s += fmt::format("  \"data\": {},\n  \"machine\": {},\n  \"points\": {},\n  \"observations\": {},\n",
@@ -236,6 +283,7 @@ std::string calibration_json(const calib::CalibrationReport& r, const std::strin
                      i ? "," : "", r.outliers[i].seq, r.outliers[i].line, json_string(r.outliers[i].kind),
                      jnum(r.outliers[i].size_um), r.outliers[i].excluded ? "true" : "false");
   s += r.outliers.empty() ? "],\n" : "\n  ],\n";
+  s += "  \"robust\": " + robust_json(r.robust) + ",\n";
   s += "  \"parameters\": [";
   for (size_t i = 0; i < r.parameters.size(); ++i) {
     const calib::ParameterResult& p = r.parameters[i];
@@ -252,7 +300,8 @@ std::string calibration_json(const calib::CalibrationReport& r, const std::strin
     s += (i ? ", " : "") + json_string(r.strong_correlations[i]);
   s += "],\n";
   s += "  \"selection\": {\"criterion\": \"forward selection with backward and exchange checks; keep when "
-       "BIC = n ln(RSS/n) + p ln n falls by more than 10\", \"steps\": [";
+       "BIC = n ln(RSS/n) + p ln n falls by more than 10\", ";
+  s += fmt::format("\"every\": {}, \"points\": {}, \"steps\": [", r.selection_every, r.selection_points);
   for (size_t i = 0; i < r.steps.size(); ++i) {
     const calib::SelectionStep& st = r.steps[i];
     s += fmt::format("{}\n    {{\"action\": {}, \"effect\": {}, \"bic\": {}, \"rms_um\": {}, \"delta_bic\": {}",
@@ -264,8 +313,21 @@ std::string calibration_json(const calib::CalibrationReport& r, const std::strin
   s += "\n  ]},\n";
   s += "  \"residual_study\": {\n    \"before\": " + study_json(r.before) + ",\n    \"after\": " + study_json(r.after) +
        "\n  },\n";
+  // Per point only up to kJsonResidualRows: a large input gets a JSON of
+  // bounded size (its residual_study summarises every point) and the rows
+  // go to --residuals-csv.
+  const size_t rows = r.residual_before_um.size();
+  if (rows > kJsonResidualRows) {
+    s += fmt::format(
+        "  \"residuals_omitted\": {{\"rows\": {}, \"limit\": {}, \"csv\": {}, \"why\": {}}},\n  \"residuals\": "
+        "[]\n}}\n",
+        rows, kJsonResidualRows, residuals_csv.empty() ? std::string("null") : json_string(residuals_csv),
+        json_string("more points than the JSON lists one by one: residual_study summarises them all; "
+                    "--residuals-csv writes every row"));
+    return s;
+  }
   s += "  \"residuals\": [";
-  for (size_t i = 0; i < r.residual_before_um.size(); ++i)
+  for (size_t i = 0; i < rows; ++i)
     s += fmt::format(
         "{}\n    {{\"index\": {}, \"b_deg\": {:.6f}, \"c_deg\": {:.6f}, \"t_s\": {:.3f}, \"sweep\": {}, "
         "\"before_um\": {}, \"after_um\": {}}}",
@@ -273,6 +335,29 @@ std::string calibration_json(const calib::CalibrationReport& r, const std::strin
         jvec(r.residual_before_um[i], 4), jvec(r.residual_after_um[i], 4));
   s += "\n  ]\n}\n";
   return s;
+}
+
+bool parse_robust(const std::string& text, kin::lsq::RobustLoss& loss, double& k, std::string& why) {
+  const size_t colon = text.find(':');
+  const std::string name = text.substr(0, colon);
+  if (name == "huber") {
+    loss = kin::lsq::RobustLoss::Huber;
+  } else if (name == "tukey") {
+    loss = kin::lsq::RobustLoss::Tukey;
+  } else {
+    why = "expected huber[:k] or tukey[:k]";
+    return false;
+  }
+  k = 0.0;  // the method's default
+  if (colon == std::string::npos) return true;
+  const std::string v = text.substr(colon + 1);
+  char* end = nullptr;
+  k = std::strtod(v.c_str(), &end);
+  if (v.empty() || end != v.c_str() + v.size() || !std::isfinite(k) || k <= 0) {
+    why = "k must be a positive number (standardized residual units), got '" + v + "'";
+    return false;
+  }
+  return true;
 }
 
 int calibrate_command(const CalibrateRequest& rq, std::ostream& out, std::ostream& err) {
@@ -303,6 +388,17 @@ int calibrate_command(const CalibrateRequest& rq, std::ostream& out, std::ostrea
   calib::CalibrationOptions opt;
   opt.candidates = rq.candidates;
   opt.exclude_outliers = rq.exclude_outliers;
+  if (!rq.robust.empty()) {
+    std::string why;
+    if (!parse_robust(rq.robust, opt.robust, opt.robust_k, why)) {
+      err << "error: --robust " << rq.robust << ": " << why << '\n';
+      return kUsage;
+    }
+    if (rq.exclude_outliers) {
+      err << "error: --robust down-weights the outliers that --exclude-outliers would leave out: give one\n";
+      return kUsage;
+    }
+  }
   calib::CalibrationReport r;
   diags.clear();
   if (!calib::calibrate(data, lr.config->nominal, opt, r, diags)) {
@@ -314,6 +410,9 @@ int calibrate_command(const CalibrateRequest& rq, std::ostream& out, std::ostrea
                      r.sigma_used_um > 0
                          ? fmt::format("{:.3f} um per coordinate from {}", r.sigma_used_um, r.sigma_source)
                          : std::string("unknown"));
+  if (r.selection_every > 1)
+    out << fmt::format("  model selected on every {}th point ({} points), fitted and reported on all {}\n",
+                       r.selection_every, r.selection_points, r.points);
   out << fmt::format("  nominal pivots   rms {:8.3f} um  (sphere fitted only)\n", r.rms_nominal_um);
   out << fmt::format("  before (pivots)  rms {:8.3f} um  max {:8.3f} um\n", r.rms_before_um, r.max_before_um);
   out << fmt::format("  after            rms {:8.3f} um  max {:8.3f} um\n", r.rms_after_um, r.max_after_um);
@@ -328,13 +427,24 @@ int calibrate_command(const CalibrateRequest& rq, std::ostream& out, std::ostrea
     out << fmt::format("  added {:<14} {:+10.3f} +- {:.3f} {:<5} {}\n", e.name, e.value, e.sigma, e.unit, e.meaning);
   for (const calib::NotIdentifiable& n : r.not_identifiable)
     out << fmt::format("  not identifiable: {} ({})\n", n.name, n.reason);
+  if (!r.robust.method.empty())
+    out << fmt::format(
+        "  robust: {} k = {} (standardized residual), sigma {:.3f} um, {} reweightings{}, {} points "
+        "down-weighted (smallest weight {:.3g})\n",
+        r.robust.method, r.robust.k, r.robust.sigma_um, r.robust.iterations,
+        r.robust.converged ? "" : " (not converged)", r.robust.down_weighted.size(), r.robust.min_weight);
   for (const calib::Outlier& o : r.outliers)
     out << fmt::format("  outlier ({}): seq {} (line {}), {:.6g} um{}\n", o.kind, o.seq, o.line, o.size_um,
                        o.excluded ? ", left out of the fit" : ", kept (--exclude-outliers leaves it out)");
   out << (r.unexplained ? "  UNEXPLAINED structure remains:\n" : "  residual consistent with the noise floor\n");
   for (const std::string& w : r.where) out << "    " << w << '\n';
 
-  if (rq.json && !write_atomic(*rq.json, calibration_json(r, rq.data.string(), lr.config->name), err)) return kInput;
+  if (rq.residuals_csv && !write_residuals_csv(*rq.residuals_csv, r, err)) return kInput;
+  if (rq.json && !write_atomic(*rq.json,
+                               calibration_json(r, rq.data.string(), lr.config->name,
+                                                rq.residuals_csv ? rq.residuals_csv->string() : std::string()),
+                               err))
+    return kInput;
   if (rq.plots_dir) {
     std::error_code ec;
     fs::create_directories(*rq.plots_dir, ec);
@@ -595,7 +705,7 @@ int probe_synth_command(const ProbeSynthRequest& rq, std::ostream& out, std::ost
 namespace {
 
 struct CalibrateCli {
-  std::string data, machine, json, plots, params, offsets, candidates, time;
+  std::string data, machine, json, plots, params, offsets, candidates, time, residuals_csv, robust;
   bool apply = false;
   bool exclude_outliers = false;
   std::string spec, output;
@@ -629,6 +739,8 @@ void add_calibrate_commands(CLI::App& app) {
   c->add_option("--machine,-m", s.machine, "machine YAML file or name (default: the data's '# machine:' header)");
   c->add_option("--json", s.json, "write the report (JSON, schema in tools/include/pivot/app/calibrate.hpp)");
   c->add_option("--plots", s.plots, "write residuals.svg (before/after, by measurement and by angle) into DIR");
+  c->add_option("--residuals-csv", s.residuals_csv,
+                "write every point's residual before/after (um) as CSV; the JSON lists them only up to 10000 points");
   c->add_option("--candidates", s.candidates,
                 "comma-separated candidate effects to consider (default all: EA0B EC0B EA0C EB0C EXX EYY EZZ EC0Y "
                 "EB0Z EA0Z ECC EBB EXC EYC EZC reversal.B reversal.C thermal.drift load.sag)");
@@ -638,6 +750,9 @@ void add_calibrate_commands(CLI::App& app) {
   c->add_option("--params", s.params, "parameter file for --apply (created from the machine if missing)");
   c->add_option("--offsets", s.offsets, "offsets file for --apply (created if missing)");
   c->add_option("--time", s.time, "time stamp of the audit entries (ISO 8601 UTC; default: now)");
+  c->add_option("--robust", s.robust,
+                "down-weight outliers by IRLS: huber[:k] (default k 1.345) or tukey[:k] (default 4.685); k in "
+                "standardized residuals (residual / robust sigma)");
   c->add_flag("--exclude-outliers", s.exclude_outliers,
               "fit again without the points flagged as residual outliers (beyond 5 robust sigmas); gross "
               "outliers are always left out");
@@ -704,6 +819,7 @@ int run_calibrate_command(std::ostream& out, std::ostream& err) {
   rq.machine = s.machine;
   if (!s.json.empty()) rq.json = s.json;
   if (!s.plots.empty()) rq.plots_dir = s.plots;
+  if (!s.residuals_csv.empty()) rq.residuals_csv = s.residuals_csv;
   std::stringstream ss(s.candidates);
   for (std::string item; std::getline(ss, item, ',');)
     if (!item.empty()) rq.candidates.push_back(item);
@@ -712,6 +828,7 @@ int run_calibrate_command(std::ostream& out, std::ostream& err) {
   if (!s.offsets.empty()) rq.offsets = s.offsets;
   rq.time = s.time;
   rq.exclude_outliers = s.exclude_outliers;
+  rq.robust = s.robust;
   return calibrate_command(rq, out, err);
 }
 

@@ -13,19 +13,46 @@
 #include <csignal>
 #include <cerrno>
 #include <cstring>
+#include <mutex>
+#include <string>
 
 namespace pivot::app {
 namespace {
 
-// The temporary file being written, for the SIGINT/SIGTERM handler: an
-// interrupted run must not leave a hidden partial file behind.
-char g_temp_path[4096] = {0};
-volatile sig_atomic_t g_temp_set = 0;
+// The temporary files being written, for the SIGINT/SIGTERM handler: an
+// interrupted run must not leave a hidden partial file behind. A run can
+// have several outputs open at once (trace, DPRNT file, programmed path),
+// so every live one has a slot; a slot's path is written while its flag is
+// 0 and the flag set last, so the handler only reads complete paths.
+constexpr int kTempSlots = 16;
+char g_temp_path[kTempSlots][4096] = {};
+volatile sig_atomic_t g_temp_set[kTempSlots] = {};
 
 extern "C" void remove_temp_and_exit(int sig) {
-  if (g_temp_set) ::unlink(g_temp_path);
+  for (int k = 0; k < kTempSlots; ++k)
+    if (g_temp_set[k]) ::unlink(g_temp_path[k]);
   ::signal(sig, SIG_DFL);
   ::raise(sig);
+}
+
+/// A free slot holding `path`, or -1 (no slot free or the path too long:
+/// that temp file is then left to the next save's clean-up).
+int track_temp(const std::string& path) {
+  if (path.size() >= sizeof g_temp_path[0]) return -1;
+  static std::mutex claim;  // outputs opened from several threads take distinct slots
+  const std::lock_guard<std::mutex> hold(claim);
+  for (int k = 0; k < kTempSlots; ++k)
+    if (!g_temp_set[k]) {
+      std::memcpy(g_temp_path[k], path.c_str(), path.size() + 1);
+      g_temp_set[k] = 1;
+      return k;
+    }
+  return -1;
+}
+
+void untrack_temp(int& slot) {
+  if (slot >= 0) g_temp_set[slot] = 0;
+  slot = -1;
 }
 
 }  // namespace
@@ -61,11 +88,8 @@ bool AtomicOutput::open(const std::filesystem::path& target, std::string& error)
     return false;
   }
   failed_ = false;
-  std::string t = temp_.string();
-  if (t.size() < sizeof g_temp_path) {
-    std::memcpy(g_temp_path, t.c_str(), t.size() + 1);
-    g_temp_set = 1;
-  }
+  untrack_temp(slot_);
+  slot_ = track_temp(temp_.string());
   return true;
 }
 
@@ -78,7 +102,7 @@ void AtomicOutput::write(std::string_view s) {
 }
 
 bool AtomicOutput::commit(std::string& error) {
-  g_temp_set = 0;
+  untrack_temp(slot_);
   if (!file_) {
     error = "output not open";
     return false;
@@ -97,7 +121,7 @@ bool AtomicOutput::commit(std::string& error) {
 }
 
 void AtomicOutput::abandon() {
-  g_temp_set = 0;
+  untrack_temp(slot_);
   if (file_) {
     std::fclose(file_);
     file_ = nullptr;

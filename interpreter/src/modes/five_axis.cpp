@@ -50,6 +50,7 @@ bool Controller::Impl::finish_tip_motion(BlockPlan& p, MotionKind kind, const ki
   Motion& mo = p.motions[static_cast<size_t>(p.motion_count)];
   fill_motion(mo, kind, p.q, target, p);
   mo.path = std::move(path);
+  if (!check_path_limits(mo, column)) return false;  // stored stroke check along the path, not only its ends
   if (kind == MotionKind::Rapid) {
     mo.duration_s = rapid_time(p.q, target);
   } else {

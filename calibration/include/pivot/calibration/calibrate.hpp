@@ -40,6 +40,7 @@
 #include "pivot/calibration/probe_csv.hpp"
 #include "pivot/calibration/sphere_model.hpp"
 #include "pivot/diag/diagnostic.hpp"
+#include "pivot/kinematics/least_squares.hpp"
 #include "pivot/kinematics/model.hpp"
 
 namespace pivot::calib {
@@ -67,6 +68,40 @@ struct CalibrationOptions {
   double gross_factor = 10.0;
   double outlier_z = 5.0;
   bool exclude_outliers = false;
+  /// Robust down-weighting (pivot calibrate --robust huber[:k] | tukey[:k]):
+  /// iteratively reweighted least squares over the whole loop. Each
+  /// coordinate of each point gets the weight kin::lsq::robust_weight of its
+  /// standardized residual u = residual / robust sigma (1.4826 x the median
+  /// absolute residual coordinate of the last fit, at least the noise
+  /// floor); the loop is run again with the new weights until no weight
+  /// changes by more than 1e-4 (at most robust_max_iterations). `robust_k`
+  /// in units of u; 0 = the default (kin::lsq::kHuberK 1.345, kTukeyK 4.685).
+  kin::lsq::RobustLoss robust = kin::lsq::RobustLoss::None;
+  double robust_k = 0.0;
+  int robust_max_iterations = 30;
+  /// Large inputs: with more points than this (0: never), the selection
+  /// runs on every k-th point (k = ceil(points / selection_points)) and the
+  /// chosen model is fitted and reported on every point.
+  size_t selection_points = 20000;
+};
+
+/// A point the robust fit gave less than full weight (its smallest
+/// coordinate weight).
+struct DownWeighted {
+  long seq = 0;
+  int line = 0;
+  double weight = 1.0;        // 0..1
+  double standardized = 0.0;  // the largest |u| of its coordinates
+};
+
+struct RobustReport {
+  std::string method;     // "huber" / "tukey"; empty: no robust weighting
+  double k = 0.0;         // tuning constant, standardized residual units
+  double sigma_um = 0.0;  // the robust sigma of the last iteration (per coordinate)
+  int iterations = 0;
+  bool converged = false;
+  double min_weight = 1.0, mean_weight = 1.0;  // over coordinates
+  std::vector<DownWeighted> down_weighted;     // data order
 };
 
 struct Outlier {
@@ -157,6 +192,11 @@ struct CalibrationReport {
   Eigen::VectorXd parameters_full;
   /// Points flagged as outliers (data order), see CalibrationOptions.
   std::vector<Outlier> outliers;
+  /// Robust down-weighting (CalibrationOptions::robust), method empty if off.
+  RobustReport robust;
+  /// The selection ran on every `selection_every`-th point
+  /// (`selection_points` of them); 1 = on every point.
+  long selection_every = 1, selection_points = 0;
 };
 
 /// Run the loop on `data` for a machine's nominal model. False with

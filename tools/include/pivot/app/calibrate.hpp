@@ -22,15 +22,25 @@
 //   effects_added [{name, value, unit, sigma, meaning, delta_bic,
 //                   coefficients [{name, value, sigma}]}]
 //   not_identifiable [{name, reason}]
+//   outliers [{seq, line, kind, size_um, excluded}]
+//   robust null | {method, k, k_unit, sigma_um, iterations, converged,
+//                   weights {min, mean, down_weighted}, down_weighted
+//                   [{seq, line, weight, standardized}]}   (--robust)
 //   parameters [{name, value, unit, sigma, meaning}]   EX0B EZ0B EX0C EY0C (um),
 //                   sphere.x/y/z (mm, table frame), b_pivot.x/z, c_pivot.x/y (mm)
 //   pivots {b_mm, c_mm, g54_mm}      identified axis lines, machine frame
 //   strong_correlations [text]       |r| > 0.95 between fitted parameters
-//   selection {criterion, steps [{action, effect, bic, rms_um, delta_bic}]}
+//   selection {criterion, every, points, steps [{action, effect, bic, rms_um, delta_bic}]}
+//                   every > 1: a large input's model was selected on every
+//                   every-th point (`points` of them), fitted on all
 //   residual_study {before, after}: rms_um, max_um, rms_xyz_um, chi2, dof,
 //                   chi2_z, autocorr, autocorr_z, sweeps/approach/time/
 //                   coordinates [{label, points, rms_um, max_um, z}]
-//   residuals [{seq, b_deg, c_deg, t_s, sweep, before_um [x,y,z], after_um [x,y,z]}]
+//   residuals [{index, b_deg, c_deg, t_s, sweep, before_um [x,y,z], after_um [x,y,z]}]
+//                   up to kJsonResidualRows points; beyond, [] and
+//   residuals_omitted {rows, limit, csv|null, why}   (--residuals-csv R.csv
+//                   writes every point: index,b_deg,c_deg,t_s,sweep,
+//                   before_x_um..after_z_um)
 // Exit codes: 0 ok (also when unexplained), 1 input error, 2 usage.
 
 #include <filesystem>
@@ -53,18 +63,29 @@ struct CalibrateRequest {
   std::filesystem::path data;
   std::string machine;  // path or name; empty: the data header's `machine`
   std::optional<std::filesystem::path> json, plots_dir;
+  std::optional<std::filesystem::path> residuals_csv;  // --residuals-csv: every point's residual
   std::vector<std::string> candidates;
   bool apply = false;
   std::optional<std::filesystem::path> params, offsets;
   std::string time;               // audit time stamp; empty: the system clock
   bool exclude_outliers = false;  // --exclude-outliers: refit without the flagged points
+  std::string robust;             // --robust huber[:k] | tukey[:k]; empty: plain least squares
 };
+
+/// "huber", "huber:2", "tukey", "tukey:4.685" -> loss and k (0: the
+/// method's default); false with `why` otherwise.
+bool parse_robust(const std::string& text, kin::lsq::RobustLoss& loss, double& k, std::string& why);
 
 int calibrate_command(const CalibrateRequest& request, std::ostream& out, std::ostream& err);
 
 /// The report as JSON (schema above).
 std::string calibration_json(const calib::CalibrationReport& r, const std::string& data_file,
-                             const std::string& machine);
+                             const std::string& machine, const std::string& residuals_csv = {});
+
+/// Above this many points the JSON's `residuals` is empty and
+/// `residuals_omitted {rows, limit, csv, why}` says where they went
+/// (--residuals-csv); the plots take every k-th point.
+inline constexpr size_t kJsonResidualRows = 10000;
 
 /// Parse a probe-synth spec (YAML text; `file` names it in diagnostics).
 /// Keys: machine (name or path), sphere_mm, sphere_nominal_mm, noise_um,

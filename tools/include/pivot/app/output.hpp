@@ -53,6 +53,7 @@ class AtomicOutput : public sim::TextSink {
   std::filesystem::path target_, temp_;
   bool failed_ = false;
   int errno_ = 0;
+  int slot_ = -1;  // the interrupt handler's record of temp_ (output.cpp), -1: none
 };
 
 /// The whole of `text` into `target` through an AtomicOutput; on failure
