@@ -367,7 +367,9 @@ TEST(CutterComp, MotionGuardCountsTheMotionsCompensationReleases) {
       Prog p(std::string(kHead) + text, "mill-3axis", o, circular);
       EXPECT_LE(p.rec.motions.size(), limit) << "limit " << limit;
       EXPECT_EQ(p.ok, all <= limit) << "limit " << limit << " of " << all << ": " << p.first_error();
-      if (!p.ok) EXPECT_NE(p.first_error().find(alarm::kMotionLimit), std::string::npos) << p.first_error();
+      if (!p.ok) {
+        EXPECT_NE(p.first_error().find(alarm::kMotionLimit), std::string::npos) << p.first_error();
+      }
     }
   }
 }

@@ -8,7 +8,9 @@
 #include <yaml-cpp/yaml.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cmath>
+#include <functional>
 #include <cstdlib>
 #include <fstream>
 #include <ostream>
@@ -56,14 +58,32 @@ std::string groups_json(const std::vector<calib::GroupStat>& gs) {
   return s + "]";
 }
 
+/// At most this many sweeps per study in the JSON (a large input can have
+/// tens of thousands): the ones of largest RMS, in data order, and
+/// `sweeps_total` the count.
+constexpr size_t kJsonSweeps = 200;
+
 std::string study_json(const calib::ResidualStudy& st) {
+  std::vector<calib::GroupStat> sweeps = st.sweeps;
+  std::string total;
+  if (sweeps.size() > kJsonSweeps) {
+    std::vector<double> rms;
+    for (const calib::GroupStat& g : sweeps) rms.push_back(g.rms_um);
+    std::nth_element(rms.begin(), rms.begin() + static_cast<long>(kJsonSweeps - 1), rms.end(), std::greater<>());
+    const double cut = rms[kJsonSweeps - 1];
+    std::vector<calib::GroupStat> kept;
+    for (const calib::GroupStat& g : sweeps)
+      if (g.rms_um >= cut && kept.size() < kJsonSweeps) kept.push_back(g);
+    total = fmt::format(", \"sweeps_total\": {}", sweeps.size());
+    sweeps = std::move(kept);
+  }
   return fmt::format(
       "{{\"rms_um\": {}, \"max_um\": {}, \"rms_xyz_um\": {}, \"chi2\": {}, \"dof\": {}, \"chi2_z\": {}, "
-      "\"autocorr\": {}, \"autocorr_z\": {},\n      \"sweeps\": {},\n      \"approach\": {},\n      \"time\": {},\n"
+      "\"autocorr\": {}, \"autocorr_z\": {},\n      \"sweeps\": {}{},\n      \"approach\": {},\n      \"time\": {},\n"
       "      \"coordinates\": {}}}",
       jnum(st.rms_um), jnum(st.max_um), jvec(st.rms_xyz_um, 4), jnum(st.chi2), st.dof, jnum(st.chi2_z),
-      jnum(st.autocorr), jnum(st.autocorr_z), groups_json(st.sweeps), groups_json(st.approach), groups_json(st.time),
-      groups_json(st.coordinates));
+      jnum(st.autocorr), jnum(st.autocorr_z), groups_json(sweeps), total, groups_json(st.approach),
+      groups_json(st.time), groups_json(st.coordinates));
 }
 
 /// The robust down-weighting (null when off): method, k (standardized

@@ -40,8 +40,8 @@
 #include "pivot/calibration/probe_csv.hpp"
 #include "pivot/calibration/sphere_model.hpp"
 #include "pivot/diag/diagnostic.hpp"
-#include "pivot/kinematics/least_squares.hpp"
 #include "pivot/kinematics/model.hpp"
+#include "pivot/kinematics/robust.hpp"
 
 namespace pivot::calib {
 

@@ -126,33 +126,6 @@ struct Summary {
   bool usable() const { return termination != Termination::NotEvaluable; }
 };
 
-/// Robust losses for iteratively reweighted least squares (IRLS): a problem
-/// minimises sum w_i r_i^2 with the weight of each observation recomputed
-/// from its standardized residual u = r / scale (scale: a robust sigma, e.g.
-/// 1.4826 x the median absolute residual) until the weights settle.
-///   Huber:  w = 1 for |u| <= k, else k / |u|  (linear loss beyond k)
-///   Tukey:  w = (1 - (u/k)^2)^2 for |u| < k, else 0  (biweight: rejects)
-enum class RobustLoss { None, Huber, Tukey };
-/// The tuning constants of 95 % efficiency at the normal distribution
-/// (Huber 1981; Holland & Welsch 1977), in units of the standardized residual.
-inline constexpr double kHuberK = 1.345, kTukeyK = 4.685;
-
-inline double robust_weight(RobustLoss loss, double u, double k) {
-  const double a = std::abs(u);
-  switch (loss) {
-    case RobustLoss::None:
-      return 1.0;
-    case RobustLoss::Huber:
-      return a <= k ? 1.0 : k / a;
-    case RobustLoss::Tukey: {
-      if (a >= k) return 0.0;
-      const double t = 1.0 - (a / k) * (a / k);
-      return t * t;
-    }
-  }
-  return 1.0;
-}
-
 namespace detail {
 template <class P, class X, class J>
 auto has_jacobian(int)
