@@ -25,6 +25,8 @@ constexpr double kRadToDeg = kin::units::kDegPerRad;
 /// Central-difference step of the Jacobian, in report units (um, urad, ...).
 constexpr double kStep = 1e-3;
 constexpr int kMinPoints = 8;
+/// Points per block of the streamed normal equations.
+constexpr size_t kBlockPoints = 1024;
 
 std::string fmt_num(const char* f, double v) {
   char buf[64];
@@ -55,8 +57,9 @@ class Problem {
   /// `weights` (3 per point, data order; null = all 1): the IRLS weights of
   /// a robust fit. The problem is then the weighted one: residual rows and
   /// Jacobian rows scaled by sqrt(w); raw_residual() is unweighted.
-  Problem(const SphereModel& m, const ProbeData& d, const Eigen::VectorXd* weights = nullptr)
-      : m_(m), pts_(d.points), ctx_(motion_contexts(d.points)) {
+  /// `stream`: fit() accumulates the normal equations in blocks of rows.
+  Problem(const SphereModel& m, const ProbeData& d, const Eigen::VectorXd* weights = nullptr, bool stream = false)
+      : stream_(stream), m_(m), pts_(d.points), ctx_(motion_contexts(d.points)) {
     const size_t n = pts_.size();
     y_.resize(static_cast<Eigen::Index>(3 * n));
     for (size_t i = 0; i < n; ++i) y_.segment<3>(static_cast<Eigen::Index>(3 * i)) = pts_[i].measured_mm;
@@ -124,8 +127,89 @@ class Problem {
 
   const std::vector<ProbePoint>& points() const { return pts_; }
   const std::vector<kin::MotionContext>& contexts() const { return ctx_; }
+  bool stream() const { return stream_; }
+
+  /// Weighted residual sum of squares at theta, block by block.
+  double rss(const Eigen::VectorXd& theta) const {
+    const Model md = model_at(theta);
+    Eigen::VectorXd pb;
+    double out = 0.0;
+    for (size_t i0 = 0; i0 < pts_.size(); i0 += kBlockPoints) {
+      const size_t i1 = std::min(pts_.size(), i0 + kBlockPoints);
+      block_prediction(md, i0, i1, pb);
+      out += (observed_block(i0, i1) - pb).squaredNorm();
+    }
+    return out;
+  }
+  /// Normal equations over `cols` at theta, accumulated over blocks of
+  /// kBlockPoints points: N = P^T P and Ptr = P^T r, P = d prediction /
+  /// d theta (weighted; the same central differences as jacobian()), r the
+  /// weighted residual; returns |r|^2.
+  double normal(const Eigen::VectorXd& theta, const std::vector<int>& cols, Eigen::MatrixXd& N,
+                Eigen::VectorXd& Ptr) const {
+    const Eigen::Index p = static_cast<Eigen::Index>(cols.size());
+    const Model md = model_at(theta);
+    std::vector<Model> plus, minus;
+    for (const int c : cols) {
+      Eigen::VectorXd tp = theta, tm = theta;
+      tp(c) += kStep;
+      tm(c) -= kStep;
+      plus.push_back(model_at(tp));
+      minus.push_back(model_at(tm));
+    }
+    N = Eigen::MatrixXd::Zero(p, p);
+    Ptr = Eigen::VectorXd::Zero(p);
+    Eigen::MatrixXd P(static_cast<Eigen::Index>(3 * kBlockPoints), p);
+    Eigen::VectorXd pb, pp, pm;
+    double out = 0.0;
+    for (size_t i0 = 0; i0 < pts_.size(); i0 += kBlockPoints) {
+      const size_t i1 = std::min(pts_.size(), i0 + kBlockPoints);
+      const Eigen::Index rows = static_cast<Eigen::Index>(3 * (i1 - i0));
+      block_prediction(md, i0, i1, pb);
+      for (Eigen::Index k = 0; k < p; ++k) {
+        block_prediction(plus[static_cast<size_t>(k)], i0, i1, pp);
+        block_prediction(minus[static_cast<size_t>(k)], i0, i1, pm);
+        P.col(k).head(rows) = (pp - pm) / (2.0 * kStep);
+      }
+      const Eigen::VectorXd r = observed_block(i0, i1) - pb;
+      N.selfadjointView<Eigen::Lower>().rankUpdate(P.topRows(rows).transpose());
+      Ptr += P.topRows(rows).transpose() * r;
+      out += r.squaredNorm();
+    }
+    N = N.selfadjointView<Eigen::Lower>();
+    return out;
+  }
+  /// Doubles the streamed normal equations hold for `p` columns (the block
+  /// of P, the block predictions, N and Ptr): independent of the rows.
+  static long stream_storage(Eigen::Index p) {
+    return static_cast<long>(3 * kBlockPoints) * static_cast<long>(p + 5) + static_cast<long>(p * (p + 1));
+  }
 
  private:
+  struct Model {
+    kin::MachineModel located;
+    kin::ErrorMotions em;
+    Eigen::Vector3d s;
+  };
+  Model model_at(const Eigen::VectorXd& theta) const {
+    return Model{located_model(m_, theta), error_motions_from(theta), sphere_of(m_, theta)};
+  }
+  /// Weighted prediction (um) of points [i0, i1), as prediction() has them.
+  void block_prediction(const Model& md, size_t i0, size_t i1, Eigen::VectorXd& out) const {
+    out.resize(static_cast<Eigen::Index>(3 * (i1 - i0)));
+    for (size_t i = i0; i < i1; ++i)
+      out.segment<3>(static_cast<Eigen::Index>(3 * (i - i0))) =
+          kin::table_point_in_machine(md.located, md.em, joints_of(m_, pts_[i]), md.s, ctx_[i]) * 1000.0;
+    if (sw_.size() == n()) out.array() *= sw_.segment(static_cast<Eigen::Index>(3 * i0), out.size()).array();
+  }
+  /// Weighted observations (um) of points [i0, i1).
+  Eigen::VectorXd observed_block(size_t i0, size_t i1) const {
+    Eigen::VectorXd v =
+        y_.segment(static_cast<Eigen::Index>(3 * i0), static_cast<Eigen::Index>(3 * (i1 - i0))) * 1000.0;
+    if (sw_.size() == n()) v.array() *= sw_.segment(static_cast<Eigen::Index>(3 * i0), v.size()).array();
+    return v;
+  }
+  bool stream_ = false;
   Eigen::VectorXd weighted(Eigen::VectorXd v) const {
     if (sw_.size() == v.size()) v.array() *= sw_.array();
     return v;
@@ -140,8 +224,10 @@ class Problem {
 struct Fit {
   Eigen::VectorXd theta;
   double rss = 0;
-  Eigen::MatrixXd J;  // at theta, active columns
+  Eigen::MatrixXd J;  // at theta, active columns (dense fits)
+  Eigen::MatrixXd N;  // J^T J at theta (streamed fits, J then empty)
   std::vector<int> cols;
+  long storage = 0;  // doubles held for the Jacobian
 };
 
 /// Levenberg-Marquardt over `cols` from `theta0` (other entries fixed), on
@@ -172,13 +258,26 @@ Fit fit(const Problem& pr, const Eigen::VectorXd& theta0, const std::vector<int>
       return true;
     }
   };
+  // The same problem by its normal equations, streamed over blocks of rows.
+  struct Streamed : Active {
+    bool cost(const Eigen::VectorXd& x, double& c) const {
+      c = 0.5 * pr.rss(theta(x));
+      return true;
+    }
+    bool normal_equations(const Eigen::VectorXd& x, Eigen::MatrixXd& JtJ, Eigen::VectorXd& Jtr, double& c) const {
+      c = 0.5 * pr.normal(theta(x), cols, JtJ, Jtr);
+      Jtr = -Jtr;  // dr/dx = -P
+      return true;
+    }
+  };
   Fit f;
   f.cols = cols;
   f.theta = theta0;
   if (cols.empty() || max_iter <= 0) {
-    f.rss = pr.residual(f.theta).squaredNorm();
+    f.rss = pr.stream() ? pr.rss(f.theta) : pr.residual(f.theta).squaredNorm();
   } else {
     const Active problem{pr, theta0, cols};
+    const Streamed streamed{problem};
     Eigen::VectorXd x(static_cast<Eigen::Index>(cols.size()));
     for (size_t k = 0; k < cols.size(); ++k) x(static_cast<Eigen::Index>(k)) = theta0(cols[k]);
     kin::lsq::Options o;
@@ -195,11 +294,18 @@ Fit fit(const Problem& pr, const Eigen::VectorXd& theta0, const std::vector<int>
     o.converged = [](const kin::lsq::Iteration& it) {
       return it.cost_drop <= 1e-12 * std::max(it.cost, 0.5e-12) && it.scaled_step_norm < 1e-6;
     };
-    const kin::lsq::Summary sum = kin::lsq::solve(problem, x, o);
+    const kin::lsq::Summary sum = pr.stream() ? kin::lsq::solve(streamed, x, o) : kin::lsq::solve(problem, x, o);
     f.theta = problem.theta(x);
     f.rss = 2.0 * sum.final_cost;
   }
-  f.J = pr.jacobian(f.theta, cols);
+  if (pr.stream()) {
+    Eigen::VectorXd unused;
+    pr.normal(f.theta, cols, f.N, unused);
+    f.storage = Problem::stream_storage(static_cast<Eigen::Index>(cols.size()));
+  } else {
+    f.J = pr.jacobian(f.theta, cols);
+    f.storage = static_cast<long>(f.J.size());
+  }
   return f;
 }
 
@@ -280,18 +386,31 @@ std::vector<int> active_columns(const std::vector<int>& base, const std::vector<
 }
 
 /// Covariance (report units^2) of the active columns: s^2 (J^T J)^-1.
+/// A streamed fit (f.N) takes the eigen-decomposition of the scaled J^T J:
+/// the same V and squared singular values.
 Eigen::MatrixXd covariance(const Fit& f, double n) {
-  const Eigen::Index p = f.J.cols();
-  Eigen::VectorXd D = f.J.colwise().norm().transpose();
+  const bool streamed = f.J.size() == 0 && f.N.size() > 0;
+  const Eigen::Index p = streamed ? f.N.cols() : f.J.cols();
+  Eigen::VectorXd D = streamed ? Eigen::VectorXd(f.N.diagonal().cwiseMax(0.0).cwiseSqrt())
+                               : Eigen::VectorXd(f.J.colwise().norm().transpose());
   for (Eigen::Index k = 0; k < D.size(); ++k)
     if (D(k) < 1e-12) D(k) = 1.0;
-  const Eigen::MatrixXd Js = f.J * D.cwiseInverse().asDiagonal();
-  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(Js, Eigen::ComputeThinV);
-  const Eigen::VectorXd s = svd.singularValues();
+  Eigen::VectorXd s;
+  Eigen::MatrixXd V;
+  if (streamed) {
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(D.cwiseInverse().asDiagonal() * f.N *
+                                                             D.cwiseInverse().asDiagonal());
+    s = eig.eigenvalues().reverse().cwiseMax(0.0).cwiseSqrt();
+    V = eig.eigenvectors().rowwise().reverse();
+  } else {
+    const Eigen::JacobiSVD<Eigen::MatrixXd> svd(f.J * D.cwiseInverse().asDiagonal(), Eigen::ComputeThinV);
+    s = svd.singularValues();
+    V = svd.matrixV();
+  }
   Eigen::VectorXd inv2 = Eigen::VectorXd::Zero(s.size());
   for (Eigen::Index k = 0; k < s.size(); ++k)
     if (s(k) > 1e-10 * s(0)) inv2(k) = 1.0 / (s(k) * s(k));
-  const Eigen::MatrixXd Cs = svd.matrixV() * inv2.asDiagonal() * svd.matrixV().transpose();
+  const Eigen::MatrixXd Cs = V * inv2.asDiagonal() * V.transpose();
   const double s2 = n > static_cast<double>(p) ? f.rss / (n - static_cast<double>(p)) : 0.0;
   return s2 * D.cwiseInverse().asDiagonal() * Cs * D.cwiseInverse().asDiagonal();
 }
@@ -681,7 +800,7 @@ bool calibrate_once(const ProbeData& data, const kin::MachineModel& machine_nomi
     }
   }
 
-  const Problem pr(model, data, weights);
+  const Problem pr(model, data, weights, preset != nullptr && options.stream_large_fits);
   const double n = static_cast<double>(pr.n());
   rep.points = static_cast<int>(data.points.size());
   rep.observations = static_cast<int>(pr.n());
@@ -1043,6 +1162,7 @@ bool calibrate_once(const ProbeData& data, const kin::MachineModel& machine_nomi
     *chosen = Preset{base, selected, nominal_fit.theta, base_theta, cur.theta, rep.steps, rep.not_identifiable};
 
   // Report.
+  rep.fit_storage_doubles = std::max(nominal_fit.storage, cur.storage);
   const Eigen::VectorXd r_after = pr.raw_residual(cur.theta);
   rep.residual_before_um = as_points(r_before);
   rep.residual_after_um = as_points(r_after);

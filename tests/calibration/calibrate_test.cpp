@@ -521,5 +521,49 @@ TEST(Calibrate, RobustWeightsLeaveCleanDataAlone) {
     EXPECT_NEAR(param(robust, n)->value, param(plain, n)->value, 0.5 * param(plain, n)->sigma) << n;
 }
 
+TEST(Calibrate, LargeInputFitsStreamInStorageIndependentOfTheRows) {
+  // A large input's fits on every point (selection on a subsample) either
+  // hold the dense Jacobian (stream_large_fits = false, storage 3 n p) or
+  // accumulate J^T W J in blocks of rows: the same fit (to rounding), and
+  // storage that does not grow with the rows. Oracle: the dense path.
+  auto data = [](double c_step_deg) {
+    SynthSpec spec;
+    spec.effects = to_motions({{"load.sag", {8}}, {"reversal.C", {30}}});
+    spec.noise_um = kNoiseUm;
+    spec.seed = 5;
+    spec.schedule.c_step_deg = c_step_deg;
+    return synthesize(spec, machine().nominal, machine().actual);
+  };
+  const ProbeData small = data(1.0), large = data(0.4);
+  ASSERT_GT(large.points.size(), 2 * small.points.size());
+  CalibrationOptions so, dense;
+  so.selection_points = dense.selection_points = 400;
+  dense.stream_large_fits = false;
+  std::vector<Diagnostic> diags;
+  CalibrationReport s_small, d_small, s_large;
+  ASSERT_TRUE(calibrate(small, machine().nominal, so, s_small, diags));
+  ASSERT_TRUE(calibrate(small, machine().nominal, dense, d_small, diags));
+  ASSERT_TRUE(calibrate(large, machine().nominal, so, s_large, diags));
+  ASSERT_GT(s_small.selection_every, 1);
+  ASSERT_EQ(s_small.effects_added.size(), d_small.effects_added.size()) << describe(s_small);
+  for (size_t k = 0; k < d_small.effects_added.size(); ++k) {
+    const EffectResult &a = s_small.effects_added[k], &b = d_small.effects_added[k];
+    EXPECT_EQ(a.name, b.name);
+    EXPECT_NEAR(a.value, b.value, 1e-7 * (1.0 + std::abs(b.value))) << b.name;
+    EXPECT_NEAR(a.sigma, b.sigma, 1e-6 * b.sigma) << b.name;
+  }
+  for (const ParameterResult& p : d_small.parameters) {
+    ASSERT_NE(param(s_small, p.name), nullptr) << p.name;
+    EXPECT_NEAR(param(s_small, p.name)->value, p.value, 1e-7 * (1.0 + std::abs(p.value))) << p.name;
+    EXPECT_NEAR(param(s_small, p.name)->sigma, p.sigma, 1e-6 * p.sigma) << p.name;
+  }
+  EXPECT_NEAR(s_small.rms_after_um, d_small.rms_after_um, 1e-9);
+  // Storage: the dense fit holds 3 n x p; the streamed one is the same for
+  // both sizes, and below the dense one of the small input.
+  EXPECT_GE(d_small.fit_storage_doubles, 3L * static_cast<long>(small.points.size()) * 3);
+  EXPECT_EQ(s_large.fit_storage_doubles, s_small.fit_storage_doubles);
+  EXPECT_LT(s_large.fit_storage_doubles, d_small.fit_storage_doubles);
+}
+
 }  // namespace
 }  // namespace pivot::calib

@@ -249,3 +249,95 @@ TEST(LeastSquares, StrictDecreaseTakesNoStepAtTheMinimum) {
   EXPECT_EQ(x(0), 1.0);
   EXPECT_EQ(x(1), 1.0);
 }
+
+namespace {
+
+// y = a exp(-b t) + c, 203 points with a little deterministic "noise": the
+// dense problem (residual + analytic Jacobian) and the same problem giving
+// only its normal equations, accumulated in blocks of 16 rows.
+struct Decay {
+  std::vector<double> t, y;
+  Decay() {
+    for (int i = 0; i < 203; ++i) {
+      const double ti = 0.05 * i;
+      t.push_back(ti);
+      y.push_back(2.0 * std::exp(-0.7 * ti) + 0.3 + 0.01 * std::sin(7.0 * i));
+    }
+  }
+  int num_residuals() const { return static_cast<int>(t.size()); }
+  double row(const Eigen::VectorXd& x, size_t i, Eigen::RowVector3d* J) const {
+    const double e = std::exp(-x(1) * t[i]);
+    if (J) *J << e, -x(0) * t[i] * e, 1.0;
+    return x(0) * e + x(2) - y[i];
+  }
+  bool residual(const Eigen::VectorXd& x, Eigen::VectorXd& r) const {
+    for (size_t i = 0; i < t.size(); ++i) r(static_cast<Eigen::Index>(i)) = row(x, i, nullptr);
+    return true;
+  }
+  bool jacobian(const Eigen::VectorXd& x, Eigen::MatrixXd& J) const {
+    Eigen::RowVector3d g;
+    for (size_t i = 0; i < t.size(); ++i) {
+      row(x, i, &g);
+      J.row(static_cast<Eigen::Index>(i)) = g;
+    }
+    return true;
+  }
+};
+
+struct DecayNormal {
+  Decay d;
+  int num_residuals() const { return d.num_residuals(); }
+  bool cost(const Eigen::VectorXd& x, double& c) const {
+    c = 0.0;
+    for (size_t i = 0; i < d.t.size(); ++i) c += 0.5 * std::pow(d.row(x, i, nullptr), 2);
+    return true;
+  }
+  bool normal_equations(const Eigen::VectorXd& x, Eigen::MatrixXd& JtJ, Eigen::VectorXd& Jtr, double& c) const {
+    JtJ = Eigen::MatrixXd::Zero(3, 3);
+    Jtr = Eigen::VectorXd::Zero(3);
+    c = 0.0;
+    Eigen::MatrixXd Jb(16, 3);
+    Eigen::VectorXd rb(16);
+    for (size_t i0 = 0; i0 < d.t.size(); i0 += 16) {
+      const size_t i1 = std::min(d.t.size(), i0 + 16);
+      const Eigen::Index k = static_cast<Eigen::Index>(i1 - i0);
+      Eigen::RowVector3d g;
+      for (size_t i = i0; i < i1; ++i) {
+        rb(static_cast<Eigen::Index>(i - i0)) = d.row(x, i, &g);
+        Jb.row(static_cast<Eigen::Index>(i - i0)) = g;
+      }
+      JtJ += Jb.topRows(k).transpose() * Jb.topRows(k);
+      Jtr += Jb.topRows(k).transpose() * rb.head(k);
+      c += 0.5 * rb.head(k).squaredNorm();
+    }
+    return true;
+  }
+};
+
+}  // namespace
+
+TEST(LeastSquares, NormalEquationsFromACallbackMatchTheDensePath) {
+  for (const lsq::LinearSolver ls : {lsq::LinearSolver::Svd, lsq::LinearSolver::Cholesky}) {
+    for (const lsq::Method m : {lsq::Method::LevenbergMarquardt, lsq::Method::GaussNewton}) {
+      lsq::Options o;
+      o.linear_solver = ls;
+      o.method = m;
+      Eigen::VectorXd xd(3), xn(3);
+      xd << 1.0, 0.5, 0.0;
+      xn = xd;
+      std::vector<double> costs_d, costs_n;
+      o.on_iteration = [&](const lsq::Iteration& it) { costs_d.push_back(it.cost); };
+      const lsq::Summary sd = lsq::solve(Decay{}, xd, o);
+      o.on_iteration = [&](const lsq::Iteration& it) { costs_n.push_back(it.cost); };
+      const lsq::Summary sn = lsq::solve(DecayNormal{}, xn, o);
+      ASSERT_EQ(sd.termination, lsq::Termination::Converged);
+      EXPECT_EQ(sn.termination, sd.termination);
+      EXPECT_EQ(sn.iterations, sd.iterations);
+      EXPECT_NEAR(sn.final_cost, sd.final_cost, 1e-12);
+      for (Eigen::Index j = 0; j < 3; ++j) EXPECT_NEAR(xn(j), xd(j), 1e-10) << j;
+      ASSERT_EQ(costs_n.size(), costs_d.size());
+      for (size_t k = 0; k < costs_d.size(); ++k) EXPECT_NEAR(costs_n[k], costs_d[k], 1e-10 * (1.0 + costs_d[k]));
+      EXPECT_NEAR(xd(1), 0.7, 0.01);  // the generator's rate
+    }
+  }
+}

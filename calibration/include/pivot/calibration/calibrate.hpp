@@ -83,6 +83,11 @@ struct CalibrationOptions {
   /// runs on every k-th point (k = ceil(points / selection_points)) and the
   /// chosen model is fitted and reported on every point.
   size_t selection_points = 20000;
+  /// The fits on every point of such a large input accumulate the normal
+  /// equations J^T W J, J^T W r in blocks of rows (storage set by the
+  /// parameter count, not the rows) instead of holding the dense Jacobian;
+  /// false: the dense path (the one small inputs always take).
+  bool stream_large_fits = true;
 };
 
 /// A point the robust fit gave less than full weight (its smallest
@@ -197,6 +202,9 @@ struct CalibrationReport {
   /// The selection ran on every `selection_every`-th point
   /// (`selection_points` of them); 1 = on every point.
   long selection_every = 1, selection_points = 0;
+  /// Largest working storage (doubles) the fits of this run held for their
+  /// Jacobian: m x p dense, or a block of rows x p plus p x p streamed.
+  long fit_storage_doubles = 0;
 };
 
 /// Run the loop on `data` for a machine's nominal model. False with

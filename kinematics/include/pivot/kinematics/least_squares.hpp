@@ -21,6 +21,19 @@
 // (Ceres' Manifold): steps and the Jacobian's columns are then in the
 // tangent space at the current x, and x moves by plus(); jacobian(x, J) must
 // give dr/d delta at delta = 0.
+//
+// A problem too tall to hold its Jacobian (10^6 calibration rows) may
+// instead provide the normal equations, accumulated as it likes (blocks of
+// rows):
+//   bool cost(const Vector& x, double& c) const;                 // 0.5 |r(x)|^2
+//   bool normal_equations(const Vector& x, Square& JtJ, Vector& Jtr, double& c) const;
+// (J = dr/dx at x, c = 0.5 |r(x)|^2); num_residuals() still gives m (for
+// nothing but the problem's own bookkeeping), residual() and jacobian() are
+// then not called and no m-sized storage is held. The steps are the ones of
+// the dense path: Cholesky solves the same damped system; Svd takes the
+// eigen-decomposition of the scaled JtJ (its eigenvalues are the squared
+// singular values of the scaled J and its eigenvectors V), which squares
+// the condition number: for problems that are not near rank deficient.
 
 #include <Eigen/Dense>
 #include <algorithm>
@@ -138,6 +151,12 @@ auto has_plus(int)
                 std::declval<const P&>().tangent_size(std::declval<const X&>()), std::true_type{});
 template <class P, class X>
 std::false_type has_plus(...);
+template <class P, class X, class Q>
+auto has_normal(int) -> decltype(std::declval<const P&>().normal_equations(std::declval<const X&>(), std::declval<Q&>(),
+                                                                           std::declval<X&>(), std::declval<double&>()),
+                                 std::true_type{});
+template <class P, class X, class Q>
+std::false_type has_normal(...);
 }  // namespace detail
 
 /// Residual and Jacobian types for a problem of NR residuals and NX unknowns
@@ -160,6 +179,7 @@ Summary solve(const Problem& problem, typename S::Vector& x, const Options& o = 
   using Square = typename S::Square;
   constexpr bool kAnalytic = decltype(detail::has_jacobian<Problem, Vector, Jacobian>(0))::value;
   constexpr bool kManifold = decltype(detail::has_plus<Problem, Vector>(0))::value;
+  constexpr bool kNormal = decltype(detail::has_normal<Problem, Vector, Square>(0))::value;
   // x "+" delta: plain addition, or the problem's own plus().
   auto plus = [&](const Vector& at, const Vector& delta, Vector& out) {
     if constexpr (kManifold) {
@@ -173,15 +193,32 @@ Summary solve(const Problem& problem, typename S::Vector& x, const Options& o = 
   Summary s;
   Eigen::Index n = x.size();
   if constexpr (kManifold) n = problem.tangent_size(x);
-  const Eigen::Index m = problem.num_residuals();
+  const Eigen::Index m = kNormal ? 0 : problem.num_residuals();
   Residual r(m), r_try(m);
   auto eval = [&](const Vector& at, Residual& out) {
     ++s.residual_evaluations;
-    if (!problem.residual(at, out)) return false;
-    return out.allFinite();
+    if constexpr (kNormal) {
+      (void)at;
+      (void)out;
+      return false;  // not called: eval_cost() instead
+    } else {
+      if (!problem.residual(at, out)) return false;
+      return out.allFinite();
+    }
   };
-  if (!eval(x, r)) return s;
-  double cost = 0.5 * r.squaredNorm();
+  // 0.5 |r(at)|^2, into `out` (and the residual into `res` on the dense path).
+  auto eval_cost = [&](const Vector& at, Residual& res, double& out) {
+    if constexpr (kNormal) {
+      ++s.residual_evaluations;
+      return problem.cost(at, out) && std::isfinite(out);
+    } else {
+      if (!eval(at, res)) return false;
+      out = 0.5 * res.squaredNorm();
+      return true;
+    }
+  };
+  double cost = 0.0;
+  if (!eval_cost(x, r, cost)) return s;
   s.initial_cost = s.final_cost = cost;
   s.termination = Termination::MaxIterations;
   if (n == 0) {
@@ -189,10 +226,13 @@ Summary solve(const Problem& problem, typename S::Vector& x, const Options& o = 
     return s;
   }
 
-  Jacobian J(m, n);
+  Jacobian J(m, kNormal ? 0 : n);
   Residual rp(m), rm(m);
   auto jacobian = [&](const Vector& at) {
-    if constexpr (kAnalytic) {
+    if constexpr (kNormal) {
+      (void)at;
+      return true;
+    } else if constexpr (kAnalytic) {
       if (problem.jacobian(at, J)) return J.allFinite();
       return false;
     } else {
@@ -224,13 +264,34 @@ Summary solve(const Problem& problem, typename S::Vector& x, const Options& o = 
       s.termination = Termination::NoProgress;
       break;
     }
-    for (Eigen::Index j = 0; j < n; ++j) {
-      const double c = J.col(j).norm();
-      D(j) = (o.scale_columns && c > o.min_column_norm) ? c : 1.0;
+    Square JtJ(n, n);
+    Vector g(n);
+    if constexpr (kNormal) {
+      double c_lin = 0.0;
+      if (!problem.normal_equations(x, JtJ, g, c_lin) || !JtJ.allFinite() || !g.allFinite()) {
+        s.termination = Termination::NoProgress;
+        break;
+      }
+      for (Eigen::Index j = 0; j < n; ++j) {
+        const double c = std::sqrt(std::max(JtJ(j, j), 0.0));
+        D(j) = (o.scale_columns && c > o.min_column_norm) ? c : 1.0;
+      }
+      // Scaled: D^-1 JtJ D^-1, D^-1 J^T r.
+      JtJ = D.cwiseInverse().asDiagonal() * JtJ * D.cwiseInverse().asDiagonal();
+      g = D.cwiseInverse().asDiagonal() * g;
+    } else {
+      for (Eigen::Index j = 0; j < n; ++j) {
+        const double c = J.col(j).norm();
+        D(j) = (o.scale_columns && c > o.min_column_norm) ? c : 1.0;
+      }
     }
     // Scaled problem: J_s = J D^-1, z = D step.
-    const Jacobian Js = J * D.cwiseInverse().asDiagonal();
-    const Vector g = Js.transpose() * r;
+    Jacobian Js;
+    if constexpr (!kNormal) {
+      Js = J * D.cwiseInverse().asDiagonal();
+      g = Js.transpose() * r;
+      JtJ = Js.transpose() * Js;
+    }
     bool accepted = false;
     double step_norm = 0.0;
     // Svd mode works on dynamic copies (it is for calibration-sized problems,
@@ -240,8 +301,25 @@ Summary solve(const Problem& problem, typename S::Vector& x, const Options& o = 
     // values and V, with U^T r = U_R^T (Q^T r)_(0..n), and no m x n U is
     // ever formed (the Jacobi sweeps then touch n, not m, rows).
     Eigen::JacobiSVD<Eigen::MatrixXd> svd;
-    Eigen::VectorXd Utr;
-    if (o.linear_solver == LinearSolver::Svd) {
+    Eigen::VectorXd Utr, nsv;  // nsv, nV: the normal-equations path's S and V
+    Eigen::MatrixXd nV;
+    if (kNormal && o.linear_solver == LinearSolver::Svd) {
+      // JtJ_s = V S^2 V^T (descending, as the SVD's): U^T r = S^-1 V^T g.
+      const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig{Eigen::MatrixXd(JtJ)};
+      const Eigen::Index k = eig.eigenvalues().size();
+      Eigen::VectorXd sv(k);
+      Eigen::MatrixXd V(n, k);
+      for (Eigen::Index i = 0; i < k; ++i) {
+        sv(i) = std::sqrt(std::max(eig.eigenvalues()(k - 1 - i), 0.0));
+        V.col(i) = eig.eigenvectors().col(k - 1 - i);
+      }
+      const Eigen::VectorXd Vtg = V.transpose() * Eigen::VectorXd(g);
+      Utr = Eigen::VectorXd::Zero(k);
+      for (Eigen::Index i = 0; i < k; ++i)
+        if (sv(i) > 0) Utr(i) = Vtg(i) / sv(i);
+      nsv = sv;
+      nV = V;
+    } else if (o.linear_solver == LinearSolver::Svd) {
       if (Js.rows() > Js.cols()) {
         const Eigen::HouseholderQR<Eigen::MatrixXd> qr{Eigen::MatrixXd(Js)};
         const Eigen::VectorXd Qtr = qr.householderQ().adjoint() * Eigen::VectorXd(r);
@@ -253,27 +331,26 @@ Summary solve(const Problem& problem, typename S::Vector& x, const Options& o = 
         Utr = svd.matrixU().transpose() * Eigen::VectorXd(r);
       }
     }
-    const Square JtJ = Js.transpose() * Js;
-    const double s0 = o.linear_solver == LinearSolver::Svd
-                          ? (svd.singularValues().size() > 0 ? svd.singularValues()(0) : 1.0)
-                          : std::sqrt(std::max(JtJ.diagonal().maxCoeff(), 1e-300));
+    const Eigen::VectorXd& svals = kNormal ? nsv : svd.singularValues();
+    const double s0 = o.linear_solver == LinearSolver::Svd ? (svals.size() > 0 ? svals(0) : 1.0)
+                                                           : std::sqrt(std::max(JtJ.diagonal().maxCoeff(), 1e-300));
     for (int tries = 0;; ++tries) {
       if (o.max_damping_tries > 0 && tries >= o.max_damping_tries) break;
       Vector z(n);
       if (o.linear_solver == LinearSolver::Svd) {
-        const Eigen::VectorXd& sv = svd.singularValues();
+        const Eigen::VectorXd& sv = svals;
         Eigen::VectorXd w = Eigen::VectorXd::Zero(sv.size());
         for (Eigen::Index k = 0; k < sv.size(); ++k)
           if (sv(k) > o.rank_tolerance * s0) w(k) = -sv(k) / (sv(k) * sv(k) + lambda * s0 * s0) * Utr(k);
-        z = svd.matrixV() * w;
+        z = (kNormal ? nV : Eigen::MatrixXd(svd.matrixV())) * w;
       } else {
         Square A = JtJ;
         A.diagonal().array() += lambda * s0 * s0;
         z = A.ldlt().solve(-g);
       }
       step = D.cwiseInverse().asDiagonal() * z;
-      const bool ok = step.allFinite() && plus(x, step, x_try) && eval(x_try, r_try);
-      const double cost_try = ok ? 0.5 * r_try.squaredNorm() : 0.0;
+      double cost_try = 0.0;
+      const bool ok = step.allFinite() && plus(x, step, x_try) && eval_cost(x_try, r_try, cost_try);
       if (ok && (!damped || cost_try < cost || (!o.strict_decrease && cost_try == cost))) {
         const double drop = cost - cost_try;
         step_norm = step.norm();
