@@ -21,6 +21,19 @@
 // (Ceres' Manifold): steps and the Jacobian's columns are then in the
 // tangent space at the current x, and x moves by plus(); jacobian(x, J) must
 // give dr/d delta at delta = 0.
+//
+// A problem too tall to hold its Jacobian (10^6 calibration rows) may
+// instead provide the normal equations, accumulated as it likes (blocks of
+// rows):
+//   bool cost(const Vector& x, double& c) const;                 // 0.5 |r(x)|^2
+//   bool normal_equations(const Vector& x, Square& JtJ, Vector& Jtr, double& c) const;
+// (J = dr/dx at x, c = 0.5 |r(x)|^2); num_residuals() still gives m (for
+// nothing but the problem's own bookkeeping), residual() and jacobian() are
+// then not called and no m-sized storage is held. The steps are the ones of
+// the dense path: Cholesky solves the same damped system; Svd takes the
+// eigen-decomposition of the scaled JtJ (its eigenvalues are the squared
+// singular values of the scaled J and its eigenvectors V), which squares
+// the condition number: for problems that are not near rank deficient.
 
 #include <Eigen/Dense>
 #include <algorithm>
@@ -146,6 +159,12 @@ auto has_plus(int)
                 std::declval<const P&>().tangent_size(std::declval<const X&>()), std::true_type{});
 template <class P, class X>
 std::false_type has_plus(...);
+template <class P, class X, class Q>
+auto has_normal(int) -> decltype(std::declval<const P&>().normal_equations(std::declval<const X&>(), std::declval<Q&>(),
+                                                                           std::declval<X&>(), std::declval<double&>()),
+                                 std::true_type{});
+template <class P, class X, class Q>
+std::false_type has_normal(...);
 }  // namespace detail
 
 /// Residual and Jacobian types for a problem of NR residuals and NX unknowns
@@ -168,6 +187,7 @@ Summary solve(const Problem& problem, typename S::Vector& x, const Options& o = 
   using Square = typename S::Square;
   constexpr bool kAnalytic = decltype(detail::has_jacobian<Problem, Vector, Jacobian>(0))::value;
   constexpr bool kManifold = decltype(detail::has_plus<Problem, Vector>(0))::value;
+  constexpr bool kNormal = decltype(detail::has_normal<Problem, Vector, Square>(0))::value;
   // x "+" delta: plain addition, or the problem's own plus().
   auto plus = [&](const Vector& at, const Vector& delta, Vector& out) {
     if constexpr (kManifold) {
@@ -181,15 +201,32 @@ Summary solve(const Problem& problem, typename S::Vector& x, const Options& o = 
   Summary s;
   Eigen::Index n = x.size();
   if constexpr (kManifold) n = problem.tangent_size(x);
-  const Eigen::Index m = problem.num_residuals();
+  const Eigen::Index m = kNormal ? 0 : problem.num_residuals();
   Residual r(m), r_try(m);
   auto eval = [&](const Vector& at, Residual& out) {
     ++s.residual_evaluations;
-    if (!problem.residual(at, out)) return false;
-    return out.allFinite();
+    if constexpr (kNormal) {
+      (void)at;
+      (void)out;
+      return false;  // not called: eval_cost() instead
+    } else {
+      if (!problem.residual(at, out)) return false;
+      return out.allFinite();
+    }
   };
-  if (!eval(x, r)) return s;
-  double cost = 0.5 * r.squaredNorm();
+  // 0.5 |r(at)|^2, into `out` (and the residual into `res` on the dense path).
+  auto eval_cost = [&](const Vector& at, Residual& res, double& out) {
+    if constexpr (kNormal) {
+      ++s.residual_evaluations;
+      return problem.cost(at, out) && std::isfinite(out);
+    } else {
+      if (!eval(at, res)) return false;
+      out = 0.5 * res.squaredNorm();
+      return true;
+    }
+  };
+  double cost = 0.0;
+  if (!eval_cost(x, r, cost)) return s;
   s.initial_cost = s.final_cost = cost;
   s.termination = Termination::MaxIterations;
   if (n == 0) {
@@ -197,10 +234,13 @@ Summary solve(const Problem& problem, typename S::Vector& x, const Options& o = 
     return s;
   }
 
-  Jacobian J(m, n);
+  Jacobian J(m, kNormal ? 0 : n);
   Residual rp(m), rm(m);
   auto jacobian = [&](const Vector& at) {
-    if constexpr (kAnalytic) {
+    if constexpr (kNormal) {
+      (void)at;
+      return true;
+    } else if constexpr (kAnalytic) {
       if (problem.jacobian(at, J)) return J.allFinite();
       return false;
     } else {
@@ -227,20 +267,39 @@ Summary solve(const Problem& problem, typename S::Vector& x, const Options& o = 
   bool met = false;
   Vector step(n), x_try(n), D(n);
   Iteration last;
+  // The normal-equations path has no Jacobian to factor: Qr there is Cholesky.
+  const LinearSolver solver = kNormal && o.linear_solver == LinearSolver::Qr ? LinearSolver::Cholesky : o.linear_solver;
   for (int it = 0; it < o.max_iterations; ++it) {
     if (!jacobian(x)) {
       s.termination = Termination::NoProgress;
       break;
     }
-    for (Eigen::Index j = 0; j < n; ++j) {
-      const double c = J.col(j).norm();
-      D(j) = (o.scale_columns && c > o.min_column_norm) ? c : 1.0;
+    Square JtJ(n, n);
+    Vector g(n);
+    if constexpr (kNormal) {
+      double c_lin = 0.0;
+      if (!problem.normal_equations(x, JtJ, g, c_lin) || !JtJ.allFinite() || !g.allFinite()) {
+        s.termination = Termination::NoProgress;
+        break;
+      }
+      for (Eigen::Index j = 0; j < n; ++j) {
+        const double c = std::sqrt(std::max(JtJ(j, j), 0.0));
+        D(j) = (o.scale_columns && c > o.min_column_norm) ? c : 1.0;
+      }
+      // Scaled: D^-1 JtJ D^-1, D^-1 J^T r.
+      JtJ = D.cwiseInverse().asDiagonal() * JtJ * D.cwiseInverse().asDiagonal();
+      g = D.cwiseInverse().asDiagonal() * g;
+    } else {
+      for (Eigen::Index j = 0; j < n; ++j) {
+        const double c = J.col(j).norm();
+        D(j) = (o.scale_columns && c > o.min_column_norm) ? c : 1.0;
+      }
+      // Scaled problem: J_s = J D^-1, z = D step; scaled in place (J is formed
+      // again at the next iteration), so no m x n copy per iteration.
+      J = J * D.cwiseInverse().asDiagonal();
+      g = J.transpose() * r;
     }
-    // Scaled problem: J_s = J D^-1, z = D step; scaled in place (J is formed
-    // again at the next iteration), so no m x n copy per iteration.
-    J = J * D.cwiseInverse().asDiagonal();
     const Jacobian& Js = J;
-    const Vector g = Js.transpose() * r;
     bool accepted = false;
     double step_norm = 0.0;
     // Svd mode works on dynamic copies (it is for calibration-sized problems,
@@ -248,10 +307,27 @@ Summary solve(const Problem& problem, typename S::Vector& x, const Options& o = 
     // (m > n, every calibration) is first reduced by Householder QR,
     // Js = Q [R; 0], and the SVD is taken of the n x n R: the same singular
     // values and V, with U^T r = U_R^T (Q^T r)_(0..n), and no m x n U is
-    // ever formed (the Jacobi sweeps then touch n, not m, rows).
+    // ever formed (the Jacobi sweeps then touch n, not m, rows). The
+    // normal-equations path takes the eigen-decomposition of JtJ instead
+    // (the same V and squared singular values; the condition number squared).
     Eigen::JacobiSVD<Eigen::MatrixXd> svd;
-    Eigen::VectorXd Utr;
-    if (o.linear_solver == LinearSolver::Svd) {
+    Eigen::VectorXd Utr, nsv;  // nsv, nV: the normal-equations path's S and V
+    Eigen::MatrixXd nV;
+    if (kNormal && solver == LinearSolver::Svd) {
+      // JtJ_s = V S^2 V^T (descending, as the SVD's): U^T r = S^-1 V^T g.
+      const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig{Eigen::MatrixXd(JtJ)};
+      const Eigen::Index k = eig.eigenvalues().size();
+      nsv.resize(k);
+      nV.resize(n, k);
+      for (Eigen::Index i = 0; i < k; ++i) {
+        nsv(i) = std::sqrt(std::max(eig.eigenvalues()(k - 1 - i), 0.0));
+        nV.col(i) = eig.eigenvectors().col(k - 1 - i);
+      }
+      const Eigen::VectorXd Vtg = nV.transpose() * Eigen::VectorXd(g);
+      Utr = Eigen::VectorXd::Zero(k);
+      for (Eigen::Index i = 0; i < k; ++i)
+        if (nsv(i) > 0) Utr(i) = Vtg(i) / nsv(i);
+    } else if (solver == LinearSolver::Svd) {
       if (Js.rows() > Js.cols()) {
         // In place: the scaled J is not needed again in this iteration.
         const Eigen::HouseholderQR<Eigen::Ref<Eigen::MatrixXd>> qr(J);
@@ -267,22 +343,22 @@ Summary solve(const Problem& problem, typename S::Vector& x, const Options& o = 
     // Qr: the undamped step once per iteration (it does not change between
     // backtracking trials; J is intact in this mode).
     Eigen::VectorXd z_qr;
-    if (o.linear_solver == LinearSolver::Qr)
-      z_qr = Eigen::MatrixXd(Js).colPivHouseholderQr().solve(-Eigen::VectorXd(r));
-    // The normal matrix only for Cholesky and Qr (in Svd mode J now holds the QR).
-    Square JtJ(n, n);
+    if (solver == LinearSolver::Qr) z_qr = Eigen::MatrixXd(Js).colPivHouseholderQr().solve(-Eigen::VectorXd(r));
+    // The normal matrix for Cholesky and Qr (in Svd mode J now holds the QR);
+    // the normal-equations path has it already.
+    const Eigen::VectorXd& svals = kNormal ? nsv : svd.singularValues();
     double s0 = 1.0;
-    if (o.linear_solver == LinearSolver::Svd) {
-      if (svd.singularValues().size() > 0) s0 = svd.singularValues()(0);
+    if (solver == LinearSolver::Svd) {
+      if (svals.size() > 0) s0 = svals(0);
     } else {
-      JtJ = Js.transpose() * Js;
+      if (!kNormal) JtJ = Js.transpose() * Js;
       s0 = std::sqrt(std::max(JtJ.diagonal().maxCoeff(), 1e-300));
     }
     double t = 1.0;  // backtracking: fraction of the step tried
     for (int tries = 0;; ++tries) {
       if (o.max_damping_tries > 0 && tries >= o.max_damping_tries) break;
       Vector z(n);
-      if (o.linear_solver == LinearSolver::Qr) {
+      if (solver == LinearSolver::Qr) {
         if (lambda == 0.0) {
           z = z_qr;
         } else {
@@ -292,12 +368,14 @@ Summary solve(const Problem& problem, typename S::Vector& x, const Options& o = 
           b.head(m) = -Eigen::VectorXd(r);
           z = A.colPivHouseholderQr().solve(b);
         }
-      } else if (o.linear_solver == LinearSolver::Svd) {
-        const Eigen::VectorXd& sv = svd.singularValues();
-        Eigen::VectorXd w = Eigen::VectorXd::Zero(sv.size());
-        for (Eigen::Index k = 0; k < sv.size(); ++k)
-          if (sv(k) > o.rank_tolerance * s0) w(k) = -sv(k) / (sv(k) * sv(k) + lambda * s0 * s0) * Utr(k);
-        z = svd.matrixV() * w;
+      } else if (solver == LinearSolver::Svd) {
+        Eigen::VectorXd w = Eigen::VectorXd::Zero(svals.size());
+        for (Eigen::Index k = 0; k < svals.size(); ++k)
+          if (svals(k) > o.rank_tolerance * s0) w(k) = -svals(k) / (svals(k) * svals(k) + lambda * s0 * s0) * Utr(k);
+        if (kNormal)
+          z = nV * w;
+        else
+          z = svd.matrixV() * w;
       } else {
         Square A = JtJ;
         A.diagonal().array() += lambda * s0 * s0;
@@ -305,8 +383,8 @@ Summary solve(const Problem& problem, typename S::Vector& x, const Options& o = 
       }
       step = D.cwiseInverse().asDiagonal() * z;
       if (t != 1.0) step *= t;
-      const bool ok = step.allFinite() && plus(x, step, x_try) && eval(x_try, r_try);
-      const double cost_try = ok ? 0.5 * r_try.squaredNorm() : 0.0;
+      double cost_try = 0.0;
+      const bool ok = step.allFinite() && plus(x, step, x_try) && eval_cost(x_try, r_try, cost_try);
       const bool downhill = cost_try < cost || (!o.strict_decrease && cost_try == cost);
       if (ok && (damped ? downhill : (o.backtracking_tries == 0 || cost_try <= cost))) {
         const double drop = cost - cost_try;
