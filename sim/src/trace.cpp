@@ -93,8 +93,9 @@ void TraceWriter::row(const interp::Motion& m, const kin::Joints& q, double t) {
 }
 
 void TraceWriter::write_row(const RowSource& src, const kin::Joints& q, double t, const TipSample& s, double servo_t) {
-  detail::trace_row(buf_, sample_++, src, nominal_.axes, q, t, s, options_.decimals, put_fixed,
-                    [](double rad) { return rad * (180.0 / std::numbers::pi); }, options_.servo_time ? &servo_t : nullptr);
+  detail::trace_row(
+      buf_, sample_++, src, nominal_.axes, q, t, s, options_.decimals, put_fixed,
+      [](double rad) { return rad * (180.0 / std::numbers::pi); }, options_.servo_time ? &servo_t : nullptr);
   if (buf_.size() > (1u << 20)) flush();
 }
 

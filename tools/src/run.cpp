@@ -451,15 +451,15 @@ void print_run_summary(const RunRequest& rq, const interp::Controller& controlle
                        summary.max_tip_dev_mm * 1000.0,
                        std::sqrt(summary.sum_tip_dev2 / static_cast<double>(summary.motions)) * 1000.0,
                        summary.max_axis_dev_rad * 1e6);
-  if (o.servo_writer)
-    out << fmt::format(
-        "servo    {} periods of {} s ({:.3f} s), rotary Coulomb friction {} V; held at most {} rows, "
-        "{} planning windows\n",
-        o.servo_writer->periods(), o.servo_drives.period_s,
-        static_cast<double>(o.servo_writer->periods()) * o.servo_drives.period_s,
-        o.servo_options.stream.rotary_coulomb_V >= 0 ? o.servo_options.stream.rotary_coulomb_V
-                                                     : o.servo_drives.axes[3].coulomb_V,
-        o.servo_writer->max_rows_held(), o.servo_writer->max_windows_held());
+    if (o.servo_writer)
+      out << fmt::format(
+          "servo    {} periods of {} s ({:.3f} s), rotary Coulomb friction {} V; held at most {} rows, "
+          "{} planning windows\n",
+          o.servo_writer->periods(), o.servo_drives.period_s,
+          static_cast<double>(o.servo_writer->periods()) * o.servo_drives.period_s,
+          o.servo_options.stream.rotary_coulomb_V >= 0 ? o.servo_options.stream.rotary_coulomb_V
+                                                       : o.servo_drives.axes[3].coulomb_V,
+          o.servo_writer->max_rows_held(), o.servo_writer->max_windows_held());
   }
   if (rq.trace)
     out << fmt::format("trace    {} ({} samples)\n", rq.trace->string(),
@@ -520,8 +520,8 @@ int run_program(const RunRequest& rq, std::ostream& out, std::ostream& err) {
   }
   RunOutputs o(mc);
   if (rq.servo) {
-    const int code = prepare_servo(rq, mc, rm.path, !rq.setup && !rm.hybrid.config, o.servo_drives, o.servo_options,
-                                   out, err);
+    const int code =
+        prepare_servo(rq, mc, rm.path, !rq.setup && !rm.hybrid.config, o.servo_drives, o.servo_options, out, err);
     if (code != 0) return code;
   }
   if (!open_outputs(rq, mc, rm.hybrid_run, o, err)) return 1;
