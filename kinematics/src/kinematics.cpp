@@ -4,6 +4,8 @@
 #include "pivot/kinematics/units.hpp"
 
 #include <algorithm>
+#include <bit>
+#include <cstdint>
 #include <cassert>
 #include <cmath>
 #include <limits>
@@ -217,40 +219,120 @@ PoseCache::Chain PoseCache::compile(const MachineModel& m, const std::vector<int
   return c;
 }
 
-Eigen::Isometry3d PoseCache::product(const Chain& c, const Joints& q) {
+namespace {
+/// Eigen's (3.4, g++ 12 -O3, SSE2) sum of the terms of row `row` of a 3 x 3
+/// matrix product: rows 0 and 1 are evaluated together as ((x0 + x1) + x2)
+/// and the third alone as x0 + (x1 + x2) (its unrolled reduction halves the
+/// sum). An Isometry times a vector sums every row in order: t + ((x0 + x1)
+/// + x2). PoseCache follows both so that its pose is equal to
+/// kin::tool_pose's; KinematicsForward.PoseCacheGivesToolPoseExactly fails
+/// if another Eigen or compiler orders them differently.
+inline double eigen_sum(int row, double x0, double x1, double x2) { return row < 2 ? (x0 + x1) + x2 : x0 + (x1 + x2); }
+inline double eigen_apply(double t, double x0, double x1, double x2) { return t + ((x0 + x1) + x2); }
+}  // namespace
+
+/// A chain's rigid transform (A row-major); `turned` false while its
+/// rotation is still the identity (no rotary link yet), so that products
+/// with it are skipped: 1 x + 0 y + 0 z = x exactly.
+struct PoseCache::Rigid {
+  double A[3][3];
+  double t[3];
+  bool turned;
+};
+
+PoseCache::Rigid PoseCache::product(const Chain& c, const Joints& q, SinCosMemo* memo) {
   // detail::chain_product<double> and link_transform_impl<double> on the
-  // cached constants: the same operations in the same order. The Rodrigues
-  // block is written out here on purpose: calling detail::rotation_about_line
-  // instead measured +9.0 M instructions per 100k bench blocks (callgrind,
-  // 761.0 M against 752.0 M, 2026-12-25), an inlining loss on the hot path.
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  // cached constants, the same operations in the same order (Eigen's
+  // Isometry product: linear = A.R B.R, translation = A.R B.t + A.t), in
+  // plain scalars that stay in registers, less the products with the
+  // identity the chain starts with. On a table-table machine the spindle
+  // chain is then three additions and the table chain one 3 x 3 product.
+  Rigid T{{{1, 0, 0}, {0, 1, 0}, {0, 0, 1}}, {0, 0, 0}, false};
+  double(&A)[3][3] = T.A;
+  double(&t)[3] = T.t;
   for (int k = 0; k < c.count; ++k) {
     const Link& l = c.links[static_cast<size_t>(k)];
     if (!l.rotary) {
-      T.translation() += T.linear() * (l.dir * (l.sense * q(l.axis)));
+      const double s = l.sense * q(l.axis);
+      const double step[3] = {l.dir.x() * s, l.dir.y() * s, l.dir.z() * s};
+      for (int i = 0; i < 3; ++i)
+        t[i] += T.turned ? eigen_sum(i, A[i][0] * step[0], A[i][1] * step[1], A[i][2] * step[2]) : step[i];
       continue;
     }
     const double th = l.sense * q(l.axis) + l.along;
-    const double co = std::cos(th), sn = std::sin(th), v = 1.0 - co;
+    double co, sn;
+    const auto slot = static_cast<size_t>(l.axis);
+    if (memo && std::bit_cast<uint64_t>(memo->angle[slot]) == std::bit_cast<uint64_t>(th)) {  // -0 is not +0
+      co = memo->cos[slot];
+      sn = memo->sin[slot];
+    } else {
+      co = std::cos(th);
+      sn = std::sin(th);
+      if (memo) {
+        memo->angle[slot] = th;
+        memo->cos[slot] = co;
+        memo->sin[slot] = sn;
+      }
+    }
+    const double v = 1.0 - co;
     const double dx = l.dir.x(), dy = l.dir.y(), dz = l.dir.z();
-    Eigen::Isometry3d L = Eigen::Isometry3d::Identity();
-    Eigen::Matrix3d R;
-    R << co + v * dx * dx, v * dx * dy - sn * dz, v * dx * dz + sn * dy, v * dy * dx + sn * dz, co + v * dy * dy,
-        v * dy * dz - sn * dx, v * dz * dx - sn * dy, v * dz * dy + sn * dx, co + v * dz * dz;
-    L.linear() = R;
-    L.translation() = l.point - R * l.point;
-    T = T * L;
+    const double R[3][3] = {{co + v * dx * dx, v * dx * dy - sn * dz, v * dx * dz + sn * dy},
+                            {v * dy * dx + sn * dz, co + v * dy * dy, v * dy * dz - sn * dx},
+                            {v * dz * dx - sn * dy, v * dz * dy + sn * dx, co + v * dz * dz}};
+    const double p[3] = {l.point.x(), l.point.y(), l.point.z()};
+    double tl[3];
+    for (int i = 0; i < 3; ++i) tl[i] = p[i] - eigen_sum(i, R[i][0] * p[0], R[i][1] * p[1], R[i][2] * p[2]);
+    if (!T.turned) {
+      for (int i = 0; i < 3; ++i) {
+        t[i] = tl[i] + t[i];
+        for (int j = 0; j < 3; ++j) A[i][j] = R[i][j];
+      }
+      T.turned = true;
+      continue;
+    }
+    double tn[3], An[3][3];
+    for (int i = 0; i < 3; ++i) {
+      tn[i] = eigen_sum(i, A[i][0] * tl[0], A[i][1] * tl[1], A[i][2] * tl[2]) + t[i];
+      for (int j = 0; j < 3; ++j) An[i][j] = eigen_sum(i, A[i][0] * R[0][j], A[i][1] * R[1][j], A[i][2] * R[2][j]);
+    }
+    for (int i = 0; i < 3; ++i) {
+      t[i] = tn[i];
+      for (int j = 0; j < 3; ++j) A[i][j] = An[i][j];
+    }
   }
   return T;
 }
 
-ToolPose PoseCache::tool_pose(const Joints& q, double tool_length_mm) const {
-  // kin::tool_pose(model, q, L) on the cached constants.
-  const Eigen::Isometry3d T_machine_spindle = product(tool_, q);
-  const Eigen::Isometry3d T_table_machine = product(table_, q).inverse();
-  const Eigen::Vector3d tip_machine = T_machine_spindle * (-tool_length_mm * tool_unit_);
-  const Eigen::Vector3d axis_machine = T_machine_spindle.linear() * tool_direction_;
-  return ToolPose{T_table_machine * tip_machine, T_table_machine.linear() * axis_machine};
+ToolPose PoseCache::tool_pose(const Joints& q, double tool_length_mm, SinCosMemo* memo) const {
+  // kin::tool_pose(model, q, L) on the cached constants: the spindle
+  // transform applied to the tip and the tool direction (Isometry times a
+  // vector is t + R v), then the inverse of the table transform (Eigen's
+  // Isometry inverse: R^T and (-R^T) t), each sum in Eigen's order.
+  const Rigid S = product(tool_, q, memo);
+  const double tip_s[3] = {-tool_length_mm * tool_unit_.x(), -tool_length_mm * tool_unit_.y(),
+                           -tool_length_mm * tool_unit_.z()};
+  const double dir[3] = {tool_direction_.x(), tool_direction_.y(), tool_direction_.z()};
+  double tm[3], am[3];
+  for (int i = 0; i < 3; ++i) {
+    if (S.turned) {
+      tm[i] = eigen_apply(S.t[i], S.A[i][0] * tip_s[0], S.A[i][1] * tip_s[1], S.A[i][2] * tip_s[2]);
+      am[i] = eigen_sum(i, S.A[i][0] * dir[0], S.A[i][1] * dir[1], S.A[i][2] * dir[2]);
+    } else {
+      tm[i] = tip_s[i] + S.t[i];
+      am[i] = dir[i];
+    }
+  }
+  const Rigid B = product(table_, q, memo);
+  if (!B.turned)
+    return ToolPose{Eigen::Vector3d(tm[0] + -B.t[0], tm[1] + -B.t[1], tm[2] + -B.t[2]),
+                    Eigen::Vector3d(am[0], am[1], am[2])};
+  double tip[3], axis[3];
+  for (int i = 0; i < 3; ++i) {  // row i of R^T is column i of R
+    const double t_inv = eigen_sum(i, -B.A[0][i] * B.t[0], -B.A[1][i] * B.t[1], -B.A[2][i] * B.t[2]);
+    tip[i] = eigen_apply(t_inv, B.A[0][i] * tm[0], B.A[1][i] * tm[1], B.A[2][i] * tm[2]);
+    axis[i] = eigen_sum(i, B.A[0][i] * am[0], B.A[1][i] * am[1], B.A[2][i] * am[2]);
+  }
+  return ToolPose{Eigen::Vector3d(tip[0], tip[1], tip[2]), Eigen::Vector3d(axis[0], axis[1], axis[2])};
 }
 
 double place_tip(const MachineModel& m, const Eigen::Vector3d& tip_table, double tool_length_mm, Joints& q) {

@@ -16,10 +16,10 @@ constexpr double kDeg = std::numbers::pi / 180.0;
 
 // The fixed-decimal form of this writer's rows ("-0.0000" printed as
 // "0.0000", like TraceWriter, so that traces diff cleanly).
-void put(fmt::memory_buffer& b, double v, int decimals) {
+char* put(char* p, double v, int decimals) {
   const double scale = std::pow(10.0, decimals);
   if (std::abs(v) * scale < 0.5) v = 0.0;
-  fmt::format_to(std::back_inserter(b), "{:.{}f}", v, decimals);
+  return fmt::format_to(p, "{:.{}f}", v, decimals);
 }
 }  // namespace
 

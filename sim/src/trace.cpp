@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <iterator>
 #include <numbers>
@@ -11,62 +12,111 @@
 namespace pivot::sim {
 namespace {
 
-// Fixed-decimal formatting without printf: scale, round half away from zero,
-// print the integer two digits at a time into the buffer. Deterministic,
-// about 5x faster than "{:.4f}"; "-0.0000" is printed as "0.0000" so that
-// traces diff cleanly.
-void put_fixed(fmt::memory_buffer& b, double v, int decimals) {
-  static constexpr double kPow10[] = {1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12};
-  static constexpr unsigned long long kIPow10[] = {
-      1,        10,        100,        1000,           10000,           100000,          1000000,
-      10000000, 100000000, 1000000000, 10000000000ULL, 100000000000ULL, 1000000000000ULL};
-  static constexpr char kDigitPairs[] =
-      "00010203040506070809101112131415161718192021222324252627282930313233343536373839"
-      "40414243444546474849505152535455565758596061626364656667686970717273747576777879"
-      "8081828384858687888990919293949596979899";
-  const double scaled = v * kPow10[decimals];
-  if (!(std::abs(scaled) < 9.0e15)) {
-    fmt::format_to(std::back_inserter(b), "{:.{}f}", v, decimals);
-    return;
-  }
-  const long long n = std::llround(scaled);
-  char buf[32];
-  char* const end = buf + sizeof buf;
-  char* p = end;
-  const bool neg = n < 0;
-  const unsigned long long u = neg ? static_cast<unsigned long long>(-n) : static_cast<unsigned long long>(n);
-  unsigned long long ip = u / kIPow10[decimals];
-  unsigned long long fp = u % kIPow10[decimals];
-  int k = decimals;
+// The `D` decimals of `u` (an integer scaled by 10^D) written backwards
+// ending at `p`; `u` becomes the integer part.
+template <int D>
+char* fraction_backwards(char* p, unsigned long long& u) {
+  constexpr unsigned long long kScale = [] {
+    unsigned long long s = 1;
+    for (int i = 0; i < D; ++i) s *= 10;
+    return s;
+  }();
+  const unsigned long long ip = u / kScale;
+  auto fp = static_cast<uint32_t>(u - ip * kScale);
+  int k = D;
   for (; k >= 2; k -= 2) {
     p -= 2;
-    std::memcpy(p, kDigitPairs + 2 * (fp % 100), 2);
+    std::memcpy(p, detail::kDigitPairs + 2 * (fp % 100), 2);
     fp /= 100;
   }
   if (k == 1) *--p = static_cast<char>('0' + fp);
+  u = ip;
+  return p;
+}
+
+// Fixed-decimal formatting without printf: scale, round half away from zero
+// (exactly as std::llround), print the integer two digits at a time
+// backwards into a small buffer and copy it with one fixed-size move into
+// room reserved in the output. Deterministic, no division by a variable
+// and no library call on the common path; "-0.0000" is printed as "0.0000"
+// so that traces diff cleanly.
+char* put_fixed(char* out, double v, int decimals) {
+  static constexpr double kPow10[] = {1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12};
+  const double scaled = v * kPow10[decimals];
+  if (!(std::abs(scaled) < 9.0e15)) return fmt::format_to(out, "{:.{}f}", v, decimals);
+  // llround without the call: truncation is exact below 2^53, and so is
+  // the remainder (Sterbenz), so the half-way test is exact too.
+  long long n = static_cast<long long>(scaled);
+  const double rest = scaled - static_cast<double>(n);
+  if (rest >= 0.5)
+    ++n;
+  else if (rest <= -0.5)
+    --n;
+  // At most 16 digits, a point and a sign: the text is at most 18 bytes
+  // and ends at buf + kTextEnd; the copy moves a fixed kCopy bytes from its
+  // start, which stay inside buf (the output has kNumberRoom bytes of room).
+  constexpr size_t kTextEnd = 32, kCopy = 24;
+  char buf[kTextEnd + kCopy];
+  char* const end = buf + kTextEnd;
+  char* p = end;
+  const bool neg = n < 0;
+  unsigned long long u = neg ? static_cast<unsigned long long>(-n) : static_cast<unsigned long long>(n);
+  switch (decimals) {  // constant divisors: multiplications, and a 32-bit fraction
+    case 0:
+      break;
+    case 1:
+      p = fraction_backwards<1>(p, u);
+      break;
+    case 2:
+      p = fraction_backwards<2>(p, u);
+      break;
+    case 3:
+      p = fraction_backwards<3>(p, u);
+      break;
+    case 4:
+      p = fraction_backwards<4>(p, u);
+      break;
+    case 5:
+      p = fraction_backwards<5>(p, u);
+      break;
+    case 6:
+      p = fraction_backwards<6>(p, u);
+      break;
+    case 7:
+      p = fraction_backwards<7>(p, u);
+      break;
+    case 8:
+      p = fraction_backwards<8>(p, u);
+      break;
+    case 9:
+      p = fraction_backwards<9>(p, u);
+      break;
+    default: {
+      int k = decimals;
+      for (; k >= 2; k -= 2) {
+        p -= 2;
+        std::memcpy(p, detail::kDigitPairs + 2 * (u % 100), 2);
+        u /= 100;
+      }
+      if (k == 1) {
+        *--p = static_cast<char>('0' + u % 10);
+        u /= 10;
+      }
+    }
+  }
   if (decimals > 0) *--p = '.';
-  while (ip >= 100) {
-    p -= 2;
-    std::memcpy(p, kDigitPairs + 2 * (ip % 100), 2);
-    ip /= 100;
-  }
-  if (ip >= 10) {
-    p -= 2;
-    std::memcpy(p, kDigitPairs + 2 * ip, 2);
-  } else {
-    *--p = static_cast<char>('0' + ip);
-  }
+  p = detail::put_digits_backwards(p, u);
   if (neg) *--p = '-';
-  const size_t len = static_cast<size_t>(end - p), old = b.size();
-  b.resize(old + len);
-  std::memcpy(b.data() + old, p, len);
+  std::memcpy(out, p, kCopy);
+  return out + (end - p);
 }
 
 // The commanded tip is where the controller believes the tip is: FK of the
 // model it computes with in this mode (G54 pivot or P1970x page), through
 // the controller's cache of it when the motion carries one.
-TipSample commanded(const kin::MachineModel& nominal, const interp::Motion& m, const kin::Joints& q) {
-  const kin::ToolPose c = m.belief_pose ? m.belief_pose->tool_pose(q, m.tool_length_mm)
+TipSample commanded(const kin::MachineModel& nominal, const interp::Motion& m, const kin::Joints& q,
+                    kin::SinCosMemo* memo = nullptr) {
+  const kin::ToolPose c = m.belief_pose ? m.belief_pose->tool_pose(q, m.tool_length_mm, memo)
                                         : kin::tool_pose(m.belief ? *m.belief : nominal, q, m.tool_length_mm);
   return TipSample{c.tip - m.work_origin_mm, c.axis, {}, {}};
 }
@@ -79,13 +129,18 @@ void set_actual(const kin::ToolPose& a, const interp::Motion& m, TipSample& s) {
 
 // evaluate_tip with the sink's cache of the true machine.
 TipSample evaluate_cached(const kin::MachineModel& nominal, const kin::PoseCache& actual, const interp::Motion& m,
-                          const kin::Joints& q) {
-  TipSample s = commanded(nominal, m, q);
-  set_actual(actual.tool_pose(q, m.physical_tool_length_mm), m, s);
+                          const kin::Joints& q, kin::SinCosMemo& memo) {
+  TipSample s = commanded(nominal, m, q, &memo);
+  set_actual(actual.tool_pose(q, m.physical_tool_length_mm, &memo), m, s);
   return s;
 }
 
 }  // namespace
+
+std::string fixed_decimal(double v, int decimals) {
+  char buf[detail::kNumberRoom];
+  return std::string(buf, put_fixed(buf, v, decimals));
+}
 
 TipSample evaluate_tip(const kin::MachineModel& nominal, const kin::MachineModel& actual, const interp::Motion& m,
                        const kin::Joints& q) {
@@ -98,15 +153,22 @@ void actual_tip(const kin::MachineModel& actual, const interp::Motion& m, const 
   set_actual(kin::tool_pose(actual, q, m.physical_tool_length_mm), m, s);
 }
 
-void SummarySink::on_motion(const interp::Motion& m) { add(m, evaluate_cached(nominal_, actual_pose_, m, m.end)); }
+void SummarySink::on_motion(const interp::Motion& m) {
+  add(m, evaluate_cached(nominal_, actual_pose_, m, m.end, memo_));
+}
 
 void SummarySink::add(const interp::Motion& m, const TipSample& end) {
   ++motions;
   last = end;
   double d = (last.act_tip - last.cmd_tip).norm();
-  double ang = std::atan2(last.act_axis.cross(last.cmd_axis).norm(), last.act_axis.dot(last.cmd_axis));
   max_tip_dev_mm = std::max(max_tip_dev_mm, d);
-  max_axis_dev_rad = std::max(max_axis_dev_rad, ang);
+  // The angle between the (unit) axes grows with their chord, so the
+  // largest angle is that of the largest chord (atan2 only then).
+  if (const double chord2 = (last.act_axis - last.cmd_axis).squaredNorm(); chord2 > max_axis_chord2_) {
+    max_axis_chord2_ = chord2;
+    max_axis_dev_rad = std::max(
+        max_axis_dev_rad, std::atan2(last.act_axis.cross(last.cmd_axis).norm(), last.act_axis.dot(last.cmd_axis)));
+  }
   sum_tip_dev2 += d * d;
   min_tip = min_tip.cwiseMin(last.cmd_tip);
   max_tip = max_tip.cwiseMax(last.cmd_tip);
@@ -125,7 +187,7 @@ void TraceWriter::write_header(const std::string& comment) {
 }
 
 TipSample TraceWriter::row(const interp::Motion& m, const kin::Joints& q, double t) {
-  const TipSample s = evaluate_cached(nominal_, actual_pose_, m, q);
+  const TipSample s = evaluate_cached(nominal_, actual_pose_, m, q, memo_);
   write_row(RowSource{m.file, m.line, m.n_number, m.kind, motion_, m.path_mode, m.exact_stop_block}, q, t, s);
   return s;
 }

@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cstring>
 #include <iterator>
 #include <string>
 #include <string_view>
@@ -18,6 +19,46 @@
 #include "pivot/sim/trace.hpp"
 
 namespace pivot::sim::detail {
+
+inline constexpr char kDigitPairs[] =
+    "00010203040506070809101112131415161718192021222324252627282930313233343536373839"
+    "40414243444546474849505152535455565758596061626364656667686970717273747576777879"
+    "8081828384858687888990919293949596979899";
+
+/// Writes the decimal digits of `u` (at least one) backwards ending at `p`;
+/// returns the first.
+inline char* put_digits_backwards(char* p, unsigned long long u) {
+  while (u >= 100) {
+    p -= 2;
+    std::memcpy(p, kDigitPairs + 2 * (u % 100), 2);
+    u /= 100;
+  }
+  if (u >= 10) {
+    p -= 2;
+    std::memcpy(p, kDigitPairs + 2 * u, 2);
+  } else {
+    *--p = static_cast<char>('0' + u);
+  }
+  return p;
+}
+
+/// `v` in decimal at `p`, as fmt's "{}" prints an integer; returns the
+/// end. Needs room for 20 bytes.
+inline char* put_int(char* p, long long v) {
+  char digits[24];
+  char* const end = digits + sizeof digits;
+  const unsigned long long u = v < 0 ? 0ULL - static_cast<unsigned long long>(v) : static_cast<unsigned long long>(v);
+  char* d = put_digits_backwards(end, u);
+  if (v < 0) *--d = '-';
+  const size_t len = static_cast<size_t>(end - d);
+  std::memcpy(p, d, len);
+  return p + len;
+}
+
+/// Room a row writer's `put(p, value, decimals)` may use for one number:
+/// the longest fixed form of a finite double (309 integer digits, a sign, a
+/// point and 12 decimals) with margin.
+inline constexpr size_t kNumberRoom = 352;
 
 /// The column header; `servo_time`: the `servo_t_s` column of `pivot run --servo`.
 inline void trace_header(fmt::memory_buffer& buf, const std::vector<kin::Axis>& axes, const std::string& comment,
@@ -42,38 +83,54 @@ inline void trace_tag(fmt::memory_buffer& buf, const interp::Motion& m, const st
 /// One row: sample, source, n, kind, time, the axes (rotaries in degrees,
 /// `to_deg(rad)`), the tips (`decimals`) and axes (`decimals` + 4, at most
 /// 12), motion, and (`servo_t`, when given) the servo time (at least 6
-/// decimals).
+/// decimals). The row is written through a cursor into room reserved once
+/// (`put(p, value, decimals)` returns the end of what it wrote, at most
+/// kNumberRoom bytes), then the buffer is cut to what was written.
 template <typename Put, typename ToDeg>
 void trace_row(fmt::memory_buffer& buf, long sample, const RowSource& m, const std::vector<kin::Axis>& axes,
                const kin::Joints& q, double t, const TipSample& s, int decimals, Put put, ToDeg to_deg,
                const double* servo_t = nullptr) {
-  auto it = std::back_inserter(buf);
-  fmt::format_to(it, "{},{}:{},", sample, m.file ? *m.file : std::string_view("?"), m.line);
-  if (m.n_number >= 0) fmt::format_to(it, "{}", m.n_number);
-  buf.push_back(',');
-  buf.append(std::string_view(interp::motion_kind_label(m.kind, m.path_mode, m.exact_stop_block)));
-  buf.push_back(',');
-  put(buf, t, decimals);
+  const std::string_view file = m.file ? std::string_view(*m.file) : std::string_view("?");
+  const std::string_view kind = interp::motion_kind_label(m.kind, m.path_mode, m.exact_stop_block);
+  const size_t numbers = static_cast<size_t>(q.size()) + 14;  // time, axes, 12 tip/axis values, servo time
+  const size_t old = buf.size();
+  buf.resize(old + file.size() + kind.size() + 4 * 24 + 8 + numbers * (kNumberRoom + 1));
+  char* const start = buf.data() + old;
+  char* p = put_int(start, sample);
+  *p++ = ',';
+  std::memcpy(p, file.data(), file.size());
+  p += file.size();
+  *p++ = ':';
+  p = put_int(p, m.line);
+  *p++ = ',';
+  if (m.n_number >= 0) p = put_int(p, m.n_number);
+  *p++ = ',';
+  std::memcpy(p, kind.data(), kind.size());
+  p += kind.size();
+  *p++ = ',';
+  p = put(p, t, decimals);
   for (int i = 0; i < q.size(); ++i) {
     double v = q(i);
     if (axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary) v = to_deg(v);
-    buf.push_back(',');
-    put(buf, v, decimals);
+    *p++ = ',';
+    p = put(p, v, decimals);
   }
   const int axis_decimals = std::min(decimals + 4, 12);
   for (const Eigen::Vector3d* v : {&s.cmd_tip, &s.cmd_axis, &s.act_tip, &s.act_axis}) {
     const int dec = (v == &s.cmd_tip || v == &s.act_tip) ? decimals : axis_decimals;
     for (int k = 0; k < 3; ++k) {
-      buf.push_back(',');
-      put(buf, (*v)(k), dec);
+      *p++ = ',';
+      p = put(p, (*v)(k), dec);
     }
   }
-  fmt::format_to(it, ",{}", m.motion);
+  *p++ = ',';
+  p = put_int(p, m.motion);
   if (servo_t) {
-    buf.push_back(',');
-    put(buf, *servo_t, std::max(decimals, 6));
+    *p++ = ',';
+    p = put(p, *servo_t, std::max(decimals, 6));
   }
-  buf.push_back('\n');
+  *p++ = '\n';
+  buf.resize(old + static_cast<size_t>(p - start));
 }
 
 }  // namespace pivot::sim::detail

@@ -574,6 +574,44 @@ TEST(KinematicsForward, PoseCacheGivesToolPoseExactly) {
   }
 }
 
+// A SinCosMemo shared by the caches of two models at the same joints, and
+// kept across samples, leaves every pose equal to kin::tool_pose: the
+// nominal model and an error model with zero-position errors (different
+// angles, so misses) and without them (equal angles, so hits), samples that
+// repeat a rotary position, and both signs of a zero angle.
+TEST(KinematicsForward, SharedSinCosMemoKeepsEveryPoseExact) {
+  const MachineModel nominal = science_bc();
+  MachineModel offset = nominal;  // the true C line shifted: the same angles as nominal
+  offset.axes[4].errors = LocationErrors{Eigen::Vector3d(0.004, -0.006, 0.0), Eigen::Vector3d::Zero()};
+  MachineModel zero_error = nominal;  // EB0B / EC0C: other angles than nominal
+  zero_error.axes[3].errors = LocationErrors{Eigen::Vector3d::Zero(), Eigen::Vector3d(0.0, 3e-4, 0.0)};
+  zero_error.axes[4].errors = LocationErrors{Eigen::Vector3d(0.01, 0.0, 0.0), Eigen::Vector3d(1e-4, 0.0, -2e-4)};
+  const std::uint64_t seed = test_seed();
+  PIVOT_TRACE_SEED(seed);
+  Random rng(seed);
+  for (const MachineModel* second : {&offset, &zero_error}) {
+    SCOPED_TRACE(second == &offset ? "same angles" : "zero-position errors");
+    const PoseCache a(nominal), b(*second);
+    SinCosMemo memo;
+    Joints q = random_joints(rng);
+    for (int k = 0; k < 400; ++k) {
+      if (k % 3 == 0) q = random_joints(rng);         // everything moves
+      if (k % 3 == 1) q(0) = rng.uniform(-200, 200);  // the rotaries stay: the memo hits
+      if (k % 7 == 0) q(3) = k % 2 ? 0.0 : -0.0;      // B at +0 and -0
+      const double length = rng.uniform(0, 300);
+      for (const auto& [cache, model] : {std::pair{&a, &nominal}, std::pair{&b, second}}) {
+        const ToolPose want = tool_pose(*model, q, length);
+        const ToolPose got = cache->tool_pose(q, length, &memo);
+        for (int i = 0; i < 3; ++i) {
+          ASSERT_EQ(std::signbit(got.tip(i)), std::signbit(want.tip(i))) << "k " << k;
+          ASSERT_EQ(got.tip(i), want.tip(i)) << "k " << k << " i " << i;
+          ASSERT_EQ(got.axis(i), want.axis(i)) << "k " << k << " i " << i;
+        }
+      }
+    }
+  }
+}
+
 // The numeric inverse runs on the shared least-squares solver with fixed
 // sizes (lsq::Sizes<6, Dynamic, 6, kMaxAxes>): no heap, as the forward path.
 TEST(KinematicsInverse, NumericInverseDoesNotAllocate) {

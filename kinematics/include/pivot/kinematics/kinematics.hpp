@@ -3,6 +3,7 @@
 // no allocation on the forward path.
 
 #include <array>
+#include <limits>
 
 #include "pivot/kinematics/model.hpp"
 
@@ -47,11 +48,27 @@ ToolPose tool_pose(const MachineModel& m, const Joints& q, double tool_length_mm
 /// call (the sim sinks evaluate two models at every block end). The cache
 /// copies what it needs and does not follow later changes of the model:
 /// build it again when the model changes. No allocation.
+/// The last cos and sin a PoseCache computed for each rotary axis, keyed
+/// by the angle itself (its bits): the same angle gives the stored values, which are
+/// what std::cos / std::sin return for it, so the pose is unchanged. Share
+/// one between the caches of two models evaluated at the same joints (the
+/// controller's belief and the true machine have the same angles when their
+/// zero-position errors are equal) and across samples that keep a rotary
+/// still. One per thread of evaluation.
+struct SinCosMemo {
+  std::array<double, kMaxAxes> angle, cos, sin;
+  SinCosMemo() {  // a NaN angle has a NaN cos and sin, so a hit on the initial NaN is still right
+    angle.fill(std::numeric_limits<double>::quiet_NaN());
+    cos.fill(std::numeric_limits<double>::quiet_NaN());
+    sin.fill(std::numeric_limits<double>::quiet_NaN());
+  }
+};
+
 class PoseCache {
  public:
   PoseCache() = default;
   explicit PoseCache(const MachineModel& m);
-  ToolPose tool_pose(const Joints& q, double tool_length_mm) const;
+  ToolPose tool_pose(const Joints& q, double tool_length_mm, SinCosMemo* memo = nullptr) const;
 
  private:
   struct Link {
@@ -66,8 +83,9 @@ class PoseCache {
     std::array<Link, kMaxAxes> links{};
     int count = 0;
   };
+  struct Rigid;  // a chain's rigid transform (kinematics.cpp)
   static Chain compile(const MachineModel& m, const std::vector<int>& chain);
-  static Eigen::Isometry3d product(const Chain& c, const Joints& q);
+  static Rigid product(const Chain& c, const Joints& q, SinCosMemo* memo);
   Chain tool_, table_;
   Eigen::Vector3d tool_direction_ = Eigen::Vector3d::UnitZ(), tool_unit_ = Eigen::Vector3d::UnitZ();
 };

@@ -40,6 +40,11 @@ class TextSink {
 struct TipSample {
   Eigen::Vector3d cmd_tip, cmd_axis, act_tip, act_axis;
 };
+/// A trace value as the trace prints it (docs/trace.md): `v` scaled by
+/// 10^decimals (0-12), rounded half away from zero, with `decimals` digits
+/// after the point; never "-0.000". What TraceWriter writes for each value.
+std::string fixed_decimal(double v, int decimals);
+
 /// The commanded tip is FK of the model the controller computes with for
 /// `m` (m.belief, else `nominal`); the actual tip FK of the true machine.
 TipSample evaluate_tip(const kin::MachineModel& nominal, const kin::MachineModel& actual, const interp::Motion& m,
@@ -88,6 +93,11 @@ class SummarySink : public interp::MotionSink {
   const kin::MachineModel& nominal_;
   const kin::MachineModel& actual_;
   kin::PoseCache actual_pose_;
+  kin::SinCosMemo memo_;  // shared by the belief's and the true machine's evaluation
+  /// |act_axis - cmd_axis|^2 of the motion that set max_axis_dev_rad: the
+  /// chord grows with the angle, so the angle's atan2 is taken only for a
+  /// new largest chord.
+  double max_axis_chord2_ = 0.0;
 };
 
 struct TraceOptions {
@@ -130,6 +140,7 @@ class TraceWriter : public interp::MotionSink {
   const kin::MachineModel& nominal_;
   const kin::MachineModel& actual_;
   kin::PoseCache actual_pose_;
+  kin::SinCosMemo memo_;  // shared by the belief's and the true machine's evaluation
   TraceOptions options_;
   TextSink& out_;
   interp::MotionSink* next_;
