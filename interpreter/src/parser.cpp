@@ -32,12 +32,12 @@ class Lexer {
   bool at_end() const { return i_ >= s_.size(); }
   char peek(size_t k = 0) const { return i_ + k < s_.size() ? s_[i_ + k] : '\0'; }
   int col() const { return static_cast<int>(i_) + 1; }
-  // Inline fast path: most calls stand on a letter or digit already.
+  // Inline fast path: blanks are stepped over here; only a comment calls out.
   [[gnu::always_inline]] void skip_blanks() {
-    if (i_ < s_.size() && s_[i_] != ' ' && s_[i_] != '\t' && s_[i_] != '(') return;
-    skip_blanks_slow();
+    while (i_ < s_.size() && (s_[i_] == ' ' || s_[i_] == '\t')) ++i_;
+    if (i_ < s_.size() && s_[i_] == '(') skip_blanks_slow();
   }
-  void skip_blanks_slow() {
+  [[gnu::noinline]] void skip_blanks_slow() {
     while (i_ < s_.size()) {
       char c = s_[i_];
       if (c == ' ' || c == '\t') {
@@ -62,7 +62,8 @@ class Lexer {
   size_t keyword_or(const char* full, const char* abbr) const {
     return keyword(full) ? std::strlen(full) : keyword(abbr) ? 2 : 0;
   }
-  bool error(int column, const char* code, std::string msg) {
+  // Out of line and cold: the message strings are built only on the way to an alarm.
+  [[gnu::cold, gnu::noinline]] bool error(int column, const char* code, std::string msg) {
     if (!failed_)
       diags_.push_back(Diagnostic{SourceLocation{file_, line_, column}, std::move(msg), code, Severity::Error});
     failed_ = true;
@@ -72,6 +73,7 @@ class Lexer {
 
   // --- pieces --------------------------------------------------------------
   bool number(double& value, bool& has_decimal, bool allow_sign);
+  [[gnu::cold, gnu::noinline]] bool number_error(size_t start, size_t stop, int digits);
   bool integer(long& value, int max_digits);
   /// The address at the cursor (O, N, ':') and its number of up to 8 digits.
   bool address_number(long& out) {
@@ -83,6 +85,7 @@ class Lexer {
     return true;
   }
   bool word(char letter, int column);
+  bool plain_words();
   bool statement();
   bool dprnt();
   bool assignment(int32_t& lhs, int32_t& rhs);
@@ -168,46 +171,72 @@ bool Lexer::integer(long& value, int max_digits) {
   return true;
 }
 
-bool Lexer::number(double& value, bool& has_decimal, bool allow_sign) {
-  skip_blanks();
-  const size_t start = i_;
-  const int start_col = col();
-  // One pass: scan and accumulate the mantissa together (integer digits,
-  // then the fraction's); past 19 digits the mantissa wraps, but more than
-  // 15 digits is an alarm below anyway.
-  const char* p = s_.data() + i_;
-  const char* const end = s_.data() + s_.size();
+// A decimal literal: sign (if allowed), digits, '.', digits. `value` is
+// set only for 1 to 15 digits (the others are alarms).
+struct Literal {
+  double value = 0.0;
+  int digits = 0;
+  bool has_decimal = false;
+};
+
+// Decimal digits from `p` on, accumulated into `mant`; the end of the run.
+// Past 19 digits the mantissa wraps, but more than 15 digits is an alarm anyway.
+[[gnu::always_inline]] inline const char* digit_run(const char* p, const char* end, uint64_t& mant) {
+  for (unsigned d; p < end && (d = static_cast<unsigned>(static_cast<unsigned char>(*p)) - '0') <= 9; ++p)
+    mant = mant * 10 + d;
+  return p;
+}
+
+// One pass over the literal at `p`: scan and accumulate the mantissa
+// together (integer digits, then the fraction's); the end of the literal.
+[[gnu::always_inline]] inline const char* scan_literal(const char* p, const char* end, bool allow_sign, Literal& lit) {
   bool neg = false;
   if (allow_sign && p < end && (*p == '+' || *p == '-')) neg = *p++ == '-';
   uint64_t mant = 0;
   const char* const int_start = p;
-  for (unsigned d; p < end && (d = static_cast<unsigned>(static_cast<unsigned char>(*p)) - '0') <= 9; ++p)
-    mant = mant * 10 + d;
+  p = digit_run(p, end, mant);
   int digits = static_cast<int>(p - int_start), frac = 0;
   const bool dot = p < end && *p == '.';
   if (dot) {
     const char* const frac_start = ++p;
-    for (unsigned d; p < end && (d = static_cast<unsigned>(static_cast<unsigned char>(*p)) - '0') <= 9; ++p)
-      mant = mant * 10 + d;
+    p = digit_run(p, end, mant);
     frac = static_cast<int>(p - frac_start);
     digits += frac;
   }
-  has_decimal = dot;
+  lit.digits = digits;
+  lit.has_decimal = dot;
+  if (digits > 0 && digits <= kMaxDigits) [[likely]] {
+    // At most 15 digits: the mantissa is exact in a double and one division
+    // by an exact power of ten is correctly rounded, so this equals strtod
+    // (and std::from_chars), at a fraction of their cost.
+    static constexpr double kPow10[] = {1e0, 1e1, 1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
+                                        1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15};
+    const double v = static_cast<double>(mant) / kPow10[frac];
+    lit.value = neg ? -v : v;
+  }
+  return p;
+}
+
+bool Lexer::number(double& value, bool& has_decimal, bool allow_sign) {
+  skip_blanks();
+  const char* const base = s_.data();
+  Literal lit;
+  const size_t stop = static_cast<size_t>(scan_literal(base + i_, base + s_.size(), allow_sign, lit) - base);
+  has_decimal = lit.has_decimal;
+  if (lit.digits == 0 || lit.digits > kMaxDigits) return number_error(i_, stop, lit.digits);
+  i_ = stop;
+  value = lit.value;
+  return true;
+}
+
+bool Lexer::number_error(size_t start, size_t stop, int digits) {
+  const int start_col = static_cast<int>(start) + 1;
   if (digits == 0) {
     i_ = start;
     return error(start_col, alarm::kNoDataAfterAddress, "expected a number");
   }
-  i_ = static_cast<size_t>(p - s_.data());
-  if (digits > kMaxDigits)
-    return error(start_col, alarm::kTooManyDigits, "too many digits (at most " + std::to_string(kMaxDigits) + ")");
-  // At most 15 digits: the mantissa is exact in a double and one division
-  // by an exact power of ten is correctly rounded, so this equals strtod
-  // (and std::from_chars), at a fraction of their cost.
-  static constexpr double kPow10[] = {1e0, 1e1, 1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
-                                      1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15};
-  const double v = static_cast<double>(mant) / kPow10[frac];
-  value = neg ? -v : v;
-  return true;
+  i_ = stop;
+  return error(start_col, alarm::kTooManyDigits, "too many digits (at most " + std::to_string(kMaxDigits) + ")");
 }
 
 bool Lexer::variable(int32_t& out) {
@@ -622,6 +651,38 @@ bool Lexer::word(char letter, int column) {
   return true;
 }
 
+// The hot path, nearly every word of a CAM program: blanks, then an address
+// letter (not O or N, not the start of a two-letter word) with a literal
+// right after it, read on local pointers. Stops at anything else
+// with the cursor there; run() reads that the general way (word() would
+// read these words the same).
+bool Lexer::plain_words() {
+  const char* const base = s_.data();
+  const char* const end = base + s_.size();
+  const char* p = base + i_;
+  Word w;
+  for (;;) {
+    while (p < end && (*p == ' ' || *p == '\t')) ++p;
+    if (end - p < 2 || !is_alpha(*p) || is_alpha(p[1])) break;
+    const char u = up(*p), c0 = p[1], c1 = end - p > 2 ? p[2] : '\0';
+    if (u == 'O' || u == 'N') break;
+    if (!(is_digit(c0) || c0 == '.' || ((c0 == '-' || c0 == '+') && (is_digit(c1) || c1 == '.')))) break;
+    Literal lit;
+    const char* const q = scan_literal(p + 1, end, true, lit);
+    if (lit.digits == 0 || lit.digits > kMaxDigits)
+      return number_error(static_cast<size_t>(p + 1 - base), static_cast<size_t>(q - base), lit.digits);
+    w.letter = u;
+    w.has_decimal = lit.has_decimal;
+    w.literal = lit.value;
+    w.column = static_cast<int32_t>(p - base) + 1;
+    w.end_column = static_cast<int32_t>(q - base) + 1;
+    b_.words.push_back(w);
+    p = q;
+  }
+  i_ = static_cast<size_t>(p - base);
+  return true;
+}
+
 bool Lexer::run() {
   b_.line = line_;
   skip_blanks();
@@ -641,6 +702,7 @@ bool Lexer::run() {
   }
   bool statement_done = false;
   for (;;) {
+    if (!statement_done && !plain_words()) return false;
     skip_blanks();
     if (failed_) return false;
     if (at_end()) break;
