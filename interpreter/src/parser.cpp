@@ -2,7 +2,10 @@
 // parses plain words without touching the expression arena, and nothing here
 // allocates once the Block's buffers have grown.
 
+#include <bit>
 #include <cctype>
+#include <cstddef>
+#include <cstdint>
 #include <cstring>
 
 #include "pivot/interp/alarms.hpp"
@@ -187,22 +190,97 @@ struct Literal {
   return p;
 }
 
-// One pass over the literal at `p`: scan and accumulate the mantissa
-// together (integer digits, then the fraction's); the end of the literal.
-[[gnu::always_inline]] inline const char* scan_literal(const char* p, const char* end, bool allow_sign, Literal& lit) {
+// Eight bytes at a time (SWAR), little-endian: byte k of a word is the
+// character at p + k.
+constexpr uint64_t kBytes(uint8_t b) { return 0x0101010101010101ULL * b; }
+
+// Bit 7 of every byte of `x` that is not an ASCII digit.
+inline uint64_t non_digits(uint64_t x) {
+  const uint64_t lo = x & kBytes(0x7F);  // no byte carries into the next below
+  return (~(lo + kBytes(0x80 - '0')) | (lo + kBytes(0x80 - '9' - 1)) | x) & kBytes(0x80);
+}
+
+// The value of the first n (0..8) bytes of `x`, which are digits.
+inline uint64_t digits_value(uint64_t x, int n) {
+  uint64_t d = x - kBytes('0');  // exact in bytes 0..n-1 (no borrow reaches them)
+  const int shift = 4 * (8 - n);
+  d = (d << shift) << shift;  // the digits to the top, zeros (leading) below; n = 0: 0
+  d = (d * 10 + (d >> 8)) & 0x00FF00FF00FF00FFULL;
+  d = (d * 100 + (d >> 16)) & 0x0000FFFF0000FFFFULL;
+  return (d * 10000 + (d >> 32)) & 0xFFFFFFFFULL;
+}
+
+// The fast path of scan_literal(), when the text from `begin` has at least
+// 8 bytes: the digits, '.' and digits among the 8 bytes at `p` (the bytes
+// past `end` read as 0) into `mant`, `int_digits`, `frac` and `dot`; `stop`
+// past them. `complete`: the literal ends there; else all 8 bytes were part
+// of it and the caller reads on byte by byte. False: nothing read.
+inline bool literal8(const char* p, const char* begin, const char* end, uint64_t& mant, int& int_digits, int& frac,
+                     bool& dot, const char*& stop, bool& complete) {
+  if constexpr (std::endian::native != std::endian::little) return false;
+  uint64_t x;
+  const std::ptrdiff_t avail = end - p;
+  if (avail >= 8) {
+    std::memcpy(&x, p, 8);
+  } else {
+    if (avail <= 0 || end - begin < 8) return false;
+    std::memcpy(&x, end - 8, 8);  // the text's last 8 bytes: shift p's to the bottom
+    x >>= 8 * (8 - avail);
+  }
+  const uint64_t nd = non_digits(x);
+  const int n1 = std::countr_zero(nd) >> 3;  // integer digits
+  if (n1 == 8) {
+    mant = digits_value(x, 8);
+    int_digits = 8;
+    stop = p + 8;
+    complete = false;
+    return true;
+  }
+  dot = ((x >> (8 * n1)) & 0xFF) == '.';
+  if (!dot) {
+    int_digits = n1;
+    mant = digits_value(x, n1);
+    stop = p + n1;
+    complete = true;
+    return true;
+  }
+  const int n2 = std::countr_zero(nd & (nd - 1)) >> 3;        // the first non-digit after the '.'
+  const uint64_t below = (1ULL << (8 * n1)) - 1;              // n1 <= 7
+  const uint64_t joined = (x & below) | ((x >> 8) & ~below);  // the '.' taken out
+  int_digits = n1;
+  frac = n2 - 1 - n1;
+  mant = digits_value(joined, n2 - 1);
+  stop = p + n2;
+  complete = n2 < 8;
+  return true;
+}
+
+// One pass over the literal at `p` (text from `begin`): scan and
+// accumulate the mantissa together (integer digits, then the fraction's);
+// the end of the literal.
+[[gnu::always_inline]] inline const char* scan_literal(const char* p, const char* begin, const char* end,
+                                                       bool allow_sign, Literal& lit) {
   bool neg = false;
   if (allow_sign && p < end && (*p == '+' || *p == '-')) neg = *p++ == '-';
   uint64_t mant = 0;
-  const char* const int_start = p;
-  p = digit_run(p, end, mant);
-  int digits = static_cast<int>(p - int_start), frac = 0;
-  const bool dot = p < end && *p == '.';
-  if (dot) {
-    const char* const frac_start = ++p;
-    p = digit_run(p, end, mant);
-    frac = static_cast<int>(p - frac_start);
-    digits += frac;
+  int int_digits = 0, frac = 0;
+  bool dot = false, complete = false;
+  if (!literal8(p, begin, end, mant, int_digits, frac, dot, p, complete)) mant = 0;
+  if (!complete) {  // on byte by byte, after the 8 bytes read or from the start
+    if (!dot) {
+      const char* const int_start = p;
+      p = digit_run(p, end, mant);
+      int_digits += static_cast<int>(p - int_start);
+      dot = p < end && *p == '.';
+      p += dot;
+    }
+    if (dot) {
+      const char* const frac_start = p;
+      p = digit_run(p, end, mant);
+      frac += static_cast<int>(p - frac_start);
+    }
   }
+  const int digits = int_digits + frac;
   lit.digits = digits;
   lit.has_decimal = dot;
   if (digits > 0 && digits <= kMaxDigits) [[likely]] {
@@ -221,7 +299,7 @@ bool Lexer::number(double& value, bool& has_decimal, bool allow_sign) {
   skip_blanks();
   const char* const base = s_.data();
   Literal lit;
-  const size_t stop = static_cast<size_t>(scan_literal(base + i_, base + s_.size(), allow_sign, lit) - base);
+  const size_t stop = static_cast<size_t>(scan_literal(base + i_, base, base + s_.size(), allow_sign, lit) - base);
   has_decimal = lit.has_decimal;
   if (lit.digits == 0 || lit.digits > kMaxDigits) return number_error(i_, stop, lit.digits);
   i_ = stop;
@@ -668,7 +746,7 @@ bool Lexer::plain_words() {
     if (u == 'O' || u == 'N') break;
     if (!(is_digit(c0) || c0 == '.' || ((c0 == '-' || c0 == '+') && (is_digit(c1) || c1 == '.')))) break;
     Literal lit;
-    const char* const q = scan_literal(p + 1, end, true, lit);
+    const char* const q = scan_literal(p + 1, base, end, true, lit);
     if (lit.digits == 0 || lit.digits > kMaxDigits)
       return number_error(static_cast<size_t>(p + 1 - base), static_cast<size_t>(q - base), lit.digits);
     w.letter = u;
