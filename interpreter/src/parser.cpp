@@ -2,6 +2,7 @@
 // parses plain words without touching the expression arena, and nothing here
 // allocates once the Block's buffers have grown.
 
+#include <array>
 #include <bit>
 #include <cctype>
 #include <cstddef>
@@ -19,9 +20,30 @@ constexpr int kMaxDigits = 15;       // significant digits in one literal
 constexpr size_t kMaxNodes = 512;    // expression nodes per block (bounds evaluation depth)
 constexpr int kMaxNesting = 64;      // unary signs / '#' indirections in a row
 
-inline char up(char c) { return (c >= 'a' && c <= 'z') ? static_cast<char>(c - 32) : c; }
-inline bool is_digit(char c) { return c >= '0' && c <= '9'; }
-inline bool is_alpha(char c) { return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z'); }
+constexpr char up(char c) { return (c >= 'a' && c <= 'z') ? static_cast<char>(c - 32) : c; }
+constexpr bool is_digit(char c) { return c >= '0' && c <= '9'; }
+constexpr bool is_alpha(char c) { return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z'); }
+
+// Character classes of the plain-word hot path (plain_words()), one table look-up each.
+enum : uint8_t {
+  kBlank = 1,        // ' ' '\t'
+  kLetter = 2,       // A-Z a-z
+  kWordLetter = 4,   // a letter other than O and N (those start a program or sequence number)
+  kLiteralHead = 8,  // a digit or '.'
+  kSign = 16         // '+' '-'
+};
+constexpr std::array<uint8_t, 256> kClass = [] {
+  std::array<uint8_t, 256> t{};
+  for (int c = 0; c < 256; ++c) {
+    const char ch = static_cast<char>(c);
+    if (ch == ' ' || ch == '\t') t[c] |= kBlank;
+    if (is_alpha(ch)) t[c] |= up(ch) == 'O' || up(ch) == 'N' ? kLetter : kLetter | kWordLetter;
+    if (is_digit(ch) || ch == '.') t[c] |= kLiteralHead;
+    if (ch == '+' || ch == '-') t[c] |= kSign;
+  }
+  return t;
+}();
+inline uint8_t char_class(char c) { return kClass[static_cast<unsigned char>(c)]; }
 
 class Lexer {
  public:
@@ -740,11 +762,12 @@ bool Lexer::plain_words() {
   const char* p = base + i_;
   Word w;
   for (;;) {
-    while (p < end && (*p == ' ' || *p == '\t')) ++p;
-    if (end - p < 2 || !is_alpha(*p) || is_alpha(p[1])) break;
-    const char u = up(*p), c0 = p[1], c1 = end - p > 2 ? p[2] : '\0';
-    if (u == 'O' || u == 'N') break;
-    if (!(is_digit(c0) || c0 == '.' || ((c0 == '-' || c0 == '+') && (is_digit(c1) || c1 == '.')))) break;
+    while (p < end && (char_class(*p) & kBlank)) ++p;
+    if (end - p < 2) break;
+    const uint8_t letter = char_class(p[0]), next = char_class(p[1]);
+    if (!(letter & kWordLetter) || (next & kLetter)) break;
+    if (!(next & kLiteralHead) && !((next & kSign) && end - p > 2 && (char_class(p[2]) & kLiteralHead))) break;
+    const char u = up(*p);
     Literal lit;
     const char* const q = scan_literal(p + 1, base, end, true, lit);
     if (lit.digits == 0 || lit.digits > kMaxDigits)
