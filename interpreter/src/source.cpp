@@ -45,7 +45,7 @@ void LineReader::seek(SourcePosition p) {
   }
   offset_ = p.offset;
   line_ = p.line;
-  lf_at_ = kNoLf;
+  lf_at_ = cr_at_ = kNoLf;
 }
 
 bool LineReader::fill() {
@@ -68,9 +68,9 @@ bool LineReader::fill() {
 }
 
 // A block ends at LF, CR or CR LF (Fanuc reads LF, CR and EOB alike; a file
-// from an old control may use CR alone). The position of the next LF in the
-// buffer is remembered, so that a CR-only file is not scanned again for LF
-// once per line.
+// from an old control may use CR alone). The positions of the next LF and of
+// the next CR in the buffer are remembered, so that a CR-only file is not
+// scanned again for LF once per line, nor an LF-only file for CR.
 LineReader::Status LineReader::next(std::string_view& line) {
   if (fd_ < 0) return Status::IoError;
   for (;;) {
@@ -80,8 +80,12 @@ LineReader::Status LineReader::next(std::string_view& line) {
       const char* p = static_cast<const char*>(std::memchr(start, '\n', end_ - begin_));
       lf_at_ = p ? static_cast<size_t>(p - buf) : end_;
     }
+    if (cr_at_ < begin_ || cr_at_ > end_) {
+      const char* p = static_cast<const char*>(std::memchr(start, '\r', end_ - begin_));
+      cr_at_ = p ? static_cast<size_t>(p - buf) : end_;
+    }
     const char* lf = lf_at_ < end_ ? buf + lf_at_ : nullptr;
-    const char* cr = static_cast<const char*>(std::memchr(start, '\r', (lf ? lf : buf + end_) - start));
+    const char* cr = cr_at_ < end_ && (!lf || cr_at_ < lf_at_) ? buf + cr_at_ : nullptr;  // a CR before the LF
     const char* eol = cr ? cr : lf;
     // A CR that ends the buffer may be the first half of CR LF: read on first.
     const bool cr_undecided = cr && cr + 1 == buf + end_ && !eof_ && !(begin_ == 0 && end_ == kBufferSize);
@@ -105,7 +109,7 @@ LineReader::Status LineReader::next(std::string_view& line) {
       return Status::Ok;
     }
     if (begin_ == 0 && end_ == kBufferSize) return Status::TooLong;
-    lf_at_ = kNoLf;
+    lf_at_ = cr_at_ = kNoLf;
     if (!fill()) return (end_ == kBufferSize) ? Status::TooLong : Status::IoError;
   }
 }

@@ -55,6 +55,7 @@ class LineReader {
   bool eof_ = false;
   static constexpr size_t kNoLf = static_cast<size_t>(-1);
   size_t lf_at_ = kNoLf;  // buffer index of the next LF at or after begin_ (end_: none), kNoLf: unknown
+  size_t cr_at_ = kNoLf;  // the same for CR
 };
 
 }  // namespace pivot::interp
