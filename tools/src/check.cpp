@@ -137,6 +137,7 @@ bool check_program(const CheckRequest& rq, CheckResult& r, std::vector<Diagnosti
   std::set<long> programs;  // O numbers in this file
   std::vector<Call> calls;  // literal M98 / G65 / M-code calls
   bool seen_content = false;
+  const std::string machine_label = machine_name.empty() ? "this machine" : machine_name;  // once, not per block
   for (;;) {
     interp::LineReader::Status st = reader.next(line);
     if (st == interp::LineReader::Status::End) break;
@@ -172,7 +173,7 @@ bool check_program(const CheckRequest& rq, CheckResult& r, std::vector<Diagnosti
       calls.push_back({mc.program, n, mc.column, "macro call"});
       continue;
     }
-    if (!interp::check_block_text(block, path, m_codes, machine_name.empty() ? "this machine" : machine_name, diags)) {
+    if (!interp::check_block_text(block, path, m_codes, machine_label, diags)) {
       if (++r.errors >= rq.max_errors) break;
       continue;
     }
