@@ -3,8 +3,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <random>
+#include <string>
 
 #include "pivot/interp/block.hpp"
 
@@ -152,6 +154,53 @@ TEST(Parser, NumbersEqualStrtodOnRandomLiterals) {
     if (k % 2) lit = "-" + lit;
     Block b = parse_ok("X" + lit);
     ASSERT_EQ(b.words[0].literal, std::strtod(lit.c_str(), nullptr)) << lit;
+  }
+}
+
+// The literal scanner reads 8 bytes at a time and, near the end of the
+// text, the text's last 8 bytes: every literal length, at every offset, at
+// the end of a view cut out of a longer buffer (whose next bytes are digits
+// that must not be read), followed by a blank, ';' or a comment. Oracle:
+// strtod on the literal alone, columns counted from the line as built.
+TEST(Parser, LiteralsEqualStrtodAtEveryOffsetAndAtTheViewEnd) {
+  std::mt19937_64 rng(2026);
+  const std::string_view suffixes[] = {"", " ", ";", "(C)", " Y1."};
+  int checked = 0;
+  for (int int_digits = 0; int_digits <= 15; ++int_digits) {
+    for (int frac_digits = -1; frac_digits + std::max(int_digits, 0) <= 15; ++frac_digits) {  // -1: no '.'
+      if (int_digits == 0 && frac_digits <= 0) continue;  // no digit at all: an alarm, below
+      std::string lit = (rng() % 2) ? "-" : "";
+      for (int k = 0; k < int_digits; ++k) lit += static_cast<char>('0' + rng() % 10);
+      if (frac_digits >= 0) lit += '.';
+      for (int k = 0; k < frac_digits; ++k) lit += static_cast<char>('0' + rng() % 10);
+      const double want = std::strtod(lit.c_str(), nullptr);
+      for (int pad = 0; pad < 9; ++pad) {
+        for (std::string_view suffix : suffixes) {
+          const std::string head = std::string(static_cast<size_t>(pad), ' ') + "X";
+          const std::string line = head + lit + std::string(suffix);
+          const std::string buffer = line + "999";  // past the view
+          Block b;
+          std::vector<Diagnostic> d;
+          ASSERT_TRUE(parse_block(std::string_view(buffer.data(), line.size()), 1, "t.nc", b, d)) << line;
+          ASSERT_GE(b.words.size(), 1u) << line;
+          EXPECT_EQ(b.words[0].literal, want) << line;
+          EXPECT_EQ(b.words[0].has_decimal, frac_digits >= 0) << line;
+          EXPECT_EQ(b.words[0].column, pad + 1) << line;
+          EXPECT_EQ(b.words[0].end_column, static_cast<int>(head.size() + lit.size()) + 1) << line;
+          ++checked;
+        }
+      }
+    }
+  }
+  EXPECT_GT(checked, 5000);
+  // 16 digits, wherever they stand: PS0003 at the literal's first character.
+  for (const std::string lit : {"1234567890123456", "12345678.90123456", "-.1234567890123456"}) {
+    for (int pad = 0; pad < 9; ++pad) {
+      const std::string line = std::string(static_cast<size_t>(pad), ' ') + "G1 X" + lit;
+      Diagnostic e = parse_err(line);
+      EXPECT_EQ(e.code, "PS0003") << line;
+      EXPECT_EQ(e.where.column, pad + 5) << line;
+    }
   }
 }
 
