@@ -2,7 +2,11 @@
 // parses plain words without touching the expression arena, and nothing here
 // allocates once the Block's buffers have grown.
 
+#include <array>
+#include <bit>
 #include <cctype>
+#include <cstddef>
+#include <cstdint>
 #include <cstring>
 
 #include "pivot/interp/alarms.hpp"
@@ -16,9 +20,30 @@ constexpr int kMaxDigits = 15;       // significant digits in one literal
 constexpr size_t kMaxNodes = 512;    // expression nodes per block (bounds evaluation depth)
 constexpr int kMaxNesting = 64;      // unary signs / '#' indirections in a row
 
-inline char up(char c) { return (c >= 'a' && c <= 'z') ? static_cast<char>(c - 32) : c; }
-inline bool is_digit(char c) { return c >= '0' && c <= '9'; }
-inline bool is_alpha(char c) { return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z'); }
+constexpr char up(char c) { return (c >= 'a' && c <= 'z') ? static_cast<char>(c - 32) : c; }
+constexpr bool is_digit(char c) { return c >= '0' && c <= '9'; }
+constexpr bool is_alpha(char c) { return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z'); }
+
+// Character classes of the plain-word hot path (plain_words()), one table look-up each.
+enum : uint8_t {
+  kBlank = 1,        // ' ' '\t'
+  kLetter = 2,       // A-Z a-z
+  kWordLetter = 4,   // a letter other than O and N (those start a program or sequence number)
+  kLiteralHead = 8,  // a digit or '.'
+  kSign = 16         // '+' '-'
+};
+constexpr std::array<uint8_t, 256> kClass = [] {
+  std::array<uint8_t, 256> t{};
+  for (int c = 0; c < 256; ++c) {
+    const char ch = static_cast<char>(c);
+    if (ch == ' ' || ch == '\t') t[c] |= kBlank;
+    if (is_alpha(ch)) t[c] |= up(ch) == 'O' || up(ch) == 'N' ? kLetter : kLetter | kWordLetter;
+    if (is_digit(ch) || ch == '.') t[c] |= kLiteralHead;
+    if (ch == '+' || ch == '-') t[c] |= kSign;
+  }
+  return t;
+}();
+inline uint8_t char_class(char c) { return kClass[static_cast<unsigned char>(c)]; }
 
 class Lexer {
  public:
@@ -32,12 +57,12 @@ class Lexer {
   bool at_end() const { return i_ >= s_.size(); }
   char peek(size_t k = 0) const { return i_ + k < s_.size() ? s_[i_ + k] : '\0'; }
   int col() const { return static_cast<int>(i_) + 1; }
-  // Inline fast path: most calls stand on a letter or digit already.
+  // Inline fast path: blanks are stepped over here; only a comment calls out.
   [[gnu::always_inline]] void skip_blanks() {
-    if (i_ < s_.size() && s_[i_] != ' ' && s_[i_] != '\t' && s_[i_] != '(') return;
-    skip_blanks_slow();
+    while (i_ < s_.size() && (s_[i_] == ' ' || s_[i_] == '\t')) ++i_;
+    if (i_ < s_.size() && s_[i_] == '(') skip_blanks_slow();
   }
-  void skip_blanks_slow() {
+  [[gnu::noinline]] void skip_blanks_slow() {
     while (i_ < s_.size()) {
       char c = s_[i_];
       if (c == ' ' || c == '\t') {
@@ -62,7 +87,8 @@ class Lexer {
   size_t keyword_or(const char* full, const char* abbr) const {
     return keyword(full) ? std::strlen(full) : keyword(abbr) ? 2 : 0;
   }
-  bool error(int column, const char* code, std::string msg) {
+  // Out of line and cold: the message strings are built only on the way to an alarm.
+  [[gnu::cold, gnu::noinline]] bool error(int column, const char* code, std::string msg) {
     if (!failed_)
       diags_.push_back(Diagnostic{SourceLocation{file_, line_, column}, std::move(msg), code, Severity::Error});
     failed_ = true;
@@ -72,6 +98,7 @@ class Lexer {
 
   // --- pieces --------------------------------------------------------------
   bool number(double& value, bool& has_decimal, bool allow_sign);
+  [[gnu::cold, gnu::noinline]] bool number_error(size_t start, size_t stop, int digits);
   bool integer(long& value, int max_digits);
   /// The address at the cursor (O, N, ':') and its number of up to 8 digits.
   bool address_number(long& out) {
@@ -83,6 +110,7 @@ class Lexer {
     return true;
   }
   bool word(char letter, int column);
+  bool plain_words();
   bool statement();
   bool dprnt();
   bool assignment(int32_t& lhs, int32_t& rhs);
@@ -168,46 +196,147 @@ bool Lexer::integer(long& value, int max_digits) {
   return true;
 }
 
-bool Lexer::number(double& value, bool& has_decimal, bool allow_sign) {
-  skip_blanks();
-  const size_t start = i_;
-  const int start_col = col();
-  // One pass: scan and accumulate the mantissa together (integer digits,
-  // then the fraction's); past 19 digits the mantissa wraps, but more than
-  // 15 digits is an alarm below anyway.
-  const char* p = s_.data() + i_;
-  const char* const end = s_.data() + s_.size();
+// A decimal literal: sign (if allowed), digits, '.', digits. `value` is
+// set only for 1 to 15 digits (the others are alarms).
+struct Literal {
+  double value = 0.0;
+  int digits = 0;
+  bool has_decimal = false;
+};
+
+// Decimal digits from `p` on, accumulated into `mant`; the end of the run.
+// Past 19 digits the mantissa wraps, but more than 15 digits is an alarm anyway.
+[[gnu::always_inline]] inline const char* digit_run(const char* p, const char* end, uint64_t& mant) {
+  for (unsigned d; p < end && (d = static_cast<unsigned>(static_cast<unsigned char>(*p)) - '0') <= 9; ++p)
+    mant = mant * 10 + d;
+  return p;
+}
+
+// Eight bytes at a time (SWAR), little-endian: byte k of a word is the
+// character at p + k.
+constexpr uint64_t kBytes(uint8_t b) { return 0x0101010101010101ULL * b; }
+
+// Bit 7 of every byte of `x` that is not an ASCII digit.
+inline uint64_t non_digits(uint64_t x) {
+  const uint64_t lo = x & kBytes(0x7F);  // no byte carries into the next below
+  return (~(lo + kBytes(0x80 - '0')) | (lo + kBytes(0x80 - '9' - 1)) | x) & kBytes(0x80);
+}
+
+// The value of the first n (0..8) bytes of `x`, which are digits.
+inline uint64_t digits_value(uint64_t x, int n) {
+  uint64_t d = x - kBytes('0');  // exact in bytes 0..n-1 (no borrow reaches them)
+  const int shift = 4 * (8 - n);
+  d = (d << shift) << shift;  // the digits to the top, zeros (leading) below; n = 0: 0
+  d = (d * 10 + (d >> 8)) & 0x00FF00FF00FF00FFULL;
+  d = (d * 100 + (d >> 16)) & 0x0000FFFF0000FFFFULL;
+  return (d * 10000 + (d >> 32)) & 0xFFFFFFFFULL;
+}
+
+// The fast path of scan_literal(), when the text from `begin` has at least
+// 8 bytes: the digits, '.' and digits among the 8 bytes at `p` (the bytes
+// past `end` read as 0) into `mant`, `int_digits`, `frac` and `dot`; `stop`
+// past them. `complete`: the literal ends there; else all 8 bytes were part
+// of it and the caller reads on byte by byte. False: nothing read.
+inline bool literal8(const char* p, const char* begin, const char* end, uint64_t& mant, int& int_digits, int& frac,
+                     bool& dot, const char*& stop, bool& complete) {
+  if constexpr (std::endian::native != std::endian::little) return false;
+  uint64_t x;
+  const std::ptrdiff_t avail = end - p;
+  if (avail >= 8) {
+    std::memcpy(&x, p, 8);
+  } else {
+    if (avail <= 0 || end - begin < 8) return false;
+    std::memcpy(&x, end - 8, 8);  // the text's last 8 bytes: shift p's to the bottom
+    x >>= 8 * (8 - avail);
+  }
+  const uint64_t nd = non_digits(x);
+  const int n1 = std::countr_zero(nd) >> 3;  // integer digits
+  if (n1 == 8) {
+    mant = digits_value(x, 8);
+    int_digits = 8;
+    stop = p + 8;
+    complete = false;
+    return true;
+  }
+  dot = ((x >> (8 * n1)) & 0xFF) == '.';
+  if (!dot) {
+    int_digits = n1;
+    mant = digits_value(x, n1);
+    stop = p + n1;
+    complete = true;
+    return true;
+  }
+  const int n2 = std::countr_zero(nd & (nd - 1)) >> 3;        // the first non-digit after the '.'
+  const uint64_t below = (1ULL << (8 * n1)) - 1;              // n1 <= 7
+  const uint64_t joined = (x & below) | ((x >> 8) & ~below);  // the '.' taken out
+  int_digits = n1;
+  frac = n2 - 1 - n1;
+  mant = digits_value(joined, n2 - 1);
+  stop = p + n2;
+  complete = n2 < 8;
+  return true;
+}
+
+// One pass over the literal at `p` (text from `begin`): scan and
+// accumulate the mantissa together (integer digits, then the fraction's);
+// the end of the literal.
+[[gnu::always_inline]] inline const char* scan_literal(const char* p, const char* begin, const char* end,
+                                                       bool allow_sign, Literal& lit) {
   bool neg = false;
   if (allow_sign && p < end && (*p == '+' || *p == '-')) neg = *p++ == '-';
   uint64_t mant = 0;
-  const char* const int_start = p;
-  for (unsigned d; p < end && (d = static_cast<unsigned>(static_cast<unsigned char>(*p)) - '0') <= 9; ++p)
-    mant = mant * 10 + d;
-  int digits = static_cast<int>(p - int_start), frac = 0;
-  const bool dot = p < end && *p == '.';
-  if (dot) {
-    const char* const frac_start = ++p;
-    for (unsigned d; p < end && (d = static_cast<unsigned>(static_cast<unsigned char>(*p)) - '0') <= 9; ++p)
-      mant = mant * 10 + d;
-    frac = static_cast<int>(p - frac_start);
-    digits += frac;
+  int int_digits = 0, frac = 0;
+  bool dot = false, complete = false;
+  if (!literal8(p, begin, end, mant, int_digits, frac, dot, p, complete)) mant = 0;
+  if (!complete) {  // on byte by byte, after the 8 bytes read or from the start
+    if (!dot) {
+      const char* const int_start = p;
+      p = digit_run(p, end, mant);
+      int_digits += static_cast<int>(p - int_start);
+      dot = p < end && *p == '.';
+      p += dot;
+    }
+    if (dot) {
+      const char* const frac_start = p;
+      p = digit_run(p, end, mant);
+      frac += static_cast<int>(p - frac_start);
+    }
   }
-  has_decimal = dot;
+  const int digits = int_digits + frac;
+  lit.digits = digits;
+  lit.has_decimal = dot;
+  if (digits > 0 && digits <= kMaxDigits) [[likely]] {
+    // At most 15 digits: the mantissa is exact in a double and one division
+    // by an exact power of ten is correctly rounded, so this equals strtod
+    // (and std::from_chars), at a fraction of their cost.
+    static constexpr double kPow10[] = {1e0, 1e1, 1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
+                                        1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15};
+    const double v = static_cast<double>(mant) / kPow10[frac];
+    lit.value = neg ? -v : v;
+  }
+  return p;
+}
+
+bool Lexer::number(double& value, bool& has_decimal, bool allow_sign) {
+  skip_blanks();
+  const char* const base = s_.data();
+  Literal lit;
+  const size_t stop = static_cast<size_t>(scan_literal(base + i_, base, base + s_.size(), allow_sign, lit) - base);
+  has_decimal = lit.has_decimal;
+  if (lit.digits == 0 || lit.digits > kMaxDigits) return number_error(i_, stop, lit.digits);
+  i_ = stop;
+  value = lit.value;
+  return true;
+}
+
+bool Lexer::number_error(size_t start, size_t stop, int digits) {
+  const int start_col = static_cast<int>(start) + 1;
   if (digits == 0) {
     i_ = start;
     return error(start_col, alarm::kNoDataAfterAddress, "expected a number");
   }
-  i_ = static_cast<size_t>(p - s_.data());
-  if (digits > kMaxDigits)
-    return error(start_col, alarm::kTooManyDigits, "too many digits (at most " + std::to_string(kMaxDigits) + ")");
-  // At most 15 digits: the mantissa is exact in a double and one division
-  // by an exact power of ten is correctly rounded, so this equals strtod
-  // (and std::from_chars), at a fraction of their cost.
-  static constexpr double kPow10[] = {1e0, 1e1, 1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
-                                      1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15};
-  const double v = static_cast<double>(mant) / kPow10[frac];
-  value = neg ? -v : v;
-  return true;
+  i_ = stop;
+  return error(start_col, alarm::kTooManyDigits, "too many digits (at most " + std::to_string(kMaxDigits) + ")");
 }
 
 bool Lexer::variable(int32_t& out) {
@@ -622,6 +751,39 @@ bool Lexer::word(char letter, int column) {
   return true;
 }
 
+// The hot path, nearly every word of a CAM program: blanks, then an address
+// letter (not O or N, not the start of a two-letter word) with a literal
+// right after it, read on local pointers. Stops at anything else
+// with the cursor there; run() reads that the general way (word() would
+// read these words the same).
+bool Lexer::plain_words() {
+  const char* const base = s_.data();
+  const char* const end = base + s_.size();
+  const char* p = base + i_;
+  Word w;
+  for (;;) {
+    while (p < end && (char_class(*p) & kBlank)) ++p;
+    if (end - p < 2) break;
+    const uint8_t letter = char_class(p[0]), next = char_class(p[1]);
+    if (!(letter & kWordLetter) || (next & kLetter)) break;
+    if (!(next & kLiteralHead) && !((next & kSign) && end - p > 2 && (char_class(p[2]) & kLiteralHead))) break;
+    const char u = up(*p);
+    Literal lit;
+    const char* const q = scan_literal(p + 1, base, end, true, lit);
+    if (lit.digits == 0 || lit.digits > kMaxDigits)
+      return number_error(static_cast<size_t>(p + 1 - base), static_cast<size_t>(q - base), lit.digits);
+    w.letter = u;
+    w.has_decimal = lit.has_decimal;
+    w.literal = lit.value;
+    w.column = static_cast<int32_t>(p - base) + 1;
+    w.end_column = static_cast<int32_t>(q - base) + 1;
+    b_.words.push_back(w);
+    p = q;
+  }
+  i_ = static_cast<size_t>(p - base);
+  return true;
+}
+
 bool Lexer::run() {
   b_.line = line_;
   skip_blanks();
@@ -641,6 +803,7 @@ bool Lexer::run() {
   }
   bool statement_done = false;
   for (;;) {
+    if (!statement_done && !plain_words()) return false;
     skip_blanks();
     if (failed_) return false;
     if (at_end()) break;
