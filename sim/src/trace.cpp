@@ -8,12 +8,19 @@
 #include <cstring>
 #include <iterator>
 #include <numbers>
+#include <stdexcept>
+#include <string>
+#include <type_traits>
+#include <utility>
 
 namespace pivot::sim {
 namespace {
 
+constexpr int kMaxDecimals = 12;  // pivot run --decimals 0-12; axis components at most 12
+
 // The `D` decimals of `u` (an integer scaled by 10^D) written backwards
-// ending at `p`; `u` becomes the integer part.
+// ending at `p`; `u` becomes the integer part. A constant divisor is a
+// multiplication, and up to 9 decimals the fraction is done in 32 bits.
 template <int D>
 char* fraction_backwards(char* p, unsigned long long& u) {
   constexpr unsigned long long kScale = [] {
@@ -21,8 +28,9 @@ char* fraction_backwards(char* p, unsigned long long& u) {
     for (int i = 0; i < D; ++i) s *= 10;
     return s;
   }();
+  using Fraction = std::conditional_t<(D <= 9), uint32_t, unsigned long long>;
   const unsigned long long ip = u / kScale;
-  auto fp = static_cast<uint32_t>(u - ip * kScale);
+  auto fp = static_cast<Fraction>(u - ip * kScale);
   int k = D;
   for (; k >= 2; k -= 2) {
     p -= 2;
@@ -34,6 +42,13 @@ char* fraction_backwards(char* p, unsigned long long& u) {
   return p;
 }
 
+// fraction_backwards<decimals> for the trace's 0-12 decimals.
+template <size_t... D>
+char* fraction_for(int decimals, char* p, unsigned long long& u, std::index_sequence<D...>) {
+  ((decimals == static_cast<int>(D) && (p = fraction_backwards<static_cast<int>(D)>(p, u), true)) || ...);
+  return p;
+}
+
 // Fixed-decimal formatting without printf: scale, round half away from zero
 // (exactly as std::llround), print the integer two digits at a time
 // backwards into a small buffer and copy it with one fixed-size move into
@@ -41,7 +56,8 @@ char* fraction_backwards(char* p, unsigned long long& u) {
 // and no library call on the common path; "-0.0000" is printed as "0.0000"
 // so that traces diff cleanly.
 char* put_fixed(char* out, double v, int decimals) {
-  static constexpr double kPow10[] = {1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12};
+  static constexpr double kPow10[kMaxDecimals + 1] = {1e0, 1e1, 1e2, 1e3,  1e4,  1e5, 1e6,
+                                                      1e7, 1e8, 1e9, 1e10, 1e11, 1e12};
   const double scaled = v * kPow10[decimals];
   if (!(std::abs(scaled) < 9.0e15)) return fmt::format_to(out, "{:.{}f}", v, decimals);
   // llround without the call: truncation is exact below 2^53, and so is
@@ -61,49 +77,7 @@ char* put_fixed(char* out, double v, int decimals) {
   char* p = end;
   const bool neg = n < 0;
   unsigned long long u = neg ? static_cast<unsigned long long>(-n) : static_cast<unsigned long long>(n);
-  switch (decimals) {  // constant divisors: multiplications, and a 32-bit fraction
-    case 0:
-      break;
-    case 1:
-      p = fraction_backwards<1>(p, u);
-      break;
-    case 2:
-      p = fraction_backwards<2>(p, u);
-      break;
-    case 3:
-      p = fraction_backwards<3>(p, u);
-      break;
-    case 4:
-      p = fraction_backwards<4>(p, u);
-      break;
-    case 5:
-      p = fraction_backwards<5>(p, u);
-      break;
-    case 6:
-      p = fraction_backwards<6>(p, u);
-      break;
-    case 7:
-      p = fraction_backwards<7>(p, u);
-      break;
-    case 8:
-      p = fraction_backwards<8>(p, u);
-      break;
-    case 9:
-      p = fraction_backwards<9>(p, u);
-      break;
-    default: {
-      int k = decimals;
-      for (; k >= 2; k -= 2) {
-        p -= 2;
-        std::memcpy(p, detail::kDigitPairs + 2 * (u % 100), 2);
-        u /= 100;
-      }
-      if (k == 1) {
-        *--p = static_cast<char>('0' + u % 10);
-        u /= 10;
-      }
-    }
-  }
+  p = fraction_for(decimals, p, u, std::make_index_sequence<std::size(kPow10)>{});
   if (decimals > 0) *--p = '.';
   p = detail::put_digits_backwards(p, u);
   if (neg) *--p = '-';
@@ -138,6 +112,9 @@ TipSample evaluate_cached(const kin::MachineModel& nominal, const kin::PoseCache
 }  // namespace
 
 std::string fixed_decimal(double v, int decimals) {
+  if (decimals < 0 || decimals > kMaxDecimals)
+    throw std::invalid_argument("fixed_decimal: decimals must be 0 to " + std::to_string(kMaxDecimals) + ", got " +
+                                std::to_string(decimals));
   char buf[detail::kNumberRoom];
   return std::string(buf, put_fixed(buf, v, decimals));
 }

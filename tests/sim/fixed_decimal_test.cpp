@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdint>
 #include <random>
+#include <stdexcept>
 #include <string>
 
 #include "pivot/sim/trace.hpp"
@@ -68,6 +69,12 @@ TEST(FixedDecimal, LargeAndNonFiniteValuesArePrintedInFull) {
   EXPECT_EQ(fixed_decimal(-1.7976931348623157e308, 12).size(), 1u + 309u + 1u + 12u);
   EXPECT_EQ(fixed_decimal(std::nan(""), 4), "nan");
   EXPECT_EQ(fixed_decimal(-INFINITY, 4), "-inf");
+}
+
+TEST(FixedDecimal, DecimalsOutsideTheTraceRangeAreRefused) {
+  EXPECT_THROW(fixed_decimal(1.0, 13), std::invalid_argument);
+  EXPECT_THROW(fixed_decimal(1.0, -1), std::invalid_argument);
+  EXPECT_EQ(fixed_decimal(1.0, 12), "1.000000000000");
 }
 
 TEST(FixedDecimal, TheWidestCommonValuesKeepEveryDigit) {
