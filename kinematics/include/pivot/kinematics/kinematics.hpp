@@ -39,18 +39,10 @@ struct ToolPose {
 };
 ToolPose tool_pose(const MachineModel& m, const Joints& q, double tool_length_mm);
 
-/// tool_pose of one model with its constant parts computed once: per link
-/// its unit (or error-tilted) direction, the true line's point and
-/// zero-position error, the unit tool direction. tool_pose(q, L) performs
-/// the arithmetic of tool_pose(model, q, L) on those constants, in the same
-/// order, so the pose is the same (kinematics_test checks it on models with
-/// every kind of location error); what it saves is their recomputation per
-/// call (the sim sinks evaluate two models at every block end). The cache
-/// copies what it needs and does not follow later changes of the model:
-/// build it again when the model changes. No allocation.
 /// The last cos and sin a PoseCache computed for each rotary axis, keyed
-/// by the angle itself (its bits): the same angle gives the stored values, which are
-/// what std::cos / std::sin return for it, so the pose is unchanged. Share
+/// by the angle itself (its bits): the same angle gives the stored values,
+/// which are what std::cos / std::sin return for it, so the pose is
+/// unchanged. Share
 /// one between the caches of two models evaluated at the same joints (the
 /// controller's belief and the true machine have the same angles when their
 /// zero-position errors are equal) and across samples that keep a rotary
@@ -64,6 +56,15 @@ struct SinCosMemo {
   }
 };
 
+/// tool_pose of one model with its constant parts computed once: per link
+/// its unit (or error-tilted) direction, the true line's point and
+/// zero-position error, the unit tool direction. tool_pose(q, L) performs
+/// the arithmetic of tool_pose(model, q, L) on those constants, in the same
+/// order, so the pose is the same (kinematics_test checks it on models with
+/// every kind of location error); what it saves is their recomputation per
+/// call (the sim sinks evaluate two models at every block end). The cache
+/// copies what it needs and does not follow later changes of the model:
+/// build it again when the model changes. No allocation.
 class PoseCache {
  public:
   PoseCache() = default;
