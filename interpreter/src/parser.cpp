@@ -236,16 +236,17 @@ inline uint64_t digits_value(uint64_t x, int n) {
 // 8 bytes: the digits, '.' and digits among the 8 bytes at `p` (the bytes
 // past `end` read as 0) into `mant`, `int_digits`, `frac` and `dot`; `stop`
 // past them. `complete`: the literal ends there; else all 8 bytes were part
-// of it and the caller reads on byte by byte. False: nothing read.
-inline bool literal8(const char* p, const char* begin, const char* end, uint64_t& mant, int& int_digits, int& frac,
+// of it (or, with fewer than 8 bytes of text, none was read and every output
+// is left as it was) and the caller reads on byte by byte.
+inline void literal8(const char* p, const char* begin, const char* end, uint64_t& mant, int& int_digits, int& frac,
                      bool& dot, const char*& stop, bool& complete) {
-  if constexpr (std::endian::native != std::endian::little) return false;
+  if constexpr (std::endian::native != std::endian::little) return;
   uint64_t x;
   const std::ptrdiff_t avail = end - p;
   if (avail >= 8) {
     std::memcpy(&x, p, 8);
   } else {
-    if (avail <= 0 || end - begin < 8) return false;
+    if (avail <= 0 || end - begin < 8) return;
     std::memcpy(&x, end - 8, 8);  // the text's last 8 bytes: shift p's to the bottom
     x >>= 8 * (8 - avail);
   }
@@ -256,7 +257,7 @@ inline bool literal8(const char* p, const char* begin, const char* end, uint64_t
     int_digits = 8;
     stop = p + 8;
     complete = false;
-    return true;
+    return;
   }
   dot = ((x >> (8 * n1)) & 0xFF) == '.';
   if (!dot) {
@@ -264,7 +265,7 @@ inline bool literal8(const char* p, const char* begin, const char* end, uint64_t
     mant = digits_value(x, n1);
     stop = p + n1;
     complete = true;
-    return true;
+    return;
   }
   const int n2 = std::countr_zero(nd & (nd - 1)) >> 3;        // the first non-digit after the '.'
   const uint64_t below = (1ULL << (8 * n1)) - 1;              // n1 <= 7
@@ -274,7 +275,6 @@ inline bool literal8(const char* p, const char* begin, const char* end, uint64_t
   mant = digits_value(joined, n2 - 1);
   stop = p + n2;
   complete = n2 < 8;
-  return true;
 }
 
 // One pass over the literal at `p` (text from `begin`): scan and
@@ -287,7 +287,7 @@ inline bool literal8(const char* p, const char* begin, const char* end, uint64_t
   uint64_t mant = 0;
   int int_digits = 0, frac = 0;
   bool dot = false, complete = false;
-  if (!literal8(p, begin, end, mant, int_digits, frac, dot, p, complete)) mant = 0;
+  literal8(p, begin, end, mant, int_digits, frac, dot, p, complete);
   if (!complete) {  // on byte by byte, after the 8 bytes read or from the start
     if (!dot) {
       const char* const int_start = p;

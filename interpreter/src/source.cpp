@@ -76,14 +76,13 @@ LineReader::Status LineReader::next(std::string_view& line) {
   for (;;) {
     const char* buf = buf_.get();
     const char* start = buf + begin_;
-    if (lf_at_ < begin_ || lf_at_ > end_) {
-      const char* p = static_cast<const char*>(std::memchr(start, '\n', end_ - begin_));
-      lf_at_ = p ? static_cast<size_t>(p - buf) : end_;
-    }
-    if (cr_at_ < begin_ || cr_at_ > end_) {
-      const char* p = static_cast<const char*>(std::memchr(start, '\r', end_ - begin_));
-      cr_at_ = p ? static_cast<size_t>(p - buf) : end_;
-    }
+    const auto find_next = [&](size_t& at, char c) {  // at: the remembered position of the next c
+      if (at >= begin_ && at <= end_) return;
+      const char* p = static_cast<const char*>(std::memchr(start, c, end_ - begin_));
+      at = p ? static_cast<size_t>(p - buf) : end_;
+    };
+    find_next(lf_at_, '\n');
+    find_next(cr_at_, '\r');
     const char* lf = lf_at_ < end_ ? buf + lf_at_ : nullptr;
     const char* cr = cr_at_ < end_ && (!lf || cr_at_ < lf_at_) ? buf + cr_at_ : nullptr;  // a CR before the LF
     const char* eol = cr ? cr : lf;
