@@ -278,6 +278,9 @@ struct WorkFrame {
 
 // One block, fully evaluated and checked; nothing applied yet.
 struct BlockPlan {
+  /// Planned by the short path (Controller::Impl::plain_block): only axis
+  /// words, G00 / G01 and F, so no program-flow word to look for.
+  bool plain = false;
   ModalState modal;
   kin::Joints q;
   WorkFrame frame;
@@ -818,6 +821,10 @@ struct Controller::Impl {
   const char* refused_code(const five_axis::Tcp& t, const Decoded& d, int& column) const;
   Step parameter_input(const Block& b, Decoded& d, BlockPlan& p);
   Step decode(const Block& b, Decoded& d, BlockPlan& p);
+  /// prepare()'s short path (plain.cpp): Done when it planned the block,
+  /// Alarm when planning raised one, Next (nothing changed) when the block
+  /// needs the general steps.
+  Step plain_block(BlockPlan& p);
   Step modal_groups(const Block& b, Decoded& d, BlockPlan& p);
   Step check_mode_refusals(const Block& b, Decoded& d, BlockPlan& p);
   Step five_axis_modes(const Block& b, Decoded& d, BlockPlan& p);

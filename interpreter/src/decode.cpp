@@ -18,8 +18,11 @@ bool Controller::Impl::prepare(const Block& b, BlockPlan& p) {
   p.skip_set = false;
   p.cycle.active = false;
   p.cycle.motions = 0;
+  p.plain = false;
   if (!resolve_words(b)) return false;
   refresh_g54_model(modal);
+  if (options.plain_fast_path)  // plain.cpp
+    if (const Step s = plain_block(p); s != Step::Next) return s == Step::Done;
   Decoded& d = decoded;
   // STEPS 2-9 (decode -> check -> modal state -> one-shot codes); each may
   // end the block (Done) or raise its alarm (Alarm).

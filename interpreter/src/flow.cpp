@@ -439,6 +439,11 @@ bool Controller::run_file(const std::string& path, MotionSink& sink, std::vector
     // motions (one block late, corner arcs added), not the planned ones.
     if (!I.motion_guard((plan.comp_out.routed ? plan.comp_out.count : plan.motion_count) + plan.cycle.motions))
       return false;
+    if (plan.plain) {  // axis words, G00 / G01 and F only (plain.cpp): no program flow to look for
+      I.commit(plan, sink);
+      if (sink.failed()) return output_failed();
+      continue;
+    }
     const ResolvedWord* pw = nullptr;
     const ResolvedWord* lw = nullptr;
     bool g65 = false, m98 = false, m99 = false;

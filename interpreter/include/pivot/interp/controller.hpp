@@ -83,6 +83,12 @@ struct Options {
   /// 1024 blocks; without a clock there is no time limit.
   long max_motions = 0;
   double max_run_seconds = 120.0;
+  /// A plain positioning block (G00 / G01 with axis words and F, in the
+  /// plainest modal state: interpreter/src/plain.cpp) takes the short path
+  /// of prepare(); false sends every block through the general steps. Both
+  /// give the same motions and alarms (tests/interpreter/plain_test.cpp
+  /// runs programs both ways); the switch exists for that comparison.
+  bool plain_fast_path = true;
   std::function<double()> clock;
   /// Cutter compensation (docs/cutter_comp.md): G41 / G42 with D0 is alarm
   /// PS0030 (a Fanuc control compensates by 0 instead: false); more blocks

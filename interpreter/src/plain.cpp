@@ -1,0 +1,83 @@
+// prepare()'s short path: a plain positioning block (G00 / G01, axis words,
+// F) in the plainest modal state, planned as the general steps plan it.
+//
+// Most blocks a CAM system writes are "G1 X.. Y.. Z.. B.. C.. F..". For such
+// a block in DPP with no cycle, compensation, transform, G91, G93 / G95 or
+// hybrid machine, steps 2-9 of prepare() (decode.cpp) only set the motion
+// code and the feed, and step 10 only sums the work offsets. This file does
+// just that and then calls plan_motion() with the very target, words and
+// column the general path would (the same arithmetic in the same order), so
+// the motion and any alarm (overtravel, no feed) are the same. A block or a
+// state it does not take (any other word, a repeated word, a negative F, an
+// arc, a mode) goes the general way untouched, where any alarm is raised.
+// Options::plain_fast_path = false turns the short path off; plain_test.cpp
+// runs programs both ways and compares every motion and diagnostic.
+
+#include "controller_impl.hpp"
+
+namespace pivot::interp {
+
+Controller::Impl::Step Controller::Impl::plain_block(BlockPlan& p) {
+  const ModalState& now = modal;
+  if (now.g10_l52 || any_g_call || !std::holds_alternative<five_axis::Dpp>(now.five_axis) || now.canned != g::kG80 ||
+      now.cutter != g::kG40 || comp.engaged() || now.transforms.mirror_axes || now.transforms.scaling ||
+      now.transforms.polar || now.rotation == g::kG68 || now.feed_mode != g::kG94 || now.distance != g::kG90 ||
+      hybrid() || words.empty())
+    return Step::Next;
+  const ResolvedWord* axis_word[kin::kMaxAxes] = {};
+  const ResolvedWord* gw = nullptr;
+  const ResolvedWord* fw = nullptr;
+  bool any_axis = false;
+  for (const ResolvedWord& w : words) {
+    if (w.letter == 'G') {
+      if (gw || (w.value != 0.0 && w.value != 1.0)) return Step::Next;  // one G00 or G01
+      gw = &w;
+    } else if (w.letter == 'F') {
+      if (fw || w.value < 0) return Step::Next;
+      fw = &w;
+    } else {
+      const int axis = is_axis_letter(w.letter) ? axis_of_letter[static_cast<size_t>(w.letter - 'A')] : -1;
+      if (axis < 0 || axis_word[axis]) return Step::Next;
+      axis_word[axis] = &w;
+      any_axis = true;
+    }
+  }
+  const int motion = gw ? (gw->value == 0.0 ? g::kG00 : g::kG01) : now.motion;
+  if (motion != g::kG00 && motion != g::kG01) return Step::Next;  // an arc block needs its I J K / R checks
+
+  // The block is plain: what decode() (STEP 3), modal_groups() (4) and
+  // feed_spindle_tool_m() (7) leave for it.
+  p.plain = true;
+  g_call_program = -1;
+  g_call_word = nullptr;
+  g_call_by_m = false;
+  feed_in_block = fw != nullptr;
+  ModalState& m = p.modal;
+  m.motion = motion;
+  if (fw) m.feed = fw->value * unit_mm(m);
+  p.comp_out.routed = false;         // STEP 11 with compensation off
+  if (!any_axis) return Step::Done;  // modal words only
+
+  // STEP 10 as plan_block_motion(): program_position(), the words,
+  // to_machine(), each sum as there (the offsets o and the length offset tz
+  // taken once).
+  const kin::Joints o = origins(m, p.frame);
+  const double tz = az >= 0 ? tool_offset(az, m) : 0.0;
+  const int n = machine.axis_count();
+  kin::Joints target(n);
+  for (int i = 0; i < n; ++i) {
+    double w;
+    if (axis_word[i]) {
+      w = axis_value(i, *axis_word[i], m);
+    } else {
+      w = p.q(i) - o(i);
+      if (i == az) w -= tz;
+    }
+    double t = w + o(i);
+    if (i == az) t += tz;
+    target(i) = t;
+  }
+  return done(plan_motion(p, motion, target, nullptr, nullptr, nullptr, nullptr, words.front().column));
+}
+
+}  // namespace pivot::interp
