@@ -220,120 +220,75 @@ PoseCache::Chain PoseCache::compile(const MachineModel& m, const std::vector<int
 }
 
 namespace {
-/// Eigen's (3.4, g++ 12 -O3, SSE2) sum of the terms of row `row` of a 3 x 3
-/// matrix product: rows 0 and 1 are evaluated together as ((x0 + x1) + x2)
-/// and the third alone as x0 + (x1 + x2) (its unrolled reduction halves the
-/// sum). An Isometry times a vector sums every row in order: t + ((x0 + x1)
-/// + x2). PoseCache follows both so that its pose is equal to
-/// kin::tool_pose's; KinematicsForward.PoseCacheGivesToolPoseExactly fails
-/// if another Eigen or compiler orders them differently.
-inline double eigen_sum(int row, double x0, double x1, double x2) { return row < 2 ? (x0 + x1) + x2 : x0 + (x1 + x2); }
-inline double eigen_apply(double t, double x0, double x1, double x2) { return t + ((x0 + x1) + x2); }
-}  // namespace
-
-/// A chain's rigid transform (A row-major); `turned` false while its
-/// rotation is still the identity (no rotary link yet), so that products
-/// with it are skipped: 1 x + 0 y + 0 z = x exactly.
-struct PoseCache::Rigid {
-  double A[3][3];
-  double t[3];
-  bool turned;
-};
-
-PoseCache::Rigid PoseCache::product(const Chain& c, const Joints& q, SinCosMemo* memo) {
-  // detail::chain_product<double> and link_transform_impl<double> on the
-  // cached constants, the same operations in the same order (Eigen's
-  // Isometry product: linear = A.R B.R, translation = A.R B.t + A.t), in
-  // plain scalars that stay in registers, less the products with the
-  // identity the chain starts with. On a table-table machine the spindle
-  // chain is then three additions and the table chain one 3 x 3 product.
-  // The Rodrigues block is written out rather than calling
-  // detail::rotation_about_line, which measured +9.0 M instructions per 100k
-  // bench blocks (callgrind, 2026-12-25): an inlining loss on the hot path.
-  Rigid T{{{1, 0, 0}, {0, 1, 0}, {0, 0, 1}}, {0, 0, 0}, false};
-  double(&A)[3][3] = T.A;
-  double(&t)[3] = T.t;
-  for (int k = 0; k < c.count; ++k) {
-    const Link& l = c.links[static_cast<size_t>(k)];
-    if (!l.rotary) {
-      const double s = l.sense * q(l.axis);
-      const double step[3] = {l.dir.x() * s, l.dir.y() * s, l.dir.z() * s};
-      for (int i = 0; i < 3; ++i)
-        t[i] += T.turned ? eigen_sum(i, A[i][0] * step[0], A[i][1] * step[1], A[i][2] * step[2]) : step[i];
-      continue;
-    }
-    const double th = l.sense * q(l.axis) + l.along;
-    double co, sn;
-    const auto slot = static_cast<size_t>(l.axis);
-    if (memo && std::bit_cast<uint64_t>(memo->angle[slot]) == std::bit_cast<uint64_t>(th)) {  // -0 is not +0
-      co = memo->cos[slot];
-      sn = memo->sin[slot];
-    } else {
-      co = std::cos(th);
-      sn = std::sin(th);
-      if (memo) {
-        memo->angle[slot] = th;
-        memo->cos[slot] = co;
-        memo->sin[slot] = sn;
-      }
-    }
-    const double v = 1.0 - co;
-    const double dx = l.dir.x(), dy = l.dir.y(), dz = l.dir.z();
-    const double R[3][3] = {{co + v * dx * dx, v * dx * dy - sn * dz, v * dx * dz + sn * dy},
-                            {v * dy * dx + sn * dz, co + v * dy * dy, v * dy * dz - sn * dx},
-                            {v * dz * dx - sn * dy, v * dz * dy + sn * dx, co + v * dz * dz}};
-    const double p[3] = {l.point.x(), l.point.y(), l.point.z()};
-    double tl[3];
-    for (int i = 0; i < 3; ++i) tl[i] = p[i] - eigen_sum(i, R[i][0] * p[0], R[i][1] * p[1], R[i][2] * p[2]);
-    if (!T.turned) {
-      for (int i = 0; i < 3; ++i) {
-        t[i] = tl[i] + t[i];
-        for (int j = 0; j < 3; ++j) A[i][j] = R[i][j];
-      }
-      T.turned = true;
-      continue;
-    }
-    double tn[3], An[3][3];
-    for (int i = 0; i < 3; ++i) {
-      tn[i] = eigen_sum(i, A[i][0] * tl[0], A[i][1] * tl[1], A[i][2] * tl[2]) + t[i];
-      for (int j = 0; j < 3; ++j) An[i][j] = eigen_sum(i, A[i][0] * R[0][j], A[i][1] * R[1][j], A[i][2] * R[2][j]);
-    }
-    for (int i = 0; i < 3; ++i) {
-      t[i] = tn[i];
-      for (int j = 0; j < 3; ++j) A[i][j] = An[i][j];
-    }
+/// cos and sin of `th` for the link of joint `slot`, from the memo when it
+/// holds that very angle (its bits: -0 is not +0), so a hit gives what
+/// std::cos / std::sin return.
+inline void cos_sin(double th, size_t slot, SinCosMemo* memo, double& co, double& sn) {
+  if (memo && std::bit_cast<uint64_t>(memo->angle[slot]) == std::bit_cast<uint64_t>(th)) {
+    co = memo->cos[slot];
+    sn = memo->sin[slot];
+    return;
   }
-  return T;
+  co = std::cos(th);
+  sn = std::sin(th);
+  if (memo) {
+    memo->angle[slot] = th;
+    memo->cos[slot] = co;
+    memo->sin[slot] = sn;
+  }
 }
 
+/// v turned by the angle with cosine `co` and sine `sn` about the unit `d`
+/// (Rodrigues: co v + sn (d x v) + (1 - co)(d . v) d); -sn turns it back.
+inline void turn(const Eigen::Vector3d& d, double co, double sn, double (&v)[3]) {
+  const double k = (1.0 - co) * (d.x() * v[0] + d.y() * v[1] + d.z() * v[2]);
+  const double cx = d.y() * v[2] - d.z() * v[1], cy = d.z() * v[0] - d.x() * v[2], cz = d.x() * v[1] - d.y() * v[0];
+  v[0] = co * v[0] + sn * cx + k * d.x();
+  v[1] = co * v[1] + sn * cy + k * d.y();
+  v[2] = co * v[2] + sn * cz + k * d.z();
+}
+}  // namespace
+
 ToolPose PoseCache::tool_pose(const Joints& q, double tool_length_mm, SinCosMemo* memo) const {
-  // kin::tool_pose(model, q, L) on the cached constants: the spindle
-  // transform applied to the tip and the tool direction (Isometry times a
-  // vector is t + R v), then the inverse of the table transform (Eigen's
-  // Isometry inverse: R^T and (-R^T) t), each sum in Eigen's order.
-  const Rigid S = product(tool_, q, memo);
-  const double tip_s[3] = {-tool_length_mm * tool_unit_.x(), -tool_length_mm * tool_unit_.y(),
-                           -tool_length_mm * tool_unit_.z()};
-  const double dir[3] = {tool_direction_.x(), tool_direction_.y(), tool_direction_.z()};
-  double tm[3], am[3];
-  for (int i = 0; i < 3; ++i) {
-    if (S.turned) {
-      tm[i] = eigen_apply(S.t[i], S.A[i][0] * tip_s[0], S.A[i][1] * tip_s[1], S.A[i][2] * tip_s[2]);
-      am[i] = eigen_sum(i, S.A[i][0] * dir[0], S.A[i][1] * dir[1], S.A[i][2] * dir[2]);
-    } else {
-      tm[i] = tip_s[i] + S.t[i];
-      am[i] = dir[i];
+  // The tip and the tool axis start in the spindle frame and go through the
+  // spindle chain's links from the spindle outward (the machine-to-spindle
+  // transform is their product in chain order), then through the table
+  // chain's links from the machine base inward, each inverted (the inverse
+  // of a product is the product of the inverses, reversed). A linear link
+  // moves the tip along its direction; a rotary link turns both about its
+  // true line (through `point`, R (x - p) + p, and back R^T (x - p) + p).
+  // In plain scalars that stay in registers: on a table-table machine the
+  // spindle chain is three additions and each table rotary two turns.
+  double tip[3] = {-tool_length_mm * tool_unit_.x(), -tool_length_mm * tool_unit_.y(),
+                   -tool_length_mm * tool_unit_.z()};
+  double axis[3] = {tool_direction_.x(), tool_direction_.y(), tool_direction_.z()};
+  for (int k = tool_.count - 1; k >= 0; --k) {
+    const Link& l = tool_.links[static_cast<size_t>(k)];
+    if (!l.rotary) {
+      const double s = l.sense * q(l.axis);
+      for (int i = 0; i < 3; ++i) tip[i] += l.dir[i] * s;
+      continue;
     }
+    double co, sn;
+    cos_sin(l.sense * q(l.axis) + l.along, static_cast<size_t>(l.axis), memo, co, sn);
+    for (int i = 0; i < 3; ++i) tip[i] -= l.point[i];
+    turn(l.dir, co, sn, tip);
+    for (int i = 0; i < 3; ++i) tip[i] += l.point[i];
+    turn(l.dir, co, sn, axis);
   }
-  const Rigid B = product(table_, q, memo);
-  if (!B.turned)  // the inverse of (I, t) is (I, -t)
-    return ToolPose{Eigen::Vector3d(tm[0] + -B.t[0], tm[1] + -B.t[1], tm[2] + -B.t[2]),
-                    Eigen::Vector3d(am[0], am[1], am[2])};
-  double tip[3], axis[3];
-  for (int i = 0; i < 3; ++i) {  // row i of R^T is column i of R
-    const double t_inv = eigen_sum(i, -B.A[0][i] * B.t[0], -B.A[1][i] * B.t[1], -B.A[2][i] * B.t[2]);
-    tip[i] = eigen_apply(t_inv, B.A[0][i] * tm[0], B.A[1][i] * tm[1], B.A[2][i] * tm[2]);
-    axis[i] = eigen_sum(i, B.A[0][i] * am[0], B.A[1][i] * am[1], B.A[2][i] * am[2]);
+  for (int k = 0; k < table_.count; ++k) {
+    const Link& l = table_.links[static_cast<size_t>(k)];
+    if (!l.rotary) {
+      const double s = l.sense * q(l.axis);
+      for (int i = 0; i < 3; ++i) tip[i] -= l.dir[i] * s;
+      continue;
+    }
+    double co, sn;
+    cos_sin(l.sense * q(l.axis) + l.along, static_cast<size_t>(l.axis), memo, co, sn);
+    for (int i = 0; i < 3; ++i) tip[i] -= l.point[i];
+    turn(l.dir, co, -sn, tip);
+    for (int i = 0; i < 3; ++i) tip[i] += l.point[i];
+    turn(l.dir, co, -sn, axis);
   }
   return ToolPose{Eigen::Vector3d(tip[0], tip[1], tip[2]), Eigen::Vector3d(axis[0], axis[1], axis[2])};
 }

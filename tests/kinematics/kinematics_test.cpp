@@ -536,12 +536,15 @@ TEST(KinematicsForward, ForwardPathDoesNotAllocate) {
 #endif
 }
 
-// kin::PoseCache is tool_pose with the model's constants computed once: the
-// same pose, component for component (==), on table-table models with and
-// without location errors (tilted linear axes, tilted and shifted rotary
-// lines, zero-position errors, a tilted tool direction), a head-head model
-// (rotaries on the tool chain) and a three-axis one; lengths of both signs.
-TEST(KinematicsForward, PoseCacheGivesToolPoseExactly) {
+// kin::PoseCache carries the tip and the axis through the links (Rodrigues)
+// where kin::tool_pose multiplies the chains' Eigen transforms: the same
+// pose to rounding (1e-11 mm, 1e-14 for the unit axis; the largest
+// difference seen is printed), on table-table models with and without
+// location errors (tilted linear axes, tilted and shifted rotary lines,
+// zero-position errors, a tilted tool direction), a head-head model
+// (rotaries on the tool chain), a head-table model (one on each) and a
+// three-axis one; lengths of both signs.
+TEST(KinematicsForward, PoseCacheAgreesWithToolPose) {
   std::vector<MachineModel> models = round_trip_models();
   models.push_back(science_bc());
   models.push_back(three_axis());
@@ -553,32 +556,40 @@ TEST(KinematicsForward, PoseCacheGivesToolPoseExactly) {
   hh.axes[3].errors = LocationErrors{Eigen::Vector3d(0.0, 0.01, -0.02), Eigen::Vector3d(2e-4, -1e-4, 3e-4)};
   hh.axes[4].errors = LocationErrors{Eigen::Vector3d(-0.03, 0.0, 0.0), Eigen::Vector3d(1e-4, 1e-4, -2e-4)};
   models.push_back(hh);
+  MachineModel ht = hh;  // B on the head, C on the table, a linear axis on each side
+  ht.kind = MachineKind::HeadTable;
+  ht.tool_chain = {1, 2, 3};
+  ht.table_chain = {0, 4};
+  models.push_back(ht);
   const std::uint64_t seed = test_seed();
   PIVOT_TRACE_SEED(seed);
   Random rng(seed);
+  double worst_tip = 0.0, worst_axis = 0.0;
   for (const MachineModel& m : models) {
     SCOPED_TRACE(m.name);
     const PoseCache cache(m);
-    for (int k = 0; k < 200; ++k) {
+    for (int k = 0; k < 2000; ++k) {
       Joints q = Joints::Zero(m.axis_count());
       if (m.axis_count() == 5) q = random_joints(rng);
       for (int i = 0; i < 3; ++i) q(i) = rng.uniform(-300, 300);
       const double length = rng.uniform(-400, 400);
       const ToolPose want = tool_pose(m, q, length);
       const ToolPose got = cache.tool_pose(q, length);
-      for (int i = 0; i < 3; ++i) {
-        ASSERT_EQ(got.tip(i), want.tip(i)) << "k " << k << " i " << i;
-        ASSERT_EQ(got.axis(i), want.axis(i)) << "k " << k << " i " << i;
-      }
+      worst_tip = std::max(worst_tip, (got.tip - want.tip).cwiseAbs().maxCoeff());
+      worst_axis = std::max(worst_axis, (got.axis - want.axis).cwiseAbs().maxCoeff());
+      ASSERT_LT((got.tip - want.tip).cwiseAbs().maxCoeff(), 1e-11) << "k " << k;
+      ASSERT_LT((got.axis - want.axis).cwiseAbs().maxCoeff(), 1e-14) << "k " << k;
     }
   }
+  std::printf("largest difference: tip %.3g mm, axis %.3g\n", worst_tip, worst_axis);
 }
 
 // A SinCosMemo shared by the caches of two models at the same joints, and
-// kept across samples, leaves every pose equal to kin::tool_pose: the
-// nominal model and an error model with zero-position errors (different
-// angles, so misses) and without them (equal angles, so hits), samples that
-// repeat a rotary position, and both signs of a zero angle.
+// kept across samples, leaves every pose what the cache gives without it,
+// bit for bit: the nominal model and an error model with zero-position
+// errors (different angles, so misses) and without them (equal angles, so
+// hits), samples that repeat a rotary position, and both signs of a zero
+// angle.
 TEST(KinematicsForward, SharedSinCosMemoKeepsEveryPoseExact) {
   const MachineModel nominal = science_bc();
   MachineModel offset = nominal;  // the true C line shifted: the same angles as nominal
@@ -599,8 +610,8 @@ TEST(KinematicsForward, SharedSinCosMemoKeepsEveryPoseExact) {
       if (k % 3 == 1) q(0) = rng.uniform(-200, 200);  // the rotaries stay: the memo hits
       if (k % 7 == 0) q(3) = k % 2 ? 0.0 : -0.0;      // B at +0 and -0
       const double length = rng.uniform(0, 300);
-      for (const auto& [cache, model] : {std::pair{&a, &nominal}, std::pair{&b, second}}) {
-        const ToolPose want = tool_pose(*model, q, length);
+      for (const PoseCache* cache : {&a, &b}) {
+        const ToolPose want = cache->tool_pose(q, length);
         const ToolPose got = cache->tool_pose(q, length, &memo);
         for (int i = 0; i < 3; ++i) {
           ASSERT_EQ(std::signbit(got.tip(i)), std::signbit(want.tip(i))) << "k " << k;

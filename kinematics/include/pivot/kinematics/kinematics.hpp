@@ -56,15 +56,17 @@ struct SinCosMemo {
   }
 };
 
-/// tool_pose of one model with its constant parts computed once: per link
-/// its unit (or error-tilted) direction, the true line's point and
-/// zero-position error, the unit tool direction. tool_pose(q, L) performs
-/// the arithmetic of tool_pose(model, q, L) on those constants, in the same
-/// order, so the pose is the same (kinematics_test checks it on models with
-/// every kind of location error); what it saves is their recomputation per
-/// call (the sim sinks evaluate two models at every block end). The cache
-/// copies what it needs and does not follow later changes of the model:
-/// build it again when the model changes. No allocation.
+/// tool_pose of one model, for the sinks that evaluate two models at every
+/// sample: the constant parts computed once (per link its unit or
+/// error-tilted direction, the true line's point and zero-position error,
+/// the unit tool direction), and the tip and the tool axis carried through
+/// the links one by one (a rotary link turns them by Rodrigues' formula)
+/// instead of multiplying the chains' transforms. The pose agrees with
+/// tool_pose(model, q, L) to rounding (kinematics_test: within 1e-11 mm on
+/// models with every kind of location error), not bit for bit: the sums run
+/// in another order. The cache copies what it needs and does not follow
+/// later changes of the model: build it again when the model changes. No
+/// allocation.
 class PoseCache {
  public:
   PoseCache() = default;
@@ -84,9 +86,7 @@ class PoseCache {
     std::array<Link, kMaxAxes> links{};
     int count = 0;
   };
-  struct Rigid;  // a chain's rigid transform (kinematics.cpp)
   static Chain compile(const MachineModel& m, const std::vector<int>& chain);
-  static Rigid product(const Chain& c, const Joints& q, SinCosMemo* memo);
   Chain tool_, table_;
   Eigen::Vector3d tool_direction_ = Eigen::Vector3d::UnitZ(), tool_unit_ = Eigen::Vector3d::UnitZ();
 };
