@@ -137,8 +137,14 @@ void SummarySink::on_motion(const interp::Motion& m) {
 void SummarySink::add(const interp::Motion& m, const TipSample& end) {
   ++motions;
   last = end;
-  double d = (last.act_tip - last.cmd_tip).norm();
-  max_tip_dev_mm = std::max(max_tip_dev_mm, d);
+  // The squared deviation is what the sum takes; its root only for a new
+  // largest one (the root is monotonic and correctly rounded, so the root
+  // of the largest square is the largest root).
+  const double d2 = (last.act_tip - last.cmd_tip).squaredNorm();
+  if (d2 > max_tip_dev2_) {
+    max_tip_dev2_ = d2;
+    max_tip_dev_mm = std::max(max_tip_dev_mm, std::sqrt(d2));
+  }
   // The angle between the (unit) axes grows with their chord, so the
   // largest angle is that of the largest chord (atan2 only then).
   if (const double chord2 = (last.act_axis - last.cmd_axis).squaredNorm(); chord2 > max_axis_chord2_) {
@@ -146,7 +152,7 @@ void SummarySink::add(const interp::Motion& m, const TipSample& end) {
     max_axis_dev_rad = std::max(
         max_axis_dev_rad, std::atan2(last.act_axis.cross(last.cmd_axis).norm(), last.act_axis.dot(last.cmd_axis)));
   }
-  sum_tip_dev2 += d * d;
+  sum_tip_dev2 += d2;
   min_tip = min_tip.cwiseMin(last.cmd_tip);
   max_tip = max_tip.cwiseMax(last.cmd_tip);
   end_time_s = m.start_time_s + m.duration_s;

@@ -98,6 +98,7 @@ class SummarySink : public interp::MotionSink {
   /// chord grows with the angle, so the angle's atan2 is taken only for a
   /// new largest chord.
   double max_axis_chord2_ = 0.0;
+  double max_tip_dev2_ = 0.0;  // the square of max_tip_dev_mm, its root taken once per new maximum
 };
 
 struct TraceOptions {
