@@ -23,7 +23,15 @@ Controller::Controller(const kin::MachineModel& machine, offsets::Store& store, 
                                 std::to_string(machine.axis_count()));
   kin::Joints& q = impl_->q_machine;
   q = kin::Joints::Zero(machine.axis_count());
-  for (int i = 0; i < machine.axis_count(); ++i) q(i) = machine.axes[static_cast<size_t>(i)].home;
+  for (int i = 0; i < machine.axis_count(); ++i) {
+    const kin::Axis& a = machine.axes[static_cast<size_t>(i)];
+    q(i) = a.home;
+    Impl::AxisTable& t = impl_->axis_table;
+    const auto k = static_cast<size_t>(i);
+    t.lo[k] = a.continuous ? -std::numeric_limits<double>::infinity() : a.min - 1e-9;
+    t.hi[k] = a.continuous ? std::numeric_limits<double>::infinity() : a.max + 1e-9;
+    t.rotary[k] = a.type == kin::AxisType::Rotary;
+  }
   impl_->dev.skip_work = q;
   impl_->ax = machine.find_axis("X");
   impl_->ay = machine.find_axis("Y");
@@ -31,6 +39,11 @@ Controller::Controller(const kin::MachineModel& machine, offsets::Store& store, 
   for (int k = 0; k < 26; ++k) {
     char l = static_cast<char>('A' + k);
     impl_->axis_of_letter[static_cast<size_t>(k)] = static_cast<int8_t>(machine.find_axis(std::string_view(&l, 1)));
+    const int8_t axis = impl_->axis_of_letter[static_cast<size_t>(k)];
+    impl_->plain_letter[static_cast<size_t>(k)] = l == 'G'                         ? Impl::kPlainG
+                                                  : l == 'F'                       ? Impl::kPlainF
+                                                  : is_axis_letter(l) && axis >= 0 ? axis
+                                                                                   : Impl::kPlainOther;
   }
   impl_->vars.locals.assign(static_cast<size_t>(impl_->options.max_macro_levels) + 1, {});
   for (auto& lv : impl_->vars.locals)

@@ -469,6 +469,18 @@ struct Controller::Impl {
   // machine axis indices of X, Y, Z (-1 if absent) and of every letter
   int ax = -1, ay = -1, az = -1;
   std::array<int8_t, 26> axis_of_letter{};
+  /// Per machine axis, from the description: the stroke check_limits()
+  /// allows (the stored limits widened by 1e-9; -inf / +inf on a continuous
+  /// axis) and whether it is rotary, set at construction.
+  struct AxisTable {
+    std::array<double, kin::kMaxAxes> lo{}, hi{};
+    std::array<bool, kin::kMaxAxes> rotary{};
+  } axis_table;
+  /// What a word's letter is to plain_block() (plain.cpp), per letter A-Z:
+  /// the index of the machine axis it addresses (is_axis_letter and on the
+  /// machine), or one of these; set at construction.
+  static constexpr int8_t kPlainG = -1, kPlainF = -2, kPlainOther = -3;
+  std::array<int8_t, 26> plain_letter{};
 
   // ---- devices (devices.cpp) ----
   bool finish_skip(BlockPlan& p, int column);
@@ -877,10 +889,19 @@ struct Controller::Impl {
   bool plan_motion(BlockPlan& p, int kind, const kin::Joints& target, const ResolvedWord* i_w, const ResolvedWord* j_w,
                    const ResolvedWord* k_w, const ResolvedWord* r_w, int column);
   /// Soft limits at q; `where` (e.g. " (on the arc, at 90 deg)") follows the limit in the message.
-  bool check_limits(const kin::Joints& q, int column, const std::string& where = {});
+  bool check_limits(const kin::Joints& q, int column, const std::string& where = {}) {
+    return within_stroke(q) || stroke_alarm(q, column, where);
+  }
+  bool stroke_alarm(const kin::Joints& q, int column, const std::string& where);  // plan.cpp: the message
   /// Inside the stroke (what check_limits checks), without a message: lets a
   /// caller build its `where` only for the alarm.
-  bool within_stroke(const kin::Joints& q) const;
+  bool within_stroke(const kin::Joints& q) const {
+    for (int i = 0; i < q.size(); ++i) {
+      const auto a = static_cast<size_t>(i);
+      if (q(i) > axis_table.hi[a] || q(i) < axis_table.lo[a]) return false;
+    }
+    return true;
+  }
   bool check_arc_limits(const kin::Joints& target, int pa, int pb, double ca, double cb, double rs, double re,
                         double a0, double sweep, int column);
   /// Options::max_motions: alarm PV0014 when `more` motions would pass the

@@ -29,17 +29,20 @@ Controller::Impl::Step Controller::Impl::plain_block(BlockPlan& p) {
   const ResolvedWord* fw = nullptr;
   bool any_axis = false;
   for (const ResolvedWord& w : words) {
-    if (w.letter == 'G') {
+    const auto li = static_cast<unsigned>(w.letter - 'A');
+    const int kind = li < 26 ? plain_letter[li] : kPlainOther;
+    if (kind >= 0) {  // an axis of this machine
+      if (axis_word[kind]) return Step::Next;
+      axis_word[kind] = &w;
+      any_axis = true;
+    } else if (kind == kPlainG) {
       if (gw || (w.value != 0.0 && w.value != 1.0)) return Step::Next;  // one G00 or G01
       gw = &w;
-    } else if (w.letter == 'F') {
+    } else if (kind == kPlainF) {
       if (fw || w.value < 0) return Step::Next;
       fw = &w;
     } else {
-      const int axis = is_axis_letter(w.letter) ? axis_of_letter[static_cast<size_t>(w.letter - 'A')] : -1;
-      if (axis < 0 || axis_word[axis]) return Step::Next;
-      axis_word[axis] = &w;
-      any_axis = true;
+      return Step::Next;
     }
   }
   const int motion = gw ? (gw->value == 0.0 ? g::kG00 : g::kG01) : now.motion;
@@ -67,8 +70,8 @@ Controller::Impl::Step Controller::Impl::plain_block(BlockPlan& p) {
   kin::Joints target(n);
   for (int i = 0; i < n; ++i) {
     double w;
-    if (axis_word[i]) {
-      w = axis_value(i, *axis_word[i], m);
+    if (axis_word[i]) {  // axis_value() with the axis table's rotary flag
+      w = axis_table.rotary[static_cast<size_t>(i)] ? angle_rad(*axis_word[i]) : length_mm(*axis_word[i], m);
     } else {
       w = p.q(i) - o(i);
       if (i == az) w -= tz;

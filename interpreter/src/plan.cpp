@@ -7,7 +7,9 @@
 
 namespace pivot::interp {
 
-bool Controller::Impl::check_limits(const kin::Joints& q, int column, const std::string& where) {
+// The alarm of check_limits() for a q outside the stroke (within_stroke()
+// inline is the check): the first axis beyond its limit.
+bool Controller::Impl::stroke_alarm(const kin::Joints& q, int column, const std::string& where) {
   for (int i = 0; i < q.size(); ++i) {
     const kin::Axis& a = machine.axes[static_cast<size_t>(i)];
     if (a.continuous) continue;
@@ -22,14 +24,6 @@ bool Controller::Impl::check_limits(const kin::Joints& q, int column, const std:
       return alarm(column, alarm::kOvertravelMinus,
                    "- overtravel: " + a.name + " " + std::to_string(q(i) * s) + unit + " beyond limit " +
                        std::to_string(a.min * s) + unit + where + newcomer_hint(!rot));
-  }
-  return true;
-}
-
-bool Controller::Impl::within_stroke(const kin::Joints& q) const {
-  for (int i = 0; i < q.size(); ++i) {
-    const kin::Axis& a = machine.axes[static_cast<size_t>(i)];
-    if (!a.continuous && (q(i) > a.max + 1e-9 || q(i) < a.min - 1e-9)) return false;
   }
   return true;
 }
@@ -215,7 +209,7 @@ bool Controller::Impl::plan_motion(BlockPlan& p, int kind, const kin::Joints& ta
     for (int i = 0; i < target.size(); ++i) {
       if (i == pa || i == pb) continue;
       double d = target(i) - from(i);
-      if (machine.axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary)
+      if (axis_table.rotary[static_cast<size_t>(i)])
         rot2 += (d / kDeg) * (d / kDeg);
       else
         lin2 += d * d;
@@ -223,7 +217,7 @@ bool Controller::Impl::plan_motion(BlockPlan& p, int kind, const kin::Joints& ta
   } else {
     for (int i = 0; i < target.size(); ++i) {
       double d = target(i) - from(i);
-      if (machine.axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary)
+      if (axis_table.rotary[static_cast<size_t>(i)])
         rot2 += (d / kDeg) * (d / kDeg);
       else
         lin2 += d * d;
