@@ -55,7 +55,7 @@ Controller::Impl::Step Controller::Impl::plain_block(BlockPlan& p) {
   g_call_word = nullptr;
   g_call_by_m = false;
   feed_in_block = fw != nullptr;
-  ModalState& m = p.modal;
+  ModalState& m = p.modal;  // commit() takes motion, feed and exact_stop_block (G09, reset by prepare) from it
   m.motion = motion;
   if (fw) m.feed = fw->value * unit_mm(m);
   p.comp_out.routed = false;         // STEP 11 with compensation off

@@ -267,7 +267,13 @@ void Controller::Impl::commit(BlockPlan& p, MotionSink& sink) {
     double& dst = tool_field(t, p.tool_write.field);
     dst = p.tool_write.value;
   }
-  modal = p.modal;
+  if (p.plain) {  // plain_block() changes these three only (plain_test compares every later motion)
+    modal.motion = p.modal.motion;
+    modal.feed = p.modal.feed;
+    modal.exact_stop_block = p.modal.exact_stop_block;
+  } else {
+    modal = p.modal;
+  }
   q_machine = p.q;
   if (p.skip_set) {
     dev.skip_work = p.skip_work;

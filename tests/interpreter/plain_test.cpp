@@ -152,8 +152,34 @@ Outcome run(const fs::path& program, const machines::MachineConfig& cfg, Store s
   put(r.end, s.time_s);
   put(r.end, ctl.machine_position());
   put(r.end, ctl.work_position());
-  r.end += " G" + std::to_string(ctl.modal().motion) + " F";
-  put(r.end, ctl.modal().feed);
+  const interp::ModalState& m = ctl.modal();  // every plain field of the modal state
+  for (int v : {m.motion,
+                m.plane,
+                m.distance,
+                m.feed_mode,
+                m.units,
+                m.cutter,
+                m.length,
+                m.canned,
+                m.retract,
+                m.work,
+                m.path_mode,
+                m.rotation,
+                static_cast<int>(m.exact_stop_block),
+                static_cast<int>(m.ai_contour),
+                m.work_index,
+                m.h,
+                m.d,
+                m.spindle,
+                m.tool_selected,
+                m.tool_active,
+                m.last_m,
+                m.rot_a,
+                m.rot_b,
+                m.g10_l52,
+                static_cast<int>(m.five_axis.index())})
+    r.end += " " + std::to_string(v);
+  for (double v : {m.feed, m.spindle_rpm, m.rot_ca, m.rot_cb, m.rot_angle}) put(r.end, v);
   return r;
 }
 
@@ -319,7 +345,7 @@ std::string random_program(std::mt19937& rng, bool five_axis) {
     }
     p += b + "\n";
   }
-  return p + "M30\n";
+  return u(rng) < 0.5 ? p + "M30\n" : p;  // without M30 the last block's commit is the end state
 }
 
 TEST(PlainFastPath, RandomProgramsGiveTheSameMotionsDiagnosticsAndEndStateBothWays) {
@@ -364,6 +390,7 @@ TEST(PlainFastPath, DeclinesEveryBlockThatNeedsTheGeneralSteps) {
       "G1 X900. F100\n",                      // overtravel, raised by plan_motion either way
       "G0 X1.\nG1 X2.\n",                     // no feed
       "G1 X1. F100 E2\n",                     // address E
+      "G1 X1. F100\nG09 G1 X2.\nX3.\n",       // G09 one shot, then a plain block ends the program
   };
   for (const char* p : programs) {
     const fs::path file = test::write_program(p);
