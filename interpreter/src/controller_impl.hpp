@@ -281,6 +281,9 @@ struct BlockPlan {
   /// Planned by the short path (Controller::Impl::plain_block): only axis
   /// words, G00 / G01 and F, so no program-flow word to look for.
   bool plain = false;
+  /// `modal` equals the controller's: commit() leaves it so (the controller
+  /// writes its modal state nowhere else), and prepare() then need not copy it.
+  bool modal_current = false;
   ModalState modal;
   kin::Joints q;
   WorkFrame frame;

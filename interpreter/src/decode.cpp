@@ -7,7 +7,8 @@ namespace pivot::interp {
 
 bool Controller::Impl::prepare(const Block& b, BlockPlan& p) {
   // STEP 1: the plan starts from the current state; evaluate the words.
-  p.modal = modal;
+  if (!p.modal_current) p.modal = modal;  // the plan of the last committed block holds it already
+  p.modal_current = false;
   p.modal.exact_stop_block = false;  // G09 is one shot
   p.q = q_machine;
   p.frame = frame;

@@ -293,6 +293,7 @@ void Controller::Impl::commit(BlockPlan& p, MotionSink& sink) {
   if (p.cycle.active) emit_cycle(p, sink);  // canned cycle motions (cycles.cpp)
   summary.time_s = time_s;
   if (p.m30) ++vars.parts;
+  p.modal_current = true;
 }
 
 }  // namespace pivot::interp
