@@ -76,6 +76,7 @@ class Lexer {
   }
   // Does the text at the cursor start with keyword `kw` (case-insensitive)?
   bool keyword(const char* kw) const {
+    if (i_ >= s_.size() || up(s_[i_]) != kw[0]) return false;  // most tests end here, before strlen
     size_t n = std::strlen(kw);
     if (i_ + n > s_.size()) return false;
     for (size_t k = 0; k < n; ++k)

@@ -24,17 +24,17 @@ Controller::Impl::Step Controller::Impl::plain_block(BlockPlan& p) {
       now.transforms.polar || now.rotation == g::kG68 || now.feed_mode != g::kG94 || now.distance != g::kG90 ||
       hybrid() || words.empty())
     return Step::Next;
-  const ResolvedWord* axis_word[kin::kMaxAxes] = {};
+  const ResolvedWord* axis_word[kin::kMaxAxes];  // valid where `axes` has the axis's bit
+  unsigned axes = 0;
   const ResolvedWord* gw = nullptr;
   const ResolvedWord* fw = nullptr;
-  bool any_axis = false;
   for (const ResolvedWord& w : words) {
     const auto li = static_cast<unsigned>(w.letter - 'A');
     const int kind = li < 26 ? plain_letter[li] : kPlainOther;
     if (kind >= 0) {  // an axis of this machine
-      if (axis_word[kind]) return Step::Next;
+      if (axes & (1u << kind)) return Step::Next;
+      axes |= 1u << kind;
       axis_word[kind] = &w;
-      any_axis = true;
     } else if (kind == kPlainG) {
       if (gw || (w.value != 0.0 && w.value != 1.0)) return Step::Next;  // one G00 or G01
       gw = &w;
@@ -59,7 +59,7 @@ Controller::Impl::Step Controller::Impl::plain_block(BlockPlan& p) {
   m.motion = motion;
   if (fw) m.feed = fw->value * unit_mm(m);
   p.comp_out.routed = false;         // STEP 11 with compensation off
-  if (!any_axis) return Step::Done;  // modal words only
+  if (axes == 0) return Step::Done;  // modal words only
 
   // STEP 10 as plan_block_motion(): program_position(), the words,
   // to_machine(), each sum as there (the offsets o and the length offset tz
@@ -70,7 +70,7 @@ Controller::Impl::Step Controller::Impl::plain_block(BlockPlan& p) {
   kin::Joints target(n);
   for (int i = 0; i < n; ++i) {
     double w;
-    if (axis_word[i]) {  // axis_value() with the axis table's rotary flag
+    if (axes & (1u << i)) {  // axis_value() with the axis table's rotary flag
       w = axis_table.rotary[static_cast<size_t>(i)] ? angle_rad(*axis_word[i]) : length_mm(*axis_word[i], m);
     } else {
       w = p.q(i) - o(i);
