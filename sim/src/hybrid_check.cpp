@@ -14,6 +14,8 @@ namespace hyb = kin::hybrid;
 namespace {
 constexpr double kDeg = std::numbers::pi / 180.0;
 
+double to_deg(double rad) { return rad / kDeg; }
+
 // The fixed-decimal form of this writer's rows ("-0.0000" printed as
 // "0.0000", like TraceWriter, so that traces diff cleanly).
 char* put(char* p, double v, int decimals) {
@@ -28,9 +30,17 @@ HybridOutput::HybridOutput(const kin::MachineModel& cartesian, const hyb::Transf
                            SummarySink& summary)
     : cartesian_(cartesian), nominal_(nominal), actual_(actual), options_(options), out_(out), summary_(summary) {
   q_ = kin::Joints::Zero(cartesian.axis_count());
+  if (options_.format == TraceFormat::Binary) binary_ = std::make_unique<detail::BinaryRecords>();
 }
 
-void HybridOutput::write_header(const std::string& comment) { detail::trace_header(buf_, cartesian_.axes, comment); }
+HybridOutput::~HybridOutput() = default;
+
+void HybridOutput::write_header(const std::string& comment) {
+  if (!binary_) return detail::trace_header(buf_, cartesian_.axes, comment);
+  fmt::memory_buffer text;  // the binary trace carries the CSV's header text
+  detail::trace_header(text, cartesian_.axes, comment);
+  detail::BinaryRecords::header(buf_, std::string_view(text.data(), text.size()));
+}
 
 TipSample HybridOutput::tips(const interp::Motion& m, const kin::Joints& q) const {
   const kin::ToolPose c = hyb::tool_pose(nominal_, q, m.tool_length_mm);
@@ -39,15 +49,20 @@ TipSample HybridOutput::tips(const interp::Motion& m, const kin::Joints& q) cons
 }
 
 void HybridOutput::row(const interp::Motion& m, const kin::Joints& q, double t) {
-  detail::trace_row(buf_, sample_++,
-                    RowSource{m.file, m.line, m.n_number, m.kind, motion_, m.path_mode, m.exact_stop_block},
-                    cartesian_.axes, q, t, tips(m, q), options_.decimals, put, [](double rad) { return rad / kDeg; });
+  const RowSource src{m.file, m.line, m.n_number, m.kind, motion_, m.path_mode, m.exact_stop_block};
+  if (binary_)
+    binary_->row(buf_, sample_++, src, cartesian_.axes, q, t, tips(m, q), to_deg);
+  else
+    detail::trace_row(buf_, sample_++, src, cartesian_.axes, q, t, tips(m, q), options_.decimals, put, to_deg);
   if (buf_.size() > (1u << 20)) flush();
 }
 
 void HybridOutput::on_motion(const interp::Motion& m) {
   if (out_) {
-    detail::trace_tag(buf_, m, last_tag_, last_tag_line_);
+    if (binary_)
+      binary_->tag(buf_, m, last_tag_, last_tag_line_);
+    else
+      detail::trace_tag(buf_, m, last_tag_, last_tag_line_);
     if (options_.endpoints_only || m.kind == interp::MotionKind::Dwell) {
       row(m, m.end, m.start_time_s + m.duration_s);
     } else {

@@ -109,6 +109,9 @@ TipSample evaluate_cached(const kin::MachineModel& nominal, const kin::PoseCache
   return s;
 }
 
+// The trace's degrees: one conversion for the CSV and the binary rows.
+double to_deg(double rad) { return rad * (180.0 / std::numbers::pi); }
+
 }  // namespace
 
 std::string fixed_decimal(double v, int decimals) {
@@ -163,10 +166,19 @@ TraceWriter::TraceWriter(const kin::MachineModel& nominal, const kin::MachineMod
     : nominal_(nominal), actual_(actual), actual_pose_(actual), options_(options), out_(out), next_(next) {
   q_ = kin::Joints::Zero(nominal.axis_count());
   if (auto* s = dynamic_cast<SummarySink*>(next); s && s->evaluates_with(nominal, actual)) summary_ = s;
+  if (options_.format == TraceFormat::Binary) {
+    binary_ = std::make_unique<detail::BinaryRecords>();
+    buf_.reserve((1u << 20) + 4096);  // flush() empties it past 1 MiB: rows never grow it again
+  }
 }
 
+TraceWriter::~TraceWriter() = default;
+
 void TraceWriter::write_header(const std::string& comment) {
-  detail::trace_header(buf_, nominal_.axes, comment, options_.servo_time);
+  if (!binary_) return detail::trace_header(buf_, nominal_.axes, comment, options_.servo_time);
+  fmt::memory_buffer text;  // the binary trace carries the CSV's header text
+  detail::trace_header(text, nominal_.axes, comment, options_.servo_time);
+  detail::BinaryRecords::header(buf_, std::string_view(text.data(), text.size()));
 }
 
 TipSample TraceWriter::row(const interp::Motion& m, const kin::Joints& q, double t) {
@@ -176,13 +188,20 @@ TipSample TraceWriter::row(const interp::Motion& m, const kin::Joints& q, double
 }
 
 void TraceWriter::write_row(const RowSource& src, const kin::Joints& q, double t, const TipSample& s, double servo_t) {
-  detail::trace_row(
-      buf_, sample_++, src, nominal_.axes, q, t, s, options_.decimals, put_fixed,
-      [](double rad) { return rad * (180.0 / std::numbers::pi); }, options_.servo_time ? &servo_t : nullptr);
+  const double* servo = options_.servo_time ? &servo_t : nullptr;
+  if (binary_)
+    binary_->row(buf_, sample_++, src, nominal_.axes, q, t, s, to_deg, servo);
+  else
+    detail::trace_row(buf_, sample_++, src, nominal_.axes, q, t, s, options_.decimals, put_fixed, to_deg, servo);
   if (buf_.size() > (1u << 20)) flush();
 }
 
-void TraceWriter::write_tag(const interp::Motion& m) { detail::trace_tag(buf_, m, last_tag_, last_tag_line_); }
+void TraceWriter::write_tag(const interp::Motion& m) {
+  if (binary_)
+    binary_->tag(buf_, m, last_tag_, last_tag_line_);
+  else
+    detail::trace_tag(buf_, m, last_tag_, last_tag_line_);
+}
 
 void TraceWriter::on_motion(const interp::Motion& m) {
   write_tag(m);

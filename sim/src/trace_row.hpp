@@ -8,14 +8,19 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cstdint>
 #include <cstring>
 #include <iterator>
+#include <map>
 #include <string>
 #include <string_view>
+#include <unordered_map>
+#include <utility>
 #include <vector>
 
 #include "pivot/interp/motion.hpp"
 #include "pivot/kinematics/model.hpp"
+#include "pivot/sim/binary_trace.hpp"
 #include "pivot/sim/trace.hpp"
 
 namespace pivot::sim::detail {
@@ -132,5 +137,105 @@ void trace_row(fmt::memory_buffer& buf, long sample, const RowSource& m, const s
   *p++ = '\n';
   buf.resize(old + static_cast<size_t>(p - start));
 }
+
+/// `v`'s bytes at `p` (the host is little-endian, binary_trace.hpp); returns the end.
+template <typename T>
+char* put_le(char* p, T v) {
+  std::memcpy(p, &v, sizeof v);
+  return p + sizeof v;
+}
+
+/// The records of a binary trace (binary_trace.hpp) with their string
+/// table: a file name, kind label or tag name gets its string record the
+/// first time a row or tag uses it. Rows are copied into room reserved in
+/// the buffer, never formatted; after the first rows nothing allocates.
+class BinaryRecords {
+ public:
+  /// The preamble and the header text (the CSV's comment and column lines).
+  static void header(fmt::memory_buffer& buf, std::string_view text) {
+    const size_t old = buf.size();
+    buf.resize(old + binary_trace::kPreamble + text.size());
+    char* p = buf.data() + old;
+    std::memcpy(p, binary_trace::kMagic.data(), binary_trace::kMagic.size());
+    p = put_le<uint32_t>(p + binary_trace::kMagic.size(), binary_trace::kVersion);
+    p = put_le<uint32_t>(p, static_cast<uint32_t>(text.size()));
+    std::memcpy(p, text.data(), text.size());
+  }
+
+  /// The tag record of motion `m`, under trace_tag's rule (when its tag differs from the last one).
+  void tag(fmt::memory_buffer& buf, const interp::Motion& m, const std::string*& last, int& last_line) {
+    if (!m.tag || (m.tag == last && m.tag_line == last_line)) return;
+    last = m.tag;
+    last_line = m.tag_line;
+    const uint32_t name = id(buf, m.tag, *m.tag);
+    const size_t old = buf.size();
+    buf.resize(old + 9);
+    char* p = buf.data() + old;
+    *p++ = static_cast<char>(binary_trace::kTag);
+    p = put_le<int32_t>(p, m.tag_line);
+    put_le<uint32_t>(p, name);
+  }
+
+  /// One row record: trace_row's columns, every number the double that
+  /// trace_row would print (rotaries through `to_deg`).
+  template <typename ToDeg>
+  void row(fmt::memory_buffer& buf, long sample, const RowSource& m, const std::vector<kin::Axis>& axes,
+           const kin::Joints& q, double t, const TipSample& s, ToDeg to_deg, const double* servo_t = nullptr) {
+    static const std::string kUnknownFile = "?";
+    const std::string& file = m.file ? *m.file : kUnknownFile;
+    if (&file != last_file_) {
+      last_file_id_ = id(buf, &file, file);
+      last_file_ = &file;
+    }
+    const char* kind = interp::motion_kind_label(m.kind, m.path_mode, m.exact_stop_block);
+    if (kind != last_kind_) {
+      last_kind_id_ = id(buf, kind, kind);
+      last_kind_ = kind;
+    }
+    const size_t old = buf.size();
+    buf.resize(old + binary_trace::row_bytes(static_cast<size_t>(q.size()) + 13, servo_t != nullptr));
+    char* p = buf.data() + old;
+    *p++ = static_cast<char>(binary_trace::kRow);
+    p = put_le<int64_t>(p, sample);
+    p = put_le<uint32_t>(p, last_file_id_);
+    p = put_le<int32_t>(p, m.line);
+    p = put_le<int64_t>(p, m.n_number >= 0 ? m.n_number : -1);
+    p = put_le<uint32_t>(p, last_kind_id_);
+    p = put_le<double>(p, t);
+    for (int i = 0; i < q.size(); ++i)
+      p = put_le<double>(p, axes[static_cast<size_t>(i)].type == kin::AxisType::Rotary ? to_deg(q(i)) : q(i));
+    for (const Eigen::Vector3d* v : {&s.cmd_tip, &s.cmd_axis, &s.act_tip, &s.act_axis}) {
+      std::memcpy(p, v->data(), 3 * sizeof(double));
+      p += 3 * sizeof(double);
+    }
+    p = put_le<int64_t>(p, m.motion);
+    if (servo_t) put_le<double>(p, *servo_t);
+  }
+
+ private:
+  /// The id of `text` (the string `key` points to), its string record written on first use.
+  uint32_t id(fmt::memory_buffer& buf, const void* key, std::string_view text) {
+    if (const auto known = by_key_.find(key); known != by_key_.end()) return known->second;
+    auto it = by_text_.find(text);
+    if (it == by_text_.end()) {
+      it = by_text_.emplace(std::string(text), static_cast<uint32_t>(by_text_.size())).first;
+      const size_t old = buf.size();
+      buf.resize(old + 9 + text.size());
+      char* p = buf.data() + old;
+      *p++ = static_cast<char>(binary_trace::kString);
+      p = put_le<uint32_t>(p, it->second);
+      p = put_le<uint32_t>(p, static_cast<uint32_t>(text.size()));
+      std::memcpy(p, text.data(), text.size());
+    }
+    by_key_.emplace(key, it->second);
+    return it->second;
+  }
+
+  std::unordered_map<const void*, uint32_t> by_key_;
+  std::map<std::string, uint32_t, std::less<>> by_text_;
+  const void* last_file_ = nullptr;
+  const void* last_kind_ = nullptr;
+  uint32_t last_file_id_ = 0, last_kind_id_ = 0;
+};
 
 }  // namespace pivot::sim::detail

@@ -16,6 +16,7 @@ struct RunCli {
   app::RunRequest rq;
   std::string program, offsets, params, trace, programmed, state, skip_list, program_path, setup, dprnt;
   std::string date;
+  std::string trace_format = "csv";  // --trace-format
   bool endpoints = false, no_save = false, pocket = false, progress = false, quiet = false, resume_3006 = false;
   bool servo = false, servo_ideal = false;
   app::ServoDriveArgs servo_args;  // the options pivot servo shares
@@ -32,7 +33,13 @@ void add_options(CLI::App* run, RunCli& c) {
   run->add_option("--params", c.params,
                   "parameter file (P1970x page): loaded (created from the machine if missing) and saved back");
   run->add_flag("--no-save", c.no_save, "do not write the offsets or parameter file back");
-  run->add_option("--trace,-t", c.trace, "write the tool-tip trace (CSV) here");
+  CLI::Option* trace = run->add_option("--trace,-t", c.trace, "write the tool-tip trace (CSV) here");
+  run->add_option("--trace-format", c.trace_format,
+                  "the trace's form: csv (text, --decimals) or binary (every number as its double, --decimals does "
+                  "not apply; docs/trace.md)")
+      ->check(CLI::IsMember({"csv", "binary"}))
+      ->needs(trace)
+      ->capture_default_str();
   run->add_option("--programmed", c.programmed,
                   "write the programmed contour beside the compensated tool-centre path (CSV, G41/G42) here");
   run->add_option("--state-json", c.state, "write the controller's final state (JSON) here");
@@ -96,6 +103,7 @@ int execute(RunCli& c) {
   if (!c.dprnt.empty()) rq.dprnt = c.dprnt;
   rq.save_offsets = !c.no_save;
   rq.trace_options.endpoints_only = c.endpoints;
+  rq.trace_options.format = c.trace_format == "binary" ? sim::TraceFormat::Binary : sim::TraceFormat::Csv;
   rq.trace_options.max_bytes = static_cast<int64_t>(c.max_trace_mb * 1e6);
   rq.controller.pocket_calculator = c.pocket;
   rq.quiet = c.quiet;

@@ -12,6 +12,7 @@
 
 #include <fmt/format.h>
 
+#include <memory>
 #include <optional>
 #include <string>
 
@@ -31,6 +32,7 @@ class HybridOutput : public interp::MotionSink {
   /// the sink.
   HybridOutput(const kin::MachineModel& cartesian, const kin::hybrid::Transform& nominal,
                const kin::hybrid::Transform& actual, const TraceOptions& options, TextSink* out, SummarySink& summary);
+  ~HybridOutput() override;
   void write_header(const std::string& comment);
   /// Writes the rows of `m` (every path of the controller: its tool-tip
   /// paths are placed through Motion::hybrid) and adds it to the summary.
@@ -48,6 +50,7 @@ class HybridOutput : public interp::MotionSink {
   TextSink* out_;
   SummarySink& summary_;
   fmt::memory_buffer buf_;
+  std::unique_ptr<detail::BinaryRecords> binary_;  // TraceFormat::Binary (see TraceWriter)
   kin::Joints q_;
   long sample_ = 0, motion_ = 0;
   const std::string* last_tag_ = nullptr;  // see TraceWriter

@@ -18,6 +18,7 @@
 #include <fmt/format.h>
 
 #include <Eigen/Core>
+#include <memory>
 #include <string>
 #include <string_view>
 
@@ -101,6 +102,15 @@ class SummarySink : public interp::MotionSink {
   double max_tip_dev2_ = 0.0;  // the square of max_tip_dev_mm, its root taken once per new maximum
 };
 
+namespace detail {
+class BinaryRecords;  // trace_row.hpp
+}
+
+/// The trace's form: CSV text (docs/trace.md) or the binary records of
+/// binary_trace.hpp (pivot run --trace-format binary: full doubles, no
+/// decimals).
+enum class TraceFormat { Csv, Binary };
+
 struct TraceOptions {
   bool endpoints_only = false;  // one sample per motion (its end point)
   double step_mm = 1.0;         // largest linear step between samples
@@ -113,15 +123,18 @@ struct TraceOptions {
   /// One more column, servo_t_s, after `motion` (pivot run --servo: when
   /// the servo reference passes the row).
   bool servo_time = false;
+  TraceFormat format = TraceFormat::Csv;
 };
 
-/// Streams the CSV trace to `out`; also forwards every motion to `next`
-/// (the summary). Buffers up to 1 MiB; call flush() at the end. The models
-/// must outlive the writer and not change while it runs.
+/// Streams the trace (CSV, or binary: TraceOptions::format) to `out`; also
+/// forwards every motion to `next` (the summary). Buffers up to 1 MiB; call
+/// flush() at the end. The models must outlive the writer and not change
+/// while it runs.
 class TraceWriter : public interp::MotionSink {
  public:
   TraceWriter(const kin::MachineModel& nominal, const kin::MachineModel& actual, const TraceOptions& options,
               TextSink& out, interp::MotionSink* next);
+  ~TraceWriter() override;
   void write_header(const std::string& comment);
   void on_motion(const interp::Motion& m) override;
   /// One row from any source (sim::ServoTraceWriter writes its rows here):
@@ -147,6 +160,7 @@ class TraceWriter : public interp::MotionSink {
   interp::MotionSink* next_;
   SummarySink* summary_ = nullptr;  // next_, when it evaluates like this writer: end points passed on
   fmt::memory_buffer buf_;
+  std::unique_ptr<detail::BinaryRecords> binary_;  // TraceFormat::Binary: the records and their string table
   long sample_ = 0;
   long motion_ = 0;
   const std::string* last_tag_ = nullptr;  // the (TAG name) of the last tag row

@@ -4,9 +4,13 @@
 // (or without the optional `motion` column of older traces) still read.
 // Bad input gives a Diagnostic with file:line:column, never an exception.
 // After the header, `#` lines are comments except `# tag <line> <name>`
-// (trace.hpp), which labels the rows below it.
+// (trace.hpp), which labels the rows below it. A binary trace
+// (binary_trace.hpp, found by its magic at open()) fills the same rows; its
+// diagnostics carry the byte offset of the bad record where a CSV's carry
+// the line (and say "byte offset" in the message).
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -48,14 +52,27 @@ class TraceReader {
   bool has_motion_column() const { return motion_col_ >= 0; }
   /// 1: a row was read into `row`; 0: end of file; -1: bad row (diagnostic).
   int next(TraceRow& row, std::vector<Diagnostic>& diagnostics);
-  /// Source line number of the last line read.
+  /// Source line number of the last line read (a binary trace: the byte
+  /// offset of the last record read, at most INT_MAX).
   int line_number() const { return line_; }
+  bool binary() const { return binary_; }
 
  private:
   bool error(std::vector<Diagnostic>& d, int line, int col, std::string msg);
+  /// A binary trace's error at byte `offset` (in the diagnostic's line).
+  bool error_at(std::vector<Diagnostic>& d, int64_t offset, const std::string& msg);
   void split(const std::string& text);
   bool number(size_t col, double& out, std::vector<Diagnostic>& d);
   bool tag_row(const std::string& text, std::vector<Diagnostic>& d);
+  /// The column indices from header_; false (diagnostic at `line`) without a required one.
+  bool find_columns(std::vector<Diagnostic>& d, int line);
+  /// TraceRow's fields from r.values, source, kind and the tag state.
+  void fill(TraceRow& r) const;
+  bool open_binary(const std::filesystem::path& path, std::vector<Diagnostic>& d);
+  int next_binary(TraceRow& row, std::vector<Diagnostic>& d);
+  /// Reads `n` bytes of the record that starts at `record`; false (diagnostic) when the file ends first.
+  bool read_bytes(char* out, size_t n, int64_t record, std::vector<Diagnostic>& d);
+  bool decode_row(TraceRow& row, int64_t record, std::vector<Diagnostic>& d);
 
   std::string path_;
   std::ifstream in_;
@@ -67,6 +84,14 @@ class TraceReader {
   std::vector<int> starts_;
   std::string tag_;
   long tag_stretch_ = -1;
+  // binary traces
+  bool binary_ = false;
+  int64_t offset_ = 0;      // byte offset of the next record
+  int64_t file_size_ = -1;  // -1: unknown (lengths are then checked against the limits only)
+  std::vector<std::string> strings_;
+  std::vector<char> record_;  // one row record after its type byte
+  size_t numbers_ = 0;        // f64 columns before motion: time_s, the axes, the 12 tip and axis components
+  bool servo_ = false;        // the servo_t_s column after motion
 };
 
 /// Every row of a trace; false (with diagnostics) on the first bad line.
