@@ -13,7 +13,8 @@
 // A program with "(TAG name)" comments gets a comment row
 // `# tag <line> <name>` before the first row of the motions each one labels
 // (docs/trace.md; a program without tags gets none, so its trace is as
-// before).
+// before). TraceFormat::Binary writes the same header text and rows as the
+// records of binary_trace.hpp (docs/trace.md "Binary trace").
 
 #include <fmt/format.h>
 
