@@ -67,7 +67,7 @@ void HybridOutput::on_motion(const interp::Motion& m) {
       row(m, m.end, m.start_time_s + m.duration_s);
     } else {
       const int n = interp::subdivisions(m, cartesian_, options_.step_mm, options_.step_deg * kDeg);
-      for (int k = 1; k <= n; ++k) {
+      for (int k = 1; k <= n && !failed(); ++k) {  // a failed output takes no more rows
         const double u = static_cast<double>(k) / n;
         interp::interpolate(m, u, q_);
         row(m, q_, m.start_time_s + u * m.duration_s);
@@ -78,9 +78,6 @@ void HybridOutput::on_motion(const interp::Motion& m) {
   summary_.add(m, tips(m, m.end));  // the block-end statistics, as for a serial machine
 }
 
-void HybridOutput::flush() {
-  if (out_) out_->write(std::string_view(buf_.data(), buf_.size()));
-  buf_.clear();
-}
+void HybridOutput::flush() { detail::flush_limited(buf_, out_, options_.max_bytes, written_, too_large_); }
 
 }  // namespace pivot::sim

@@ -224,13 +224,6 @@ void TraceWriter::on_motion(const interp::Motion& m) {
   if (next_) next_->on_motion(m);
 }
 
-void TraceWriter::flush() {
-  if (options_.max_bytes > 0 && written_ + static_cast<int64_t>(buf_.size()) > options_.max_bytes) too_large_ = true;
-  if (!too_large_) {
-    out_.write(std::string_view(buf_.data(), buf_.size()));
-    written_ += static_cast<int64_t>(buf_.size());
-  }
-  buf_.clear();
-}
+void TraceWriter::flush() { detail::flush_limited(buf_, &out_, options_.max_bytes, written_, too_large_); }
 
 }  // namespace pivot::sim

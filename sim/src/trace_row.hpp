@@ -138,6 +138,19 @@ void trace_row(fmt::memory_buffer& buf, long sample, const RowSource& m, const s
   buf.resize(old + static_cast<size_t>(p - start));
 }
 
+/// Hands `buf` to `out` (none: dropped) unless that takes the bytes
+/// written past `max_bytes` (0: no limit); then sets `too_large` and writes
+/// nothing more (TraceOptions::max_bytes, PV0017). Empties `buf`.
+inline void flush_limited(fmt::memory_buffer& buf, TextSink* out, int64_t max_bytes, int64_t& written,
+                          bool& too_large) {
+  if (max_bytes > 0 && written + static_cast<int64_t>(buf.size()) > max_bytes) too_large = true;
+  if (out && !too_large) {
+    out->write(std::string_view(buf.data(), buf.size()));
+    written += static_cast<int64_t>(buf.size());
+  }
+  buf.clear();
+}
+
 /// `v`'s bytes at `p` (the host is little-endian, binary_trace.hpp); returns the end.
 template <typename T>
 char* put_le(char* p, T v) {

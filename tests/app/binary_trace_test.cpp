@@ -405,5 +405,39 @@ TEST(BinaryTrace, SizeLimitIsPv0017) {
   EXPECT_FALSE(fs::exists(dir / "r.bin"));
 }
 
+// A trace that only its last rows (flushed after the last block) take past
+// the limit is refused too, never committed short: CSV and binary, serial
+// and hybrid (programs/10's CSV is 733,884 bytes, exechon_tcp's 197,420).
+TEST(BinaryTrace, ALimitReachedByTheLastRowsIsPv0017) {
+  TempDir dir;
+  struct Case {
+    fs::path program;
+    std::string machine;
+    int64_t limit;
+  };
+  const Case cases[] = {
+      {kSource / "programs/10_five_axis_dpp.nc", (kSource / "machines/bc-trunnion.yaml").string(), 300'000},
+      {kSource / "programs/hybrid/exechon_tcp.nc", (kSource / "machines/exechon.yaml").string(), 60'000}};
+  for (const Case& c : cases)
+    for (const sim::TraceFormat f : {sim::TraceFormat::Csv, sim::TraceFormat::Binary}) {
+      const fs::path trace = dir / "limited";
+      fs::remove(trace);  // the last case's complete trace
+      std::string err;
+      EXPECT_EQ(run(c.program, c.machine, trace, f, err,
+                    [&](app::RunRequest& rq) {
+                      rq.trace_options.decimals = 4;
+                      rq.trace_options.max_bytes = c.limit;
+                    }),
+                1)
+          << c.program;
+      EXPECT_TRUE(contains(err, "PV0017")) << err;
+      EXPECT_FALSE(fs::exists(trace)) << c.program;
+      EXPECT_EQ(run(c.program, c.machine, trace, f, err,
+                    [&](app::RunRequest& rq) { rq.trace_options.max_bytes = 10 * c.limit; }),
+                0)
+          << err;
+    }
+}
+
 }  // namespace
 }  // namespace pivot

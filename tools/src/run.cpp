@@ -13,6 +13,7 @@
 #include "pivot/app/parameters.hpp"
 #include "pivot/app/params_cli.hpp"
 #include "pivot/app/store_lock.hpp"
+#include "pivot/interp/alarms.hpp"
 #include "pivot/params/hybrid.hpp"
 #include "pivot/machines/config.hpp"
 #include "pivot/machines/hybrid.hpp"
@@ -567,6 +568,14 @@ int run_program(const RunRequest& rq, std::ostream& out, std::ostream& err) {
   if (o.writer) o.writer->flush();
   if (o.programmed) o.programmed->flush();
   if (o.hybrid_out) o.hybrid_out->flush();
+  // The last rows (flushed after the last block) may take the trace past
+  // --max-trace-mb: refused as during the run, never committed short.
+  if (ok && ((o.writer && o.writer->failed()) || (o.hybrid_out && o.hybrid_out->failed()))) {
+    diags.push_back(Diagnostic{SourceLocation{rq.program.string(), 0, 0},
+                               "the trace's last rows take it past --max-trace-mb: trace not written",
+                               interp::alarm::kOutputFailed, Severity::Error});
+    ok = false;
+  }
   print(err, diags);
   bool complete = false;
   const int code = finish_run(rq, ok, controller, mc, param_store, store, o, err, complete);

@@ -39,6 +39,8 @@ class HybridOutput : public interp::MotionSink {
   void on_motion(const interp::Motion& m) override;
   void flush();
   long samples() const { return sample_; }
+  /// The trace's sink failed, or the trace reached TraceOptions::max_bytes (PV0017, as TraceWriter).
+  bool failed() const override { return too_large_ || (out_ && out_->failed()); }
 
  private:
   TipSample tips(const interp::Motion& m, const kin::Joints& q) const;
@@ -55,6 +57,8 @@ class HybridOutput : public interp::MotionSink {
   long sample_ = 0, motion_ = 0;
   const std::string* last_tag_ = nullptr;  // see TraceWriter
   int last_tag_line_ = 0;
+  int64_t written_ = 0;  // bytes handed to out_
+  bool too_large_ = false;
 };
 
 }  // namespace pivot::sim
