@@ -23,8 +23,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using test::contains;
-using test::read_file;
-using test::run_pivot;
 using test::TempDir;
 using test::write_file;
 
@@ -219,7 +217,7 @@ TEST(BinaryTrace, BytesAreTheDocumentedLayout) {
                 [](app::RunRequest& rq) { rq.trace_options.endpoints_only = true; }),
             0)
       << err;
-  const std::string s = read_file(dir / "t.bin");
+  const std::string s = test::read_file(dir / "t.bin");
   size_t at = 0;
   auto u32 = [&] {
     uint32_t v;
@@ -291,7 +289,7 @@ std::string small_trace(const TempDir& dir) {
                 [](app::RunRequest& rq) { rq.trace_options.endpoints_only = true; }),
             0)
       << err;
-  return read_file(dir / "small.bin");
+  return test::read_file(dir / "small.bin");
 }
 
 // Cut at every byte: a clean diagnostic (file and byte offset), or a clean
@@ -376,17 +374,17 @@ TEST(BinaryTrace, DiffReadsAnyMixAndTheCliRefusesWhatItCannot) {
   TempDir dir;
   const std::string run_args = "run programs/10_five_axis_dpp.nc --machine machines/bc-trunnion.yaml -q --trace ";
   const std::string csv = test::quote((dir / "a.csv").string()), bin = test::quote((dir / "b.bin").string());
-  ASSERT_EQ(run_pivot(run_args + csv).code, 0);
-  const test::SpawnResult b = run_pivot(run_args + bin + " --trace-format binary");
+  ASSERT_EQ(test::run_pivot(run_args + csv).code, 0);
+  const test::SpawnResult b = test::run_pivot(run_args + bin + " --trace-format binary");
   ASSERT_EQ(b.code, 0) << b;
-  ASSERT_EQ(read_file(dir / "b.bin").substr(0, 8), "PIVOTBIN");
+  ASSERT_EQ(test::read_file(dir / "b.bin").substr(0, 8), "PIVOTBIN");
   for (const std::string& pair : {csv + " " + bin, bin + " " + bin, bin + " " + csv}) {
-    const test::SpawnResult d = run_pivot("diff " + pair);
+    const test::SpawnResult d = test::run_pivot("diff " + pair);
     EXPECT_EQ(d.code, 0) << d;
   }
-  const test::SpawnResult no_trace = run_pivot("run programs/10_five_axis_dpp.nc --trace-format binary -q");
+  const test::SpawnResult no_trace = test::run_pivot("run programs/10_five_axis_dpp.nc --trace-format binary -q");
   EXPECT_EQ(no_trace.code, 2) << no_trace;
-  const test::SpawnResult bad = run_pivot(run_args + bin + " --trace-format arrow");
+  const test::SpawnResult bad = test::run_pivot(run_args + bin + " --trace-format arrow");
   EXPECT_EQ(bad.code, 2) << bad;
 }
 
