@@ -27,6 +27,8 @@ using test::TempDir;
 using test::write_file;
 
 const fs::path kSource = PIVOT_SOURCE_DIR;
+// By path: a machine name is looked up from the working folder too (ctest runs in the build tree).
+const std::string kBcTrunnion = (kSource / "machines/bc-trunnion.yaml").string();
 
 /// A row record of the 5-axis machines here (binary_trace.hpp).
 size_t binary_trace_row_bytes() { return sim::binary_trace::row_bytes(1 + 5 + 12, false); }
@@ -114,7 +116,7 @@ void round_trip(const TempDir& dir, const fs::path& program, const std::string& 
 
 TEST(BinaryTrace, FiveAxisDppInterpolatedReadsAsItsCsv) {
   TempDir dir;
-  round_trip(dir, kSource / "programs/10_five_axis_dpp.nc", (kSource / "machines/bc-trunnion.yaml").string());
+  round_trip(dir, kSource / "programs/10_five_axis_dpp.nc", kBcTrunnion);
 }
 
 // N numbers, tags (a change, a repeat of the same name on another line),
@@ -128,7 +130,7 @@ TEST(BinaryTrace, TagsNumbersKindsAndSubprogramsReadAsTheCsv) {
              "N10 G0 X0 Y0 Z50. (TAG START)\nN20 G1 X10. F1000.\n(TAG CORNER)\nN30 G61 G1 Y10. B10.\n"
              "N40 G64 G09 G1 X0 C20.\nG04 P100\nM98 P100 L2 (TAG SUB)\nN50 G1 Y0 (TAG START)\nG2 X20. Y0 R5.\n"
              "M30\n%\n");
-  round_trip(dir, prog, (kSource / "machines/bc-trunnion.yaml").string(),
+  round_trip(dir, prog, kBcTrunnion,
              [&](app::RunRequest& rq) { rq.controller.program_path.push_back(dir.path.string()); });
   const Read b = read(dir / "t.bin");
   bool g61 = false, g09 = false, dwell = false, sub = false, n500 = false;
@@ -213,7 +215,7 @@ TEST(BinaryTrace, BytesAreTheDocumentedLayout) {
   const fs::path prog = dir / "one.nc";
   write_file(prog, "%\nO0001\nG21 G90 G54 G10 L2 P1 X0 Y0 Z0 B0 C0\nN7 G1 X1.5 F100. (TAG T)\nM30\n%\n");
   std::string err;
-  ASSERT_EQ(run(prog, "bc-trunnion", dir / "t.bin", sim::TraceFormat::Binary, err,
+  ASSERT_EQ(run(prog, kBcTrunnion, dir / "t.bin", sim::TraceFormat::Binary, err,
                 [](app::RunRequest& rq) { rq.trace_options.endpoints_only = true; }),
             0)
       << err;
@@ -285,7 +287,7 @@ std::string small_trace(const TempDir& dir) {
   write_file(prog,
              "%\nO0001\nG21 G90 G54 G10 L2 P1 X0 Y0 Z0 B0 C0\nG0 X5.\nN7 G1 X1.5 F100. (TAG T)\nG1 Y2. B5.\nM30\n%\n");
   std::string err;
-  EXPECT_EQ(run(prog, "bc-trunnion", dir / "small.bin", sim::TraceFormat::Binary, err,
+  EXPECT_EQ(run(prog, kBcTrunnion, dir / "small.bin", sim::TraceFormat::Binary, err,
                 [](app::RunRequest& rq) { rq.trace_options.endpoints_only = true; }),
             0)
       << err;
@@ -297,6 +299,7 @@ std::string small_trace(const TempDir& dir) {
 TEST(BinaryTrace, TruncatedAtEveryByteIsACleanErrorOrACleanEnd) {
   TempDir dir;
   const std::string full = small_trace(dir);
+  ASSERT_GT(full.size(), 16u);
   const Read whole = read(dir / "small.bin");
   ASSERT_TRUE(whole.ok);
   ASSERT_EQ(whole.rows.size(), 3u);
@@ -342,9 +345,11 @@ std::string with_u32(std::string s, size_t at, uint32_t v) {
 TEST(BinaryTrace, CorruptLengthsIdsAndTypesAreCleanErrors) {
   TempDir dir;
   const std::string full = small_trace(dir);
+  ASSERT_GT(full.size(), 16u);
   uint32_t header = 0;
   std::memcpy(&header, full.data() + 12, 4);
   const size_t first = 16 + header;  // the first record: the file name's string entry
+  ASSERT_LT(first + binary_trace_row_bytes(), full.size());
   ASSERT_EQ(full[first], 1);
   EXPECT_TRUE(contains(first_error(dir, with_u32(full, 8, 2)), "version 2"));
   EXPECT_TRUE(contains(first_error(dir, with_u32(full, 12, 0xfffffff0u)), "bad.bin:12: error:"));
@@ -396,7 +401,7 @@ TEST(BinaryTrace, SizeLimitIsPv0017) {
              "%\nO0001\nG21 G90 G54 G10 L2 P1 X0 Y0 Z0 B0 C0\n#1 = 0\nWHILE [#1 LT 20000] DO1\nG1 X100. F5000.\n"
              "G1 X0\n#1 = #1 + 1\nEND1\nM30\n%\n");
   std::string err;
-  EXPECT_EQ(run(prog, "bc-trunnion", dir / "r.bin", sim::TraceFormat::Binary, err,
+  EXPECT_EQ(run(prog, kBcTrunnion, dir / "r.bin", sim::TraceFormat::Binary, err,
                 [](app::RunRequest& rq) { rq.trace_options.max_bytes = 3'000'000; }),
             1);
   EXPECT_TRUE(contains(err, "PV0017")) << err;
@@ -414,7 +419,7 @@ TEST(BinaryTrace, ALimitReachedByTheLastRowsIsPv0017) {
     int64_t limit;
   };
   const Case cases[] = {
-      {kSource / "programs/10_five_axis_dpp.nc", (kSource / "machines/bc-trunnion.yaml").string(), 300'000},
+      {kSource / "programs/10_five_axis_dpp.nc", kBcTrunnion, 300'000},
       {kSource / "programs/hybrid/exechon_tcp.nc", (kSource / "machines/exechon.yaml").string(), 60'000}};
   for (const Case& c : cases)
     for (const sim::TraceFormat f : {sim::TraceFormat::Csv, sim::TraceFormat::Binary}) {
