@@ -33,7 +33,8 @@ void add_options(CLI::App* run, RunCli& c) {
   run->add_option("--params", c.params,
                   "parameter file (P1970x page): loaded (created from the machine if missing) and saved back");
   run->add_flag("--no-save", c.no_save, "do not write the offsets or parameter file back");
-  CLI::Option* trace = run->add_option("--trace,-t", c.trace, "write the tool-tip trace (CSV) here");
+  CLI::Option* trace =
+      run->add_option("--trace,-t", c.trace, "write the tool-tip trace here (CSV; binary with --trace-format binary)");
   run->add_option("--trace-format", c.trace_format,
                   "the trace's form: csv (text, --decimals) or binary (every number as its double, --decimals does "
                   "not apply; docs/trace.md)")
