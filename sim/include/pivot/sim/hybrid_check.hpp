@@ -12,6 +12,7 @@
 
 #include <fmt/format.h>
 
+#include <memory>
 #include <optional>
 #include <string>
 
@@ -31,12 +32,15 @@ class HybridOutput : public interp::MotionSink {
   /// the sink.
   HybridOutput(const kin::MachineModel& cartesian, const kin::hybrid::Transform& nominal,
                const kin::hybrid::Transform& actual, const TraceOptions& options, TextSink* out, SummarySink& summary);
+  ~HybridOutput() override;
   void write_header(const std::string& comment);
   /// Writes the rows of `m` (every path of the controller: its tool-tip
   /// paths are placed through Motion::hybrid) and adds it to the summary.
   void on_motion(const interp::Motion& m) override;
   void flush();
   long samples() const { return sample_; }
+  /// The trace's sink failed, or the trace reached TraceOptions::max_bytes (PV0017, as TraceWriter).
+  bool failed() const override { return too_large_ || (out_ && out_->failed()); }
 
  private:
   TipSample tips(const interp::Motion& m, const kin::Joints& q) const;
@@ -48,10 +52,13 @@ class HybridOutput : public interp::MotionSink {
   TextSink* out_;
   SummarySink& summary_;
   fmt::memory_buffer buf_;
+  std::unique_ptr<detail::BinaryRecords> binary_;  // TraceFormat::Binary (see TraceWriter)
   kin::Joints q_;
   long sample_ = 0, motion_ = 0;
   const std::string* last_tag_ = nullptr;  // see TraceWriter
   int last_tag_line_ = 0;
+  int64_t written_ = 0;  // bytes handed to out_
+  bool too_large_ = false;
 };
 
 }  // namespace pivot::sim
