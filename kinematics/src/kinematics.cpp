@@ -261,42 +261,33 @@ ToolPose PoseCache::tool_pose(const Joints& q, double tool_length_mm, SinCosMemo
   // spindle chain's links from the spindle outward (the machine-to-spindle
   // transform is their product in chain order), then through the table
   // chain's links from the machine base inward, each inverted (the inverse
-  // of a product is the product of the inverses, reversed). A linear link
-  // moves the tip along its direction; a rotary link turns both about its
-  // true line (through `point`, R (x - p) + p, and back R^T (x - p) + p).
-  // In plain scalars that stay in registers: on a table-table machine the
-  // spindle chain is three additions and each table rotary two turns.
+  // of a product is the product of the inverses, reversed). In plain
+  // scalars that stay in registers: on a table-table machine the spindle
+  // chain is three additions and each table rotary two turns.
   double tip[3] = {-tool_length_mm * tool_unit_.x(), -tool_length_mm * tool_unit_.y(),
                    -tool_length_mm * tool_unit_.z()};
   double axis[3] = {tool_direction_.x(), tool_direction_.y(), tool_direction_.z()};
-  for (int k = tool_.count - 1; k >= 0; --k) {
-    const Link& l = tool_.links[static_cast<size_t>(k)];
+  // Through link `l` (sign +1) or its inverse (-1): a linear link moves the
+  // tip along its direction, a rotary link turns tip and axis about its true
+  // line (R (x - p) + p). -(d s) and -sn are exact, so the inverse costs no
+  // rounding of its own. A lambda, so that it is inlined (an out-of-line
+  // helper measured +31M instructions per 100k bench blocks).
+  const auto through = [&](const Link& l, double sign) {
     if (!l.rotary) {
-      const double s = l.sense * q(l.axis);
+      const double s = sign * (l.sense * q(l.axis));
       for (int i = 0; i < 3; ++i) tip[i] += l.dir[i] * s;
-      continue;
+      return;
     }
     double co, sn;
     cos_sin(l.sense * q(l.axis) + l.along, static_cast<size_t>(l.axis), memo, co, sn);
+    sn *= sign;
     for (int i = 0; i < 3; ++i) tip[i] -= l.point[i];
     turn(l.dir, co, sn, tip);
     for (int i = 0; i < 3; ++i) tip[i] += l.point[i];
     turn(l.dir, co, sn, axis);
-  }
-  for (int k = 0; k < table_.count; ++k) {
-    const Link& l = table_.links[static_cast<size_t>(k)];
-    if (!l.rotary) {
-      const double s = l.sense * q(l.axis);
-      for (int i = 0; i < 3; ++i) tip[i] -= l.dir[i] * s;
-      continue;
-    }
-    double co, sn;
-    cos_sin(l.sense * q(l.axis) + l.along, static_cast<size_t>(l.axis), memo, co, sn);
-    for (int i = 0; i < 3; ++i) tip[i] -= l.point[i];
-    turn(l.dir, co, -sn, tip);
-    for (int i = 0; i < 3; ++i) tip[i] += l.point[i];
-    turn(l.dir, co, -sn, axis);
-  }
+  };
+  for (int k = tool_.count - 1; k >= 0; --k) through(tool_.links[static_cast<size_t>(k)], 1.0);
+  for (int k = 0; k < table_.count; ++k) through(table_.links[static_cast<size_t>(k)], -1.0);
   return ToolPose{Eigen::Vector3d(tip[0], tip[1], tip[2]), Eigen::Vector3d(axis[0], axis[1], axis[2])};
 }
 

@@ -41,8 +41,7 @@ ToolPose tool_pose(const MachineModel& m, const Joints& q, double tool_length_mm
 
 /// The last cos and sin a PoseCache computed for each rotary axis, keyed
 /// by the angle itself (its bits): the same angle gives the stored values,
-/// which are what std::cos / std::sin return for it, so the pose is
-/// unchanged. Share
+/// which are what a miss computes for it, so the pose is unchanged. Share
 /// one between the caches of two models evaluated at the same joints (the
 /// controller's belief and the true machine have the same angles when their
 /// zero-position errors are equal) and across samples that keep a rotary
