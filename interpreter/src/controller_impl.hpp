@@ -653,7 +653,7 @@ struct Controller::Impl {
     return v * kDeg;
   }
   double axis_value(int axis, const ResolvedWord& w, const ModalState& m) const {
-    return machine.axes[static_cast<size_t>(axis)].type == kin::AxisType::Rotary ? angle_rad(w) : length_mm(w, m);
+    return axis_table.rotary[static_cast<size_t>(axis)] ? angle_rad(w) : length_mm(w, m);
   }
 
   // ---- frames ----

@@ -70,8 +70,8 @@ Controller::Impl::Step Controller::Impl::plain_block(BlockPlan& p) {
   kin::Joints target(n);
   for (int i = 0; i < n; ++i) {
     double w;
-    if (axes & (1u << i)) {  // axis_value() with the axis table's rotary flag
-      w = axis_table.rotary[static_cast<size_t>(i)] ? angle_rad(*axis_word[i]) : length_mm(*axis_word[i], m);
+    if (axes & (1u << i)) {
+      w = axis_value(i, *axis_word[i], m);
     } else {
       w = p.q(i) - o(i);
       if (i == az) w -= tz;
