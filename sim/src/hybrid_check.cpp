@@ -36,10 +36,7 @@ HybridOutput::HybridOutput(const kin::MachineModel& cartesian, const hyb::Transf
 HybridOutput::~HybridOutput() = default;
 
 void HybridOutput::write_header(const std::string& comment) {
-  if (!binary_) return detail::trace_header(buf_, cartesian_.axes, comment);
-  fmt::memory_buffer text;  // the binary trace carries the CSV's header text
-  detail::trace_header(text, cartesian_.axes, comment);
-  detail::BinaryRecords::header(buf_, std::string_view(text.data(), text.size()));
+  detail::write_header(buf_, binary_.get(), cartesian_.axes, comment);
 }
 
 TipSample HybridOutput::tips(const interp::Motion& m, const kin::Joints& q) const {
@@ -59,10 +56,7 @@ void HybridOutput::row(const interp::Motion& m, const kin::Joints& q, double t) 
 
 void HybridOutput::on_motion(const interp::Motion& m) {
   if (out_) {
-    if (binary_)
-      binary_->tag(buf_, m, last_tag_, last_tag_line_);
-    else
-      detail::trace_tag(buf_, m, last_tag_, last_tag_line_);
+    detail::write_tag(buf_, binary_.get(), m, last_tag_, last_tag_line_);
     if (options_.endpoints_only || m.kind == interp::MotionKind::Dwell) {
       row(m, m.end, m.start_time_s + m.duration_s);
     } else {

@@ -175,10 +175,7 @@ TraceWriter::TraceWriter(const kin::MachineModel& nominal, const kin::MachineMod
 TraceWriter::~TraceWriter() = default;
 
 void TraceWriter::write_header(const std::string& comment) {
-  if (!binary_) return detail::trace_header(buf_, nominal_.axes, comment, options_.servo_time);
-  fmt::memory_buffer text;  // the binary trace carries the CSV's header text
-  detail::trace_header(text, nominal_.axes, comment, options_.servo_time);
-  detail::BinaryRecords::header(buf_, std::string_view(text.data(), text.size()));
+  detail::write_header(buf_, binary_.get(), nominal_.axes, comment, options_.servo_time);
 }
 
 TipSample TraceWriter::row(const interp::Motion& m, const kin::Joints& q, double t) {
@@ -197,10 +194,7 @@ void TraceWriter::write_row(const RowSource& src, const kin::Joints& q, double t
 }
 
 void TraceWriter::write_tag(const interp::Motion& m) {
-  if (binary_)
-    binary_->tag(buf_, m, last_tag_, last_tag_line_);
-  else
-    detail::trace_tag(buf_, m, last_tag_, last_tag_line_);
+  detail::write_tag(buf_, binary_.get(), m, last_tag_, last_tag_line_);
 }
 
 void TraceWriter::on_motion(const interp::Motion& m) {

@@ -251,4 +251,23 @@ class BinaryRecords {
   uint32_t last_file_id_ = 0, last_kind_id_ = 0;
 };
 
+/// The header in the trace's form: the CSV's text, or (`binary` given) the
+/// binary preamble carrying that very text.
+inline void write_header(fmt::memory_buffer& buf, const BinaryRecords* binary, const std::vector<kin::Axis>& axes,
+                         const std::string& comment, bool servo_time = false) {
+  if (!binary) return trace_header(buf, axes, comment, servo_time);
+  fmt::memory_buffer text;
+  trace_header(text, axes, comment, servo_time);
+  BinaryRecords::header(buf, std::string_view(text.data(), text.size()));
+}
+
+/// The tag row (CSV) or record (`binary` given) of motion `m`, under trace_tag's rule.
+inline void write_tag(fmt::memory_buffer& buf, BinaryRecords* binary, const interp::Motion& m, const std::string*& last,
+                      int& last_line) {
+  if (binary)
+    binary->tag(buf, m, last, last_line);
+  else
+    trace_tag(buf, m, last, last_line);
+}
+
 }  // namespace pivot::sim::detail
