@@ -281,9 +281,12 @@ struct BlockPlan {
   /// Planned by the short path (Controller::Impl::plain_block): only axis
   /// words, G00 / G01 and F, so no program-flow word to look for.
   bool plain = false;
-  /// `modal` equals the controller's: commit() leaves it so (the controller
-  /// writes its modal state nowhere else), and prepare() then need not copy it.
-  bool modal_current = false;
+  /// `modal`, `q` and `frame` equal the controller's modal state, machine
+  /// position and work frame: commit() leaves them so (the controller writes
+  /// those three nowhere else, the constructor aside), and prepare() then
+  /// need not copy them. prepare() clears it, so a block that ends in an
+  /// alarm leaves it false.
+  bool state_current = false;
   ModalState modal;
   kin::Joints q;
   WorkFrame frame;
@@ -838,8 +841,9 @@ struct Controller::Impl {
   Step decode(const Block& b, Decoded& d, BlockPlan& p);
   /// prepare()'s short path (plain.cpp): Done when it planned the block,
   /// Alarm when planning raised one, Next (nothing changed) when the block
-  /// needs the general steps.
-  Step plain_block(BlockPlan& p);
+  /// needs the general steps. It reads the block's words itself (literals
+  /// only), before resolve_words(), which it leaves to the general steps.
+  Step plain_block(const Block& b, BlockPlan& p);
   Step modal_groups(const Block& b, Decoded& d, BlockPlan& p);
   Step check_mode_refusals(const Block& b, Decoded& d, BlockPlan& p);
   Step five_axis_modes(const Block& b, Decoded& d, BlockPlan& p);

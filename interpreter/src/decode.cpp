@@ -7,11 +7,13 @@ namespace pivot::interp {
 
 bool Controller::Impl::prepare(const Block& b, BlockPlan& p) {
   // STEP 1: the plan starts from the current state; evaluate the words.
-  if (!p.modal_current) p.modal = modal;  // the plan of the last committed block holds it already
-  p.modal_current = false;
+  if (!p.state_current) {  // the plan of the last committed block holds them already
+    p.modal = modal;
+    p.q = q_machine;
+    p.frame = frame;
+  }
+  p.state_current = false;
   p.modal.exact_stop_block = false;  // G09 is one shot
-  p.q = q_machine;
-  p.frame = frame;
   p.motion_count = 0;
   p.work_write_count = 0;
   p.has_tool_write = false;
@@ -20,10 +22,10 @@ bool Controller::Impl::prepare(const Block& b, BlockPlan& p) {
   p.cycle.active = false;
   p.cycle.motions = 0;
   p.plain = false;
-  if (!resolve_words(b)) return false;
   refresh_g54_model(modal);
-  if (options.plain_fast_path)  // plain.cpp
-    if (const Step s = plain_block(p); s != Step::Next) return s == Step::Done;
+  if (options.plain_fast_path)  // plain.cpp: literal words only, read from the block
+    if (const Step s = plain_block(b, p); s != Step::Next) return s == Step::Done;
+  if (!resolve_words(b)) return false;
   Decoded& d = decoded;
   // STEPS 2-9 (decode -> check -> modal state -> one-shot codes); each may
   // end the block (Done) or raise its alarm (Alarm).

@@ -17,36 +17,42 @@
 
 namespace pivot::interp {
 
-Controller::Impl::Step Controller::Impl::plain_block(BlockPlan& p) {
+Controller::Impl::Step Controller::Impl::plain_block(const Block& b, BlockPlan& p) {
   const ModalState& now = modal;
   if (now.g10_l52 || any_g_call || !std::holds_alternative<five_axis::Dpp>(now.five_axis) || now.canned != g::kG80 ||
       now.cutter != g::kG40 || comp.engaged() || now.transforms.mirror_axes || now.transforms.scaling ||
       now.transforms.polar || now.rotation == g::kG68 || now.feed_mode != g::kG94 || now.distance != g::kG90 ||
-      hybrid() || words.empty())
+      hybrid() || b.words.empty())
     return Step::Next;
-  const ResolvedWord* axis_word[kin::kMaxAxes];  // valid where `axes` has the axis's bit
+  // The words are the block's literals: a word with an expression (its
+  // value, or a null that drops it, is resolve_words()'s) declines the block.
+  const Word* axis_word[kin::kMaxAxes];  // valid where `axes` has the axis's bit
   unsigned axes = 0;
-  const ResolvedWord* gw = nullptr;
-  const ResolvedWord* fw = nullptr;
-  for (const ResolvedWord& w : words) {
+  const Word* gw = nullptr;
+  const Word* fw = nullptr;
+  bool plain_length = false;  // what resolve_words() notes for newcomer_hint()
+  for (const Word& w : b.words) {
+    if (w.expr >= 0) return Step::Next;
     const auto li = static_cast<unsigned>(w.letter - 'A');
     const int kind = li < 26 ? plain_letter[li] : kPlainOther;
     if (kind >= 0) {  // an axis of this machine
       if (axes & (1u << kind)) return Step::Next;
       axes |= 1u << kind;
       axis_word[kind] = &w;
+      plain_length |= !w.has_decimal && w.literal != 0.0 && is_axis_letter(w.letter);
     } else if (kind == kPlainG) {
-      if (gw || (w.value != 0.0 && w.value != 1.0)) return Step::Next;  // one G00 or G01
+      if (gw || (w.literal != 0.0 && w.literal != 1.0)) return Step::Next;  // one G00 or G01
       gw = &w;
     } else if (kind == kPlainF) {
-      if (fw || w.value < 0) return Step::Next;
+      if (fw || w.literal < 0) return Step::Next;
       fw = &w;
     } else {
       return Step::Next;
     }
   }
-  const int motion = gw ? (gw->value == 0.0 ? g::kG00 : g::kG01) : now.motion;
+  const int motion = gw ? (gw->literal == 0.0 ? g::kG00 : g::kG01) : now.motion;
   if (motion != g::kG00 && motion != g::kG01) return Step::Next;  // an arc block needs its I J K / R checks
+  if (plain_length) saw_plain_length = true;
 
   // The block is plain: what decode() (STEP 3), modal_groups() (4) and
   // feed_spindle_tool_m() (7) leave for it.
@@ -57,7 +63,7 @@ Controller::Impl::Step Controller::Impl::plain_block(BlockPlan& p) {
   feed_in_block = fw != nullptr;
   ModalState& m = p.modal;  // commit() takes motion, feed and exact_stop_block (G09, reset by prepare) from it
   m.motion = motion;
-  if (fw) m.feed = fw->value * unit_mm(m);
+  if (fw) m.feed = fw->literal * unit_mm(m);
   p.comp_out.routed = false;         // STEP 11 with compensation off
   if (axes == 0) return Step::Done;  // modal words only
 
@@ -71,7 +77,8 @@ Controller::Impl::Step Controller::Impl::plain_block(BlockPlan& p) {
   for (int i = 0; i < n; ++i) {
     double w;
     if (axes & (1u << i)) {
-      w = axis_value(i, *axis_word[i], m);
+      const Word& aw = *axis_word[i];
+      w = axis_value(i, ResolvedWord{aw.letter, aw.literal, aw.has_decimal, false, aw.column}, m);
     } else {
       w = p.q(i) - o(i);
       if (i == az) w -= tz;
@@ -80,7 +87,7 @@ Controller::Impl::Step Controller::Impl::plain_block(BlockPlan& p) {
     if (i == az) t += tz;
     target(i) = t;
   }
-  return done(plan_motion(p, motion, target, nullptr, nullptr, nullptr, nullptr, words.front().column));
+  return done(plan_motion(p, motion, target, nullptr, nullptr, nullptr, nullptr, b.words.front().column));
 }
 
 }  // namespace pivot::interp

@@ -125,7 +125,7 @@ bool Controller::Impl::plan_motion(BlockPlan& p, int kind, const kin::Joints& ta
                                    int column) {
   if (!check_limits(target, column)) return false;
   Motion& mo = p.motions[static_cast<size_t>(p.motion_count)];
-  const kin::Joints from = p.q;
+  const kin::Joints& from = p.q;  // p.q changes only at the end, to the target
   note_dpp_motion(p, target, column);
   MotionKind mk = kind == g::kG00   ? MotionKind::Rapid
                   : kind == g::kG01 ? MotionKind::Linear
@@ -293,7 +293,7 @@ void Controller::Impl::commit(BlockPlan& p, MotionSink& sink) {
   if (p.cycle.active) emit_cycle(p, sink);  // canned cycle motions (cycles.cpp)
   summary.time_s = time_s;
   if (p.m30) ++vars.parts;
-  p.modal_current = true;
+  p.state_current = true;
 }
 
 }  // namespace pivot::interp
