@@ -22,6 +22,14 @@ option(PIVOT_SANITIZE "Build everything with ASan + UBSan (and float-cast-overfl
 set(PIVOT_TEST_TIMEOUT 300 CACHE STRING "ctest TIMEOUT (s) of each test")
 set(PIVOT_SLOW_TEST_TIMEOUT 900 CACHE STRING "ctest TIMEOUT (s) of each test labelled slow")
 
+# errno is read only after system calls, never after a math function, so the
+# compiler need not keep libm's errno: sqrt becomes one instruction and a
+# libm call is known to leave memory alone. The results are the same bits
+# (IEEE operations as before; nothing here is -ffast-math): the traces and
+# goldens compare byte for byte. Measured in tools/bench.md (2026-12-25,
+# third stop): run without trace 4 % less time.
+add_compile_options(-fno-math-errno)
+
 if(PIVOT_SANITIZE)
   # GCC's -fsanitize=undefined leaves out float-cast-overflow (double -> int
   # out of range), so it is named; -fno-sanitize-recover makes every report
