@@ -391,6 +391,8 @@ TEST(PlainFastPath, DeclinesEveryBlockThatNeedsTheGeneralSteps) {
       "G0 X1.\nG1 X2.\n",                     // no feed
       "G1 X1. F100 E2\n",                     // address E
       "G1 X1. F100\nG09 G1 X2.\nX3.\n",       // G09 one shot, then a plain block ends the program
+      "G1 X10 F100\nG1 X900.\n",              // a length without '.' (0.001 mm): the overtravel alarm's hint says so
+      "G1 X#1 F100\n",                        // an expression word: resolve_words() evaluates it
   };
   for (const char* p : programs) {
     const fs::path file = test::write_program(p);
