@@ -6,7 +6,9 @@
 namespace pivot::interp {
 
 bool Controller::Impl::prepare(const Block& b, BlockPlan& p) {
-  // STEP 1: the plan starts from the current state; evaluate the words.
+  // STEP 1: the plan starts from the current state. The short path
+  // (plain.cpp) reads a plain block's literal words itself; for any other
+  // block resolve_words() evaluates them.
   if (!p.state_current) {  // the plan of the last committed block holds them already
     p.modal = modal;
     p.q = q_machine;
