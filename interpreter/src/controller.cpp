@@ -83,6 +83,7 @@ bool Controller::execute(const Block& b, const std::string& file, MotionSink& si
                          std::vector<Diagnostic>& diagnostics) {
   Impl& I = *impl_;
   I.diags = &diagnostics;
+  I.run_sink = &sink;
   I.current_file = I.intern(file);
   I.current_line = b.line;
   if (b.kind != StatementKind::Nc)

@@ -605,6 +605,12 @@ struct Controller::Impl {
   std::vector<ResolvedWord> words;  // reused per block
   bool feed_in_block = false;       // F written in the block being planned (G93)
   std::vector<Diagnostic>* diags = nullptr;
+  /// The sink of the run_file() / execute() in progress: told (sync) before
+  /// a belief model that passed motions refer to changes in place.
+  MotionSink* run_sink = nullptr;
+  void before_belief_change() {
+    if (run_sink) run_sink->sync();
+  }
   int current_line = 0;
   long current_n = -1;
   long current_o = -1;

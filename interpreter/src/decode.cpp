@@ -74,6 +74,7 @@ Controller::Impl::Step Controller::Impl::parameter_input([[maybe_unused]] const 
                         "parameter input needs N<number> R<value> (end with G11)"));
     std::string src = (current_file ? *current_file : std::string()) + ":" + std::to_string(current_line);
     int bitno = qw ? static_cast<int>(std::lround(qw->value)) : -1;
+    before_belief_change();  // a P1970x write rebuilds the model motions passed so far refer to
     std::string err = five.params->write(static_cast<int>(b.n_number), rw->value, bitno, src);
     if (!err.empty()) return done(alarm(b.n_column > 0 ? b.n_column : 1, alarm::kParameterInput, err));
     refresh_g_calls();

@@ -244,6 +244,7 @@ bool Controller::Impl::ret(long seq, int column) {
 bool Controller::run_file(const std::string& path, MotionSink& sink, std::vector<Diagnostic>& diagnostics) {
   Impl& I = *impl_;
   I.diags = &diagnostics;
+  I.run_sink = &sink;
   for (Frame& old : I.flow.frames) I.release(old);
   I.flow.frames.clear();
   I.flow.loop_count = 0;

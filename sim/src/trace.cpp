@@ -88,7 +88,9 @@ char* put_fixed(char* out, double v, int decimals) {
 // The commanded tip is where the controller believes the tip is: FK of the
 // model it computes with in this mode (G54 pivot or P1970x page), through
 // the controller's cache of it when the motion carries one.
-TipSample commanded(const kin::MachineModel& nominal, const interp::Motion& m, const kin::Joints& q,
+// `M`: interp::Motion or sim::SummaryPoint (the same fields).
+template <class M>
+TipSample commanded(const kin::MachineModel& nominal, const M& m, const kin::Joints& q,
                     kin::SinCosMemo* memo = nullptr) {
   const kin::ToolPose c = m.belief_pose ? m.belief_pose->tool_pose(q, m.tool_length_mm, memo)
                                         : kin::tool_pose(m.belief ? *m.belief : nominal, q, m.tool_length_mm);
@@ -96,13 +98,15 @@ TipSample commanded(const kin::MachineModel& nominal, const interp::Motion& m, c
 }
 
 // The actual tip is where the physical tool is (it differs under G44).
-void set_actual(const kin::ToolPose& a, const interp::Motion& m, TipSample& s) {
+template <class M>
+void set_actual(const kin::ToolPose& a, const M& m, TipSample& s) {
   s.act_tip = a.tip - m.work_origin_mm;
   s.act_axis = a.axis;
 }
 
 // evaluate_tip with the sink's cache of the true machine.
-TipSample evaluate_cached(const kin::MachineModel& nominal, const kin::PoseCache& actual, const interp::Motion& m,
+template <class M>
+TipSample evaluate_cached(const kin::MachineModel& nominal, const kin::PoseCache& actual, const M& m,
                           const kin::Joints& q, kin::SinCosMemo& memo) {
   TipSample s = commanded(nominal, m, q, &memo);
   set_actual(actual.tool_pose(q, m.physical_tool_length_mm, &memo), m, s);
@@ -137,7 +141,13 @@ void SummarySink::on_motion(const interp::Motion& m) {
   add(m, evaluate_cached(nominal_, actual_pose_, m, m.end, memo_));
 }
 
-void SummarySink::add(const interp::Motion& m, const TipSample& end) {
+void SummarySink::add(const SummaryPoint& p) {
+  count(p.end_time_s, evaluate_cached(nominal_, actual_pose_, p, p.end, memo_));
+}
+
+void SummarySink::add(const interp::Motion& m, const TipSample& end) { count(m.start_time_s + m.duration_s, end); }
+
+void SummarySink::count(double end_time_s_of_motion, const TipSample& end) {
   ++motions;
   last = end;
   // The squared deviation is what the sum takes; its root only for a new
@@ -158,7 +168,7 @@ void SummarySink::add(const interp::Motion& m, const TipSample& end) {
   sum_tip_dev2 += d2;
   min_tip = min_tip.cwiseMin(last.cmd_tip);
   max_tip = max_tip.cwiseMax(last.cmd_tip);
-  end_time_s = m.start_time_s + m.duration_s;
+  end_time_s = end_time_s_of_motion;
 }
 
 TraceWriter::TraceWriter(const kin::MachineModel& nominal, const kin::MachineModel& actual, const TraceOptions& options,

@@ -7,7 +7,9 @@
 #include <ctime>
 #include <cstdlib>
 #include <numbers>
+#include <optional>
 #include <ostream>
+#include <thread>
 
 #include "pivot/app/output.hpp"
 #include "pivot/app/parameters.hpp"
@@ -24,6 +26,7 @@
 #include "pivot/sim/hybrid_check.hpp"
 #include "pivot/sim/programmed_path.hpp"
 #include "pivot/sim/servo_trace.hpp"
+#include "pivot/sim/summary_thread.hpp"
 #include "pivot/sim/virtual_probe.hpp"
 #include "pivot/offsets/store.hpp"
 
@@ -558,7 +561,15 @@ int run_program(const RunRequest& rq, std::ostream& out, std::ostream& err) {
   }
   LinePrinter printer(rq.dprnt ? &o.dprnt_file : nullptr, rq.dprnt_lines);
   controller.attach_print_device(&printer);
-  bool ok = controller.run_file(rq.program.string(), *o.sink, diags);
+  // A run without a trace: the summary's evaluation on a second thread.
+  // Declared after the controller, whose belief models it reads, so that it
+  // stops first (also when the run throws).
+  std::optional<sim::SummaryThread> summary_thread;
+  interp::MotionSink* sink = o.sink;
+  if (rq.summary_thread && o.sink == &o.summary && std::thread::hardware_concurrency() >= 2)
+    sink = &summary_thread.emplace(o.summary);
+  bool ok = controller.run_file(rq.program.string(), *sink, diags);
+  if (summary_thread) summary_thread->finish();  // the summary is complete
   std::string error;
   if (rq.dprnt && !o.dprnt_file.commit(error)) {  // also after an alarm, like a punched tape
     err << rq.dprnt->string() << ": error: " << error << '\n';

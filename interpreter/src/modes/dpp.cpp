@@ -12,6 +12,7 @@ void Controller::Impl::refresh_g54_model(const ModalState& m) {
   const Eigen::Vector3d p = active_pivot(m);
   if (p == five.g54_point) return;
   five.g54_point = p;
+  before_belief_change();  // motions passed so far refer to the model rewritten here
   five.g54_model = kin::pivot_model(machine, p);
   five.g54_pose = kin::PoseCache(five.g54_model);
 }

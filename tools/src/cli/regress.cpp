@@ -129,6 +129,7 @@ int run_entry(const regress::RunSpec& spec, std::string& log) {
   rq.trace_options.step_deg = spec.entry->step_deg;
   rq.trace_options.endpoints_only = spec.entry->endpoints;
   rq.quiet = true;
+  rq.summary_thread = false;  // the pool already runs an entry on every core
   std::ostringstream out, err;
   const int code = app::run_program(rq, out, err);
   log += err.str();

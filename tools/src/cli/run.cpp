@@ -18,7 +18,7 @@ struct RunCli {
   std::string date;
   std::string trace_format = "csv";  // --trace-format
   bool endpoints = false, no_save = false, pocket = false, progress = false, quiet = false, resume_3006 = false;
-  bool servo = false, servo_ideal = false;
+  bool servo = false, servo_ideal = false, one_thread = false;
   app::ServoDriveArgs servo_args;  // the options pivot servo shares
   double max_trace_mb = 2000;      // --max-trace-mb (docs/robustness.md)
 };
@@ -83,6 +83,9 @@ void add_options(CLI::App* run, RunCli& c) {
                 "a #3006 message stop warns and goes on (default: the run stops there, exit 1, PV0016)");
   run->add_flag("--progress", c.progress, "show progress on stderr (default: only when stderr is a terminal)");
   run->add_flag("--quiet,-q", c.quiet, "no summary");
+  run->add_flag("--one-thread", c.one_thread,
+                "evaluate the summary on the interpreter's thread (default: a run without a trace evaluates it on "
+                "a second thread when the machine has two or more cores; the same figures)");
   CLI::Option* servo = run->add_flag(
       "--servo", c.servo,
       "act_* through the machine's drives (its drives: section): servo lag on top of the true geometry, as pivot "
@@ -108,6 +111,7 @@ int execute(RunCli& c) {
   rq.trace_options.max_bytes = static_cast<int64_t>(c.max_trace_mb * 1e6);
   rq.controller.pocket_calculator = c.pocket;
   rq.quiet = c.quiet;
+  rq.summary_thread = !c.one_thread;
   rq.controller.resume_after_message_stop = c.resume_3006;
   if (c.servo) rq.servo = c.servo_args;
   rq.servo_ideal = c.servo_ideal;

@@ -176,6 +176,13 @@ class MotionSink {
   /// disk full, an I/O error, a size limit). The controller checks it after
   /// every block and stops with alarm PV0017 at that block.
   virtual bool failed() const { return false; }
+  /// The controller is about to change a model that motions it has passed
+  /// refer to (the contents of Motion::belief and Motion::belief_pose: a new
+  /// G54 pivot, a G10 L52 write to the P1970x page). A sink that evaluates
+  /// motions later (sim::SummaryThread, on another thread) finishes every
+  /// motion passed so far before it returns; a sink that passes motions on
+  /// passes this on. Called before the change, never during on_motion().
+  virtual void sync() {}
 };
 
 /// Machine axes at fraction `u` (0..1) of the motion, following the

@@ -20,6 +20,12 @@ class ProgrammedPathWriter : public interp::MotionSink {
   ProgrammedPathWriter(const kin::MachineModel& nominal, const kin::MachineModel& actual, int decimals, TextSink& out,
                        interp::MotionSink* next);
   void on_motion(const interp::Motion& m) override;
+  void sync() override {
+    if (next_) next_->sync();
+  }
+  /// Its own output failed, or the sink it passes motions to (the trace
+  /// writer's --max-trace-mb): the controller stops the run (PV0017).
+  bool failed() const override { return out_.failed() || (next_ && next_->failed()); }
   void flush();
 
  private:

@@ -47,6 +47,9 @@ class ServoTraceWriter : public interp::MotionSink {
   /// The controller whose modal state gives the joins (G61, G05.1).
   void attach(const interp::Controller* c) { builder_.attach(c); }
   void on_motion(const interp::Motion& m) override;
+  void sync() override {
+    if (next_) next_->sync();
+  }
   bool failed() const override { return rows_.failed() || !builder_.error().empty(); }
   /// The program ended: plan the last window, run the drives to its end and
   /// write every remaining row. Call once, before TraceWriter::flush().

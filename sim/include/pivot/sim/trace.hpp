@@ -66,9 +66,25 @@ struct RowSource {
   bool exact_stop_block = false;  // Motion::exact_stop_block (/G09)
 };
 
+/// What the summary reads of a motion (the fields of interp::Motion of the
+/// same names): its end point, the lengths, frame and belief it is
+/// evaluated with, and when it ends (start_time_s + duration_s).
+/// sim::SummaryThread hands these to its worker.
+struct SummaryPoint {
+  kin::Joints end;
+  const kin::MachineModel* belief = nullptr;
+  const kin::PoseCache* belief_pose = nullptr;
+  double tool_length_mm = 0.0, physical_tool_length_mm = 0.0;
+  Eigen::Vector3d work_origin_mm = Eigen::Vector3d::Zero();
+  double end_time_s = 0.0;
+};
+
 /// Collects what `pivot run` prints: counts, time, and the largest
 /// deviation of the actual from the commanded tool tip, at block ends.
-class SummarySink : public interp::MotionSink {
+/// Cache-line aligned: sim::SummaryThread writes it from another thread at
+/// every point, and a neighbour in the same line (another local of the
+/// caller's frame) would then miss the cache at every access.
+class alignas(64) SummarySink : public interp::MotionSink {
  public:
   /// The models must outlive the sink and not change while it runs (it
   /// keeps a kin::PoseCache of `actual`).
@@ -78,6 +94,9 @@ class SummarySink : public interp::MotionSink {
   /// Counts motion `m` whose end point evaluates to `end` (a sink with its
   /// own evaluation, e.g. sim::HybridOutput, adds through this).
   void add(const interp::Motion& m, const TipSample& end);
+  /// on_motion() of the motion `p` was read from: the same evaluation, the
+  /// same figures (sim::SummaryThread calls this on its own thread).
+  void add(const SummaryPoint& p);
   /// True when this sink evaluates tips with these very models (a trace
   /// writer that already evaluated a motion's end point passes it to add()).
   bool evaluates_with(const kin::MachineModel& nominal, const kin::MachineModel& actual) const {
@@ -101,6 +120,7 @@ class SummarySink : public interp::MotionSink {
   /// new largest chord.
   double max_axis_chord2_ = 0.0;
   double max_tip_dev2_ = 0.0;  // the square of max_tip_dev_mm, its root taken once per new maximum
+  void count(double end_time_s, const TipSample& end);
 };
 
 namespace detail {
@@ -138,6 +158,9 @@ class TraceWriter : public interp::MotionSink {
   ~TraceWriter() override;
   void write_header(const std::string& comment);
   void on_motion(const interp::Motion& m) override;
+  void sync() override {
+    if (next_) next_->sync();
+  }
   /// One row from any source (sim::ServoTraceWriter writes its rows here):
   /// joints `q` at time `t` with the tips `s`.
   void write_row(const RowSource& src, const kin::Joints& q, double t, const TipSample& s, double servo_t = 0.0);

@@ -47,6 +47,10 @@ struct RunRequest {
   std::optional<ServoDriveArgs> servo;
   /// --servo-ideal: the drives follow the reference exactly (no lag).
   bool servo_ideal = false;
+  /// A run without a trace evaluates its summary on a second thread
+  /// (sim::SummaryThread; the same figures) when the machine has two or
+  /// more cores; false (--one-thread): everything on the calling thread.
+  bool summary_thread = true;
 };
 
 /// Exit codes: 0 ok, 1 input diagnostics (NC, YAML, offsets), 2 usage.
