@@ -15,6 +15,7 @@
 #include "pivot/interp/alarms.hpp"
 #include "pivot/interp/controller.hpp"
 #include "pivot/machines/config.hpp"
+#include "pivot/sim/programmed_path.hpp"
 #include "pivot/sim/trace.hpp"
 #include "../support/support.hpp"
 
@@ -368,6 +369,21 @@ TEST(TraceOutput, SizeLimitStopsTheRun) {
   Outcome ok = run(kRunaway, &w2);
   w2.flush();
   EXPECT_TRUE(ok.ok) << ok.first();
+}
+
+TEST(TraceOutput, SizeLimitStopsTheRunUnderProgrammedToo) {
+  // pivot run --programmed P.csv: the programmed-contour writer is the
+  // controller's sink and passes motions on to the trace writer; the trace
+  // writer's failure stops the run all the same.
+  Counting out, programmed;
+  sim::TraceOptions to;
+  to.max_bytes = 4'000'000;
+  sim::TraceWriter w(mill().nominal, mill().actual, to, out, nullptr);
+  sim::ProgrammedPathWriter p(mill().nominal, mill().actual, 4, programmed, &w);
+  Outcome r = run(kRunaway, &p);
+  EXPECT_FALSE(r.ok);
+  EXPECT_EQ(r.code(), alarm::kOutputFailed) << r.first();
+  EXPECT_LE(out.bytes, to.max_bytes);
 }
 
 }  // namespace
