@@ -40,6 +40,17 @@ if(PIVOT_SANITIZE)
   add_link_options(${PIVOT_SANITIZE_FLAGS})
 endif()
 
+# ThreadSanitizer (the tsan preset): the code that runs on more than one
+# thread (sim::SummaryThread, the regress pool). Not with PIVOT_SANITIZE.
+option(PIVOT_TSAN "Build everything with ThreadSanitizer, no recovery" OFF)
+if(PIVOT_TSAN)
+  if(PIVOT_SANITIZE)
+    message(FATAL_ERROR "PIVOT_TSAN and PIVOT_SANITIZE cannot be combined")
+  endif()
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
+endif()
+
 # libFuzzer build (tests/fuzz, tools/fuzz): clang only; everything gets the
 # fuzzer's coverage instrumentation plus ASan + UBSan.
 option(PIVOT_FUZZ "Build the libFuzzer binary pivot_fuzz (clang; tools/fuzz)" OFF)

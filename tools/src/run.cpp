@@ -1,5 +1,7 @@
 #include "pivot/app/run.hpp"
 
+#include <sched.h>
+
 #include <fmt/format.h>
 
 #include <chrono>
@@ -474,6 +476,15 @@ void print_run_summary(const RunRequest& rq, const interp::Controller& controlle
                        o.writer ? o.writer->samples() : o.hybrid_out->samples());
 }
 
+/// The cores this process may run on (its affinity mask: `taskset -c 0`
+/// gives 1), else what the machine has.
+unsigned usable_cores() {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  if (::sched_getaffinity(0, sizeof set, &set) == 0) return static_cast<unsigned>(CPU_COUNT(&set));
+  return std::thread::hardware_concurrency();
+}
+
 /// The program must be a readable regular file: false with the message.
 bool program_file_ok(const std::filesystem::path& program, std::ostream& err) {
   namespace fs = std::filesystem;
@@ -566,8 +577,7 @@ int run_program(const RunRequest& rq, std::ostream& out, std::ostream& err) {
   // stops first (also when the run throws).
   std::optional<sim::SummaryThread> summary_thread;
   interp::MotionSink* sink = o.sink;
-  if (rq.summary_thread && o.sink == &o.summary && std::thread::hardware_concurrency() >= 2)
-    sink = &summary_thread.emplace(o.summary);
+  if (rq.summary_thread && o.sink == &o.summary && usable_cores() >= 2) sink = &summary_thread.emplace(o.summary);
   bool ok = controller.run_file(rq.program.string(), *sink, diags);
   if (summary_thread) summary_thread->finish();  // the summary is complete
   std::string error;

@@ -85,7 +85,7 @@ void add_options(CLI::App* run, RunCli& c) {
   run->add_flag("--quiet,-q", c.quiet, "no summary");
   run->add_flag("--one-thread", c.one_thread,
                 "evaluate the summary on the interpreter's thread (default: a run without a trace evaluates it on "
-                "a second thread when the machine has two or more cores; the same figures)");
+                "a second thread when it may run on two or more cores; the same figures)");
   CLI::Option* servo = run->add_flag(
       "--servo", c.servo,
       "act_* through the machine's drives (its drives: section): servo lag on top of the true geometry, as pivot "

@@ -48,8 +48,8 @@ struct RunRequest {
   /// --servo-ideal: the drives follow the reference exactly (no lag).
   bool servo_ideal = false;
   /// A run without a trace evaluates its summary on a second thread
-  /// (sim::SummaryThread; the same figures) when the machine has two or
-  /// more cores; false (--one-thread): everything on the calling thread.
+  /// (sim::SummaryThread; the same figures) when the process may run on two
+  /// or more cores; false (--one-thread): everything on the calling thread.
   bool summary_thread = true;
 };
 
