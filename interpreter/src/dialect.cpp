@@ -10,14 +10,32 @@
 
 namespace pivot::interp {
 
+namespace {
+enum class GKind { NotAGCode, Unknown, NotSimulated, Simulated };
+// What G`value` is (code x 10 in `code10`): no G code at all (negative, not
+// a tenth), none this control has, one pivot does not simulate, or one it does.
+GKind g_kind(double value, int& code10) {
+  const double tenth = value * 10.0;
+  code10 = static_cast<int>(std::lround(tenth));
+  if (value < 0 || std::abs(tenth - code10) > 1e-6) return GKind::NotAGCode;
+  const GInfo* g = find_g(code10);
+  return !g ? GKind::Unknown : g->supported ? GKind::Simulated : GKind::NotSimulated;
+}
+}  // namespace
+
 std::string g_code_problem(double value, const char*& code) {
   code = alarm::kImproperGCode;
-  const double tenth = value * 10.0;
-  const int code10 = static_cast<int>(std::lround(tenth));
-  if (value < 0 || std::abs(tenth - code10) > 1e-6) return "G" + std::to_string(value) + " is not a G code";
-  const GInfo* g = find_g(code10);
-  if (!g) return gcode_name(code10) + " is not a G code of this control";
-  if (!g->supported) return gcode_name(code10) + " is not available: pivot does not simulate it (see README)";
+  int code10 = 0;
+  switch (g_kind(value, code10)) {
+    case GKind::NotAGCode:
+      return "G" + std::to_string(value) + " is not a G code";
+    case GKind::Unknown:
+      return gcode_name(code10) + " is not a G code of this control";
+    case GKind::NotSimulated:
+      return gcode_name(code10) + " is not available: pivot does not simulate it (see README)";
+    case GKind::Simulated:
+      break;
+  }
   return {};
 }
 
@@ -49,18 +67,30 @@ bool check_block_text(const Block& b, const std::string& file, const MCodeTable&
     out.push_back(Diagnostic{SourceLocation{file, b.line, column}, std::move(msg), code, Severity::Error});
     return false;
   };
-  bool g65 = false, g04 = false;
-  for (const Word& w : b.words)
-    if (w.letter == 'G' && w.expr < 0) {
+  // One pass for what the checks below depend on, so that a block without
+  // M codes, G05.1 or G04 (nearly every block of a CAM program) is not
+  // walked again for each of them.
+  bool g65 = false, g04 = false, literal_m = false;
+  const Word* g05_1 = nullptr;   // the first literal G05.1
+  const Word* last_q = nullptr;  // the block's last Q (literal or not)
+  for (const Word& w : b.words) {
+    if (w.letter == 'Q') last_q = &w;
+    if (w.expr >= 0) continue;
+    if (w.letter == 'G') {
       g65 = g65 || std::abs(w.literal - 65.0) < 1e-9;
       g04 = g04 || std::abs(w.literal - 4.0) < 1e-9;
+      if (!g05_1 && std::abs(w.literal - 5.1) < 1e-9) g05_1 = &w;
+    } else if (w.letter == 'M') {
+      literal_m = true;
     }
+  }
   int m_count = 0;
   for (const Word& w : b.words) {
     if (w.expr >= 0) continue;  // an expression's value needs the run
     if (w.letter == 'G') {
       if (g65 && std::abs(w.literal - 65.0) > 1e-9)
         return fail(w.column, alarm::kIllegalArgument, "G cannot be a G65 argument");
+      if (int code10 = 0; g_kind(w.literal, code10) == GKind::Simulated) continue;  // no message to build
       const char* code = nullptr;
       std::string msg = g_code_problem(w.literal, code);
       if (!msg.empty()) return fail(w.column, code, std::move(msg));
@@ -71,22 +101,18 @@ bool check_block_text(const Block& b, const std::string& file, const MCodeTable&
     }
   }
   // M codes outside the machine's list come after the block's decode (as in run).
-  if (!g65 && m_codes.unknown == UnknownMCode::Alarm)
+  if (literal_m && !g65 && m_codes.unknown == UnknownMCode::Alarm)
     for (const Word& w : b.words)
       if (w.letter == 'M' && w.expr < 0) {
         std::string msg = m_code_problem(static_cast<int>(std::lround(w.literal)), m_codes, machine);
         if (!msg.empty()) return fail(w.column, alarm::kUnknownMCode, std::move(msg));
       }
-  for (const Word& w : b.words)  // G05.1 needs Q0 or Q1 (as in run)
-    if (w.letter == 'G' && w.expr < 0 && std::abs(w.literal - 5.1) < 1e-9) {
-      const Word* q = nullptr;
-      for (const Word& x : b.words)
-        if (x.letter == 'Q') q = &x;
-      if (q && q->expr >= 0) break;  // its value needs the run
-      const char* code = nullptr;
-      std::string msg = g05_1_q_problem(q != nullptr, q ? q->literal : 0.0, q && q->has_decimal, code);
-      if (!msg.empty()) return fail(q ? q->column : w.column, code, std::move(msg));
-    }
+  if (g05_1 && !(last_q && last_q->expr >= 0)) {  // G05.1 needs Q0 or Q1 (as in run); an expression Q needs the run
+    const Word* q = last_q;
+    const char* code = nullptr;
+    std::string msg = g05_1_q_problem(q != nullptr, q ? q->literal : 0.0, q && q->has_decimal, code);
+    if (!msg.empty()) return fail(q ? q->column : g05_1->column, code, std::move(msg));
+  }
   if (g04)
     for (const Word& w : b.words)
       if (w.letter == 'P' && w.expr < 0 && w.has_decimal)

@@ -287,6 +287,8 @@ TEST(Dialect, CheckGivesRunsAcceptance) {
       {"g051_without_q", "G0 X1.\nG05.1\nM30\n"},
       {"g051_q2", "G0 X1.\nG05.1 Q2\nM30\n"},
       {"g051_q_decimal", "G0 X1.\nG05.1 Q1.\nM30\n"},
+      {"g051_q_expression", "#1 = 1\nG0 X1.\nG05.1 Q#1\nG05.1 Q[#1 - 1]\nM30\n"},
+      {"g051_q_before_g", "G0 X1.\nQ2. G05.1\nM30\n"},
   };
   for (const auto& [name, body] : programs) {
     fs::path p = d / (name + ".nc");

@@ -68,16 +68,18 @@ namespace {
 void literal_calls(const interp::Block& block, int n, const interp::MCodeTable& m_codes, std::vector<Call>& calls) {
   const interp::Word* p = nullptr;
   const interp::Word* l = nullptr;
-  bool g65 = false;
+  bool g65 = false, m = false;
   int g65_col = 0;
   for (const interp::Word& w : block.words) {
     if (w.letter == 'P') p = &w;
     if (w.letter == 'L') l = &w;
+    if (w.letter == 'M') m = true;
     if (w.letter == 'G' && w.expr < 0 && std::abs(w.literal - 65.0) < 1e-9) {
       g65 = true;
       g65_col = w.column;
     }
   }
+  if (!m && !g65) return;  // nearly every block: no call
   for (const interp::Word& w : block.words) {
     if (w.letter != 'M' || w.expr >= 0 || g65) continue;
     const int m = static_cast<int>(std::lround(w.literal));
@@ -132,6 +134,8 @@ bool check_program(const CheckRequest& rq, CheckResult& r, std::vector<Diagnosti
   if (!machine_ok) return false;
   interp::MacroCallCodes macro_calls;
   if (!macro_calls_for(rq, macro_calls, diags)) return false;
+  const bool any_macro_call = !macro_calls.none();  // else no block is one (most parameter files)
+  interp::MacroCallBlock mc;
   interp::Block block;
   std::string_view line;
   std::set<long> programs;  // O numbers in this file
@@ -163,7 +167,7 @@ bool check_program(const CheckRequest& rq, CheckResult& r, std::vector<Diagnosti
     if (block.empty) continue;
     ++r.blocks;
     if (!block.words.empty() || block.kind != interp::StatementKind::Nc) seen_content = true;
-    if (interp::MacroCallBlock mc; interp::macro_call_block(block, macro_calls, mc)) {  // words are arguments
+    if (any_macro_call && interp::macro_call_block(block, macro_calls, mc)) {  // words are arguments
       if (!mc.problem.empty()) {
         diags.push_back(Diagnostic{SourceLocation{path, n, mc.problem_column}, mc.problem,
                                    interp::alarm::kIllegalArgument, Severity::Error});

@@ -19,6 +19,12 @@ struct MacroCallCodes {
   /// The program the code calls, or -1.
   long g_program(double code) const;
   long m_program(double code) const;
+  /// No code calls a macro (every entry 0): no block is a macro call.
+  bool none() const {
+    for (size_t k = 0; k < g.size(); ++k)
+      if (g[k] > 0 || m[k] > 0) return false;
+    return true;
+  }
 };
 
 /// A block whose literal G word (or, without G65 / a G call, M word) is a
