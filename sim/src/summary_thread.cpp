@@ -4,7 +4,7 @@
 #include <system_error>
 
 #if defined(__x86_64__)
-#include <immintrin.h>
+#include <immintrin.h>  // _mm_stream_si64, _mm_sfence
 #endif
 
 namespace pivot::sim {
@@ -13,11 +13,16 @@ namespace {
 // The batch's values are written with stores that bypass the cache
 // (x86-64 movnti). A plain store must first take the line from the worker's
 // cache, which read it one round of the ring before: measured on the
-// 1M-block bench program (tools/bench.md), that cost the calling thread as
-// much time as the worker saved it. The stores are weakly ordered:
-// publish_stores() fences them before a batch is handed over.
+// 1M-block bench program (tools/bench.md), that made the run slower on two
+// threads than on one. The stores are weakly ordered:
+// publish_stores() fences them before a batch is handed over. Under
+// ThreadSanitizer they are plain stores: it does not see movnti, and it is
+// there to check the hand-over.
+#if defined(__x86_64__) && !defined(__SANITIZE_THREAD__)
+#define PIVOT_STREAM_STORES 1
+#endif
 inline void stream_store(double* p, double x) {
-#if defined(__x86_64__)
+#if defined(PIVOT_STREAM_STORES)
   long long bits = 0;
   std::memcpy(&bits, &x, sizeof bits);
   _mm_stream_si64(reinterpret_cast<long long*>(p), bits);
@@ -27,7 +32,7 @@ inline void stream_store(double* p, double x) {
 }
 
 inline void publish_stores() {
-#if defined(__x86_64__)
+#if defined(PIVOT_STREAM_STORES)
   _mm_sfence();
 #endif
 }
