@@ -9,6 +9,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -174,6 +175,41 @@ TEST(SummaryThread, ManyBatchesGiveTheSameFigures) {
   // 10 000 points of six numbers: more than two batches of kBatchValues.
   static_assert(sim::SummaryThread::kBatchValues < 6 * 10000 / 2);
   expect_thread_agrees({std::string(kHead) + "G43 H1\n" + moves(0, 10000) + "G49\nM30\n", false}, 10000);
+}
+
+TEST(SummaryThread, AProducerFasterThanTheWorkerWaitsForIt) {
+  // Motions made here, not by a controller: the calling thread only copies,
+  // so it fills the ring many times over and must wait for the worker
+  // (kBatches in flight at most) before it writes into a batch again.
+  const machines::MachineConfig& cfg = test::machine("bc-trunnion");
+  sim::SummarySink direct(cfg.nominal, cfg.actual), threaded(cfg.nominal, cfg.actual);
+  constexpr int kMotions = 40000;  // 40 000 x 6 numbers: ten batches, the ring wraps twice
+  static_assert(kMotions * 6 > 2 * sim::SummaryThread::kBatches * sim::SummaryThread::kBatchValues);
+  std::vector<interp::Motion> motions;
+  kin::Joints q = kin::Joints::Zero(cfg.nominal.axis_count());
+  for (int i = 0; i < kMotions; ++i) {
+    const kin::Joints from = q;
+    q(0) = 50.0 * std::sin(0.001 * i);
+    q(1) = 40.0 * std::cos(0.0013 * i);
+    q(2) = -100.0 + 0.001 * (i % 977);
+    q(3) = 0.4 * std::sin(0.0007 * i);
+    q(4) = 0.0011 * i;
+    interp::Motion m = interp::Motion::straight(interp::MotionKind::Linear, from, q);
+    m.belief = &cfg.nominal;
+    m.tool_length_mm = m.physical_tool_length_mm = 100.0 + (i / 5000);  // a new context now and then
+    m.work_origin_mm = Eigen::Vector3d(-300.0, -200.0, -450.0);
+    m.start_time_s = 0.01 * i;
+    m.duration_s = 0.01;
+    motions.push_back(m);
+  }
+  for (const interp::Motion& m : motions) direct.on_motion(m);
+  {
+    sim::SummaryThread worker(threaded);
+    for (const interp::Motion& m : motions) worker.on_motion(m);
+    worker.finish();
+  }
+  EXPECT_EQ(direct.motions, kMotions);
+  expect_same(direct, threaded);
 }
 
 TEST(SummaryThread, AContextAtEveryMotionGivesTheSameFigures) {
