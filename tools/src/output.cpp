@@ -23,14 +23,19 @@ namespace {
 // interrupted run must not leave a hidden partial file behind. A run can
 // have several outputs open at once (trace, DPRNT file, programmed path),
 // so every live one has a slot; a slot's path is written while its flag is
-// 0 and the flag set last, so the handler only reads complete paths.
+// 0 and the flag set last (a release store), so the handler only reads
+// complete paths. The flags are lock-free atomics, which a signal handler
+// may read; the threads of `pivot regress` claim and free slots under one
+// mutex (ThreadSanitizer found the free without it).
 constexpr int kTempSlots = 16;
 char g_temp_path[kTempSlots][4096] = {};
-volatile sig_atomic_t g_temp_set[kTempSlots] = {};
+std::atomic<int> g_temp_set[kTempSlots] = {};
+static_assert(std::atomic<int>::is_always_lock_free, "the signal handler reads the flags");
+std::mutex g_temp_claim;
 
 extern "C" void remove_temp_and_exit(int sig) {
   for (int k = 0; k < kTempSlots; ++k)
-    if (g_temp_set[k]) ::unlink(g_temp_path[k]);
+    if (g_temp_set[k].load(std::memory_order_acquire)) ::unlink(g_temp_path[k]);
   ::signal(sig, SIG_DFL);
   ::raise(sig);
 }
@@ -39,19 +44,21 @@ extern "C" void remove_temp_and_exit(int sig) {
 /// that temp file is then left to the next save's clean-up).
 int track_temp(const std::string& path) {
   if (path.size() >= sizeof g_temp_path[0]) return -1;
-  static std::mutex claim;  // outputs opened from several threads take distinct slots
-  const std::lock_guard<std::mutex> hold(claim);
+  const std::lock_guard<std::mutex> hold(g_temp_claim);  // outputs opened from several threads take distinct slots
   for (int k = 0; k < kTempSlots; ++k)
-    if (!g_temp_set[k]) {
+    if (!g_temp_set[k].load(std::memory_order_relaxed)) {
       std::memcpy(g_temp_path[k], path.c_str(), path.size() + 1);
-      g_temp_set[k] = 1;
+      g_temp_set[k].store(1, std::memory_order_release);
       return k;
     }
   return -1;
 }
 
 void untrack_temp(int& slot) {
-  if (slot >= 0) g_temp_set[slot] = 0;
+  if (slot >= 0) {
+    const std::lock_guard<std::mutex> hold(g_temp_claim);
+    g_temp_set[slot].store(0, std::memory_order_release);
+  }
   slot = -1;
 }
 
