@@ -40,7 +40,7 @@ inline void publish_stores() {
 }  // namespace
 
 SummaryThread::SummaryThread(SummarySink& summary)
-    : summary_(summary), batches_(std::make_unique<Batch[]>(kBatches)), open_(&batches_[0]) {
+    : summary_(summary), batches_(std::make_unique_for_overwrite<Batch[]>(kBatches)), open_(&batches_[0]) {
   try {
     worker_ = std::thread([this] { work(); });
   } catch (const std::system_error&) {

@@ -63,7 +63,7 @@ class alignas(64) SummaryThread final : public interp::MotionSink {
     SummaryPoint point;   // every field but end and end_time_s
   };
   struct alignas(64) Batch {
-    double values[kBatchValues];
+    double values[kBatchValues];  // left uninitialised: a short run touches only the pages it writes
     Context contexts[kBatchContexts];
     int values_used = 0, points = 0, contexts_used = 0;
   };
