@@ -20,6 +20,7 @@
 #include "pivot/machines/robot.hpp"
 #include "pivot/offsets/store.hpp"
 #include "pivot/params/store.hpp"
+#include "pivot/sim/trace_reader.hpp"
 #include "../support/controller_harness.hpp"
 
 namespace pivot::fuzz {
@@ -169,6 +170,24 @@ void run_robot(const uint8_t* data, size_t size) {
   check_diagnostics(ok, diags);
 }
 
+// The one trace reader (`pivot diff`'s input), CSV and binary alike: a
+// refused trace says where; a read one is read to its end (at most 100 000
+// rows per input, for speed).
+void run_trace(const uint8_t* data, size_t size) {
+  fs::path p = write_scratch("fuzz.trace", data, size);
+  sim::TraceReader reader;
+  std::vector<Diagnostic> diags;
+  bool ok = reader.open(p, diags);
+  if (ok) {
+    sim::TraceRow row;
+    int status = 1;
+    for (int n = 0; n < 100000 && (status = reader.next(row, diags)) == 1; ++n) {
+    }
+    ok = status != -1;
+  }
+  check_diagnostics(ok, diags);
+}
+
 }  // namespace
 
 void run_parser(const uint8_t* data, size_t size);  // parser_target.cpp
@@ -177,7 +196,7 @@ void run_aacmm(const uint8_t* data, size_t size);
 
 const std::vector<std::string>& target_names() {
   static const std::vector<std::string> names{"parser",  "nc",        "nc5",   "offsets", "params",
-                                              "machine", "calibrate", "aacmm", "robot"};
+                                              "machine", "calibrate", "aacmm", "robot",   "trace"};
   return names;
 }
 
@@ -200,6 +219,8 @@ bool run_target(std::string_view target, const uint8_t* data, size_t size) {
     run_aacmm(data, size);
   else if (target == "robot")
     run_robot(data, size);
+  else if (target == "trace")
+    run_trace(data, size);
   else
     return false;
   return true;
