@@ -48,6 +48,12 @@ void TraceReader::split(const std::string& text) {
   if (!fields_.empty() && !fields_.back().empty() && fields_.back().back() == '\r') fields_.back().pop_back();
 }
 
+namespace {
+// A count column's value (sample, n, motion): a whole number that a double
+// holds exactly, so that the cast to long is exact too.
+bool whole_count(double v) { return std::abs(v) <= 9007199254740992.0 && v == std::trunc(v); }
+}  // namespace
+
 bool TraceReader::number(size_t col, double& out, std::vector<Diagnostic>& d) {
   const std::string& f = fields_[col];
   auto [p, ec] = std::from_chars(f.data(), f.data() + f.size(), out);
@@ -216,6 +222,9 @@ bool TraceReader::decode_row(TraceRow& r, int64_t record, std::vector<Diagnostic
     if (!std::isfinite(v)) return error_at(d, record, "column " + header_[k] + " is not a finite number");
     r.values[k] = v;
   }
+  for (const size_t k : {size_t{0}, size_t{2}, motion_col})  // sample, n, motion
+    if (k < header_.size() && !std::isnan(r.values[k]) && !whole_count(r.values[k]))
+      return error_at(d, record, "column " + header_[k] + " is beyond 2^53");
   r.source = strings_[file];
   r.source += ':';
   r.source += std::to_string(line);
@@ -301,11 +310,20 @@ int TraceReader::next(TraceRow& r, std::vector<Diagnostic>& d) {
       const int c = static_cast<int>(k);
       if (c == source_col_ || c == kind_col_ || (c == n_col_ && fields_[k].empty())) continue;
       if (!number(k, r.values[k], d)) return -1;
+      // sample, motion and n are counts: whole numbers a long holds exactly
+      // (the fuzzer found a 113-digit sample number cast to long).
+      if ((c == sample_col_ || c == motion_col_ || c == n_col_) && !whole_count(r.values[k])) {
+        error(d, line_, starts_[k], "'" + fields_[k] + "' is not a whole number (column " + header_[k] + ")");
+        return -1;
+      }
     }
     r.source = fields_[static_cast<size_t>(source_col_)];
     r.kind = fields_[static_cast<size_t>(kind_col_)];
     const size_t colon = r.source.rfind(':');
-    r.line = colon == std::string::npos ? 0 : std::atol(r.source.c_str() + colon + 1);
+    r.line = 0;  // "file:line"; a line part that is no number (or beyond a long) reads as 0
+    if (colon != std::string::npos &&
+        std::from_chars(r.source.data() + colon + 1, r.source.data() + r.source.size(), r.line).ec != std::errc())
+      r.line = 0;
     r.n = n_col_ < 0 || fields_[static_cast<size_t>(n_col_)].empty()
               ? -1
               : static_cast<long>(r.values[static_cast<size_t>(n_col_)]);

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <functional>
 #include <numbers>
@@ -364,6 +365,11 @@ TEST(BinaryTrace, CorruptLengthsIdsAndTypesAreCleanErrors) {
   const size_t last_row = full.size() - binary_trace_row_bytes();
   ASSERT_EQ(full[last_row], 3);
   EXPECT_TRUE(contains(first_error(dir, with_u32(full, last_row + 9, 40)), "string id 40"));
+  // A sample number beyond 2^53: no double holds it, and its cast to long overflowed.
+  std::string big = full;
+  const int64_t huge = INT64_MAX;
+  std::memcpy(big.data() + last_row + 1, &huge, sizeof huge);
+  EXPECT_TRUE(contains(first_error(dir, big), "column sample is beyond 2^53")) << first_error(dir, big);
   // Every byte set to each of a few values: an error or a read, never a crash.
   for (size_t k = 0; k < full.size(); ++k)
     for (const char v : {'\0', '\x01', '\x7f', '\xff'}) {

@@ -187,6 +187,20 @@ TEST(SimTraceReader, ReadsByColumnNameAndReportsBadInput) {
   pivot::test::write_file(d / "short.csv", header + "0,a.nc:3,,G01\n");
   EXPECT_FALSE(pivot::sim::read_trace(d / "short.csv", rows, diags));
   EXPECT_EQ(format(diags.back()), (d / "short.csv").string() + ":2:1: error: row has 4 fields, the header 19");
+  // sample, n and motion are counts (the trace fuzz target found a 113-digit sample cast to long)
+  pivot::test::write_file(d / "huge.csv",
+                          header + std::string(40, '9') + ",a.nc:3,,G01,0.5,1,1,2,3,0,0,1,1,2,3,0,0,1,9\n");
+  EXPECT_FALSE(pivot::sim::read_trace(d / "huge.csv", rows, diags));
+  EXPECT_EQ(format(diags.back()), (d / "huge.csv").string() + ":2:1: error: '" + std::string(40, '9') +
+                                      "' is not a whole number (column sample)");
+  pivot::test::write_file(d / "half.csv", header + "0,a.nc:3,2.5,G01,0.5,1,1,2,3,0,0,1,1,2,3,0,0,1,9\n");
+  EXPECT_FALSE(pivot::sim::read_trace(d / "half.csv", rows, diags));
+  EXPECT_EQ(format(diags.back()), (d / "half.csv").string() + ":2:10: error: '2.5' is not a whole number (column n)");
+  // a line number beyond a long in the source reads as 0, as one that is no number
+  pivot::test::write_file(d / "line.csv",
+                          header + "0,a.nc:" + std::string(30, '9') + ",,G01,0.5,1,1,2,3,0,0,1,1,2,3,0,0,1,9\n");
+  ASSERT_TRUE(pivot::sim::read_trace(d / "line.csv", rows, diags));
+  EXPECT_EQ(rows.back().line, 0);
 }
 
 TEST(SimTraceReader, TagRowsLabelTheRowsBelowThem) {
