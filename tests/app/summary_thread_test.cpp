@@ -146,6 +146,17 @@ SyncCheck sync_check(const Setup& s) {
   return c;
 }
 
+// The controller called sync() before each in-place change of `s` (two),
+// so the deferred sink's tips are the eager sink's; the check can fail:
+// evaluated after the change, the earlier motions' tips differ.
+void expect_synced(const Setup& s) {
+  const SyncCheck c = sync_check(s);
+  EXPECT_GE(c.syncs, 2);
+  ASSERT_EQ(c.eager.size(), c.deferred.size());
+  EXPECT_EQ(c.eager, c.deferred);
+  EXPECT_NE(c.eager, c.ignoring);
+}
+
 // A DPP program whose G54 moves twice mid-run with the table turned: the
 // controller rewrites its G54-pivot model (the motions' belief) in place.
 Setup g54_moves() {
@@ -236,22 +247,9 @@ TEST(SummaryThread, MotionsAfterFinishAreStillCounted) {
   expect_same(direct, threaded);
 }
 
-TEST(MotionSinkSync, TheControllerSyncsBeforeItMovesTheG54Pivot) {
-  const SyncCheck c = sync_check(g54_moves());
-  EXPECT_GE(c.syncs, 2);
-  ASSERT_EQ(c.eager.size(), c.deferred.size());
-  EXPECT_EQ(c.eager, c.deferred);
-  // The check can fail: evaluated after the move, the earlier motions' tips differ.
-  EXPECT_NE(c.eager, c.ignoring);
-}
+TEST(MotionSinkSync, TheControllerSyncsBeforeItMovesTheG54Pivot) { expect_synced(g54_moves()); }
 
-TEST(MotionSinkSync, TheControllerSyncsBeforeAP1970xWrite) {
-  const SyncCheck c = sync_check(p1970x_write());
-  EXPECT_GE(c.syncs, 2);
-  ASSERT_EQ(c.eager.size(), c.deferred.size());
-  EXPECT_EQ(c.eager, c.deferred);
-  EXPECT_NE(c.eager, c.ignoring);
-}
+TEST(MotionSinkSync, TheControllerSyncsBeforeAP1970xWrite) { expect_synced(p1970x_write()); }
 
 TEST(SummaryThread, PivotRunPrintsTheSameSummaryOnOneThreadOrTwo) {
   // What the CLI does: --one-thread against the default.
