@@ -310,8 +310,9 @@ int TraceReader::next(TraceRow& r, std::vector<Diagnostic>& d) {
       const int c = static_cast<int>(k);
       if (c == source_col_ || c == kind_col_ || (c == n_col_ && fields_[k].empty())) continue;
       if (!number(k, r.values[k], d)) return -1;
-      // sample, motion and n are counts: whole numbers a long holds exactly
-      // (the fuzzer found a 113-digit sample number cast to long).
+      // sample, motion and n are counts: whole numbers a double holds exactly
+      // (whole_count), so their cast to long is exact (the fuzzer found a
+      // 113-digit sample number cast to long).
       if ((c == sample_col_ || c == motion_col_ || c == n_col_) && !whole_count(r.values[k])) {
         error(d, line_, starts_[k], "'" + fields_[k] + "' is not a whole number (column " + header_[k] + ")");
         return -1;

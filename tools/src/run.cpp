@@ -4,6 +4,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <ctime>
@@ -476,15 +477,6 @@ void print_run_summary(const RunRequest& rq, const interp::Controller& controlle
                        o.writer ? o.writer->samples() : o.hybrid_out->samples());
 }
 
-/// The cores this process may run on (its affinity mask: `taskset -c 0`
-/// gives 1), else what the machine has.
-unsigned usable_cores() {
-  cpu_set_t set;
-  CPU_ZERO(&set);
-  if (::sched_getaffinity(0, sizeof set, &set) == 0) return static_cast<unsigned>(CPU_COUNT(&set));
-  return std::thread::hardware_concurrency();
-}
-
 /// The program must be a readable regular file: false with the message.
 bool program_file_ok(const std::filesystem::path& program, std::ostream& err) {
   namespace fs = std::filesystem;
@@ -525,6 +517,13 @@ bool load_run_params(const RunRequest& rq, RunMachine& rm, params::Store& param_
 }
 
 }  // namespace
+
+unsigned usable_cores() {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  if (::sched_getaffinity(0, sizeof set, &set) == 0) return static_cast<unsigned>(CPU_COUNT(&set));
+  return std::max(1u, std::thread::hardware_concurrency());
+}
 
 int run_program(const RunRequest& rq, std::ostream& out, std::ostream& err) {
   namespace fs = std::filesystem;

@@ -10,7 +10,6 @@
 #include <iostream>
 #include <memory>
 #include <sstream>
-#include <thread>
 
 #include "cli.hpp"
 #include "pivot/app/output.hpp"
@@ -172,7 +171,7 @@ int run(const State& st) {
     return kInputError;
   }
   regress::Options o;
-  o.jobs = st.jobs > 0 ? st.jobs : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  o.jobs = st.jobs > 0 ? st.jobs : static_cast<int>(app::usable_cores());
   o.scratch = scratch;
   o.keep = !st.keep.empty();
   o.update = st.update;
@@ -200,7 +199,8 @@ void add_regress(CLI::App& app, int& exit_code) {
       "regress", "run a manifest of programs against their goldens on every core (JUnit/JSON); --merge shard reports");
   cmd->add_option("input", st->inputs, "MANIFEST, or with --merge the JUnit files to merge")->required();
   cmd->add_flag("--merge", st->merge, "merge the JUnit XML files of shards into one report");
-  cmd->add_option("-j,--jobs", st->jobs, "threads (default: the number of cores)")->check(CLI::PositiveNumber);
+  cmd->add_option("-j,--jobs", st->jobs, "threads (default: the cores this process may use, its affinity mask)")
+      ->check(CLI::PositiveNumber);
   cmd->add_option("--shard", st->shard, "run only shard i of n (1-based): every n-th entry from the i-th")
       ->capture_default_str();
   cmd->add_option("--junit", st->junit, "write the JUnit XML report here");

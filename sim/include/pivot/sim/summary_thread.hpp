@@ -1,11 +1,11 @@
 #pragma once
-// The summary's evaluation on a second thread (pivot run without a trace,
-// --summary-thread): the interpreter's thread copies each motion's end point
-// (sim::SummaryPoint) into a batch and goes on; a worker thread evaluates the
+// The summary's evaluation on a second thread (pivot run without a trace;
+// --one-thread turns it off): the interpreter's thread copies each motion's
+// end values into a batch and goes on; a worker thread evaluates the
 // batches, in order, into a SummarySink. The figures are those of the
 // SummarySink alone, bit for bit: the same points, the same operations, the
-// same order (tests/sim/summary_thread_test.cpp). Memory is fixed: kBatches
-// batches, allocated once (0.8 MB).
+// same order (tests/app/summary_thread_test.cpp). Memory is fixed: kBatches
+// batches, allocated once (827 648 bytes, sizeof measured).
 //
 // The points refer to the controller's belief models, which a program can
 // change in place (a new G54 pivot, a G10 L52 write to the P1970x page): the

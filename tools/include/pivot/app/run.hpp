@@ -53,6 +53,11 @@ struct RunRequest {
   bool summary_thread = true;
 };
 
+/// The cores this process may run on: its affinity mask (`taskset -c 0`
+/// gives 1), else what the machine has; at least 1. Whether a run takes a
+/// second thread, and `pivot regress`'s default --jobs.
+unsigned usable_cores();
+
 /// Exit codes: 0 ok, 1 input diagnostics (NC, YAML, offsets), 2 usage.
 int run_program(const RunRequest& request, std::ostream& out, std::ostream& err);
 
